@@ -1,0 +1,154 @@
+"""Validation of user-facing parameters (notebook ``parameters`` cells, CLI, study configs).
+
+A notebook's first code cell holds the paper's values; papermill may override
+them with ``-p name value``.  The second cell calls :func:`validate`, so a wrong
+type or an out-of-range value fails *in the first executed cells* with a
+message naming the parameter and its allowed range.
+
+Examples
+--------
+>>> spec = {"mu": Real(0.0, None), "cone_sides": Int(3, 512), "cone": Choice("inscribed", "circumscribed")}
+>>> validate({"mu": 0.5, "cone_sides": 8, "cone": "inscribed"}, spec)["cone_sides"]
+8
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from .errors import ParameterError
+
+__all__ = ["Real", "Int", "Choice", "Bool", "Str", "validate"]
+
+
+@dataclass(frozen=True)
+class Real:
+    """A finite real number in ``[low, high]`` (``None`` = unbounded); ``open_low`` excludes ``low``."""
+
+    low: float | None = None
+    high: float | None = None
+    open_low: bool = False
+
+    def describe(self) -> str:
+        lo = "-inf" if self.low is None else repr(self.low)
+        hi = "inf" if self.high is None else repr(self.high)
+        return f"a real number in {'(' if self.open_low else '['}{lo}, {hi}]"
+
+    def check(self, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise TypeError
+        v = float(value)
+        if not math.isfinite(v):
+            raise TypeError
+        if self.low is not None and (v < self.low or (self.open_low and v == self.low)):
+            raise ValueError
+        if self.high is not None and v > self.high:
+            raise ValueError
+        return v
+
+
+@dataclass(frozen=True)
+class Int:
+    """An integer in ``[low, high]`` (``None`` = unbounded)."""
+
+    low: int | None = None
+    high: int | None = None
+
+    def describe(self) -> str:
+        lo = "-inf" if self.low is None else str(self.low)
+        hi = "inf" if self.high is None else str(self.high)
+        return f"an integer in [{lo}, {hi}]"
+
+    def check(self, value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise TypeError
+        v = int(value)
+        if (self.low is not None and v < self.low) or (self.high is not None and v > self.high):
+            raise ValueError
+        return v
+
+
+class Choice:
+    """One of a fixed set of values."""
+
+    def __init__(self, *options: Any):
+        self.options = tuple(options)
+
+    def describe(self) -> str:
+        return "one of " + ", ".join(repr(o) for o in self.options)
+
+    def check(self, value: Any) -> Any:
+        if value not in self.options:
+            raise ValueError
+        return value
+
+
+@dataclass(frozen=True)
+class Bool:
+    """``True`` or ``False``."""
+
+    def describe(self) -> str:
+        return "True or False"
+
+    def check(self, value: Any) -> bool:
+        if not isinstance(value, bool):
+            raise TypeError
+        return value
+
+
+@dataclass(frozen=True)
+class Str:
+    """Any non-empty string."""
+
+    def describe(self) -> str:
+        return "a non-empty string"
+
+    def check(self, value: Any) -> str:
+        if not isinstance(value, str) or not value:
+            raise TypeError
+        return value
+
+
+def validate(values: Mapping[str, Any], spec: Mapping[str, Any]) -> dict[str, Any]:
+    """Check ``values`` against ``spec`` and return the normalised values.
+
+    Parameters
+    ----------
+    values : mapping
+        Parameter name → value (e.g. ``{k: globals()[k] for k in spec}`` in a notebook).
+    spec : mapping
+        Parameter name → one of :class:`Real`, :class:`Int`, :class:`Choice`, :class:`Bool`, :class:`Str`.
+
+    Returns
+    -------
+    dict
+        The values, converted (``int`` for Int, ``float`` for Real).
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter, the value received and what is allowed.  Unknown
+        names (e.g. a typo in ``papermill -p``) are rejected too.
+    """
+    unknown = sorted(set(values) - set(spec))
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(spec))}"
+        )
+    missing = sorted(set(spec) - set(values))
+    if missing:
+        raise ParameterError(f"missing parameter(s) {', '.join(missing)}")
+    out: dict[str, Any] = {}
+    for name, rule in spec.items():
+        value = values[name]
+        try:
+            out[name] = rule.check(value)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"parameter {name!r} = {value!r} ({type(value).__name__}) is not allowed: "
+                f"expected {rule.describe()}"
+            ) from None
+    return out

@@ -1,0 +1,141 @@
+"""Atomic, checksummed results files.
+
+Every results file ``X`` is written to a temporary file in the same folder and
+renamed into place (``os.replace`` is atomic on POSIX), then a sidecar
+``X.meta.json`` records its SHA-256, size and provenance.  Reading verifies
+the checksum, so a truncated or corrupted file is *detected* and reported as
+:class:`~handgrasp.errors.ResultsFileError` instead of being read as valid.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import pandas as pd
+
+from .errors import ResultsFileError
+
+__all__ = [
+    "atomic_write_bytes",
+    "write_result",
+    "read_result",
+    "write_json",
+    "read_json",
+    "write_table",
+    "read_table",
+    "meta_path",
+    "is_valid",
+]
+
+
+def meta_path(path: Path | str) -> Path:
+    path = Path(path)
+    return path.with_name(path.name + ".meta.json")
+
+
+def atomic_write_bytes(path: Path | str, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see either the old or the new file, never half."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def write_result(path: Path | str, data: bytes, provenance: Mapping[str, Any]) -> Path:
+    """Write ``data`` atomically with a checksummed metadata sidecar; return ``path``.
+
+    The data file is replaced first and the sidecar second, so a crash in between
+    leaves a checksum mismatch, which :func:`read_result` detects.
+    """
+    path = Path(path)
+    meta = {
+        "file": path.name,
+        "sha256": hashlib.sha256(data).hexdigest(),
+        "bytes": len(data),
+        "provenance": dict(provenance),
+    }
+    atomic_write_bytes(path, data)
+    atomic_write_bytes(meta_path(path), (json.dumps(meta, indent=1, sort_keys=True) + "\n").encode())
+    return path
+
+
+def read_result(path: Path | str) -> tuple[bytes, dict[str, Any]]:
+    """Read a file written by :func:`write_result` and verify it.
+
+    Returns
+    -------
+    data : bytes
+    meta : dict
+        The sidecar, with ``meta["provenance"]``.
+
+    Raises
+    ------
+    ResultsFileError
+        If the file or its sidecar is missing, unreadable, or the checksum/size differ.
+    """
+    path = Path(path)
+    mpath = meta_path(path)
+    try:
+        meta = json.loads(mpath.read_text())
+        data = path.read_bytes()
+    except FileNotFoundError as exc:
+        raise ResultsFileError(f"results file {path} or its metadata {mpath.name} is missing") from exc
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ResultsFileError(f"metadata {mpath} is unreadable: {exc}") from exc
+    if not isinstance(meta, dict) or "sha256" not in meta:
+        raise ResultsFileError(f"metadata {mpath} has no checksum")
+    digest = hashlib.sha256(data).hexdigest()
+    if len(data) != meta.get("bytes") or digest != meta["sha256"]:
+        raise ResultsFileError(
+            f"results file {path} is truncated or corrupted: {len(data)} bytes with sha256 "
+            f"{digest[:12]}…, metadata expects {meta.get('bytes')} bytes with {str(meta['sha256'])[:12]}…"
+        )
+    return data, meta
+
+
+def is_valid(path: Path | str) -> bool:
+    """``True`` if ``path`` exists and passes :func:`read_result`'s checks."""
+    try:
+        read_result(path)
+    except ResultsFileError:
+        return False
+    return True
+
+
+def write_json(path: Path | str, obj: Any, provenance: Mapping[str, Any]) -> Path:
+    text = json.dumps(obj, indent=1, sort_keys=True, allow_nan=False) + "\n"
+    return write_result(path, text.encode(), provenance)
+
+
+def read_json(path: Path | str) -> tuple[Any, dict[str, Any]]:
+    data, meta = read_result(path)
+    return json.loads(data), meta
+
+
+def write_table(path: Path | str, df: pd.DataFrame, provenance: Mapping[str, Any]) -> Path:
+    """Write a tidy table as CSV (floats in round-trip precision) with provenance."""
+    buf = io.StringIO()
+    df.to_csv(buf, index=False, float_format="%.17g", lineterminator="\n")
+    return write_result(path, buf.getvalue().encode(), provenance)
+
+
+def read_table(path: Path | str) -> tuple[pd.DataFrame, dict[str, Any]]:
+    data, meta = read_result(path)
+    return pd.read_csv(io.BytesIO(data)), meta

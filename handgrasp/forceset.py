@@ -1,0 +1,371 @@
+"""Finger force sets (FFS): H-representation by hyperplane shifting, and the MIV.
+
+Paper nouns (Inouye & Valero-Cuevas, IJRR 2013; Inouye et al., T-RO 2012):
+
+* **feasible activation set** ``a in [0, 1]^m`` (one activation per tendon / muscle);
+* **finger force set (FFS)** ``{A a : C a = 0, 0 <= a <= 1}``, a convex polytope in the finger's
+  contact frame (x = palmar = inward contact normal, y = ulnar, z = proximal; forces in N). ``A`` is
+  3 x m (fingertip force per tendon at maximal tension) and the optional k x m ``C`` holds the
+  static-equilibrium compatibility conditions (human index: the fingertip-torque row, so the FFS is
+  the tau_y = 0 slice; robot finger: ``N_l^T R F0``);
+* **maximal isotropic value (MIV)**: radius of the largest origin-centred ball inside the FFS
+  (Finotello et al. 1998), in N.
+
+Method. ``FFS = {f : (f, 0) in Z'}`` where ``Z'`` is the (3+k)-D zonotope with generators the
+columns of ``[A; C]``. The vectorised hyperplane-shifting method (HPSM) gives an exact (redundant)
+H-representation of ``Z'``; restricting it to ``(f, 0)`` gives the FFS directly, and the MIV is the
+smallest normalised offset (``fast-metrics.md`` sections 2.1-2.2). Vertices come from a 3-D
+``HalfspaceIntersection`` of that H-representation. An independent vertex enumeration of the slice
+(``slice_vertices``) is used for degenerate sets and by the slow reference oracle.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+__all__ = ["ForceSet", "hpsm", "slice_vertices", "numerical_rank"]
+
+#: HPSM cross products below ABS_TOL * (max |g|)^(n-1) are round-off, not normals (fast-metrics 2.3).
+HPSM_ABS_TOL = 1e-10
+#: Relative singular-value threshold of the explicit rank tests.
+RANK_RTOL = 1e-10
+
+
+def numerical_rank(M, rtol=RANK_RTOL):
+    """Numerical rank of ``M`` (singular values above ``rtol * max singular value``).
+
+    Parameters
+    ----------
+    M : (p, q) array_like
+    rtol : float
+
+    Returns
+    -------
+    int
+    """
+    M = np.asarray(M, dtype=float)
+    if M.size == 0:
+        return 0
+    s = np.linalg.svd(M, compute_uv=False)
+    if s[0] == 0.0:
+        return 0
+    return int(np.count_nonzero(s > rtol * s[0]))
+
+
+def hpsm(G, abs_tol=HPSM_ABS_TOL):
+    """H-representation of the zonotope ``Z = sum_j [0, g_j]`` by vectorised hyperplane shifting.
+
+    Every facet normal of an n-D zonotope is orthogonal to n-1 linearly independent generators, so
+    the generalised cross products of all (n-1)-subsets of generators contain every facet normal.
+    The offsets are the support function ``h(c) = sum_j max(0, c . g_j)``.
+
+    Parameters
+    ----------
+    G : (n, m) array
+        Generators as columns (n >= 2). The caller must have checked ``rank G == n``; otherwise
+        the result does not describe ``Z``.
+    abs_tol : float
+        Absolute threshold, relative to ``(max_j |g_j|)^(n-1)``, below which a cross product is
+        treated as zero (a relative-to-largest threshold would let round-off "normals" through).
+
+    Returns
+    -------
+    normals : (K, n) array
+        Unit outward normals, both signs of every candidate (many rows are redundant).
+    offsets : (K,) array
+        ``h(normals[i])`` >= 0, so ``Z = {z : normals @ z <= offsets}``.
+    """
+    G = np.asarray(G, dtype=float)
+    n, m = G.shape
+    subsets = np.array(list(itertools.combinations(range(m), n - 1)), dtype=int)
+    if subsets.size == 0:
+        return np.empty((0, n)), np.empty(0)
+    GS = np.transpose(G[:, subsets], (1, 0, 2))  # (S, n, n-1): generators of each subset
+    c = np.empty((len(subsets), n))
+    for k in range(n):
+        # (c_S)_k = (-1)^k det(G_S with row k deleted): one stacked determinant per k.
+        c[:, k] = (-1) ** k * np.linalg.det(np.delete(GS, k, axis=1))
+    gmax = np.max(np.linalg.norm(G, axis=0))
+    norm = np.linalg.norm(c, axis=1)
+    keep = norm > abs_tol * gmax ** (n - 1)
+    c = c[keep] / norm[keep, None]
+    c = np.vstack([c, -c])
+    h = np.maximum(c @ G, 0.0).sum(axis=1)
+    return c, h
+
+
+def slice_vertices(A, C=None):
+    """Candidate vertices of ``{A a : C a = 0, 0 <= a <= 1}`` by exact slice enumeration.
+
+    A vertex of ``{a in [0,1]^m : C a = 0}`` (rank C = k) has at most k fractional coordinates, so
+    all vertices are found by choosing k free coordinates, setting the others to 0/1 and solving
+    (``method.md`` section 9). Costs ``C(m, k) * 2^(m-k)`` small solves, vectorised.
+
+    Parameters
+    ----------
+    A : (3, m) array
+        Force per tendon at maximal tension (N).
+    C : (k, m) array or None
+        Equality constraints; linearly dependent rows are allowed.
+
+    Returns
+    -------
+    (P, 3) array
+        Images ``A a`` of all slice vertices (a superset of the FFS vertices; duplicates possible).
+    """
+    A = np.asarray(A, dtype=float)
+    m = A.shape[1]
+    Ceff = _independent_rows(C, m)
+    k = Ceff.shape[0]
+    if k == 0:
+        corners = np.array(list(itertools.product((0.0, 1.0), repeat=m)))
+        return corners @ A.T
+    pts = []
+    scale = np.max(np.abs(Ceff))
+    for free in itertools.combinations(range(m), k):
+        free = list(free)
+        fixed = [j for j in range(m) if j not in free]
+        Cf = Ceff[:, free]
+        if numerical_rank(Cf, 1e-12) < k:
+            continue
+        pat = np.array(list(itertools.product((0.0, 1.0), repeat=len(fixed)))).reshape(-1, len(fixed))
+        af = np.linalg.solve(Cf, -(Ceff[:, fixed] @ pat.T)).T  # (2^(m-k), k)
+        tol = 1e-12 * max(1.0, scale)
+        ok = np.all((af >= -tol) & (af <= 1 + tol), axis=1)
+        a = np.zeros((int(ok.sum()), m))
+        a[:, free] = np.clip(af[ok], 0.0, 1.0)
+        a[:, fixed] = pat[ok]
+        pts.append(a @ A.T)
+    return np.vstack(pts) if pts else np.zeros((1, 3))
+
+
+def _independent_rows(C, m):
+    """Rows spanning the row space of C, scaled by its singular values ((r, m) array)."""
+    if C is None:
+        return np.zeros((0, m))
+    C = np.asarray(C, dtype=float)
+    if C.size == 0:
+        return np.zeros((0, m))
+    _, s, Vt = np.linalg.svd(C, full_matrices=False)
+    if s[0] == 0.0:
+        return np.zeros((0, m))
+    r = int(np.count_nonzero(s > RANK_RTOL * s[0]))
+    return s[:r, None] * Vt[:r]
+
+
+def _check_matrix(name, M, rows=None, cols=None):
+    arr = np.asarray(M, dtype=float) if not isinstance(M, np.ndarray) else M.astype(float)
+    if arr.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array, got shape {arr.shape}")
+    if rows is not None and arr.shape[0] != rows:
+        raise ValueError(f"{name} must have {rows} rows, got shape {arr.shape}")
+    if cols is not None and arr.shape[1] != cols:
+        raise ValueError(f"{name} must have {cols} columns (one per tendon), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite (no NaN or inf), got {arr!r}")
+    return arr
+
+
+def _readonly(x):
+    x = np.array(x, dtype=float, copy=True)
+    x.setflags(write=False)
+    return x
+
+
+def _affine_extreme_points(P, tol):
+    """Extreme points of a possibly lower-dimensional point cloud (P, 3) and its dimension."""
+    P = np.unique(np.round(P / tol) * tol, axis=0) if len(P) > 1 else P
+    c = P.mean(axis=0)
+    _, s, Vt = np.linalg.svd(P - c, full_matrices=False)
+    d = int(np.count_nonzero(s > tol * max(1.0, np.sqrt(len(P)))))
+    if d == 0:
+        return P[:1], 0, Vt
+    X = (P - c) @ Vt[:d].T
+    if d == 1:
+        return P[[np.argmin(X[:, 0]), np.argmax(X[:, 0])]], 1, Vt
+    if d == 2:
+        return P[ConvexHull(X).vertices], 2, Vt
+    return P[ConvexHull(P).vertices], 3, Vt
+
+
+@dataclass(frozen=True, eq=False)
+class ForceSet:
+    """A finger force set ``FFS = {A a : C a = 0, 0 <= a <= 1}`` (forces in N, contact frame).
+
+    Construct with :meth:`from_basis`. Immutable; arrays are read-only.
+
+    Attributes
+    ----------
+    A : (3, m) array
+        Fingertip force per tendon at maximal tension (N), contact frame (x = inward normal).
+    C : (k, m) array or None
+        Equality (slice) constraints as given.
+    normals : (K, 3) array
+        Unit outward normals of an H-representation ``FFS = {f : normals @ f <= offsets}``.
+        **Redundant rows are included** (HPSM returns every candidate normal); this is harmless for
+        membership, MIV and halfspace intersection.
+    offsets : (K,) array
+        Offsets in N (all >= 0, since ``a = 0`` puts the origin in the FFS).
+    miv : float
+        Maximal isotropic value (N): radius of the largest origin-centred ball in the FFS; 0 if the
+        origin is not interior (never NaN).
+    degenerate : str or None
+        ``None`` if the origin is interior (``miv > 0``), else why not: the FFS has an empty
+        interior, or the origin lies on its boundary.
+    interior_point : (3,) array or None
+        A strictly interior point (the origin when ``miv > 0``), ``None`` for an empty interior.
+    """
+
+    A: np.ndarray
+    C: np.ndarray | None
+    normals: np.ndarray
+    offsets: np.ndarray
+    miv: float
+    degenerate: str | None
+    interior_point: np.ndarray | None
+    _constraints: np.ndarray  # independent rows spanning the row space of C, (r, m)
+
+    @classmethod
+    def from_basis(cls, A, C=None):
+        """Build the FFS from force basis vectors and optional slice constraints.
+
+        Parameters
+        ----------
+        A : (3, m) array_like
+            Force per tendon at maximal tension (N), columns = tendons.
+        C : (k, m) array_like or None
+            Equality constraints ``C a = 0`` (e.g. the human index tau_y row, in N m; robot
+            ``N_l^T R F0``). Dependent rows are allowed.
+
+        Returns
+        -------
+        ForceSet
+
+        Raises
+        ------
+        ValueError
+            Wrong shapes, NaN or inf entries.
+        """
+        A = _check_matrix("A", A, rows=3)
+        m = A.shape[1]
+        if m < 1:
+            raise ValueError(f"A must have at least one column (tendon), got shape {A.shape}")
+        if C is not None:
+            C = _check_matrix("C", C, cols=m)
+        Ceff = _independent_rows(C, m)
+        k = Ceff.shape[0]
+        G = np.vstack([A, Ceff])
+        fscale = float(np.linalg.norm(A, axis=0).sum())  # largest reachable force magnitude, N
+        rank = numerical_rank(G)
+        if fscale == 0.0 or rank < 3 + k:
+            # Some nonzero w has w^T A in the row space of C, so w . f = 0 on the FFS: it is flat.
+            reason = (f"empty interior: rank [A; C] = {rank} < {3 + k}, "
+                      "the force set lies in a plane, line or point")
+            return cls._flat(A, C, Ceff, reason, fscale)
+        c, h = hpsm(G)
+        cf = c[:, :3]
+        nf = np.linalg.norm(cf, axis=1)
+        # Rows with c_f = 0 read 0 <= h(c), which always holds (h >= 0): drop them.
+        keep = nf > 1e-12 * nf.max()
+        normals = cf[keep] / nf[keep, None]
+        offsets = h[keep] / nf[keep]
+        miv = float(offsets.min())
+        if miv > 1e-12 * fscale:
+            return cls(_readonly(A), None if C is None else _readonly(C), _readonly(normals),
+                       _readonly(offsets), miv, None, _readonly(np.zeros(3)), _readonly(Ceff))
+        # Origin not interior: decide "boundary" vs "empty interior" by an explicit Chebyshev LP.
+        x, t = _chebyshev_center(normals, offsets)
+        if t > 1e-9 * fscale:
+            return cls(_readonly(A), None if C is None else _readonly(C), _readonly(normals),
+                       _readonly(offsets), 0.0,
+                       "origin on the boundary of the force set (MIV = 0)", _readonly(x),
+                       _readonly(Ceff))
+        return cls._flat(A, C, Ceff, "empty interior: the slice is lower-dimensional "
+                         f"(largest inscribed ball radius {abs(t):.3g} N)", fscale)
+
+    @classmethod
+    def _flat(cls, A, C, Ceff, reason, fscale):
+        """FFS with empty interior: H-representation from its (exact) slice vertices."""
+        tol = 1e-9 * max(fscale, 1e-300)
+        V, d, Vt = _affine_extreme_points(slice_vertices(A, Ceff), tol)
+        c0 = V.mean(axis=0)
+        rows, offs = [], []
+        for w in Vt[d:]:  # equalities w . f = w . c0 as two inequalities
+            rows += [w, -w]
+            offs += [w @ c0, -(w @ c0)]
+        if d == 1:
+            u = Vt[0]
+            rows += [u, -u]
+            offs += [np.max(V @ u), np.max(-V @ u)]
+        elif d == 2:
+            X = (V - c0) @ Vt[:2].T
+            hull = ConvexHull(X)
+            for e in hull.equations:
+                rows.append(e[:2] @ Vt[:2])
+                offs.append(-e[2] + e[:2] @ Vt[:2] @ c0)
+        obj = cls(_readonly(A), None if C is None else _readonly(C), _readonly(np.array(rows)),
+                  _readonly(np.array(offs)), 0.0, reason, None, _readonly(Ceff))
+        object.__setattr__(obj, "_flat_vertices", _readonly(V))
+        return obj
+
+    @functools.cached_property
+    def vertices(self):
+        """(V, 3) array: the FFS vertices (N), deduplicated."""
+        if self.interior_point is None:
+            return self.__dict__["_flat_vertices"]
+        hs = np.hstack([self.normals, -self.offsets[:, None]])
+        pts = HalfspaceIntersection(hs, np.asarray(self.interior_point)).intersections
+        # Many planes meet at each vertex, so Qhull reports it once per dual facet: a 3-D hull
+        # of the intersection points keeps exactly one copy of each extreme point.
+        return _readonly(pts[ConvexHull(pts).vertices])
+
+    @functools.cached_property
+    def volume(self):
+        """float: FFS volume (N^3); 0 for an empty interior."""
+        if self.interior_point is None:
+            return 0.0
+        return float(ConvexHull(self.vertices).volume)
+
+    @property
+    def constraints(self):
+        """(r, m) array: independent rows spanning the row space of ``C`` (r = rank C)."""
+        return self._constraints
+
+    def contains(self, points, tol=1e-9):
+        """Membership test.
+
+        Parameters
+        ----------
+        points : (3,) or (P, 3) array_like
+            Forces (N) in the contact frame.
+        tol : float
+            Absolute slack (N) on every inequality.
+
+        Returns
+        -------
+        bool or (P,) bool array
+        """
+        p = np.asarray(points, dtype=float)
+        single = p.ndim == 1
+        p = np.atleast_2d(p)
+        if p.shape[1] != 3:
+            raise ValueError(f"points must have shape (3,) or (P, 3), got {np.shape(points)}")
+        ok = np.all(p @ self.normals.T - self.offsets <= tol, axis=1)
+        return bool(ok[0]) if single else ok
+
+
+def _chebyshev_center(normals, offsets):
+    """Centre and radius of the largest ball in ``{f : normals @ f <= offsets}`` (unit rows)."""
+    # variables (f, t): maximise t subject to normals @ f + t <= offsets, 0 <= t.
+    nrow = len(offsets)
+    res = linprog(np.r_[0.0, 0.0, 0.0, -1.0], A_ub=np.hstack([normals, np.ones((nrow, 1))]),
+                  b_ub=offsets, bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    if res.status != 0:
+        return np.zeros(3), 0.0
+    return res.x[:3], float(res.x[3])

@@ -1,0 +1,358 @@
+"""Grasp quality of the two-finger pinch: the exact fast evaluation of the GWS metrics.
+
+Paper nouns (IJRR section 2.1; T-RO eq. 2; NCM 2011): the **grasp wrench set** GWS (Minkowski sum
+of the two fingers' object wrench sets), its **radius of the largest ball** r_ball (origin-centred,
+the "weakest wrench"), its **characteristic length** CL = (6 V / pi^3)^(1/6) (radius of the 6-ball of
+equal volume V), and the **grasp quality** GQ = r_ball + CL, all in N.
+
+Method (``fast-metrics.md`` section 4): each finger's wrench set lives in a 4-D subspace of R^6; the
+two subspaces share a 2-D subspace V (normal force and torsion about the grasp axis). Writing each
+finger's contact coordinates as c_i = Z_i x_i + Y_i y_i with G_1 Y_1 = G_2 Y_2 gives GWS = T Q with the
+"fibre sum" Q = {(x_1, x_2, y_1 + y_2)}. Then
+
+* the volume follows from Fubini and the 2-D mixed-area identity: only 2-D and 3-D hulls are needed;
+* r_ball is the minimum of h_GWS(u) / |u| over a finite candidate set that contains every GWS facet
+  normal (cases (a)-(d) of section 4.3). Each candidate is a valid supporting direction, so the
+  minimum is exact, and h_GWS is evaluated directly from the vertices.
+
+No Qhull call above 3-D is made. ``method="reference"`` runs the slow 6-D oracle instead
+(:mod:`handgrasp.reference`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from .forceset import ForceSet, numerical_rank
+from .friction import CONE_KINDS, friction_pyramid
+from .grasp import NORMAL, contact_force_set, grasp_map, pinch_contacts, soft_contact_vertices
+
+__all__ = ["GraspQuality", "grasp_quality", "characteristic_length", "METHODS"]
+
+METHODS = ("fast", "reference")
+
+
+@dataclass(frozen=True, eq=False)
+class GraspQuality:
+    """Result of :func:`grasp_quality`.
+
+    Attributes
+    ----------
+    ball_radius : float
+        r_ball (N): distance from the origin to the nearest GWS facet (0 if the origin is not
+        interior or the case is degenerate). Not the object radius: see ``object_radius``.
+    characteristic_length : float
+        CL = (6 V / pi^3)^(1/6) (N).
+    value : float
+        GQ = r_ball + CL (N).
+    volume : float
+        GWS volume V (N^6).
+    weakest_direction : (6,) array or None
+        Unit outward normal of the GWS facet attaining r_ball (object frame, scaled torques), or
+        None when degenerate.
+    degenerate : str or None
+        None, or why r_ball = CL = 0 (or why the origin is not interior).
+    method : str
+        "fast" or "reference".
+    qhull_options : str or None
+        Reference path: the Qhull options finally used for the 6-D hull; None on the fast path
+        (no hull above 3-D).
+    mu, torsion_ratio, cone_sides, cone, object_radius :
+        The settings used (object_radius in m).
+    """
+
+    ball_radius: float
+    characteristic_length: float
+    value: float
+    volume: float
+    weakest_direction: np.ndarray | None
+    degenerate: str | None
+    method: str
+    qhull_options: str | None
+    mu: float
+    torsion_ratio: float
+    cone_sides: int
+    cone: str
+    object_radius: float
+
+
+def characteristic_length(volume):
+    """Radius (N) of the 6-ball of volume ``volume`` (N^6): ``(6 V / pi^3)^(1/6)``."""
+    return (6.0 * max(volume, 0.0) / math.pi ** 3) ** (1.0 / 6.0)
+
+
+def _check_number(name, x, allowed):
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a real number ({allowed}), got {x!r}")
+    x = float(x)
+    if math.isnan(x):
+        raise ValueError(f"{name} must be {allowed}, got {x!r}")
+    return x
+
+
+def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_radius, method):
+    """Check the arguments of :func:`grasp_quality`; raise ValueError naming the bad one."""
+    for name, fs in (("index", index), ("thumb", thumb)):
+        if not isinstance(fs, ForceSet):
+            raise ValueError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
+    mu = _check_number("mu", mu, "finite and >= 0")
+    if not math.isfinite(mu) or mu < 0:
+        raise ValueError(f"mu must be finite and >= 0, got {mu!r}")
+    tr = _check_number("torsion_ratio", torsion_ratio, "> 0 (inf allowed: no torsion)")
+    if tr <= 0:
+        raise ValueError(f"torsion_ratio must be > 0 (inf allowed: no torsion), got {tr!r}")
+    if isinstance(cone_sides, bool) or not isinstance(cone_sides, (int, np.integer)) or cone_sides < 3:
+        raise ValueError(f"cone_sides must be an integer >= 3, got {cone_sides!r}")
+    if not isinstance(cone, str) or cone not in CONE_KINDS:
+        raise ValueError(f"cone must be one of {CONE_KINDS}, got {cone!r}")
+    r = _check_number("ball_radius", ball_radius, "finite and > 0 (m)")
+    if not math.isfinite(r) or r <= 0:
+        raise ValueError(f"ball_radius must be finite and > 0 (m), got {ball_radius!r}")
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    return mu, tr, int(cone_sides), cone, r, method
+
+
+def degeneracy(index, thumb, mu, torsion_ratio):
+    """Reason string why the GWS metrics are zero by construction, or None."""
+    for name, fs in (("index", index), ("thumb", thumb)):
+        if fs.degenerate is not None:
+            if fs.interior_point is None:
+                return f"{name} force set has empty interior ({fs.degenerate})"
+            return f"origin on the boundary of the {name} force set (MIV = 0)"
+    if mu == 0:
+        return "mu = 0: no tangential force, GWS is lower-dimensional"
+    if math.isinf(torsion_ratio):
+        return "torsion_ratio = inf / zero torsion: GWS is 5-D"
+    return None
+
+
+def finger_contact_vertices(fs, pyramid, mu_rot):
+    """S3 vertices (V, 3) and S4 vertices (V', 4) of one finger (fast path: HPSM H-rep)."""
+    s3 = contact_force_set(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, pyramid)
+    return s3, soft_contact_vertices(s3, mu_rot)
+
+
+def grasp_quality(index, thumb, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
+                  ball_radius=0.03, method="fast"):
+    """Grasp quality GQ = r_ball + CL of the two-finger pinch of a ball.
+
+    Parameters
+    ----------
+    index, thumb : ForceSet
+        Finger force sets in their contact frames (x = inward normal, z = proximal).
+    mu : float
+        Coulomb friction coefficient (>= 0; 0 is degenerate).
+    torsion_ratio : float
+        Ratio of linear to rotational friction; ``mu_rot = mu / torsion_ratio`` in the
+        lambda-scaled wrench space (> 0; inf means no torsion and is degenerate).
+    cone_sides : int
+        Facets K of the friction pyramid (>= 3).
+    cone : {"inscribed", "circumscribed"}
+    ball_radius : float
+        Object radius r (m); also the torque scale length (lambda = 1 / r).
+    method : {"fast", "reference"}
+        Exact fast path, or the slow 6-D Qhull oracle.
+
+    Returns
+    -------
+    GraspQuality
+
+    Raises
+    ------
+    ValueError
+        Bad argument (named in the message).
+    """
+    mu, tr, K, cone, r, method = validate_settings(index, thumb, mu, torsion_ratio, cone_sides,
+                                                   cone, ball_radius, method)
+    settings = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
+    reason = degeneracy(index, thumb, mu, tr)
+    if reason is not None:
+        return GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, method, None, **settings)
+    if method == "reference":
+        from .reference import reference_metrics
+        rb, vol, wd, opts, reason = reference_metrics(index, thumb, **settings)
+    else:
+        rb, vol, wd, reason = fast_metrics(index, thumb, **settings)
+        opts = None
+    cl = characteristic_length(vol)
+    return GraspQuality(rb, cl, rb + cl, vol, wd, reason, method, opts, **settings)
+
+
+# --------------------------------------------------------------------------------------------
+# fast path internals
+
+def _geometry(G1, G2):
+    """Split off the shared 2-D subspace (fast-metrics 4.1).
+
+    Returns Y_i, Z_i (4 x 2), L_x,i, L_y,i (2 x 4, rows of M_i^-1), |det M_i|, |det T| and
+    P = pinv([G_1^T; G_2^T]) (6 x 8).
+    """
+    H = np.hstack([G1, -G2])
+    _, s, Vt = np.linalg.svd(H)
+    Kb = Vt[6:].T  # (8, 2) kernel basis: G_1 Y_1 = G_2 Y_2
+    Y1, Y2 = Kb[:4], Kb[4:]
+    Qy, Ry = np.linalg.qr(Y1)
+    Rinv = np.linalg.inv(Ry)
+    Y1, Y2 = Y1 @ Rinv, Y2 @ Rinv  # Y1 orthonormal; G_1 Y_1 = G_2 Y_2 kept
+    out = {}
+    for i, Y in ((1, Y1), (2, Y2)):
+        Uf = np.linalg.svd(Y, full_matrices=True)[0]
+        Z = Uf[:, 2:]  # orthonormal complement of range(Y)
+        M = np.hstack([Z, Y])
+        Minv = np.linalg.inv(M)
+        out[i] = dict(Y=Y, Z=Z, Lx=Minv[:2], Ly=Minv[2:], detM=abs(np.linalg.det(M)))
+    T = np.hstack([G1 @ out[1]["Z"], G2 @ out[2]["Z"], G1 @ Y1])
+    P = np.linalg.pinv(np.vstack([G1.T, G2.T]))
+    return out, abs(np.linalg.det(T)), P
+
+
+def _finger_facets(s3, mu_rot):
+    """Volume and facet data of S4 from the 3-D hull of S3 (fast-metrics 2.5, 4.2).
+
+    Returns vol_4(S4) (contact coordinates), unit facet normals eta (F, 4) and their 3-D measures
+    vol3c (F,).
+    """
+    hull = ConvexHull(s3)
+    tri = s3[hull.simplices]  # (T, 3, 3)
+    a = hull.equations[:, :3]  # unit outward normals
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    g = tri.mean(axis=1)
+    # Cone the boundary triangles from an interior point: exact tetrahedral decomposition of S3.
+    p0 = s3.mean(axis=0)
+    tv = np.abs(np.einsum("ij,ij->i", np.cross(tri[:, 1] - p0, tri[:, 2] - p0), tri[:, 0] - p0)) / 6
+    tc = (tri.sum(axis=1) + p0) / 4
+    int_nf = float(np.sum(tv * (tc @ NORMAL)))  # integral of n.f over S3
+    vol3 = float(hull.volume)
+    vol4 = 2.0 * mu_rot * int_nf
+    side_eta = np.hstack([a, np.zeros((len(a), 1))])
+    side_w = 2.0 * mu_rot * area * np.maximum(g @ NORMAL, 0.0)  # clip round-off below 0
+    q = math.sqrt(1.0 + mu_rot ** 2)
+    tors_eta = np.array([np.r_[-mu_rot * NORMAL, 1.0], np.r_[-mu_rot * NORMAL, -1.0]]) / q
+    eta = np.vstack([side_eta, tors_eta])
+    vol3c = np.r_[side_w, vol3 * q, vol3 * q]
+    return vol4, eta, vol3c
+
+
+def _axes(beta, tol=1e-9):
+    """Group V-directions beta (F, 2) into axes (angle mod pi, within tol rad).
+
+    Returns per-facet axis label (-1 when |beta| ~ 0), sign (+1/-1) relative to the axis
+    direction, and the axis unit vectors (A, 2).
+    """
+    nb = np.linalg.norm(beta, axis=1)
+    ok = nb > 1e-12 * max(nb.max(), 1e-300)
+    lab = np.full(len(beta), -1)
+    if not ok.any():
+        return lab, np.ones(len(beta)), np.zeros((0, 2))
+    ang = np.mod(np.arctan2(beta[ok, 1], beta[ok, 0]), np.pi)
+    order = np.argsort(ang)
+    sa = ang[order]
+    cl = np.r_[0, np.cumsum(np.diff(sa) > tol)]
+    if len(sa) > 1 and sa[0] + np.pi - sa[-1] <= tol:  # wrap-around at pi
+        cl[cl == cl[-1]] = 0
+    labs = np.empty(len(sa), dtype=int)
+    labs[order] = cl
+    uniq, labs = np.unique(labs, return_inverse=True)
+    lab[ok] = labs
+    axes = np.array([beta[ok][labs == j][0] / nb[ok][labs == j][0] for j in range(len(uniq))])
+    sign = np.ones(len(beta))
+    sign[ok] = np.sign(np.einsum("ij,ij->i", beta[ok], axes[labs]))
+    sign[sign == 0] = 1.0
+    return lab, sign, axes
+
+
+def _projection(X, Yc, nu):
+    """Upper/lower envelope data of B(nu) = conv{(x, nu . y)} (fast-metrics 4.2).
+
+    Returns ``{+1: (H(nu), xi_up), -1: (H(-nu), xi_down)}`` where H is the integral of the upper
+    envelope over the x-plane and xi are the x-parts of the envelope facets' normals scaled to a
+    unit third component (the nodes of case (c)/(d)).
+    """
+    pts = np.hstack([X, (Yc @ nu)[:, None]])
+    hull = ConvexHull(pts)
+    e = hull.equations
+    tri = pts[hull.simplices]
+    ax = 0.5 * np.abs((tri[:, 1, 0] - tri[:, 0, 0]) * (tri[:, 2, 1] - tri[:, 0, 1])
+                      - (tri[:, 2, 0] - tri[:, 0, 0]) * (tri[:, 1, 1] - tri[:, 0, 1]))
+    mh = tri[:, :, 2].mean(axis=1)
+    up, lo = e[:, 2] > 1e-12, e[:, 2] < -1e-12
+    return {+1: (float(np.sum(ax[up] * mh[up])), e[up, :2] / e[up, 2:3]),
+            -1: (float(-np.sum(ax[lo] * mh[lo])), e[lo, :2] / (-e[lo, 2:3]))}
+
+
+def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_radius):
+    """r_ball (N), volume (N^6), weakest direction and degeneracy reason by the fast method."""
+    pyr = friction_pyramid(mu, cone_sides, cone)
+    mu_rot = mu / torsion_ratio
+    contacts = pinch_contacts(object_radius)
+    G = {1: grasp_map(contacts[0], object_radius), 2: grasp_map(contacts[1], object_radius)}
+    if numerical_rank(np.hstack([G[1], G[2]])) < 6:
+        return 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6"
+    geo, detT, P = _geometry(G[1], G[2])
+    Pb = {1: P[:, :4], 2: P[:, 4:]}
+    f = {}
+    for i, fs in ((1, index), (2, thumb)):
+        s3, s4 = finger_contact_vertices(fs, pyr, mu_rot)
+        if numerical_rank(s3 - s3.mean(axis=0)) < 3:
+            name = "index" if i == 1 else "thumb"
+            return 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior"
+        vol4, eta, vol3c = _finger_facets(s3, mu_rot)
+        g = geo[i]
+        X, Yc = s4 @ g["Lx"].T, s4 @ g["Ly"].T
+        hx = ConvexHull(X)
+        beta = eta @ g["Y"]
+        w = vol3c * np.linalg.norm(beta, axis=1) / g["detM"]
+        lab, sign, axes = _axes(beta)
+        f[i] = dict(s4=s4, W=s4 @ G[i].T, X=X, Yc=Yc, vol4=vol4 / g["detM"], area=hx.volume,
+                    edges=hx.equations[:, :2], eta=eta, beta=beta, w=w, lab=lab, sign=sign,
+                    axes=axes)
+    # Projection hulls B_j(nu) for the axes of the other finger's facets (one hull per +-nu).
+    proj = {}
+    for i, j in ((1, 2), (2, 1)):
+        proj[j] = [_projection(f[j]["X"], f[j]["Yc"], nu) for nu in f[i]["axes"]]
+
+    # Volume: vol4(A1) area(piA2) + vol4(A2) area(piA1) + sum_l w_l H_1(nu_l) over facets of A2.
+    mixed = 0.0
+    d2 = f[2]
+    for ax in range(len(d2["axes"])):
+        for s in (+1, -1):
+            sel = (d2["lab"] == ax) & (d2["sign"] == s)
+            if sel.any():
+                mixed += d2["w"][sel].sum() * proj[1][ax][s][0]
+    volQ = f[1]["vol4"] * f[2]["area"] + f[2]["vol4"] * f[1]["area"] + mixed
+    volume = detT * volQ
+
+    # Inradius: candidate facet normals u (fast-metrics 4.3), h_GWS evaluated from the vertices.
+    cands = []
+    for i, j in ((2, 1), (1, 2)):  # cases (a) and (b): u acts on x_j only, edges of pi A_j
+        cands.append((geo[j]["Lx"].T @ f[j]["edges"].T).T @ Pb[j].T)
+    for i, j in ((1, 2), (2, 1)):  # cases (c) and (d): a facet of S4_i plus an envelope facet of B_j
+        di = f[i]
+        for ax in range(len(di["axes"])):
+            for s in (+1, -1):
+                sel = (di["lab"] == ax) & (di["sign"] == s)
+                if not sel.any():
+                    continue
+                xi = proj[j][ax][s][1]
+                if len(xi) == 0:
+                    continue
+                nu = s * di["axes"][ax]
+                psi = xi @ geo[j]["Lx"] + nu @ geo[j]["Ly"]  # (J, 4) nodes with V-part nu
+                a_k = di["eta"][sel] @ Pb[i].T  # (k, 6)
+                b_j = psi @ Pb[j].T  # (J, 6)
+                s_k = np.linalg.norm(di["beta"][sel], axis=1)
+                cands.append((a_k[:, None, :] + s_k[:, None, None] * b_j[None, :, :]).reshape(-1, 6))
+    U = np.vstack(cands)
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    h = np.max(U @ f[1]["W"].T, axis=1) + np.max(U @ f[2]["W"].T, axis=1)
+    k = int(np.argmin(h))
+    rb = float(h[k])
+    scale = float(np.max(np.abs(f[1]["W"])) + np.max(np.abs(f[2]["W"])))
+    if rb <= 1e-12 * scale:
+        return 0.0, volume, None, "origin not interior to the grasp wrench set (r_ball = 0)"
+    return rb, volume, U[k].copy(), None

@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Reproduce Inouye & Valero-Cuevas (IJRR 2013): study, notebooks and book.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    book.add_build_parser(sub) if hasattr(book, "add_build_parser") else None
+    book.add_build_parser(sub)
     book.add_pin_parser(sub)
     for name, (_module, help_text) in DELEGATED.items():
         p = sub.add_parser(name, help=help_text, add_help=False)

@@ -29,6 +29,8 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
+from .errors import ParameterError
+
 __all__ = ["ForceSet", "hpsm", "slice_vertices", "numerical_rank"]
 
 #: HPSM cross products below ABS_TOL * (max |g|)^(n-1) are round-off, not normals (fast-metrics 2.3).
@@ -88,9 +90,10 @@ def hpsm(G, abs_tol=HPSM_ABS_TOL):
         return np.empty((0, n)), np.empty(0)
     GS = np.transpose(G[:, subsets], (1, 0, 2))  # (S, n, n-1): generators of each subset
     c = np.empty((len(subsets), n))
-    for k in range(n):
-        # (c_S)_k = (-1)^k det(G_S with row k deleted): one stacked determinant per k.
-        c[:, k] = (-1) ** k * np.linalg.det(np.delete(GS, k, axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):  # singular minors give det 0: fine
+        for k in range(n):
+            # (c_S)_k = (-1)^k det(G_S with row k deleted): one stacked determinant per k.
+            c[:, k] = (-1) ** k * np.linalg.det(np.delete(GS, k, axis=1))
     gmax = np.max(np.linalg.norm(G, axis=0))
     norm = np.linalg.norm(c, axis=1)
     keep = norm > abs_tol * gmax ** (n - 1)
@@ -160,15 +163,18 @@ def _independent_rows(C, m):
 
 
 def _check_matrix(name, M, rows=None, cols=None):
-    arr = np.asarray(M, dtype=float) if not isinstance(M, np.ndarray) else M.astype(float)
+    try:
+        arr = np.array(M, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name} must be a numeric 2-D array, got {M!r}") from exc
     if arr.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D array, got shape {arr.shape}")
+        raise ParameterError(f"{name} must be a 2-D array, got shape {arr.shape}")
     if rows is not None and arr.shape[0] != rows:
-        raise ValueError(f"{name} must have {rows} rows, got shape {arr.shape}")
+        raise ParameterError(f"{name} must have {rows} rows, got shape {arr.shape}")
     if cols is not None and arr.shape[1] != cols:
-        raise ValueError(f"{name} must have {cols} columns (one per tendon), got shape {arr.shape}")
+        raise ParameterError(f"{name} must have {cols} columns (one per tendon), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (no NaN or inf), got {arr!r}")
+        raise ParameterError(f"{name} must be finite (no NaN or inf), got {arr!r}")
     return arr
 
 
@@ -249,13 +255,13 @@ class ForceSet:
 
         Raises
         ------
-        ValueError
+        ParameterError (a ValueError)
             Wrong shapes, NaN or inf entries.
         """
         A = _check_matrix("A", A, rows=3)
         m = A.shape[1]
         if m < 1:
-            raise ValueError(f"A must have at least one column (tendon), got shape {A.shape}")
+            raise ParameterError(f"A must have at least one column (tendon), got shape {A.shape}")
         if C is not None:
             C = _check_matrix("C", C, cols=m)
         Ceff = _independent_rows(C, m)
@@ -355,7 +361,7 @@ class ForceSet:
         single = p.ndim == 1
         p = np.atleast_2d(p)
         if p.shape[1] != 3:
-            raise ValueError(f"points must have shape (3,) or (P, 3), got {np.shape(points)}")
+            raise ParameterError(f"points must have shape (3,) or (P, 3), got {np.shape(points)}")
         ok = np.all(p @ self.normals.T - self.offsets <= tol, axis=1)
         return bool(ok[0]) if single else ok
 

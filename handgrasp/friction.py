@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ParameterError
+
 __all__ = ["FrictionPyramid", "friction_pyramid", "CONE_KINDS"]
 
 CONE_KINDS = ("inscribed", "circumscribed")
@@ -68,11 +70,11 @@ def friction_pyramid(mu=0.5, sides=8, kind="inscribed"):
     FrictionPyramid
     """
     if isinstance(mu, bool) or not np.isscalar(mu) or not np.isfinite(mu) or mu < 0:
-        raise ValueError(f"mu must be a finite number >= 0, got {mu!r}")
+        raise ParameterError(f"mu must be a finite number >= 0, got {mu!r}")
     if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
-        raise ValueError(f"cone_sides must be an integer >= 3, got {sides!r}")
+        raise ParameterError(f"cone_sides must be an integer >= 3, got {sides!r}")
     if kind not in CONE_KINDS:
-        raise ValueError(f"cone must be one of {CONE_KINDS}, got {kind!r}")
+        raise ParameterError(f"cone must be one of {CONE_KINDS}, got {kind!r}")
     K = int(sides)
     half = np.pi / K
     theta = 2 * np.pi * np.arange(K) / K

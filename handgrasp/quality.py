@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from .errors import ParameterError
 from .forceset import ForceSet, numerical_rank
 from .friction import CONE_KINDS, friction_pyramid
 from .grasp import NORMAL, contact_force_set, grasp_map, pinch_contacts, soft_contact_vertices
@@ -87,10 +88,10 @@ def characteristic_length(volume):
 
 def _check_number(name, x, allowed):
     if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a real number ({allowed}), got {x!r}")
+        raise ParameterError(f"{name} must be a real number ({allowed}), got {x!r}")
     x = float(x)
     if math.isnan(x):
-        raise ValueError(f"{name} must be {allowed}, got {x!r}")
+        raise ParameterError(f"{name} must be {allowed}, got {x!r}")
     return x
 
 
@@ -98,22 +99,22 @@ def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_ra
     """Check the arguments of :func:`grasp_quality`; raise ValueError naming the bad one."""
     for name, fs in (("index", index), ("thumb", thumb)):
         if not isinstance(fs, ForceSet):
-            raise ValueError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
+            raise ParameterError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
     mu = _check_number("mu", mu, "finite and >= 0")
     if not math.isfinite(mu) or mu < 0:
-        raise ValueError(f"mu must be finite and >= 0, got {mu!r}")
+        raise ParameterError(f"mu must be finite and >= 0, got {mu!r}")
     tr = _check_number("torsion_ratio", torsion_ratio, "> 0 (inf allowed: no torsion)")
     if tr <= 0:
-        raise ValueError(f"torsion_ratio must be > 0 (inf allowed: no torsion), got {tr!r}")
+        raise ParameterError(f"torsion_ratio must be > 0 (inf allowed: no torsion), got {tr!r}")
     if isinstance(cone_sides, bool) or not isinstance(cone_sides, (int, np.integer)) or cone_sides < 3:
-        raise ValueError(f"cone_sides must be an integer >= 3, got {cone_sides!r}")
+        raise ParameterError(f"cone_sides must be an integer >= 3, got {cone_sides!r}")
     if not isinstance(cone, str) or cone not in CONE_KINDS:
-        raise ValueError(f"cone must be one of {CONE_KINDS}, got {cone!r}")
+        raise ParameterError(f"cone must be one of {CONE_KINDS}, got {cone!r}")
     r = _check_number("ball_radius", ball_radius, "finite and > 0 (m)")
     if not math.isfinite(r) or r <= 0:
-        raise ValueError(f"ball_radius must be finite and > 0 (m), got {ball_radius!r}")
+        raise ParameterError(f"ball_radius must be finite and > 0 (m), got {ball_radius!r}")
     if not isinstance(method, str) or method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
     return mu, tr, int(cone_sides), cone, r, method
 
 
@@ -164,7 +165,7 @@ def grasp_quality(index, thumb, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone
 
     Raises
     ------
-    ValueError
+    ParameterError (a ValueError)
         Bad argument (named in the message).
     """
     mu, tr, K, cone, r, method = validate_settings(index, thumb, mu, torsion_ratio, cone_sides,

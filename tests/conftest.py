@@ -1,0 +1,38 @@
+"""Shared fixtures of the handgrasp tests."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT
+
+HTML_DIR = BOOK_DIR / "_build" / "html"
+
+
+def source_notebooks() -> list[Path]:
+    """Every committed source notebook, ``notebooks/*.ipynb``."""
+    return sorted(NOTEBOOKS_DIR.glob("*.ipynb"))
+
+
+def load_notebook(path: Path) -> dict:
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+@pytest.fixture(scope="session")
+def root() -> Path:
+    return ROOT
+
+
+@pytest.fixture(scope="session")
+def built_book() -> Path:
+    """``book/_build/html`` of a complete build; FAIL (never skip) when there is none."""
+    index = HTML_DIR / "index.html"
+    failed = HTML_DIR / "BUILD_FAILED.txt"
+    if failed.exists():
+        pytest.fail(f"the last book build failed ({failed}); fix it and run `handgrasp build` first")
+    if not index.exists():
+        pytest.fail(f"{index} does not exist: run handgrasp build first (.venv/bin/handgrasp build)")
+    return HTML_DIR

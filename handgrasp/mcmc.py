@@ -1,0 +1,446 @@
+"""Greedy Markov-chain Monte Carlo of the two optimisation steps (IJRR §2.3.2–2.3.3).
+
+Both steps are the same greedy chain on a different state:
+
+* **step 1, joint centres of rotation** — the state is the finger's normalised joint centres
+  ``u ∈ [−1, 1]^N``; all joints are perturbed at once by independent normal numbers with a
+  standard deviation of 2 % of the joint diameter. Because the diameter ``D_i`` spans
+  ``Δu = 2``, that is ``σ_u = 2 · 0.02 = 0.04`` in ``u`` units for every joint. Values that
+  leave ``[−1, 1]`` are *reflected* back (the technique of Santos et al. 2009);
+* **step 2, maximal-tension distribution** — the state is the finger's maximal tensions
+  ``F ∈ [0, S]^m`` with ``Σ F = S`` (764 N index, 478 N thumb); the proposal is an isotropic
+  normal step with ``σ = 2 % of S``, reflected into the hypercube ``[0, S]^m`` and then
+  projected orthogonally onto the hyperplane ``Σ F = S``.
+
+The chain is greedy: a proposal replaces the current state only if the grasp quality rises
+*and* both fingers still meet their MIV floors (2.89 N index, 5.37 N thumb; the floors are
+the paper's reason for the MIV constraint, its use inside the chain is method.md G10).
+
+Everything here is a pure function of arrays and an explicit ``numpy.random.Generator``.
+The objective is injected (``objective(x) -> Evaluation``), so the chain logic is tested on
+cheap synthetic objectives and the study plugs in the hand model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, NamedTuple
+
+import numpy as np
+import pandas as pd
+
+from .errors import ParameterError
+
+__all__ = [
+    "Evaluation",
+    "Chain",
+    "reflect",
+    "project_sum",
+    "propose_centres",
+    "propose_tensions",
+    "centre_sigma",
+    "tension_sigma",
+    "accepts",
+    "run_chain",
+    "NONNEGATIVITY",
+    "CENTRE_BOUNDS",
+]
+
+#: Bounds of the normalised joint centre ``u`` (the centre may not leave the joint diameter).
+CENTRE_BOUNDS = (-1.0, 1.0)
+
+#: How step 2 keeps every tension ≥ 0 after the projection onto Σ F = S (see :func:`propose_tensions`).
+NONNEGATIVITY = ("iterate", "reject")
+
+
+class Evaluation(NamedTuple):
+    """What the chain needs to know about one state.
+
+    Attributes
+    ----------
+    value : float
+        Grasp quality GQ (N), the quantity being maximised.
+    miv_index, miv_thumb : float
+        Maximal isotropic value of each finger's feasible force set (N).
+    """
+
+    value: float
+    miv_index: float
+    miv_thumb: float
+
+
+def centre_sigma(sigma_fraction: float = 0.02) -> float:
+    """Step-size of the joint-centre proposal in normalised ``u`` units.
+
+    The paper's σ is ``sigma_fraction`` of the joint diameter ``D``; ``u`` maps ``D`` onto
+    the interval ``[−1, 1]`` of length 2, so ``σ_u = 2 · sigma_fraction`` whatever the joint.
+    """
+    return 2.0 * float(sigma_fraction)
+
+
+def tension_sigma(total: float, sigma_fraction: float = 0.02) -> float:
+    """Step-size (N) of the tension proposal: ``sigma_fraction`` of the tension sum ``S`` (N)."""
+    return float(sigma_fraction) * float(total)
+
+
+def reflect(x, low, high):
+    """Reflect ``x`` back into ``[low, high]``, repeating until it lies inside.
+
+    Each reflection maps ``x > high`` to ``2·high − x`` and ``x < low`` to ``2·low − x``.
+    Repeating that is a triangle wave of period ``2 (high − low)``, evaluated here in closed
+    form (so a very large excursion costs no more than a small one). Points already inside
+    are returned unchanged, bit for bit.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or any
+        Points (any units).
+    low, high : float or array_like broadcastable to ``x``
+        Bounds with ``low < high``.
+
+    Returns
+    -------
+    ndarray, same shape as ``x``
+        The reflected points, each in ``[low, high]``.
+    """
+    x = np.asarray(x, dtype=float)
+    low = np.broadcast_to(np.asarray(low, dtype=float), x.shape)
+    high = np.broadcast_to(np.asarray(high, dtype=float), x.shape)
+    if np.any(~(high > low)):
+        raise ParameterError(f"reflect needs low < high, got low={low.min()}, high={high.max()}")
+    if not np.all(np.isfinite(x)):
+        raise ParameterError("reflect needs finite values")
+    inside = (x >= low) & (x <= high)
+    width = high - low
+    y = np.mod(x - low, 2.0 * width)
+    y = np.where(y > width, 2.0 * width - y, y)
+    # rounding in the modular arithmetic must not leak a hair outside the bounds
+    folded = np.clip(low + y, low, high)
+    return np.where(inside, x, folded)
+
+
+def project_sum(F, total: float):
+    """Orthogonal projection onto the hyperplane ``Σ F = total``.
+
+    ``F ← F − ((Σ F − total) / n) · 1`` (the paper's Fig. 5: the step from the reflected
+    point to the sum line is perpendicular to it).
+
+    Parameters
+    ----------
+    F : array_like, shape (n,)
+        Maximal tendon tensions (N).
+    total : float
+        Tension sum ``S`` (N).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Projected tensions; they may be negative if ``F`` had a small component (see
+        :func:`propose_tensions`).
+    """
+    F = np.asarray(F, dtype=float)
+    return F - (F.sum() - float(total)) / F.size
+
+
+def propose_centres(u, rng: np.random.Generator, *, sigma: float = 0.04, bounds=CENTRE_BOUNDS):
+    """Step-1 proposal: all joint centres at once, ``u' = reflect(u + N(0, σ²))``.
+
+    Parameters
+    ----------
+    u : array_like, shape (N,)
+        Current normalised joint centres.
+    rng : numpy.random.Generator
+        The chain's own stream.
+    sigma : float
+        Standard deviation in ``u`` units (default 0.04 = 2 % of the joint diameter).
+    bounds : (float, float)
+        Allowed interval of ``u``.
+
+    Returns
+    -------
+    proposal : ndarray, shape (N,)
+    valid : bool
+        Always ``True`` (reflection always lands inside).
+    """
+    u = np.asarray(u, dtype=float)
+    step = rng.normal(0.0, sigma, size=u.shape)
+    return reflect(u + step, bounds[0], bounds[1]), True
+
+
+def propose_tensions(
+    F,
+    rng: np.random.Generator,
+    *,
+    total: float,
+    sigma: float,
+    nonnegativity: str = "iterate",
+    max_rounds: int = 50,
+):
+    """Step-2 proposal: normal step, reflection into ``[0, S]^n``, projection onto ``Σ F = S``.
+
+    The projection can push a small tension below zero (a tendon cannot push). What then
+    happens is the paper's open choice (method.md §6, step 2); ``nonnegativity`` names it:
+
+    * ``"iterate"`` (default): alternate reflection into ``[0, S]^n`` and projection until
+      every tension is ≥ 0, at most ``max_rounds`` rounds; if that fails the proposal is
+      invalid. Each round moves the point by the reflected excess only, so for the paper's
+      small steps it ends after one or two rounds and keeps the proposal symmetric near the
+      boundary, as a plain reflection would;
+    * ``"reject"``: a proposal with a negative tension is invalid (counted as a rejected
+      iteration, without evaluating the grasp).
+
+    Parameters
+    ----------
+    F : array_like, shape (n,)
+        Current maximal tensions (N), ``Σ F = total``, all ≥ 0.
+    rng : numpy.random.Generator
+        The chain's own stream.
+    total : float
+        Tension sum ``S`` (N).
+    sigma : float
+        Standard deviation of each component's step (N), e.g. ``0.02 · S``.
+    nonnegativity : {"iterate", "reject"}
+    max_rounds : int
+        Cap on reflection/projection rounds for ``"iterate"``.
+
+    Returns
+    -------
+    proposal : ndarray, shape (n,)
+        Tensions summing to ``total`` (to rounding); all ≥ 0 when ``valid``.
+    valid : bool
+    """
+    if nonnegativity not in NONNEGATIVITY:
+        raise ParameterError(f"nonnegativity={nonnegativity!r} is not allowed: expected one of {NONNEGATIVITY}")
+    F = np.asarray(F, dtype=float)
+    total = float(total)
+    step = rng.normal(0.0, sigma, size=F.shape)
+    x = project_sum(reflect(F + step, 0.0, total), total)
+    if np.all(x >= 0.0):
+        return x, True
+    if nonnegativity == "reject":
+        return x, False
+    for _ in range(max_rounds):
+        x = project_sum(reflect(x, 0.0, total), total)
+        if np.all(x >= 0.0):
+            return x, True
+    return x, False
+
+
+def accepts(candidate: Evaluation, current: Evaluation, floors: tuple[float, float]) -> bool:
+    """Greedy acceptance: GQ strictly higher and both MIV floors met (index, thumb) in N."""
+    return bool(
+        candidate.value > current.value
+        and candidate.miv_index >= floors[0]
+        and candidate.miv_thumb >= floors[1]
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """The full trace of one greedy chain.
+
+    Row 0 is the starting state (its "proposal" is the start itself, ``accepted`` True);
+    row ``k`` is iteration ``k``. ``d`` is the state dimension (joints or tendons).
+
+    Attributes
+    ----------
+    proposal : ndarray, shape (n_iter + 1, d)
+        Proposed state at each iteration.
+    state : ndarray, shape (n_iter + 1, d)
+        Accepted (current) state after each iteration.
+    value_proposal, miv_index_proposal, miv_thumb_proposal : ndarray, shape (n_iter + 1,)
+        GQ and MIVs (N) of each proposal (NaN when the proposal was invalid and not evaluated).
+    value, miv_index, miv_thumb : ndarray, shape (n_iter + 1,)
+        GQ and MIVs (N) of the current state after each iteration (``value`` never decreases).
+    accepted, valid : ndarray of bool, shape (n_iter + 1,)
+    """
+
+    proposal: np.ndarray
+    state: np.ndarray
+    value_proposal: np.ndarray
+    miv_index_proposal: np.ndarray
+    miv_thumb_proposal: np.ndarray
+    value: np.ndarray
+    miv_index: np.ndarray
+    miv_thumb: np.ndarray
+    accepted: np.ndarray
+    valid: np.ndarray
+
+    @property
+    def n_iter(self) -> int:
+        return len(self.value) - 1
+
+    @property
+    def final_state(self) -> np.ndarray:
+        return self.state[-1].copy()
+
+    @property
+    def final(self) -> Evaluation:
+        return Evaluation(float(self.value[-1]), float(self.miv_index[-1]), float(self.miv_thumb[-1]))
+
+    def to_frame(self, **labels: Any) -> pd.DataFrame:
+        """Tidy trace: one row per iteration, ``proposal_k`` / ``state_k`` columns, plus ``labels``."""
+        d = self.state.shape[1]
+        cols: dict[str, Any] = {k: v for k, v in labels.items()}
+        cols["iteration"] = np.arange(self.n_iter + 1)
+        cols["accepted"] = self.accepted
+        cols["valid"] = self.valid
+        cols["gq_proposal"] = self.value_proposal
+        cols["miv_index_proposal"] = self.miv_index_proposal
+        cols["miv_thumb_proposal"] = self.miv_thumb_proposal
+        cols["gq"] = self.value
+        cols["miv_index"] = self.miv_index
+        cols["miv_thumb"] = self.miv_thumb
+        for k in range(d):
+            cols[f"proposal_{k}"] = self.proposal[:, k]
+        for k in range(d):
+            cols[f"state_{k}"] = self.state[:, k]
+        n = self.n_iter + 1
+        return pd.DataFrame({k: (np.repeat(v, n) if np.ndim(v) == 0 else v) for k, v in cols.items()})
+
+    @classmethod
+    def from_frame(cls, df: pd.DataFrame) -> "Chain":
+        """Inverse of :meth:`to_frame` (label columns are ignored)."""
+        df = df.sort_values("iteration")
+        d = sum(1 for c in df.columns if c.startswith("state_"))
+        return cls(
+            proposal=df[[f"proposal_{k}" for k in range(d)]].to_numpy(float),
+            state=df[[f"state_{k}" for k in range(d)]].to_numpy(float),
+            value_proposal=df["gq_proposal"].to_numpy(float),
+            miv_index_proposal=df["miv_index_proposal"].to_numpy(float),
+            miv_thumb_proposal=df["miv_thumb_proposal"].to_numpy(float),
+            value=df["gq"].to_numpy(float),
+            miv_index=df["miv_index"].to_numpy(float),
+            miv_thumb=df["miv_thumb"].to_numpy(float),
+            accepted=df["accepted"].to_numpy(bool),
+            valid=df["valid"].to_numpy(bool),
+        )
+
+    def fraction_of_gain(self, iteration: int) -> float:
+        """Share of the chain's total GQ improvement reached by ``iteration`` (NaN if no gain)."""
+        gain = self.value[-1] - self.value[0]
+        if gain <= 0:
+            return float("nan")
+        return float((self.value[min(iteration, self.n_iter)] - self.value[0]) / gain)
+
+
+_ROW = ("proposal", "state", "value_proposal", "miv_index_proposal", "miv_thumb_proposal",
+        "value", "miv_index", "miv_thumb", "accepted", "valid")
+
+
+def run_chain(
+    x0,
+    objective: Callable[[np.ndarray], Evaluation],
+    propose: Callable[[np.ndarray, np.random.Generator], tuple[np.ndarray, bool]],
+    n_iter: int,
+    rng: np.random.Generator,
+    *,
+    floors: tuple[float, float] = (2.89, 5.37),
+    resume: Mapping[str, Any] | None = None,
+    checkpoint: Callable[[dict[str, Any]], None] | None = None,
+    checkpoint_every: int = 0,
+) -> Chain:
+    """Run one greedy MCMC chain and return its full trace.
+
+    Parameters
+    ----------
+    x0 : array_like, shape (d,)
+        Starting state (joint centres or tensions).
+    objective : callable
+        ``objective(x) -> Evaluation`` (GQ and both MIVs of the hand with state ``x``).
+    propose : callable
+        ``propose(x, rng) -> (proposal, valid)``, e.g. a ``functools.partial`` of
+        :func:`propose_centres` or :func:`propose_tensions`.
+    n_iter : int
+        Number of proposals (the paper uses 150 per finger).
+    rng : numpy.random.Generator
+        The chain's own stream (one per chain: results never depend on the order of chains).
+    floors : (float, float)
+        MIV floors (index, thumb) in N that every accepted state must meet.
+    resume : mapping, optional
+        A checkpoint previously passed to ``checkpoint``: the chain continues from it, with the
+        generator restored to its saved ``bit_generator.state``, so the finished chain is
+        bit-identical to an uninterrupted one.
+    checkpoint : callable, optional
+        Called with a JSON-serialisable dict every ``checkpoint_every`` iterations.
+    checkpoint_every : int
+        0 = never.
+
+    Returns
+    -------
+    Chain
+    """
+    if int(n_iter) != n_iter or n_iter < 0:
+        raise ParameterError(f"n_iter={n_iter!r} is not allowed: expected an integer ≥ 0")
+    n_iter = int(n_iter)
+    if resume is not None:
+        saved = resume["rows"]
+        rows = {k: [(float("nan") if v is None else v) for v in saved[k]] for k in _ROW}
+        rows["proposal"] = [np.asarray(v, dtype=float) for v in saved["proposal"]]
+        rows["state"] = [np.asarray(v, dtype=float) for v in saved["state"]]
+        rng.bit_generator.state = resume["rng_state"]
+        start = int(resume["iteration"]) + 1
+        x = rows["state"][-1]
+        current = Evaluation(rows["value"][-1], rows["miv_index"][-1], rows["miv_thumb"][-1])
+    else:
+        x = np.asarray(x0, dtype=float).copy()
+        current = objective(x)
+        current = Evaluation(float(current.value), float(current.miv_index), float(current.miv_thumb))
+        rows = {k: [] for k in _ROW}
+        _append(rows, x, x, current, current, True, True)
+        start = 1
+    for it in range(start, n_iter + 1):
+        prop, valid = propose(x, rng)
+        prop = np.asarray(prop, dtype=float)
+        if valid:
+            cand = objective(prop)
+            cand = Evaluation(float(cand.value), float(cand.miv_index), float(cand.miv_thumb))
+            ok = accepts(cand, current, floors)
+        else:
+            cand, ok = Evaluation(float("nan"), float("nan"), float("nan")), False
+        if ok:
+            x, current = prop, cand
+        _append(rows, prop, x, cand, current, ok, valid)
+        if checkpoint is not None and checkpoint_every and it % checkpoint_every == 0 and it < n_iter:
+            checkpoint(_checkpoint(rows, it, rng))
+    return Chain(
+        proposal=np.vstack(rows["proposal"]),
+        state=np.vstack(rows["state"]),
+        value_proposal=np.asarray(rows["value_proposal"], float),
+        miv_index_proposal=np.asarray(rows["miv_index_proposal"], float),
+        miv_thumb_proposal=np.asarray(rows["miv_thumb_proposal"], float),
+        value=np.asarray(rows["value"], float),
+        miv_index=np.asarray(rows["miv_index"], float),
+        miv_thumb=np.asarray(rows["miv_thumb"], float),
+        accepted=np.asarray(rows["accepted"], bool),
+        valid=np.asarray(rows["valid"], bool),
+    )
+
+
+def _append(rows, prop, x, cand, current, ok, valid):
+    rows["proposal"].append(np.array(prop, dtype=float))
+    rows["state"].append(np.array(x, dtype=float))
+    rows["value_proposal"].append(cand.value)
+    rows["miv_index_proposal"].append(cand.miv_index)
+    rows["miv_thumb_proposal"].append(cand.miv_thumb)
+    rows["value"].append(current.value)
+    rows["miv_index"].append(current.miv_index)
+    rows["miv_thumb"].append(current.miv_thumb)
+    rows["accepted"].append(bool(ok))
+    rows["valid"].append(bool(valid))
+
+
+def _checkpoint(rows, it, rng) -> dict[str, Any]:
+    def plain(v):
+        if isinstance(v, np.ndarray):
+            return [float(a) for a in v]
+        if isinstance(v, (bool, np.bool_)):
+            return bool(v)
+        v = float(v)
+        return None if v != v else v  # JSON has no NaN (invalid proposals are not evaluated)
+
+    return {
+        "iteration": it,
+        "rows": {k: [plain(v) for v in rows[k]] for k in _ROW},
+        "rng_state": rng.bit_generator.state,
+    }

@@ -1,0 +1,70 @@
+"""Crossover picks the top-MIV matrices and the top-GQ pairs (synthetic tables)."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from handgrasp.crossover import cross, select, top_structures
+from handgrasp.errors import ParameterError
+from handgrasp.mcmc import Evaluation
+
+
+def table(n=60, seed=0):
+    rng = np.random.default_rng(seed)
+    return pd.DataFrame({
+        "class": rng.choice(["N+1", "N+2", "N+3", "2N"], n),
+        "index_signs": [f"i{k}" for k in range(n)],
+        "thumb_signs": [f"t{k}" for k in range(n)],
+        "index_miv": rng.uniform(0, 10, n),
+        "thumb_miv": rng.uniform(0, 10, n),
+    })
+
+
+def test_top_structures_are_the_highest_miv():
+    df = table()
+    top = top_structures(df, "index", 10)
+    assert list(top["rank"]) == list(range(10))
+    expected = df.sort_values("index_miv", ascending=False).head(10)["index_signs"].tolist()
+    assert top["signs"].tolist() == expected
+    assert np.all(np.diff(top["miv"]) <= 0)
+    assert set(top.columns) >= {"signs", "miv", "class", "source_row"}
+
+
+def test_duplicates_count_once():
+    df = table()
+    best = df["index_miv"].idxmax()
+    dup = df.loc[[best]].copy()
+    df2 = pd.concat([df, dup], ignore_index=True)
+    top = top_structures(df2, "index", 10)
+    assert top["signs"].is_unique
+    assert len(top_structures(df2, "index", 10, unique=False)["signs"].unique()) == 9
+
+
+def evaluate(i, t):
+    a, b = int(i[1:]), int(t[1:])
+    return Evaluation(float((a * 7 + b * 3) % 23), 3.0 if a % 5 else 1.0, 6.0)
+
+
+def test_cross_and_select():
+    df = table()
+    it, tt = top_structures(df, "index", 10), top_structures(df, "thumb", 10)
+    crossed = cross(it, tt, evaluate)
+    assert len(crossed) == 100
+    assert crossed[["index_signs", "thumb_signs"]].drop_duplicates().shape[0] == 100
+    chosen = select(crossed, 10)
+    assert chosen["design"].tolist() == list(range(10))
+    feasible = crossed[crossed["floors_met"]]
+    assert chosen["gq"].tolist() == sorted(feasible["gq"], reverse=True)[:10]
+    assert chosen["floors_met"].all()
+    plain = select(crossed, 10, require_floors=False)
+    assert plain["gq"].tolist() == sorted(crossed["gq"], reverse=True)[:10]
+
+
+def test_errors():
+    df = table(5)
+    with pytest.raises(ParameterError, match="at least"):
+        top_structures(df, "index", 10)
+    with pytest.raises(ParameterError, match="finger"):
+        top_structures(df, "pinky", 2)
+    with pytest.raises(ParameterError, match="column"):
+        top_structures(df.drop(columns="thumb_miv"), "thumb", 2)

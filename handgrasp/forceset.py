@@ -185,19 +185,37 @@ def _readonly(x):
 
 
 def _affine_extreme_points(P, tol):
-    """Extreme points of a possibly lower-dimensional point cloud (P, 3) and its dimension."""
-    P = np.unique(np.round(P / tol) * tol, axis=0) if len(P) > 1 else P
+    """Extreme points of a possibly lower-dimensional point cloud.
+
+    Parameters
+    ----------
+    P : (p, 3) array
+    tol : float
+        Absolute length below which points coincide / extents vanish.
+
+    Returns
+    -------
+    V : (v, 3) array
+        Extreme points.
+    d : int
+        Dimension of the affine hull (0..3).
+    Vt : (3, 3) array
+        Orthonormal basis; its first d rows span the affine hull's directions.
+    """
+    # Deduplicate on rounded keys but keep the original points (rounding would add noise).
+    _, first = np.unique(np.round(P / tol), axis=0, return_index=True)
+    P = P[np.sort(first)]
     c = P.mean(axis=0)
-    _, s, Vt = np.linalg.svd(P - c, full_matrices=False)
-    d = int(np.count_nonzero(s > tol * max(1.0, np.sqrt(len(P)))))
+    _, s, Vt = np.linalg.svd(P - c, full_matrices=True)
+    s = np.r_[s, np.zeros(3 - len(s))]
+    d = int(np.count_nonzero(s > max(tol, 1e-9 * s[0])))
     if d == 0:
         return P[:1], 0, Vt
-    X = (P - c) @ Vt[:d].T
+    # Work in units of the extent: Qhull's fixed round-off fails on tiny (e.g. 1e-180) inputs.
+    X = (P - c) @ Vt[:d].T / s[0]
     if d == 1:
         return P[[np.argmin(X[:, 0]), np.argmax(X[:, 0])]], 1, Vt
-    if d == 2:
-        return P[ConvexHull(X).vertices], 2, Vt
-    return P[ConvexHull(P).vertices], 3, Vt
+    return P[ConvexHull(X).vertices], d, Vt
 
 
 @dataclass(frozen=True, eq=False)
@@ -311,12 +329,21 @@ class ForceSet:
             offs += [np.max(V @ u), np.max(-V @ u)]
         elif d == 2:
             X = (V - c0) @ Vt[:2].T
-            hull = ConvexHull(X)
-            for e in hull.equations:
-                rows.append(e[:2] @ Vt[:2])
-                offs.append(-e[2] + e[:2] @ Vt[:2] @ c0)
-        obj = cls(_readonly(A), None if C is None else _readonly(C), _readonly(np.array(rows)),
-                  _readonly(np.array(offs)), 0.0, reason, None, _readonly(Ceff))
+            X = X / np.abs(X).max()  # unit extent: avoids underflow in the edge norms
+            for i in range(len(X)):  # V is in hull order: consecutive points are edges
+                e = X[(i + 1) % len(X)] - X[i]
+                nrm = np.array([e[1], -e[0]]) / np.linalg.norm(e)
+                if nrm @ (X.mean(axis=0) - X[i]) > 0:
+                    nrm = -nrm
+                w = nrm @ Vt[:2]
+                rows.append(w)
+                offs.append(w @ V[i])
+        elif d == 3:  # thinner than the LP tolerance but not flat to the SVD: use its hull
+            eq = ConvexHull(V).equations
+            rows, offs = list(eq[:, :3]), list(-eq[:, 3])
+        obj = cls(_readonly(A), None if C is None else _readonly(C),
+                  _readonly(np.array(rows, dtype=float).reshape(-1, 3)),
+                  _readonly(np.array(offs, dtype=float)), 0.0, reason, None, _readonly(Ceff))
         object.__setattr__(obj, "_flat_vertices", _readonly(V))
         return obj
 

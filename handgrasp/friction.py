@@ -69,7 +69,8 @@ def friction_pyramid(mu=0.5, sides=8, kind="inscribed"):
     -------
     FrictionPyramid
     """
-    if isinstance(mu, bool) or not np.isscalar(mu) or not np.isfinite(mu) or mu < 0:
+    if (isinstance(mu, bool) or not isinstance(mu, (int, float, np.integer, np.floating))
+            or not np.isfinite(mu) or mu < 0):
         raise ParameterError(f"mu must be a finite number >= 0, got {mu!r}")
     if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
         raise ParameterError(f"cone_sides must be an integer >= 3, got {sides!r}")

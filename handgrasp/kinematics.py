@@ -1,0 +1,259 @@
+"""Kinematics of the robot fingers: Shadow-Hand index (4 DOF) and thumb (5 DOF).
+
+Paper nouns (IJRR section 2.2, Fig. 2): the robotic **index** finger (MCP ad-abduction, MCP flexion,
+PIP, DIP) and **thumb** (CMC ad-abduction, CMC flexion, MP ad-abduction, MP flexion, IP), with Shadow
+Dexterous Hand link lengths, in the **grasp posture** around the 6 cm ball, and the translational
+fingertip **Jacobian** ``J_v`` (3 x N) that maps joint velocities to fingertip velocity, so that
+joint torques are ``tau = J_v^T f`` for a fingertip force ``f``.
+
+Model (``method.md`` sections 4.1, 4.4, 7 G1/G2):
+
+* Idealised serial chains with Shadow link lengths: index 45 / 25 / 26 mm, thumb 38 / 32 / 27.5 mm.
+  Ad-abduction and flexion axes of a universal joint intersect (index MCP, thumb CMC and MP).
+* Finger base frame: ``x0`` = distal direction of the straight finger, ``z0`` = palmar (the pad side),
+  ``y0 = z0 x x0`` completes a right-handed frame. An "ab" joint rotates about the current palmar axis
+  ``z``, a "flex" joint about the current ``-y`` axis, so that positive flexion turns the finger toward
+  its pad. Angles are in **degrees** everywhere in the public API.
+* Contact frame (the frame of every finger force set): ``x`` = palmar normal of the distal phalanx
+  (the inward contact normal), ``z`` = proximal along the distal phalanx, ``y = z x x`` (right-handed;
+  equals the distal phalanx's lateral axis). The contact point is the end of the distal link (the pad
+  thickness is neglected, as in the calibration of ``method.md`` section 7).
+* The grasp posture is **not published**. The default is the human cadaver posture (VC00, P04):
+  index ab 0, MCP 45, PIP 45, DIP 10 deg; thumb CMC ab 45, CMC flex 0, MP ab 0, MP flex 10, IP 45 deg.
+  Note that the first joint's angle never changes ``J_v`` expressed in the contact frame (the whole
+  chain rotates about that joint's own axis).
+* Joint limits from the Shadow description (``method.md`` 4.1), mapped index (FFJ4, FFJ3, FFJ2, FFJ1) and
+  thumb (THJ5, THJ4, THJ3, THJ2, THJ1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .errors import ParameterError, PostureError
+
+__all__ = [
+    "FINGERS",
+    "JOINT_NAMES",
+    "JOINT_TYPES",
+    "LINK_AFTER_JOINT",
+    "JOINT_LIMITS",
+    "DEFAULT_POSTURE",
+    "MAX_CONDITION",
+    "Chain",
+    "check_posture",
+    "forward_kinematics",
+    "contact_jacobian",
+    "left_null_space",
+]
+
+FINGERS = ("index", "thumb")
+
+#: Joint names, proximal -> distal; also the row order of every structure matrix.
+JOINT_NAMES = {
+    "index": ("MCP ab-ad", "MCP flex", "PIP", "DIP"),
+    "thumb": ("CMC ab-ad", "CMC flex", "MP ab-ad", "MP flex", "IP"),
+}
+#: "ab" = rotation about the current palmar axis, "flex" = about the current -y axis.
+JOINT_TYPES = {
+    "index": ("ab", "flex", "flex", "flex"),
+    "thumb": ("ab", "flex", "ab", "flex", "flex"),
+}
+#: Length (m) of the link following each joint (0 where the next axis passes through the same point).
+LINK_AFTER_JOINT = {
+    "index": (0.0, 0.045, 0.025, 0.026),
+    "thumb": (0.0, 0.038, 0.0, 0.032, 0.0275),
+}
+#: Joint limits (deg), (low, high) per joint: Shadow FFJ4..FFJ1 and THJ5..THJ1.
+JOINT_LIMITS = {
+    "index": ((-20.0, 20.0), (-15.0, 90.0), (0.0, 90.0), (0.0, 90.0)),
+    "thumb": ((-60.0, 60.0), (0.0, 70.0), (-12.0, 12.0), (-40.0, 40.0), (-15.0, 90.0)),
+}
+#: Default grasp posture (deg): the human cadaver postures (method.md section 7, G1).
+DEFAULT_POSTURE = {
+    "index": (0.0, 45.0, 45.0, 10.0),
+    "thumb": (45.0, 0.0, 0.0, 10.0, 45.0),
+}
+#: Largest accepted condition number sigma_max / sigma_min of J_v. Beyond it the finger force set
+#: becomes needle-like (forces of order 1e3 x the weakest direction) and the posture is called singular.
+MAX_CONDITION = 1.0e3
+
+
+def _finger(finger):
+    if finger not in FINGERS:
+        raise ParameterError(f"finger must be one of {FINGERS}, got {finger!r}")
+    return finger
+
+
+def check_posture(finger, posture=None):
+    """Validate a posture and return it as a float array (deg).
+
+    Parameters
+    ----------
+    finger : {"index", "thumb"}
+    posture : (N,) array_like of float or None
+        Joint angles in degrees, proximal -> distal; ``None`` = :data:`DEFAULT_POSTURE`.
+
+    Returns
+    -------
+    (N,) float array (deg)
+
+    Raises
+    ------
+    ParameterError
+        Wrong length or non-finite values.
+    PostureError
+        An angle outside :data:`JOINT_LIMITS` (the message names the joint and its range).
+    """
+    finger = _finger(finger)
+    if posture is None:
+        posture = DEFAULT_POSTURE[finger]
+    try:
+        q = np.array(posture, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"posture must be {len(JOINT_NAMES[finger])} angles (deg), got {posture!r}") from exc
+    n = len(JOINT_NAMES[finger])
+    if q.shape != (n,):
+        raise ParameterError(f"{finger} posture must have {n} angles (deg) {JOINT_NAMES[finger]}, got {posture!r}")
+    if not np.all(np.isfinite(q)):
+        raise ParameterError(f"posture angles must be finite, got {posture!r}")
+    for name, angle, (lo, hi) in zip(JOINT_NAMES[finger], q, JOINT_LIMITS[finger]):
+        if not lo <= angle <= hi:
+            raise PostureError(
+                f"{finger} {name} angle {angle:g} deg is outside the joint limits [{lo:g}, {hi:g}] deg")
+    return q
+
+
+def _rot(axis, angle):
+    """Rotation matrix about unit ``axis`` by ``angle`` (rad), Rodrigues."""
+    x, y, z = axis
+    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+_LOCAL_AXIS = {"ab": np.array([0.0, 0.0, 1.0]), "flex": np.array([0.0, -1.0, 0.0])}
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """Forward kinematics of one finger (finger base frame, m).
+
+    Attributes
+    ----------
+    finger : str
+    posture : (N,) array
+        Joint angles (deg).
+    joint_origins : (N, 3) array
+        Point on each joint axis (m).
+    joint_axes : (N, 3) array
+        Unit joint axes (positive rotation = abduction / flexion).
+    points : (P, 3) array
+        Polyline base -> tip through the distinct joint centres (m), for drawing.
+    tip : (3,) array
+        Contact point (m).
+    contact_frame : (3, 3) array
+        Columns: contact x (palmar normal of the distal phalanx), y, z (proximal), base frame.
+    """
+
+    finger: str
+    posture: np.ndarray
+    joint_origins: np.ndarray
+    joint_axes: np.ndarray
+    points: np.ndarray
+    tip: np.ndarray
+    contact_frame: np.ndarray
+
+
+def forward_kinematics(finger, posture=None):
+    """Joint positions, axes, tip and contact frame of a finger.
+
+    Parameters
+    ----------
+    finger : {"index", "thumb"}
+    posture : (N,) array_like or None
+        Joint angles (deg), proximal -> distal; ``None`` = the default (cadaver) posture.
+
+    Returns
+    -------
+    Chain
+    """
+    q = np.deg2rad(check_posture(finger, posture))
+    Rm = np.eye(3)
+    p = np.zeros(3)
+    origins, axes, points = [], [], [p.copy()]
+    for kind, angle, length in zip(JOINT_TYPES[finger], q, LINK_AFTER_JOINT[finger]):
+        axis = Rm @ _LOCAL_AXIS[kind]
+        origins.append(p.copy())
+        axes.append(axis)
+        Rm = Rm @ _rot(_LOCAL_AXIS[kind], angle)
+        if length > 0.0:
+            p = p + length * (Rm @ np.array([1.0, 0.0, 0.0]))
+            points.append(p.copy())
+    frame = np.column_stack([Rm[:, 2], Rm[:, 1], -Rm[:, 0]])  # x = palmar, y = lateral, z = proximal
+    return Chain(finger, np.rad2deg(q), np.array(origins), np.array(axes), np.array(points), p, frame)
+
+
+@lru_cache(maxsize=64)
+def _jacobian_cached(finger, posture_key, max_condition):
+    chain = forward_kinematics(finger, np.array(posture_key))
+    Jb = np.cross(chain.joint_axes, chain.tip - chain.joint_origins).T  # (3, N), base frame
+    J = chain.contact_frame.T @ Jb
+    s = np.linalg.svd(J, compute_uv=False)
+    if s[-1] <= 1e-12 * max(s[0], 1e-300):
+        raise PostureError(
+            f"{finger} posture {tuple(float(a) for a in posture_key)} deg is singular: J_v has rank < 3 "
+            f"(singular values {np.array2string(s, precision=4)} m)")
+    cond = s[0] / s[-1]
+    if cond > max_condition:
+        raise PostureError(
+            f"{finger} posture {tuple(float(a) for a in posture_key)} deg is nearly singular: "
+            f"cond(J_v) = {cond:.3g} > {max_condition:g}")
+    J.setflags(write=False)
+    return J
+
+
+def contact_jacobian(finger, posture=None, *, max_condition=MAX_CONDITION):
+    """Translational fingertip Jacobian ``J_v`` in the finger's contact frame.
+
+    Parameters
+    ----------
+    finger : {"index", "thumb"}
+    posture : (N,) array_like or None
+        Joint angles (deg); ``None`` = :data:`DEFAULT_POSTURE`.
+    max_condition : float
+        Largest accepted condition number (default :data:`MAX_CONDITION`).
+
+    Returns
+    -------
+    (3, N) read-only array (m)
+        Column i = fingertip velocity (contact frame) per unit angular velocity of joint i (rad/s).
+        Cached per (finger, posture).
+
+    Raises
+    ------
+    PostureError
+        Posture outside the joint limits, rank J_v < 3, or cond(J_v) > ``max_condition``.
+    """
+    q = check_posture(finger, posture)
+    return _jacobian_cached(finger, tuple(float(a) for a in q), float(max_condition))
+
+
+def left_null_space(J):
+    """Orthonormal basis ``N_l`` (N x (N-3)) of the left null space of ``J^T`` (i.e. ``J N_l = 0``).
+
+    Parameters
+    ----------
+    J : (3, N) array
+
+    Returns
+    -------
+    (N, N-3) array
+        Joint-torque directions that no fingertip force can balance: the static-equilibrium
+        compatibility conditions are ``N_l^T tau = 0``.
+    """
+    J = np.asarray(J, dtype=float)
+    _, _, Vt = np.linalg.svd(J)
+    return Vt[3:].T.copy()

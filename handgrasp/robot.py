@@ -1,0 +1,259 @@
+"""Robotic finger designs: structure matrix + centres + tensions -> finger force set -> hand quality.
+
+Paper nouns (IJRR sections 2.2-2.3, 3.1): a **design** of a tendon-driven robotic finger is its
+structure (sign) matrix, its joints' normalised **centres of rotation** u and its **maximal tendon
+tensions** F0; its **finger force set** (FFS) and **MIV**; the **grasp quality** GQ of the index-thumb
+pinch; the **intuitive 2N design** (2N tendons that each control only flexion-extension or only
+ad-abduction, symmetric moment arms, equal tensions).
+
+The FFS of a robotic finger (``method.md`` 2.1, the "strong sense", zero fingertip torque)::
+
+    FFS = { (J_v^T)^+ R F0 a  :  N_l^T R F0 a = 0,  0 <= a <= 1 }
+
+built as ``ForceSet.from_basis(A=(J_v^T)^+ R F0, C=N_l^T R F0)`` with R in m, F0 in N and J_v in m, so
+forces are in N in the finger's contact frame (:mod:`handgrasp.kinematics`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from . import kinematics, structure
+from .errors import InadmissibleError, ParameterError
+from .forceset import ForceSet
+from .quality import grasp_quality
+
+__all__ = [
+    "FINGERS",
+    "N_JOINTS",
+    "MIV_FLOOR",
+    "TENSION_SUM",
+    "INTUITIVE_VARIANTS",
+    "FingerDesign",
+    "joint_diameters",
+    "moment_arm_matrix",
+    "finger_jacobian",
+    "finger_forceset",
+    "hand_quality",
+    "intuitive_2n",
+]
+
+FINGERS = kinematics.FINGERS
+N_JOINTS = {"index": 4, "thumb": 5}
+#: Human MIVs (N), IJRR section 2.2: the floors every optimised design must meet.
+MIV_FLOOR = {"index": 2.89, "thumb": 5.37}
+#: Sum of the maximal tendon tensions (N), IJRR section 2.2 (the human muscles' sums).
+TENSION_SUM = {"index": 764.0, "thumb": 478.0}
+#: Intuitive 2N variants: "ijrr" = IJRR wording (flexion tendons do not cross ab-ad joints),
+#: "asb12" = the naive ASB-2012 matrix (every flexion tendon also crosses the ab-ad joints, +/-1).
+INTUITIVE_VARIANTS = ("ijrr", "asb12")
+
+moment_arm_matrix = structure.moment_arm_matrix
+
+
+def joint_diameters(finger):
+    """IJRR Table 1 joint diameters (mm) of a finger, (N,) read-only array (from :mod:`handgrasp.human`)."""
+    if finger not in FINGERS:
+        raise ParameterError(f"finger must be one of {FINGERS}, got {finger!r}")
+    return _table1()[finger]
+
+
+@lru_cache(maxsize=1)
+def _table1():
+    # handgrasp.human reads and checks data/paper_table1.csv; read it once per process.
+    from .human import table1_diameters
+
+    out = {}
+    for f, d in table1_diameters().items():
+        a = np.array(d, dtype=float)
+        a.setflags(write=False)
+        out[f] = a
+    return out
+
+
+@lru_cache(maxsize=4096)
+def _sign_admissible(finger, shape, raw):
+    S = np.frombuffer(raw, dtype=np.int64).reshape(shape)
+    return structure.is_admissible(S)
+
+
+@dataclass(frozen=True, eq=False)
+class FingerDesign:
+    """One robotic finger design (immutable; arrays are read-only copies).
+
+    Parameters
+    ----------
+    finger : {"index", "thumb"}
+    signs : (N, m) int array of -1/0/+1
+        Structure (sign) matrix, rows proximal -> distal (:data:`handgrasp.kinematics.JOINT_NAMES`).
+        Must be admissible (Lee & Tsai) as a sign pattern: otherwise :class:`InadmissibleError`.
+    centres : (N,) array
+        Normalised centres of rotation u in [-1, 1] (0 = centred joint).
+    tensions : (m,) array
+        Maximal tendon tensions F0 (N), finite and > 0 (any split; the paper keeps the sum fixed).
+
+    Notes
+    -----
+    Admissibility is checked on the sign pattern (equivalently R at u = 0: R = diag(D/2) signs).
+    Shifting the centres changes the two sides' arms unequally and can, in principle, destroy the
+    positive null vector; such an R gives a force set with the origin on its boundary, reported by
+    :func:`finger_forceset` as ``ForceSet.degenerate`` (MIV 0), never silently.
+    """
+
+    finger: str
+    signs: np.ndarray
+    centres: np.ndarray
+    tensions: np.ndarray
+
+    def __post_init__(self):
+        if self.finger not in FINGERS:
+            raise ParameterError(f"finger must be one of {FINGERS}, got {self.finger!r}")
+        n = N_JOINTS[self.finger]
+        S = np.asarray(self.signs)
+        if S.ndim != 2 or S.shape[0] != n or S.shape[1] < n + 1:
+            raise ParameterError(
+                f"{self.finger} signs must have shape ({n}, m) with m >= {n + 1}, got {np.shape(self.signs)}")
+        if not np.all(np.isin(S, (-1, 0, 1))):
+            raise ParameterError(f"signs entries must be -1, 0 or +1, got {S!r}")
+        S = S.astype(np.int64)
+        m = S.shape[1]
+        u = np.array(self.centres, dtype=float).reshape(-1)
+        if u.shape != (n,) or not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1.0):
+            raise ParameterError(f"{self.finger} centres must be {n} values in [-1, 1], got {self.centres!r}")
+        F = np.array(self.tensions, dtype=float).reshape(-1)
+        if F.shape != (m,) or not np.all(np.isfinite(F)) or np.any(F <= 0):
+            raise ParameterError(f"tensions must be {m} finite values > 0 (N), got {self.tensions!r}")
+        if not _sign_admissible(self.finger, S.shape, S.tobytes()):
+            structure.check_admissible(S, what=f"{self.finger} sign matrix {structure.signs_to_string(S)}")
+        for name, arr in (("signs", S), ("centres", u), ("tensions", F)):
+            arr = arr.copy()
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def n_tendons(self):
+        """int: number of tendons m."""
+        return self.signs.shape[1]
+
+    @classmethod
+    def equal_tensions(cls, finger, signs, centres=None, total=None):
+        """Design with equal maximal tensions ``total / m`` (default :data:`TENSION_SUM`) and u = 0."""
+        if finger not in FINGERS:
+            raise ParameterError(f"finger must be one of {FINGERS}, got {finger!r}")
+        m = np.shape(signs)[1] if np.ndim(signs) == 2 else 0
+        total = TENSION_SUM[finger] if total is None else float(total)
+        if centres is None:
+            centres = np.zeros(N_JOINTS[finger])
+        return cls(finger, signs, centres, np.full(m, total / max(m, 1)))
+
+    def replace(self, **changes):
+        """A copy with some fields changed (validated again)."""
+        kw = dict(finger=self.finger, signs=self.signs, centres=self.centres, tensions=self.tensions)
+        kw.update(changes)
+        return FingerDesign(**kw)
+
+    def moment_arms(self, diameters_mm=None):
+        """R (N, m) in m for this design (Table 1 diameters unless given)."""
+        D = joint_diameters(self.finger) if diameters_mm is None else diameters_mm
+        return moment_arm_matrix(self.signs, D, self.centres)
+
+
+@lru_cache(maxsize=64)
+def _jacobian_parts(finger, posture_key):
+    J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key))
+    P = np.linalg.pinv(J.T)  # (3, N): (J_v^T)^+
+    Nl = kinematics.left_null_space(J)  # (N, N-3)
+    for a in (P, Nl):
+        a.setflags(write=False)
+    return J, P, Nl
+
+
+def finger_jacobian(finger, posture=None):
+    """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg), cached per posture."""
+    key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
+    return _jacobian_parts(finger, key)
+
+
+def finger_forceset(design, *, posture=None, diameters_mm=None):
+    """Finger force set of a robotic finger design.
+
+    Parameters
+    ----------
+    design : FingerDesign
+    posture : (N,) array_like or None
+        Joint angles (deg); default :data:`handgrasp.kinematics.DEFAULT_POSTURE`.
+    diameters_mm : (N,) array_like or None
+        Joint diameters (mm); default IJRR Table 1.
+
+    Returns
+    -------
+    ForceSet
+        ``{(J_v^T)^+ R F0 a : N_l^T R F0 a = 0, 0 <= a <= 1}`` in the contact frame (N).
+
+    Raises
+    ------
+    PostureError
+        Posture outside the joint limits or singular.
+    """
+    if not isinstance(design, FingerDesign):
+        raise ParameterError(f"design must be a FingerDesign, got {type(design).__name__}")
+    _, P, Nl = finger_jacobian(design.finger, posture)
+    RF = design.moment_arms(diameters_mm) * design.tensions[None, :]  # (N, m), N m per unit activation
+    return ForceSet.from_basis(P @ RF, Nl.T @ RF)
+
+
+def hand_quality(index_design, thumb_design, *, index_posture=None, thumb_posture=None, **grasp_kwargs):
+    """Grasp quality of the index-thumb pinch of two robotic finger designs.
+
+    Parameters
+    ----------
+    index_design, thumb_design : FingerDesign
+    index_posture, thumb_posture : array_like or None
+        Joint angles (deg); defaults are the cadaver postures.
+    **grasp_kwargs
+        Passed to :func:`handgrasp.grasp_quality` (mu, torsion_ratio, cone_sides, cone, ball_radius,
+        method).
+
+    Returns
+    -------
+    (GraspQuality, float, float)
+        The grasp quality and the index and thumb MIVs (N).
+    """
+    for name, d, f in (("index_design", index_design, "index"), ("thumb_design", thumb_design, "thumb")):
+        if not isinstance(d, FingerDesign) or d.finger != f:
+            raise ParameterError(f"{name} must be a FingerDesign of the {f}, got {d!r}")
+    fi = finger_forceset(index_design, posture=index_posture)
+    ft = finger_forceset(thumb_design, posture=thumb_posture)
+    return grasp_quality(fi, ft, **grasp_kwargs), fi.miv, ft.miv
+
+
+def intuitive_2n(finger, variant="ijrr", total=None):
+    """The intuitive 2N design of a finger (IJRR section 3; ``method.md`` 5.1).
+
+    Tendon pair k (columns 2k, 2k+1: +, -) terminates on joint k.
+
+    * ``"ijrr"`` (default, IJRR wording): ab-ad pairs cross only ab-ad joints, flexion pairs only
+      flexion joints (index ab row ``[+ - 0 0 0 0 0 0]``).
+    * ``"asb12"``: the naive ASB-2012 matrix, every pair crosses every joint up to its own (+, -).
+
+    Moment arms symmetric (u = 0) and equal tensions ``total / 2N`` (default :data:`TENSION_SUM`).
+
+    Returns
+    -------
+    FingerDesign
+    """
+    if finger not in FINGERS:
+        raise ParameterError(f"finger must be one of {FINGERS}, got {finger!r}")
+    if variant not in INTUITIVE_VARIANTS:
+        raise ParameterError(f"variant must be one of {INTUITIVE_VARIANTS}, got {variant!r}")
+    n = N_JOINTS[finger]
+    kinds = kinematics.JOINT_TYPES[finger]
+    S = np.zeros((n, 2 * n), dtype=int)
+    for k in range(n):
+        for i in range(k + 1):
+            if variant == "asb12" or (kinds[i] == "ab") == (kinds[k] == "ab"):
+                S[i, 2 * k], S[i, 2 * k + 1] = 1, -1
+    return FingerDesign.equal_tensions(finger, S, total=total)

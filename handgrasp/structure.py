@@ -1,0 +1,481 @@
+"""Structure matrices: termination vectors, templates, random sign fills, moment arms, admissibility.
+
+Paper nouns (IJRR sections 2.3-2.3.2, Figs. 3-4; Lee & Tsai 1991; STAR Fig. 4):
+
+* a **termination vector** ``t`` (length m, non-decreasing, values 1..N): tendon j crosses joints
+  1..t_j (a tendon is fully defined by the last joint it crosses);
+* the **template** of a design class (N+1, N+2, N+3, 2N): the N x m 0/1 pattern of the ``#`` entries
+  (1 = the tendon crosses the joint), rows proximal -> distal;
+* a **sign matrix** (the "structure matrix" of the paper): each ``#`` replaced by +1 or -1 (the side of
+  the joint the tendon passes: +1 = flexion / abduction side);
+* the **moment-arm matrix** ``R`` (N x m, m): the sign matrix times the joint's moment arms, which are
+  set by the joint diameter D and the normalised centre of rotation u (IJRR Fig. 4, note 3);
+* **admissibility** (Lee & Tsai 1991, IJRR 2.3.1): (1) rank R = N, (2) every row has a positive and a
+  negative entry, (3) a strictly positive null vector exists (all tendons can be taut in a posture).
+
+Tests of condition 3 (``null_test``):
+
+* ``"lp"`` (default): feasibility of ``{x >= 1, R x = 0}``. Implemented, by default, with the exact
+  LP-free equivalent of ``fast-metrics.md`` 2.3 (with (1): the columns of R positively span R^N, iff the
+  origin is interior to the zonotope ``R [0,1]^m``, iff every HPSM facet offset is > 0); reproduces the
+  published 3-DOF counts 24 / 88 / 296 (and 936 for 2N, published 872);
+* ``"linprog"``: the same condition by scipy/HiGHS ``linprog`` (slower; a cross-check);
+* ``"svd"``: the IJRR text read literally, "a null-space basis vector found via SVD existed whose
+  elements all had the same sign" (LAPACK's SVD basis of the null space; counts 24 / 64 / 192 / 344).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import linprog
+
+from .errors import InadmissibleError, ParameterError
+
+__all__ = [
+    "CLASSES",
+    "TERMINATIONS",
+    "TERMINATIONS_3DOF",
+    "NULL_TESTS",
+    "template_from_termination",
+    "termination_from_template",
+    "class_template",
+    "random_signs",
+    "sign_patterns",
+    "moment_arms",
+    "moment_arm_matrix",
+    "signs_to_string",
+    "signs_from_string",
+    "Condition",
+    "admissibility_conditions",
+    "is_admissible",
+    "is_admissible_batch",
+    "check_admissible",
+]
+
+CLASSES = ("N+1", "N+2", "N+3", "2N")
+
+#: Default termination vectors (method.md 5.1, "spread extra tendons proximal-to-distal").
+#: Only index N+1 and 2N are printed by the authors; the others follow the same rule [assumption].
+TERMINATIONS = {
+    "index": {
+        "N+1": (1, 2, 3, 4, 4),
+        "N+2": (1, 2, 2, 3, 4, 4),
+        "N+3": (1, 2, 2, 3, 3, 4, 4),
+        "2N": (1, 1, 2, 2, 3, 3, 4, 4),
+    },
+    "thumb": {
+        "N+1": (1, 2, 3, 4, 5, 5),
+        "N+2": (1, 2, 2, 3, 4, 5, 5),
+        "N+3": (1, 2, 2, 3, 3, 4, 5, 5),
+        "2N": (1, 1, 2, 2, 3, 3, 4, 4, 5, 5),
+    },
+}
+#: The 3-DOF templates printed in STAR Fig. 4 with their published admissible counts.
+TERMINATIONS_3DOF = {
+    "N+1": (1, 2, 3, 3),
+    "N+2a": (1, 1, 2, 3, 3),
+    "N+2b": (1, 2, 2, 3, 3),
+    "2N": (1, 1, 2, 2, 3, 3),
+}
+PUBLISHED_COUNTS_3DOF = {"N+1": 24, "N+2a": 88, "N+2b": 296, "2N": 872}
+
+NULL_TESTS = ("lp", "linprog", "svd")
+
+#: HPSM cross products below this times (max column norm)^(N-1) are round-off (fast-metrics 2.3).
+_HPSM_ABS_TOL = 1e-10
+#: Relative singular-value threshold for the numerical rank.
+_RANK_RTOL = 1e-10
+#: Interior margin: min facet offset must exceed this times max_i sum_j |R_ij|.
+_INTERIOR_RTOL = 1e-9
+
+
+# ------------------------------------------------------------------------------------------
+# templates
+
+def _as_termination(t, n_joints=None):
+    try:
+        arr = np.array(t)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"termination vector must be a sequence of integers, got {t!r}") from exc
+    if arr.ndim != 1 or arr.size == 0 or not np.issubdtype(arr.dtype, np.integer):
+        raise ParameterError(f"termination vector must be a 1-D sequence of integers, got {t!r}")
+    n = int(arr.max()) if n_joints is None else int(n_joints)
+    if np.any(arr < 1) or np.any(arr > n):
+        raise ParameterError(f"termination vector entries must lie in 1..{n} (joints), got {tuple(arr)}")
+    if np.any(np.diff(arr) < 0):
+        raise ParameterError(f"termination vector must be non-decreasing (tendons ordered by last joint), got {tuple(arr)}")
+    if np.count_nonzero(arr == n) < 2:
+        raise ParameterError(
+            f"termination vector {tuple(arr)}: at least two tendons must end at the last joint {n} "
+            "(one flexor and one extensor)")
+    if arr.size < n + 1:
+        raise ParameterError(
+            f"termination vector {tuple(arr)}: m = {arr.size} tendons < N + 1 = {n + 1}; "
+            "N joints need at least N + 1 tendons (Lee & Tsai 1991)")
+    return arr.astype(int), n
+
+
+def template_from_termination(t, n_joints=None):
+    """0/1 template (N, m) of a termination vector.
+
+    Parameters
+    ----------
+    t : sequence of int, length m
+        Last joint (1-based) crossed by each tendon; non-decreasing, values in 1..N, at least two
+        tendons ending at joint N, m >= N + 1.
+    n_joints : int or None
+        N; default ``max(t)``.
+
+    Returns
+    -------
+    (N, m) int array
+        ``T[i, j] = 1`` if tendon j crosses joint i + 1 (``i + 1 <= t_j``), rows proximal -> distal.
+
+    Raises
+    ------
+    ParameterError
+        An invalid termination vector (the message says which rule is broken).
+    """
+    arr, n = _as_termination(t, n_joints)
+    return (np.arange(1, n + 1)[:, None] <= arr[None, :]).astype(int)
+
+
+def termination_from_template(template):
+    """Inverse of :func:`template_from_termination`; raises ParameterError for non-template patterns."""
+    T = np.asarray(template)
+    if T.ndim != 2 or not np.all(np.isin(T, (0, 1))):
+        raise ParameterError(f"a template must be a 2-D 0/1 array, got {template!r}")
+    t = T.sum(axis=0)
+    if not np.array_equal(template_from_termination(t, T.shape[0]), T):
+        raise ParameterError("template is not pseudo-triangular: each tendon must cross joints 1..t_j")
+    return tuple(int(v) for v in t)
+
+
+def class_template(finger, design_class, terminations=None):
+    """The 0/1 template of a design class for a finger.
+
+    Parameters
+    ----------
+    finger : {"index", "thumb"} (or 3 for the 3-DOF STAR templates)
+    design_class : str
+        One of :data:`CLASSES` (3-DOF: one of ``TERMINATIONS_3DOF``).
+    terminations : mapping or None
+        Overrides ``{class: termination vector}``; default :data:`TERMINATIONS`.
+
+    Returns
+    -------
+    (N, m) int array
+    """
+    table = TERMINATIONS_3DOF if finger == 3 else (terminations or TERMINATIONS.get(finger))
+    if table is None:
+        raise ParameterError(f"finger must be 'index', 'thumb' or 3, got {finger!r}")
+    if design_class not in table:
+        raise ParameterError(f"design class must be one of {tuple(table)}, got {design_class!r}")
+    n = 3 if finger == 3 else {"index": 4, "thumb": 5}[finger]
+    return template_from_termination(table[design_class], n)
+
+
+def _check_template(template):
+    T = np.asarray(template)
+    if T.ndim != 2 or T.size == 0 or not np.all(np.isin(T, (0, 1))):
+        raise ParameterError(f"a template must be a non-empty 2-D 0/1 array, got {template!r}")
+    return T.astype(int)
+
+
+def random_signs(template, rng, size=None):
+    """Fill every ``#`` (1) of a template with +1 or -1, uniformly and independently.
+
+    Parameters
+    ----------
+    template : (N, m) 0/1 array
+    rng : numpy.random.Generator
+    size : int or None
+        Number of draws; ``None`` returns one matrix.
+
+    Returns
+    -------
+    (N, m) or (size, N, m) int array of -1/0/+1
+    """
+    T = _check_template(template)
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    shape = T.shape if size is None else (int(size),) + T.shape
+    s = rng.integers(0, 2, size=shape, dtype=np.int8).astype(int) * 2 - 1
+    return s * T
+
+
+def sign_patterns(template):
+    """All 2^(number of #) sign fills of a template, (P, N, m) int array (enumeration order fixed)."""
+    T = _check_template(template)
+    idx = np.flatnonzero(T)
+    signs = np.array(list(itertools.product((1, -1), repeat=idx.size)), dtype=int)
+    out = np.zeros((len(signs), T.size), dtype=int)
+    out[:, idx] = signs
+    return out.reshape((len(signs),) + T.shape)
+
+
+def signs_to_string(signs):
+    """Compact text of a sign matrix: rows of ``+``/``-``/``0`` joined by ``/`` (e.g. ``"+-/0+"``)."""
+    S = _check_signs(signs)
+    return "/".join("".join({1: "+", -1: "-", 0: "0"}[int(v)] for v in row) for row in S)
+
+
+def signs_from_string(text):
+    """Inverse of :func:`signs_to_string`: (N, m) int array."""
+    if not isinstance(text, str) or not text:
+        raise ParameterError(f"sign string must be a non-empty str like '+-+/0+-', got {text!r}")
+    rows = text.split("/")
+    if len({len(r) for r in rows}) != 1 or not set(text) <= set("+-0/"):
+        raise ParameterError(f"sign string must be equal-length rows of +, -, 0 separated by '/', got {text!r}")
+    return np.array([[{"+": 1, "-": -1, "0": 0}[c] for c in r] for r in rows], dtype=int)
+
+
+def _check_signs(signs):
+    S = np.asarray(signs)
+    if S.ndim != 2 or S.size == 0 or not np.all(np.isin(S, (-1, 0, 1))):
+        raise ParameterError(f"a sign matrix must be a non-empty 2-D array of -1/0/+1, got {signs!r}")
+    return S.astype(int)
+
+
+# ------------------------------------------------------------------------------------------
+# moment arms
+
+def moment_arms(diameters_mm, centres):
+    """Positive- and negative-side moment arms of each joint.
+
+    Parameters
+    ----------
+    diameters_mm : (N,) array_like
+        Joint diameters D (mm), e.g. IJRR Table 1.
+    centres : (N,) array_like
+        Normalised centre of rotation u in [-1, 1]; ``u > 0`` enlarges the positive (flexion /
+        abduction) side (``method.md`` G12, a convention).
+
+    Returns
+    -------
+    r_plus, r_minus : (N,) arrays (m)
+        ``(D/2)(1 + u)`` and ``(D/2)(1 - u)``; they always sum to D.
+    """
+    D = np.asarray(diameters_mm, dtype=float).reshape(-1)
+    u = np.asarray(centres, dtype=float).reshape(-1)
+    if D.shape != u.shape:
+        raise ParameterError(f"diameters ({D.shape}) and centres ({u.shape}) must have one entry per joint")
+    if not (np.all(np.isfinite(D)) and np.all(D > 0)):
+        raise ParameterError(f"joint diameters must be finite and > 0 (mm), got {D}")
+    if not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1.0):
+        raise ParameterError(f"normalised centres u must lie in [-1, 1], got {u}")
+    half = 0.5e-3 * D
+    return half * (1.0 + u), half * (1.0 - u)
+
+
+def moment_arm_matrix(signs, diameters_mm, centres):
+    """Moment-arm matrix R (N, m) in m from a sign matrix.
+
+    Parameters
+    ----------
+    signs : (N, m) array of -1/0/+1
+    diameters_mm : (N,) array_like (mm)
+    centres : (N,) array_like, u in [-1, 1]
+
+    Returns
+    -------
+    (N, m) array (m)
+        ``R[i, j] = +r_i^+`` where ``signs = +1``, ``-r_i^-`` where ``-1``, 0 where not crossed.
+    """
+    S = _check_signs(signs)
+    rp, rm = moment_arms(diameters_mm, centres)
+    if len(rp) != S.shape[0]:
+        raise ParameterError(f"signs has {S.shape[0]} rows (joints) but {len(rp)} diameters were given")
+    return np.where(S > 0, rp[:, None], 0.0) - np.where(S < 0, rm[:, None], 0.0)
+
+
+# ------------------------------------------------------------------------------------------
+# admissibility (numeric)
+
+@dataclass(frozen=True)
+class Condition:
+    """One admissibility condition: ``name``, whether it ``holds``, and a human-readable ``detail``."""
+
+    name: str
+    holds: bool
+    detail: str
+
+
+def _check_R(R):
+    try:
+        A = np.array(R, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"R must be a numeric 2-D array, got {R!r}") from exc
+    if A.ndim == 2:
+        A = A[None]
+    if A.ndim != 3 or A.shape[1] == 0 or A.shape[2] == 0:
+        raise ParameterError(f"R must be an (N, m) array (or a stack (B, N, m)), got shape {np.shape(R)}")
+    if not np.all(np.isfinite(A)):
+        raise ParameterError("R must be finite (no NaN or inf)")
+    return A
+
+
+def _row_signs_ok(A):
+    return np.all((A > 0).any(axis=2) & (A < 0).any(axis=2), axis=1)
+
+
+def _rank_ok(A):
+    n = A.shape[1]
+    if A.shape[2] < n:
+        return np.zeros(len(A), bool)
+    s = np.linalg.svd(A, compute_uv=False)
+    return s[:, n - 1] > _RANK_RTOL * np.maximum(s[:, 0], 1e-300)
+
+
+@lru_cache(maxsize=32)
+def _subsets(m, k):
+    return np.array(list(itertools.combinations(range(m), k)), dtype=int).reshape(-1, k)
+
+
+def _positive_span_ok(A):
+    """Origin interior to R [0,1]^m for each R of a stack (assumes rank N): HPSM offsets all > 0."""
+    B, n, m = A.shape
+    if n == 1:
+        return (A > 0).any(axis=2)[:, 0] & (A < 0).any(axis=2)[:, 0]
+    sub = _subsets(m, n - 1)
+    GS = np.transpose(A[:, :, sub], (0, 2, 1, 3))  # (B, S, n, n-1)
+    c = np.empty((B, len(sub), n))
+    for k in range(n):
+        c[:, :, k] = (-1) ** k * np.linalg.det(np.delete(GS, k, axis=2))
+    gmax = np.linalg.norm(A, axis=1).max(axis=1)  # (B,)
+    norm = np.linalg.norm(c, axis=2)
+    keep = norm > _HPSM_ABS_TOL * gmax[:, None] ** (n - 1)
+    cu = np.where(keep[..., None], c / np.where(norm > 0, norm, 1.0)[..., None], 0.0)
+    proj = np.einsum("bsn,bnm->bsm", cu, A)  # (B, S, m)
+    h_pos = np.maximum(proj, 0.0).sum(axis=2)  # support in direction +c
+    h_neg = np.maximum(-proj, 0.0).sum(axis=2)  # support in direction -c
+    h = np.where(keep, np.minimum(h_pos, h_neg), np.inf).min(axis=1)
+    enough = keep.sum(axis=1) >= n  # at least 2N normals (both signs) survive
+    scale = np.abs(A).sum(axis=2).max(axis=1)
+    return enough & (h > _INTERIOR_RTOL * scale)
+
+
+def _linprog_ok(R):
+    n, m = R.shape
+    res = linprog(np.ones(m), A_eq=R, b_eq=np.zeros(n), bounds=[(1, None)] * m, method="highs")
+    return res.status == 0
+
+
+def _svd_ok(R, tol=1e-10):
+    n, m = R.shape
+    _, s, Vt = np.linalg.svd(R)
+    r = int(np.count_nonzero(s > _RANK_RTOL * max(s[0], 1e-300)))
+    for v in Vt[r:]:
+        if np.all(v > tol) or np.all(v < -tol):
+            return True
+    return False
+
+
+def is_admissible_batch(R, *, null_test="lp"):
+    """Vectorised :func:`is_admissible` over a stack of matrices.
+
+    Parameters
+    ----------
+    R : (B, N, m) or (N, m) array_like
+    null_test : {"lp", "linprog", "svd"}
+
+    Returns
+    -------
+    (B,) bool array
+    """
+    if null_test not in NULL_TESTS:
+        raise ParameterError(f"null_test must be one of {NULL_TESTS}, got {null_test!r}")
+    A = _check_R(R)
+    ok = _row_signs_ok(A) & _rank_ok(A)
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        if null_test == "lp":
+            ok[idx] = _positive_span_ok(A[idx])
+        elif null_test == "linprog":
+            ok[idx] = [_linprog_ok(A[i]) for i in idx]
+        else:
+            ok[idx] = [_svd_ok(A[i]) for i in idx]
+    return ok
+
+
+def is_admissible(R, *, null_test="lp"):
+    """Lee & Tsai admissibility of a structure (sign or moment-arm) matrix, numerically.
+
+    Parameters
+    ----------
+    R : (N, m) array_like
+        Sign matrix (-1/0/+1) or moment-arm matrix; rows = joints, columns = tendons.
+    null_test : {"lp", "linprog", "svd"}
+        Test of "a strictly positive null vector exists": ``"lp"`` (default) = feasibility of
+        ``{x >= 1, R x = 0}`` by the exact LP-free positive-spanning test; ``"linprog"`` = the same by
+        scipy ``linprog``; ``"svd"`` = the paper-literal "an SVD null-space basis vector has one sign".
+
+    Returns
+    -------
+    bool
+        rank R = N, every row has a positive and a negative entry, and the null test passes.
+    """
+    A = _check_R(R)
+    if A.shape[0] != 1:
+        raise ParameterError(f"is_admissible takes one (N, m) matrix; use is_admissible_batch for a stack")
+    return bool(is_admissible_batch(A, null_test=null_test)[0])
+
+
+def admissibility_conditions(R, *, null_test="lp"):
+    """The three Lee & Tsai conditions, each evaluated (numerically) with a detail message.
+
+    Parameters
+    ----------
+    R : (N, m) array_like
+    null_test : {"lp", "linprog", "svd"}
+
+    Returns
+    -------
+    list of Condition
+        ``rank``, ``row_signs``, ``positive_null_vector`` (in this order).
+    """
+    A = _check_R(R)
+    if A.shape[0] != 1:
+        raise ParameterError("admissibility_conditions takes one (N, m) matrix")
+    M = A[0]
+    n, m = M.shape
+    rank = int(np.linalg.matrix_rank(M, tol=_RANK_RTOL * max(np.linalg.norm(M, 2), 1e-300)))
+    bad_rows = [i + 1 for i in range(n) if not ((M[i] > 0).any() and (M[i] < 0).any())]
+    if null_test == "lp":
+        pos = bool(_positive_span_ok(A)[0]) if rank == n else _linprog_ok(M)
+    elif null_test == "linprog":
+        pos = _linprog_ok(M)
+    elif null_test == "svd":
+        pos = _svd_ok(M)
+    else:
+        raise ParameterError(f"null_test must be one of {NULL_TESTS}, got {null_test!r}")
+    return [
+        Condition("rank", rank == n, f"rank R = {rank} (need N = {n})"),
+        Condition("row_signs", not bad_rows,
+                  "every row has a + and a - entry" if not bad_rows else
+                  f"row(s) {bad_rows} lack a positive or a negative entry (a joint without flexor or extensor)"),
+        Condition("positive_null_vector", pos,
+                  ("a strictly positive null vector exists" if pos else
+                   "no strictly positive null vector: the tendons cannot all be taut at equilibrium")
+                  + f" ({null_test} test)"),
+    ]
+
+
+def check_admissible(R, *, null_test="lp", what="structure matrix"):
+    """Raise :class:`InadmissibleError` naming the failed condition(s) unless R is admissible.
+
+    Returns
+    -------
+    None
+    """
+    if is_admissible(R, null_test=null_test):
+        return
+    failed = [c for c in admissibility_conditions(R, null_test=null_test) if not c.holds]
+    if not failed:  # numerically borderline: the fast and the detailed tests disagree
+        failed = [Condition("positive_null_vector", False, "borderline positive-spanning test")]
+    raise InadmissibleError(
+        f"{what} is not admissible (Lee & Tsai 1991): " + "; ".join(f"{c.name}: {c.detail}" for c in failed))

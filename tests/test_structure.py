@@ -1,0 +1,91 @@
+"""Templates, sign fills, moment arms and numeric admissibility (Lee & Tsai 1991)."""
+
+import numpy as np
+import pytest
+
+from handgrasp import structure as S
+from handgrasp.errors import InadmissibleError, ParameterError
+
+
+def test_templates_from_termination():
+    T = S.template_from_termination((1, 2, 3, 4, 4))
+    assert T.tolist() == [[1, 1, 1, 1, 1], [0, 1, 1, 1, 1], [0, 0, 1, 1, 1], [0, 0, 0, 1, 1]]
+    assert S.termination_from_template(T) == (1, 2, 3, 4, 4)
+    # ASB12's 2N index template
+    assert S.class_template("index", "2N").tolist() == [[1] * 8, [0, 0] + [1] * 6, [0] * 4 + [1] * 4, [0] * 6 + [1] * 2]
+    for finger, n in (("index", 4), ("thumb", 5)):
+        for c in S.CLASSES:
+            T = S.class_template(finger, c)
+            assert T.shape[0] == n and T.shape[1] == n + {"N+1": 1, "N+2": 2, "N+3": 3, "2N": n}[c]
+
+
+@pytest.mark.parametrize("t", [(1, 2, 3, 4), (2, 1, 3, 4, 4), (1, 2, 3, 5, 5, 0), (1.0, 2, 3, 3), (1, 2, 3, 4, 4, 4)[:3], "abc"])
+def test_bad_termination_vectors(t):
+    with pytest.raises(ParameterError):
+        S.template_from_termination(t, 4 if t != (1.0, 2, 3, 3) else None)
+
+
+@pytest.mark.parametrize("name,published", [("N+1", 24), ("N+2a", 88), ("N+2b", 296)])
+def test_published_3dof_counts(name, published):
+    P = S.sign_patterns(S.class_template(3, name))
+    assert S.is_admissible_batch(P).sum() == published
+    assert np.array_equal(S.is_admissible_batch(P), S.is_admissible_batch(P, null_test="linprog"))
+
+
+def test_3dof_2n_and_svd_counts():
+    P = S.sign_patterns(S.class_template(3, "2N"))
+    assert S.is_admissible_batch(P).sum() == 936  # published 872 (unexplained, method.md 5.3)
+    counts = {n: int(S.is_admissible_batch(S.sign_patterns(S.class_template(3, n)), null_test="svd").sum())
+              for n in S.TERMINATIONS_3DOF}
+    assert counts == {"N+1": 24, "N+2a": 64, "N+2b": 192, "2N": 344}
+
+
+def test_fast_test_equals_linprog_on_random_moment_arm_matrices():
+    rng = np.random.default_rng(1)
+    D = np.array([10.9, 21.0, 9.25, 5.14])
+    for c in S.CLASSES:
+        T = S.class_template("index", c)
+        signs = S.random_signs(T, rng, size=60)
+        R = np.array([S.moment_arm_matrix(s, D, rng.uniform(-0.9, 0.9, 4)) for s in signs])
+        assert np.array_equal(S.is_admissible_batch(R), S.is_admissible_batch(R, null_test="linprog"))
+
+
+def test_fig3_example_and_conditions():
+    # The matrix drawn in IJRR Fig. 3 is NOT admissible (rows 4, 3, 2 force x2 = -2 x4):
+    fig3 = np.array([[1, -1, -1, 1, -1], [0, 1, 1, 1, -1], [0, 0, 1, -1, -1], [0, 0, 0, -1, 1]])
+    conds = {c.name: c.holds for c in S.admissibility_conditions(fig3)}
+    assert conds == {"rank": True, "row_signs": True, "positive_null_vector": False}
+    R = np.array([[1, 1, -1, -1, -1], [0, 1, -1, 1, -1], [0, 0, 1, -1, -1], [0, 0, 0, 1, -1]])
+    assert S.is_admissible(R)
+    bad = R.copy()
+    bad[3] = [0, 0, 0, 1, 1]
+    conds = {c.name: c.holds for c in S.admissibility_conditions(bad)}
+    assert conds["row_signs"] is False and conds["positive_null_vector"] is False
+    with pytest.raises(InadmissibleError, match="row_signs"):
+        S.check_admissible(bad)
+    rank_def = np.array([[1, -1, 1, -1], [1, -1, 1, -1], [0, 0, 1, -1]])
+    with pytest.raises(InadmissibleError, match="rank"):
+        S.check_admissible(rank_def)
+
+
+def test_moment_arms_and_strings():
+    rp, rm = S.moment_arms([10.0, 20.0], [0.5, -1.0])
+    assert np.allclose(rp, [7.5e-3, 0.0]) and np.allclose(rm, [2.5e-3, 20e-3])
+    R = S.moment_arm_matrix([[1, -1, 0], [0, 1, -1]], [10.0, 20.0], [0.0, 0.0])
+    assert np.allclose(R, [[5e-3, -5e-3, 0], [0, 10e-3, -10e-3]])
+    s = np.array([[1, -1, 1], [0, 1, -1]])
+    assert S.signs_to_string(s) == "+-+/0+-"
+    assert np.array_equal(S.signs_from_string("+-+/0+-"), s)
+    with pytest.raises(ParameterError):
+        S.moment_arms([10.0], [1.5])
+    with pytest.raises(ParameterError):
+        S.signs_from_string("+-/+")
+    with pytest.raises(ParameterError):
+        S.is_admissible(np.ones(3))
+
+
+def test_random_signs_fill_template_only():
+    T = S.class_template("thumb", "N+3")
+    s = S.random_signs(T, np.random.default_rng(0), size=200)
+    assert np.array_equal(np.abs(s[0]), T) and set(np.unique(s)) == {-1, 0, 1}
+    assert abs((s[:, T == 1] > 0).mean() - 0.5) < 0.05

@@ -1,0 +1,166 @@
+"""Open every page of the built book in headless Chromium, offline, and check it renders.
+
+The pages are served by a throw-away ``http.server`` on 127.0.0.1 (random free port,
+in a thread) rather than opened as ``file://`` URLs: over HTTP a missing file is a
+real 404 response that the test can see, and the pages load exactly as they will
+from any static web server.  Every request to another host is aborted and reported,
+so the test proves the book needs no network.
+
+Needs Debian's ``chromium`` (README setup command); Playwright's own browser
+download is never used.  Without chromium, or without a built book, the test FAILS.
+"""
+
+from __future__ import annotations
+
+import functools
+import http.server
+import re
+import shutil
+import threading
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import pytest
+
+from handgrasp.paths import ROOT
+
+pytestmark = pytest.mark.book
+
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+SCREENSHOT = ROOT / "artifacts" / "book-screenshot.png"
+#: Preferred page for the screenshot (the human-hand figure); the first existing one is used.
+SCREENSHOT_PAGES = ["figures/fig1_human_hand", "figures/table1_joint_diameters", "figures/human_sensitivity", "figures/environment"]
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):  # keep pytest's output clean
+        pass
+
+
+@pytest.fixture(scope="module")
+def server(built_book: Path):
+    handler = functools.partial(_QuietHandler, directory=str(built_book))
+    httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{httpd.server_address[1]}"
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+        thread.join(timeout=5)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    exe = shutil.which("chromium") or "/usr/bin/chromium"
+    if not Path(exe).exists():
+        pytest.fail(
+            "chromium is not installed: run the README setup command "
+            "(command -v chromium || (apt-get update && apt-get install -y chromium))"
+        )
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS, headless=True)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+def book_pages(html: Path) -> list[str]:
+    return sorted(str(p.relative_to(html)) for p in html.rglob("*.html") if "_static" not in p.parts)
+
+
+def has_math(source: str) -> bool:
+    return 'class="math' in source or "\\(" in source or "$$" in source
+
+
+WAIT_MATHJAX = """async () => {
+  if (!window.MathJax || !MathJax.startup || !MathJax.startup.promise) return false;
+  await MathJax.startup.promise;
+  return true;
+}"""
+
+BROKEN_IMAGES = """async () => {
+  const imgs = [...document.images];
+  await Promise.all(imgs.map(i => i.complete ? null : new Promise(r => { i.onload = i.onerror = r; })));
+  return imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.currentSrc || i.src);
+}"""
+
+UNTYPESET_MATH = """() => [...document.querySelectorAll('.math')]
+  .filter(e => !e.querySelector('mjx-container'))
+  .map(e => e.textContent.slice(0, 60))"""
+
+
+def test_every_page_renders_offline(built_book: Path, server: str, browser):
+    pages = book_pages(built_book)
+    assert pages, "no pages in the built book"
+    host = urlsplit(server).netloc
+    problems: list[str] = []
+    context = browser.new_context(viewport={"width": 1280, "height": 1000}, service_workers="block")
+
+    def route(r):
+        if urlsplit(r.request.url).scheme in ("data", "blob") or urlsplit(r.request.url).netloc == host:
+            r.continue_()
+        else:
+            problems.append(f"request to a non-local host: {r.request.url}")
+            r.abort()
+
+    context.route("**/*", route)
+    page = context.new_page()
+    current = {"page": ""}
+    page.on("requestfailed", lambda req: problems.append(f"{current['page']}: request failed {req.url} ({req.failure})"))
+    page.on("response", lambda resp: resp.status >= 400 and problems.append(f"{current['page']}: HTTP {resp.status} {resp.url}"))
+    page.on("pageerror", lambda err: problems.append(f"{current['page']}: JavaScript error: {err}"))
+    n_math = 0
+    for rel in pages:
+        current["page"] = rel
+        source = (built_book / rel).read_text(errors="replace")
+        redirect = re.search(r'http-equiv="Refresh" content="\d+;\s*url=([^"]+)"', source, re.I)
+        page.goto(f"{server}/{rel}", wait_until="load")
+        if redirect:  # index.html only forwards to the root page, which is checked on its own
+            page.wait_for_url(f"**/{redirect.group(1)}", wait_until="load")
+            continue
+        broken = page.evaluate(BROKEN_IMAGES)
+        problems += [f"{rel}: image did not load: {src}" for src in broken]
+        if has_math(source) and "mathjax" in page.content().lower():
+            n_math += 1
+            if not page.evaluate(WAIT_MATHJAX):
+                problems.append(f"{rel}: MathJax did not start")
+                continue
+            if page.locator("mjx-container").count() == 0:
+                problems.append(f"{rel}: math on the page but no mjx-container (MathJax did not typeset)")
+            left = page.evaluate(UNTYPESET_MATH)
+            problems += [f"{rel}: untypeset math: {t!r}" for t in left]
+            if "\\(" in page.inner_text("main") if page.locator("main").count() else "":
+                problems.append(f"{rel}: raw \\( left in the rendered text")
+    context.close()
+    assert not problems, "browser check failed:\n" + "\n".join(problems[:60])
+    assert n_math >= 1, "no page with math was checked (methods.md should have equations)"
+
+
+def test_screenshot_of_figure_page(built_book: Path, server: str, browser):
+    target = next((p for p in SCREENSHOT_PAGES if (built_book / f"{p}.html").exists()), None)
+    assert target, f"none of {SCREENSHOT_PAGES} was built"
+    page = browser.new_page(viewport={"width": 1280, "height": 1000})
+    page.goto(f"{server}/{target}.html", wait_until="load")
+    page.evaluate(BROKEN_IMAGES)
+    page.evaluate(WAIT_MATHJAX)
+    SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOT), full_page=True)
+    methods = SCREENSHOT.with_name("book-methods-screenshot.png")
+    page.goto(f"{server}/methods.html", wait_until="load")
+    page.evaluate(WAIT_MATHJAX)
+    page.screenshot(path=str(methods), full_page=True)
+    page.close()
+    assert SCREENSHOT.stat().st_size > 10_000, f"{SCREENSHOT} looks empty"

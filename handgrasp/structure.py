@@ -54,6 +54,8 @@ __all__ = [
     "is_admissible",
     "is_admissible_batch",
     "check_admissible",
+    "admissible_counts_3dof",
+    "PUBLISHED_COUNTS_3DOF",
 ]
 
 CLASSES = ("N+1", "N+2", "N+3", "2N")
@@ -479,3 +481,24 @@ def check_admissible(R, *, null_test="lp", what="structure matrix"):
         failed = [Condition("positive_null_vector", False, "borderline positive-spanning test")]
     raise InadmissibleError(
         f"{what} is not admissible (Lee & Tsai 1991): " + "; ".join(f"{c.name}: {c.detail}" for c in failed))
+
+
+def admissible_counts_3dof():
+    """Admissible sign patterns of the 3-DOF STAR templates by full enumeration.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per template: ``template``, ``termination``, ``patterns`` (2^#), ``published``
+        (STAR Fig. 4), ``lp`` (x >= 1, R x = 0 feasible) and ``svd`` (paper-literal SVD basis test).
+    """
+    import pandas as pd
+
+    rows = []
+    for name, t in TERMINATIONS_3DOF.items():
+        P = sign_patterns(template_from_termination(t))
+        rows.append({"template": name, "termination": ",".join(map(str, t)), "patterns": len(P),
+                     "published": PUBLISHED_COUNTS_3DOF[name],
+                     "lp": int(is_admissible_batch(P).sum()),
+                     "svd": int(is_admissible_batch(P, null_test="svd").sum())})
+    return pd.DataFrame(rows)

@@ -392,7 +392,10 @@ def is_admissible_batch(R, *, null_test="lp"):
     if null_test not in NULL_TESTS:
         raise ParameterError(f"null_test must be one of {NULL_TESTS}, got {null_test!r}")
     A = _check_R(R)
-    ok = _row_signs_ok(A) & _rank_ok(A)
+    ok = _row_signs_ok(A)  # cheap early rejection first, then rank only on the survivors
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        ok[idx] = _rank_ok(A[idx])
     idx = np.flatnonzero(ok)
     if idx.size:
         if null_test == "lp":

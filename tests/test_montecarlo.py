@@ -1,0 +1,74 @@
+"""The Monte Carlo over structure matrices: streams, determinism across workers, table contents."""
+
+import numpy as np
+import pytest
+
+from handgrasp import montecarlo as MC
+from handgrasp import robot
+from handgrasp import structure as S
+from handgrasp.errors import ParameterError, PostureError
+
+
+@pytest.fixture(scope="module")
+def small():
+    return MC.run_monte_carlo(n_per_class=3, seed=7, workers=1)
+
+
+def test_identical_for_one_and_two_workers(small):
+    two = MC.run_monte_carlo(n_per_class=3, seed=7, workers=2, chunk_size=2)
+    assert two.equals(small)
+
+
+def test_design_stream_independent_of_other_designs(small):
+    sub = MC.run_monte_carlo(n_per_class=2, classes=("2N", "N+1"), seed=7, workers=1)
+    for cls in ("2N", "N+1"):
+        a = sub[sub["class"] == cls].reset_index(drop=True)
+        b = small[small["class"] == cls].iloc[:2].reset_index(drop=True)
+        assert a.equals(b)
+
+
+def test_table_contents(small):
+    assert list(small.columns) == list(MC.COLUMNS) and len(small) == 12
+    for _, r in small.iterrows():
+        si, st = MC.signs_from_string(r["index_signs"]), MC.signs_from_string(r["thumb_signs"])
+        assert S.is_admissible(si) and S.is_admissible(st)
+        assert np.array_equal(np.abs(si), S.class_template("index", r["class"]))
+        assert np.array_equal(np.abs(st), S.class_template("thumb", r["class"]))
+        assert r["n_tendons_index"] == si.shape[1] and r["index_draws"] >= 1
+        assert r["floors_met"] == (r["index_miv"] >= 2.89 and r["thumb_miv"] >= 5.37)
+        assert not r["degenerate"] and r["gq"] == pytest.approx(r["r_ball"] + r["cl"])
+    # one row recomputed from scratch
+    r = small.iloc[5]
+    gq, mi, mt = robot.hand_quality(robot.FingerDesign.equal_tensions("index", MC.signs_from_string(r["index_signs"])),
+                                    robot.FingerDesign.equal_tensions("thumb", MC.signs_from_string(r["thumb_signs"])))
+    assert gq.value == r["gq"] and mi == r["index_miv"] and mt == r["thumb_miv"]
+
+
+def test_draw_admissible_counts_draws():
+    T = S.class_template("index", "N+1")
+    signs, draws = MC.draw_admissible(T, np.random.default_rng(0))
+    rng = np.random.default_rng(0)
+    seq = np.concatenate([S.random_signs(T, rng, size=64) for _ in range((draws + 63) // 64)])
+    ok = S.is_admissible_batch(seq)
+    assert np.flatnonzero(ok)[0] + 1 == draws and np.array_equal(seq[draws - 1], signs)
+
+
+def test_bad_arguments():
+    with pytest.raises(ParameterError, match="classes"):
+        MC.run_monte_carlo(n_per_class=1, classes=("N+4",))
+    with pytest.raises(ParameterError, match="unknown"):
+        MC.run_monte_carlo(n_per_class=1, friction=0.3)
+    with pytest.raises(ParameterError, match="mu"):
+        MC.run_monte_carlo(n_per_class=1, mu=-1.0)
+    with pytest.raises(ParameterError, match="n_per_class"):
+        MC.run_monte_carlo(n_per_class=0)
+    with pytest.raises(PostureError):
+        MC.run_monte_carlo(n_per_class=1, index_posture=(0, 0, 0, 0))
+    with pytest.raises(ParameterError, match="termination"):
+        MC.run_monte_carlo(n_per_class=1, terminations={"index": {"N+2": (1, 2, 3, 4)}})
+
+
+def test_alternative_templates():
+    df = MC.run_monte_carlo(n_per_class=1, classes=("N+2",), seed=1, workers=1,
+                            terminations={"index": {"N+2": (1, 2, 3, 4, 4, 4)}})
+    assert df["index_signs"][0].split("/")[3].count("0") == 3

@@ -49,6 +49,7 @@ __all__ = [
     "THUMB_JOINTS",
     "PAPER",
     "GRASP_SPEC",
+    "FIG1_SPEC",
     "TABLE1_SPEC",
     "SENSITIVITY_SPEC",
     "SENSITIVITY_CONE_SIDES",
@@ -77,6 +78,9 @@ __all__ = [
     "resists_wrench",
     "external_wrench_test",
     "sensitivity_table",
+    "torsion_sensitivity",
+    "rounding_half_units",
+    "rounding_study",
     "cli",
 ]
 
@@ -144,8 +148,13 @@ GRASP_SPEC = {
 }
 #: ``table1_joint_diameters`` notebook.
 TABLE1_SPEC = {"thumb_posture": Choice("opposition")}
-#: ``human_sensitivity`` notebook: the paper's grasp settings plus the largest cone side count.
-SENSITIVITY_SPEC = {**GRASP_SPEC, "max_cone_sides": Int(4, 512)}
+#: ``fig1_human_hand`` notebook: the paper's grasp settings plus the two Fig. 1e test loads (N).
+FIG1_SPEC = {**GRASP_SPEC, "load_maintained": Real(0.0, None, open_low=True),
+             "load_failed": Real(0.0, None, open_low=True)}
+#: ``human_sensitivity`` notebook: the paper's grasp settings, the largest cone side count, and the
+#: size and seed of the rounding study.
+SENSITIVITY_SPEC = {**GRASP_SPEC, "max_cone_sides": Int(4, 512), "rounding_draws": Int(0, 100000),
+                    "seed": Int(0, None)}
 #: Cone side counts of the sensitivity study (those above ``max_cone_sides`` are skipped).
 SENSITIVITY_CONE_SIDES = (4, 6, 8, 12, 16, 32, 64)
 
@@ -675,6 +684,101 @@ def sensitivity_table(*, mu=0.5, torsion_ratio=7.0, ball_radius=0.03,
     return pd.DataFrame(rows)
 
 
+def torsion_sensitivity(*, mu=0.5, cone_sides=8, cone="inscribed", ball_radius=0.03,
+                        ratio=7.0, data_dir=None) -> pd.DataFrame:
+    """Human r_ball, CL and GQ for each reading of the torsion ratio (:func:`torsion_readings`).
+
+    Returns
+    -------
+    DataFrame
+        :func:`torsion_readings` plus ``ball_radius_N``, ``characteristic_length_N``,
+        ``grasp_quality_N``.
+    """
+    from .quality import grasp_quality
+
+    ifs, tfs = index_forceset(data_dir), thumb_forceset(data_dir)
+    df = torsion_readings(mu=mu, ratio=ratio, ball_radius=ball_radius)
+    res = [grasp_quality(ifs, tfs, mu=mu, torsion_ratio=float(t), cone_sides=cone_sides, cone=cone,
+                         ball_radius=ball_radius) for t in df["torsion_ratio"]]
+    df["ball_radius_N"] = [float(q.ball_radius) for q in res]
+    df["characteristic_length_N"] = [float(q.characteristic_length) for q in res]
+    df["grasp_quality_N"] = [float(q.value) for q in res]
+    return df
+
+
+def _half_unit(text: str) -> float:
+    """Half a unit of the last printed digit of a number written as ``text`` (e.g. '0.88' -> 0.005)."""
+    t = text.strip().lstrip("+-")
+    decimals = len(t.split(".")[1]) if "." in t else 0
+    return 0.5 * 10.0 ** (-decimals)
+
+
+def rounding_half_units(data_dir=None) -> tuple[np.ndarray, np.ndarray]:
+    """Half a unit of the last printed digit of every published basis-vector mean.
+
+    The unrounded means lie within these bounds of the printed ones (assuming correct rounding).
+
+    Returns
+    -------
+    index : (4, 7) array
+        For fx, fy, fz (N) and tau_y (N m) at 25 % of maximal tension (unscaled, as printed).
+    thumb : (3, 10) array
+        For PLM, ULN, PRX (N) at F_MAX (unscaled, as printed).
+    """
+    d = _dir(data_dir)
+    _index_table(data_dir), _thumb_table(data_dir)  # validate first
+    it = pd.read_csv(d / "human_index_basis.csv", dtype=str, keep_default_na=False)
+    tt = pd.read_csv(d / "human_thumb_basis.csv", dtype=str, keep_default_na=False)
+    hi = np.array([[_half_unit(x) for x in it[c]] for c in ("fx_N", "fy_N", "fz_N", "tau_y_Nm")])
+    ht = np.array([[_half_unit(x) for x in tt[c]] for c in ("plm_N", "uln_N", "prx_N")])
+    return hi, ht
+
+
+def rounding_study(n_draws=200, seed=0, *, data_dir=None, **grasp_kwargs) -> pd.DataFrame:
+    """How much the published 2-significant-figure rounding can move the human numbers.
+
+    Each draw adds to every printed mean an independent uniform error within half a unit of its
+    last printed digit (:func:`rounding_half_units`), applies the published scaling (x4, x3) and
+    recomputes MIVs and GQ. This is the spread to expect between the printed means and the
+    authors' presumably unrounded specimen means.
+
+    Parameters
+    ----------
+    n_draws : int
+        Number of perturbed data sets.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    **grasp_kwargs
+        Grasp settings (paper defaults).
+
+    Returns
+    -------
+    DataFrame
+        One row per draw: ``index_miv``, ``thumb_miv``, ``ball_radius_N``,
+        ``characteristic_length_N``, ``grasp_quality_N``.
+    """
+    from .forceset import ForceSet
+    from .quality import grasp_quality
+
+    if isinstance(n_draws, bool) or not isinstance(n_draws, (int, np.integer)) or n_draws < 0:
+        raise ParameterError(f"n_draws must be an integer >= 0, got {n_draws!r}")
+    rng = np.random.default_rng(seed)
+    Bi, Bt = index_basis(data_dir) / INDEX_SCALE, thumb_basis(data_dir) / THUMB_SCALE
+    hi, ht = rounding_half_units(data_dir)
+    rows = []
+    for _ in range(int(n_draws)):
+        Pi = INDEX_SCALE * (Bi + rng.uniform(-1, 1, Bi.shape) * hi)
+        Pt = THUMB_SCALE * (Bt + rng.uniform(-1, 1, Bt.shape) * ht)
+        ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
+        q = grasp_quality(ifs, tfs, **grasp_kwargs)
+        rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv),
+                     "ball_radius_N": float(q.ball_radius),
+                     "characteristic_length_N": float(q.characteristic_length),
+                     "grasp_quality_N": float(q.value)})
+    return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N",
+                                       "characteristic_length_N", "grasp_quality_N"])
+
+
 # --------------------------------------------------------------------------------------------
 # Grasp geometry for Figure 1c-e. General two-finger computations, kept here until they are
 # folded into handgrasp.grasp / handgrasp.quality.
@@ -742,14 +846,17 @@ def fofs_sum(sets: Mapping[str, Mapping[str, np.ndarray]]) -> np.ndarray:
     return pts[ConvexHull(pts).vertices]
 
 
-def _wrench_lp(U, V, rhs_dir=None, rhs=None):
-    """Solve ``U^T l + V^T m (+ t d) = rhs`` over convex weights l, m (maximising t if d given)."""
+def _wrench_lp(U, V, rhs_dir=None, rhs=None, cost=None):
+    """Solve ``U^T l + V^T m (+ t d) = rhs`` over convex weights l, m.
+
+    Maximises t if ``rhs_dir`` is given, else minimises ``cost . (l, m)`` (zero cost: feasibility).
+    """
     from scipy.optimize import linprog
 
     n1, n2 = len(U), len(V)
     extra = int(rhs_dir is not None)
     cols = [U.T, V.T]
-    c = np.zeros(n1 + n2)
+    c = np.zeros(n1 + n2) if cost is None else np.asarray(cost, dtype=float)
     if rhs_dir is not None:
         cols.append(np.asarray(rhs_dir, float)[:, None])
         c = np.append(c, -1.0)  # maximise t
@@ -766,7 +873,9 @@ def resists_wrench(external, *, sets=None, data_dir=None, **grasp_kwargs) -> dic
 
     The grasp is maintained iff ``-external`` lies in the GWS = W_index ⊕ W_thumb, i.e. iff convex
     weights over each finger's wrench-set vertices exist whose two wrenches sum to ``-external``.
-    That is decided exactly by one linear-programming feasibility problem (HiGHS).
+    That is decided exactly by one linear program (HiGHS). Among the finger wrenches that balance
+    the load it returns those with the least total normal force (the lightest squeeze), so the
+    answer is unique in its objective and physically meaningful for a figure.
 
     Parameters
     ----------
@@ -779,14 +888,16 @@ def resists_wrench(external, *, sets=None, data_dir=None, **grasp_kwargs) -> dic
     -------
     dict
         ``maintained`` (bool); ``external`` (6,); ``index_wrench``, ``thumb_wrench`` (6,) the
-        finger wrenches found (zeros when not maintained).
+        finger wrenches of the lightest squeeze that holds the load (zeros when not maintained).
     """
     w = np.asarray(external, dtype=float).reshape(-1)
     if w.shape != (6,) or not np.all(np.isfinite(w)):
         raise ParameterError(f"external wrench must be 6 finite numbers (force N, torque/r N), got {external!r}")
     sets = contact_sets(data_dir=data_dir, **grasp_kwargs) if sets is None else sets
     U, V = sets["index"]["wrenches"], sets["thumb"]["wrenches"]
-    res, n1, _ = _wrench_lp(U, V, rhs=-w)
+    # normal force of each vertex: its force along the contact's inward normal
+    cost = np.concatenate([U[:, :3] @ sets["index"]["normal"], V[:, :3] @ sets["thumb"]["normal"]])
+    res, n1, _ = _wrench_lp(U, V, rhs=-w, cost=cost)
     ok = res.status == 0
     lam = res.x if ok else np.zeros(len(U) + len(V))
     return {"maintained": bool(ok), "external": w,

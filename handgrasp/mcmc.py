@@ -179,10 +179,12 @@ def propose_tensions(
     """Step-2 proposal: normal step, reflection into ``[0, S]^n``, projection onto ``Σ F = S``.
 
     The projection can push a small tension below zero (a tendon cannot push). What then
-    happens is the paper's open choice (method.md §6, step 2); ``nonnegativity`` names it:
+    happens is the paper's open choice (method.md §6, step 2); ``nonnegativity`` names it.
+    A valid proposal has every tension strictly > 0: a tendon of zero maximal tension would be
+    a removed tendon, i.e. another structure matrix.
 
     * ``"iterate"`` (default): alternate reflection into ``[0, S]^n`` and projection until
-      every tension is ≥ 0, at most ``max_rounds`` rounds; if that fails the proposal is
+      every tension is > 0, at most ``max_rounds`` rounds; if that fails the proposal is
       invalid. Each round moves the point by the reflected excess only, so for the paper's
       small steps it ends after one or two rounds and keeps the proposal symmetric near the
       boundary, as a plain reflection would;
@@ -206,7 +208,7 @@ def propose_tensions(
     Returns
     -------
     proposal : ndarray, shape (n,)
-        Tensions summing to ``total`` (to rounding); all ≥ 0 when ``valid``.
+        Tensions summing to ``total`` (to rounding); all > 0 when ``valid``.
     valid : bool
     """
     if nonnegativity not in NONNEGATIVITY:
@@ -215,13 +217,13 @@ def propose_tensions(
     total = float(total)
     step = rng.normal(0.0, sigma, size=F.shape)
     x = project_sum(reflect(F + step, 0.0, total), total)
-    if np.all(x >= 0.0):
+    if np.all(x > 0.0):
         return x, True
     if nonnegativity == "reject":
         return x, False
     for _ in range(max_rounds):
         x = project_sum(reflect(x, 0.0, total), total)
-        if np.all(x >= 0.0):
+        if np.all(x > 0.0):
             return x, True
     return x, False
 

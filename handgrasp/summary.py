@@ -1,0 +1,243 @@
+"""The reproduction table: every headline number of the paper next to ours.
+
+:func:`numbers` turns the study's stage results into a flat dict of named numbers (all in N
+or %; the keys are the ``key`` columns of ``data/paper_claims.csv``). :func:`reproduction_table`
+puts each published claim beside the reproduced value, their ratio and whether the paper's
+*qualitative* statement holds for the reproduction, decided by an explicit rule in
+:data:`CLAIM_RULES`. The study's ``summary`` stage (:func:`build`) writes both to
+``results/<config>/summary/`` (``summary.json`` and ``reproduction_table.csv``).
+
+Definitions (the paper's wording, made explicit):
+
+* "x % below/above human" = ``100 (1 − GQ/GQ_human)`` / ``100 (GQ/GQ_human − 1)``, with our own
+  human GQ (so the comparison is internally consistent);
+* "random designs on average 73 % weaker" = ``100 (1 − mean GQ_MC / GQ_human)`` over all Monte
+  Carlo designs (the abstract does not say which set; method.md T16);
+* "step 2 on average 55 % higher" = mean over the optimised designs of ``GQ_2 / GQ_1 − 1``;
+* "up to 435 % above the intuitive 2N" = ``max GQ_2 / GQ_2N − 1``;
+* convergence: final-GQ range ``max − min`` over the chains, divided by their mean; the share of
+  the improvement reached by iteration 50 is ``(GQ_50 − GQ_0) / (GQ_end − GQ_0)`` per chain,
+  averaged over the chains that improved.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping
+
+import numpy as np
+import pandas as pd
+
+from .errors import DataFileError
+from .paths import DATA_DIR
+
+__all__ = ["CLAIMS_FILE", "CLAIM_RULES", "claims", "convergence_stats", "numbers", "reproduction_table", "build"]
+
+CLAIMS_FILE = DATA_DIR / "paper_claims.csv"
+CLASS_ORDER = ("N+1", "N+2", "N+3", "2N")
+_CLAIM_COLUMNS = ("id", "target", "quantity", "unit", "paper_value", "paper_low", "paper_high", "kind", "where",
+                  "key", "key_low", "key_high", "claim")
+
+
+#: Claim id → rule on the reproduced numbers deciding whether the paper's qualitative claim holds.
+CLAIM_RULES: dict[str, Callable[[Mapping[str, float]], bool]] = {
+    "human_gq": lambda v: abs(v["human_gq"] / 24.0 - 1.0) <= 0.05,
+    "intuitive_2n_gq": lambda v: v["intuitive_2n_gq"] < 0.5 * v["human_gq"],
+    "random_weaker_pct": lambda v: v["mc_weaker_than_human_mean_pct"] > 50.0,
+    "mc_median_n1": lambda v: v["mc_median_N+1"] < 0.5 * v["human_gq"],
+    "mc_median_n2": lambda v: v["mc_median_N+2"] < 0.5 * v["human_gq"],
+    "mc_median_n3": lambda v: v["mc_median_N+3"] < 0.5 * v["human_gq"],
+    "mc_median_2n": lambda v: v["mc_median_2N"] < 0.5 * v["human_gq"],
+    "mc_best": lambda v: v["mc_best_gq"] < v["human_gq"],
+    "step1_range": lambda v: v["step1_max"] < v["human_gq"],
+    "step1_below_human": lambda v: v["step1_below_human_min_pct"] > 0.0,
+    "step1_below_human_mean": lambda v: v["step1_below_human_mean_pct"] > 0.0,
+    "step2_over_step1": lambda v: v["step2_over_step1_mean_pct"] > 0.0,
+    "step2_range": lambda v: v["step2_min"] > v["human_gq"],
+    "step2_median": lambda v: v["step2_median"] > v["human_gq"],
+    "step2_above_human": lambda v: v["step2_above_human_min_pct"] > 0.0,
+    "over_intuitive": lambda v: v["step2_over_intuitive_max_pct"] > 100.0,
+    "best_design_1": lambda v: v["best_design_1_gq"] > v["human_gq"],
+    "best_design_2": lambda v: v["best_design_2_gq"] > v["human_gq"],
+    "conv1_final": lambda v: v["conv1_range_pct_of_mean"] < 5.0,
+    "conv1_range_pct": lambda v: v["conv1_range_pct_of_mean"] < 5.0,
+    "conv1_gain_50": lambda v: v["conv1_gain_at_50_mean_pct"] > 50.0,
+    "conv2_range_pct": lambda v: v["conv2_range_pct_of_mean"] < 10.0,
+    "conv2_gain_50": lambda v: v["conv2_gain_at_50_mean_pct"] > 50.0,
+    "naive_2n_asb12": lambda v: v["intuitive_2n_asb12_gq"] < 0.5 * v["human_gq"],
+}
+
+
+def claims(path=CLAIMS_FILE) -> pd.DataFrame:
+    """The paper's headline claims (``data/paper_claims.csv``), validated."""
+    try:
+        df = pd.read_csv(path, dtype={"key": str, "key_low": str, "key_high": str})
+    except (OSError, ValueError) as exc:
+        raise DataFileError(f"{path}: cannot read the claims table: {exc}") from exc
+    missing = [c for c in _CLAIM_COLUMNS if c not in df.columns]
+    if missing:
+        raise DataFileError(f"{path}: missing column(s) {missing}; expected {list(_CLAIM_COLUMNS)}")
+    for _, r in df.iterrows():
+        single = not pd.isna(r["paper_value"]) and isinstance(r["key"], str)
+        ranged = not pd.isna(r["paper_low"]) and isinstance(r["key_low"], str) and isinstance(r["key_high"], str)
+        if single == ranged:
+            raise DataFileError(f"{path}: claim {r['id']!r} needs either paper_value+key or paper_low/high+key_low/high")
+        if r["id"] not in CLAIM_RULES:
+            raise DataFileError(f"{path}: claim {r['id']!r} has no rule in handgrasp.summary.CLAIM_RULES")
+    return df
+
+
+def _gain_fraction(trace: pd.DataFrame, iteration: int) -> float:
+    gq = trace.sort_values("iteration")["gq"].to_numpy(float)
+    gain = gq[-1] - gq[0]
+    if gain <= 0:
+        return float("nan")
+    return float((gq[min(iteration, len(gq) - 1)] - gq[0]) / gain)
+
+
+def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *, gain_iteration: int = 50) -> dict:
+    """Figure-8 statistics of the convergence chains (see the module docstring).
+
+    Parameters
+    ----------
+    step1_chains, step2_chains : DataFrame
+        Traces with a ``run`` column (one chain per run; run 0 of step 1 is the centre start).
+    gain_iteration : int
+        The paper's 50.
+    """
+    out: dict[str, Any] = {"gain_iteration": int(gain_iteration)}
+    for tag, df in (("step1", step1_chains), ("step2", step2_chains)):
+        runs = sorted(df["run"].unique())
+        finals = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[-1] for r in runs], float)
+        starts = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[0] for r in runs], float)
+        fracs = np.array([_gain_fraction(df[df["run"] == r], gain_iteration) for r in runs], float)
+        ok = np.isfinite(fracs)
+        out[tag] = {
+            "runs": [int(r) for r in runs],
+            "start_gq": [float(x) for x in starts],
+            "final_gq": [float(x) for x in finals],
+            "final_min": float(finals.min()), "final_max": float(finals.max()), "final_mean": float(finals.mean()),
+            "range_pct_of_mean": float(100 * (finals.max() - finals.min()) / finals.mean()),
+            "gain_fraction": [None if not math.isfinite(f) else float(f) for f in fracs],
+            "gain_fraction_mean": float(fracs[ok].mean()) if ok.any() else None,
+            "gain_fraction_first_run": None if not ok[0] else float(fracs[0]),
+        }
+    return out
+
+
+def _pct_below(x, ref):
+    return 100.0 * (1.0 - x / ref)
+
+
+def _pct_above(x, ref):
+    return 100.0 * (x / ref - 1.0)
+
+
+def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, Any], step2: Mapping[str, Any],
+            convergence: Mapping[str, Any], *, human_gq: float, intuitive_2n_gq: float,
+            intuitive_2n_asb12_gq: float) -> dict[str, float]:
+    """Every reproduced headline number, as plain floats (N or %)."""
+    v: dict[str, float] = {"human_gq": float(human_gq), "intuitive_2n_gq": float(intuitive_2n_gq),
+                           "intuitive_2n_asb12_gq": float(intuitive_2n_asb12_gq)}
+    gcol = "gq" if "gq" in mc.columns else "grasp_quality"
+    ccol = "class" if "class" in mc.columns else "design_class"
+    g = mc[gcol].astype(float)
+    for cls in CLASS_ORDER:
+        x = mc.loc[mc[ccol] == cls, gcol].astype(float)
+        if len(x):
+            q = np.percentile(x, [0, 25, 50, 75, 100])
+            for name, val in zip(("min", "q1", "median", "q3", "max"), q):
+                v[f"mc_{name}_{cls}"] = float(val)
+    v["mc_mean"] = float(g.mean())
+    v["mc_median"] = float(g.median())
+    v["mc_weaker_than_human_mean_pct"] = _pct_below(v["mc_mean"], human_gq)
+    v["mc_weaker_than_human_median_pct"] = _pct_below(v["mc_median"], human_gq)
+    v["mc_best_gq"] = float(g.max())
+    v["mc_best_below_human_pct"] = _pct_below(v["mc_best_gq"], human_gq)
+    fm = [c for c in mc.columns if c in ("floors_met", "both_floors_met", "meets_floors")]
+    if fm:
+        v["mc_fraction_floors_met"] = float(mc[fm[0]].astype(bool).mean())
+    v["n_designs_mc"] = float(len(mc))
+    sel = crossover["selected"]
+    v["crossover_best_gq"] = float(crossover["crossed"]["gq"].max())
+    v["crossover_selected_min"] = float(sel["gq"].min())
+    v["crossover_selected_max"] = float(sel["gq"].max())
+    s1 = np.array([d["gq"] for d in step1["designs"]], float)
+    s2 = np.array([d["gq"] for d in step2["designs"]], float)
+    v["n_optimised"] = float(len(s1))
+    v.update(step1_min=float(s1.min()), step1_max=float(s1.max()), step1_mean=float(s1.mean()))
+    v["step1_below_human_min_pct"] = _pct_below(v["step1_max"], human_gq)
+    v["step1_below_human_max_pct"] = _pct_below(v["step1_min"], human_gq)
+    v["step1_below_human_mean_pct"] = _pct_below(v["step1_mean"], human_gq)
+    q = np.percentile(s2, [0, 25, 50, 75, 100])
+    v.update(step2_min=float(q[0]), step2_q1=float(q[1]), step2_median=float(q[2]), step2_q3=float(q[3]),
+             step2_max=float(q[4]), step2_mean=float(s2.mean()))
+    v["step2_over_step1_mean_pct"] = float(100.0 * np.mean(s2 / s1 - 1.0))
+    v["step2_above_human_min_pct"] = _pct_above(v["step2_min"], human_gq)
+    v["step2_above_human_max_pct"] = _pct_above(v["step2_max"], human_gq)
+    v["step2_over_intuitive_max_pct"] = _pct_above(v["step2_max"], intuitive_2n_gq)
+    best = np.sort(s2)[::-1]
+    v["best_design_1_gq"] = float(best[0])
+    v["best_design_2_gq"] = float(best[1]) if len(best) > 1 else float("nan")
+    st = convergence["stats"]
+    for tag, pre in (("step1", "conv1"), ("step2", "conv2")):
+        s = st[tag]
+        v[f"{pre}_final_min"] = s["final_min"]
+        v[f"{pre}_final_max"] = s["final_max"]
+        v[f"{pre}_final_mean"] = s["final_mean"]
+        v[f"{pre}_range_pct_of_mean"] = s["range_pct_of_mean"]
+        v[f"{pre}_gain_at_50_mean_pct"] = float("nan") if s["gain_fraction_mean"] is None else 100 * s["gain_fraction_mean"]
+        v[f"{pre}_gain_at_50_first_pct"] = (float("nan") if s["gain_fraction_first_run"] is None
+                                            else 100 * s["gain_fraction_first_run"])
+    v["conv1_start_centre_gq"] = st["step1"]["start_gq"][0]
+    v["conv_gain_iteration"] = float(st["gain_iteration"])
+    return {k: float(x) for k, x in v.items()}
+
+
+def reproduction_table(values: Mapping[str, float], claims_df: pd.DataFrame | None = None) -> pd.DataFrame:
+    """One row per claim: paper value(s), ours, the ratio ours/paper and whether the claim holds."""
+    claims_df = claims() if claims_df is None else claims_df
+    rows = []
+    for _, r in claims_df.iterrows():
+        single = isinstance(r["key"], str)
+        row = {"id": r["id"], "target": r["target"], "quantity": r["quantity"], "unit": r["unit"], "kind": r["kind"],
+               "where": r["where"], "claim": r["claim"]}
+        if single:
+            ours = values.get(r["key"], float("nan"))
+            row.update(paper=float(r["paper_value"]), paper_low=float("nan"), paper_high=float("nan"),
+                       ours=ours, ours_low=float("nan"), ours_high=float("nan"),
+                       ratio=ours / float(r["paper_value"]), ratio_low=float("nan"), ratio_high=float("nan"))
+        else:
+            lo, hi = values.get(r["key_low"], float("nan")), values.get(r["key_high"], float("nan"))
+            row.update(paper=float("nan"), paper_low=float(r["paper_low"]), paper_high=float(r["paper_high"]),
+                       ours=float("nan"), ours_low=lo, ours_high=hi, ratio=float("nan"),
+                       ratio_low=lo / float(r["paper_low"]), ratio_high=hi / float(r["paper_high"]))
+        try:
+            row["holds"] = bool(CLAIM_RULES[r["id"]](values))
+        except (KeyError, ZeroDivisionError):
+            row["holds"] = False
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def build(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The study's summary stage: ``{"summary": {...}, "table": DataFrame}``."""
+    from .human import human_hand_numbers
+    from .robot import intuitive_2n
+    from .study import _grasp, hand_evaluation
+
+    grasp = _grasp(cfg)
+    human = human_hand_numbers(**grasp)
+    i2n = hand_evaluation(intuitive_2n("index"), intuitive_2n("thumb"), grasp)
+    a2n = hand_evaluation(intuitive_2n("index", "asb12"), intuitive_2n("thumb", "asb12"), grasp)
+    vals = numbers(up["montecarlo"]["designs"], up["crossover"], up["step1"], up["step2"], up["convergence"],
+                   human_gq=human["grasp_quality"], intuitive_2n_gq=i2n.value, intuitive_2n_asb12_gq=a2n.value)
+    table = reproduction_table(vals)
+    clean = {k: (None if not math.isfinite(x) else x) for k, x in vals.items()}
+    summary = {"numbers": clean, "claims_holding": int(table["holds"].sum()), "claims_total": int(len(table)),
+               "human": {k: human[k] for k in ("index_miv", "thumb_miv", "ball_radius", "characteristic_length",
+                                               "grasp_quality")},
+               "intuitive_2n": {"gq": i2n.value, "miv_index": i2n.miv_index, "miv_thumb": i2n.miv_thumb},
+               "table": [{k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in row.items()}
+                         for row in table.to_dict("records")]}
+    return {"summary": summary, "table": table}

@@ -44,6 +44,7 @@ __all__ = [
     "run_chain",
     "NONNEGATIVITY",
     "CENTRE_BOUNDS",
+    "two_tendon_demo",
 ]
 
 #: Bounds of the normalised joint centre ``u`` (the centre may not leave the joint diameter).
@@ -446,3 +447,58 @@ def _checkpoint(rows, it, rng) -> dict[str, Any]:
         "rows": {k: [plain(v) for v in rows[k]] for k in _ROW},
         "rng_state": rng.bit_generator.state,
     }
+
+
+def two_tendon_demo(
+    *,
+    total: float = 100.0,
+    arms_mm=(13.2, 7.77),
+    start=(0.9, 0.1),
+    sigma_fraction: float = 0.1,
+    n_iter: int = 30,
+    seed: int = 5,
+) -> tuple[Chain, np.ndarray]:
+    """The step-2 chain on a two-tendon, one-joint example (IJRR Fig. 5), every sub-step recorded.
+
+    The objective is a real two-tendon quantity: the largest joint torque the pair can exert in
+    *both* directions, ``min(F_1 r^+, F_2 r^-)`` (N·m), with the flexor and extensor moment arms
+    ``arms_mm`` (default the human MCP extremes, 13.2 and 7.77 mm). Its maximum on the sum line
+    ``F_1 + F_2 = S`` is at ``F_1 = S r^- / (r^+ + r^-)``. No MIV floor applies.
+
+    Parameters
+    ----------
+    total : float
+        Tension sum S (N).
+    arms_mm : (float, float)
+        Flexor and extensor moment arms (mm).
+    start : (float, float)
+        Starting tensions as fractions of S (summing to 1).
+    sigma_fraction : float
+        Step size as a fraction of S (larger than the paper's 2 % so the steps are visible).
+    n_iter : int
+    seed : int
+
+    Returns
+    -------
+    chain : Chain
+        The chain (state dimension 2).
+    steps : ndarray, shape (n_iter, 3, 2)
+        For each iteration: the raw perturbed point, the point after reflection into
+        ``[0, S]^2`` and after projection onto the sum line (= the chain's proposal).
+    """
+    r = np.asarray(arms_mm, dtype=float) * 1e-3
+    recorded: list[np.ndarray] = []
+
+    def objective(F):
+        return Evaluation(float(min(F[0] * r[0], F[1] * r[1])), float("inf"), float("inf"))
+
+    def propose(F, rng):
+        raw = F + rng.normal(0.0, sigma_fraction * total, size=2)
+        refl = reflect(raw, 0.0, total)
+        proj = project_sum(refl, total)
+        recorded.append(np.vstack([raw, refl, proj]))
+        return proj, bool(np.all(proj > 0))
+
+    chain = run_chain(np.asarray(start, float) * total, objective, propose, n_iter,
+                      np.random.default_rng(seed), floors=(-np.inf, -np.inf))
+    return chain, np.array(recorded).reshape(n_iter, 3, 2)

@@ -48,6 +48,8 @@ __all__ = [
     "forward_kinematics",
     "contact_jacobian",
     "left_null_space",
+    "PINCH_ROTATION",
+    "grasp_placement",
 ]
 
 FINGERS = ("index", "thumb")
@@ -257,3 +259,55 @@ def left_null_space(J):
     J = np.asarray(J, dtype=float)
     _, _, Vt = np.linalg.svd(J)
     return Vt[3:].T.copy()
+
+
+#: Contact frame -> object frame of each finger in the pinch (ball centre at the origin, index on top
+#: at +Z, thumb at the bottom at -Z; both proximal axes toward +X so the fingers come from one palm).
+PINCH_ROTATION = {
+    "index": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
+    "thumb": np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]),
+}
+
+
+def grasp_placement(finger, posture=None, ball_radius=0.03):
+    """A finger's chain placed on the ball, for drawing (object frame, m).
+
+    The contact frame is put at the pinch contact (index ``(0, 0, +r)``, thumb ``(0, 0, -r)``) with its
+    x axis (palmar normal) pointing at the ball centre. Only this contact geometry enters the grasp
+    model; where the finger bases end up is a consequence of the assumed posture.
+
+    Returns
+    -------
+    (P, 3) array
+        Base -> tip polyline through the joint centres (m).
+    """
+    chain = forward_kinematics(finger, posture)
+    Q = PINCH_ROTATION[finger]
+    contact = np.array([0.0, 0.0, ball_radius if finger == "index" else -ball_radius])
+    local = (chain.points - chain.tip) @ chain.contact_frame  # rows in contact coordinates
+    return contact + local @ Q.T
+
+
+def _posture_spec():
+    from .params import Real
+
+    spec = {}
+    for finger, keys in POSTURE_PARAMS.items():
+        for key, (lo, hi) in zip(keys, JOINT_LIMITS[finger]):
+            spec[key] = Real(lo, hi)
+    spec["ball_radius"] = Real(0.0, None, open_low=True)
+    return spec
+
+
+#: Notebook parameter names of the posture angles (deg), proximal -> distal.
+POSTURE_PARAMS = {
+    "index": ("index_ab", "index_mcp", "index_pip", "index_dip"),
+    "thumb": ("thumb_cmc_ab", "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip"),
+}
+#: ``fig2_posture`` notebook: posture angles within the joint limits (deg) and the ball radius (m).
+POSTURE_SPEC = _posture_spec()
+
+
+def posture_from_params(P):
+    """``{finger: (N,) tuple of deg}`` from validated notebook parameters (:data:`POSTURE_SPEC`)."""
+    return {f: tuple(float(P[k]) for k in keys) for f, keys in POSTURE_PARAMS.items()}

@@ -35,6 +35,8 @@ __all__ = [
     "design_streams",
     "run_monte_carlo",
     "signs_from_string",
+    "paper_fig6",
+    "admissibility_trace",
 ]
 
 signs_from_string = structure.signs_from_string
@@ -262,3 +264,86 @@ def validate_int(name, value, low):
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise ParameterError(f"{name} must be an integer >= {low}, got {value!r}")
     return int(value)
+
+
+PAPER_FIG6_COLUMNS = ("target", "quantity", "class", "whisker_low_N", "q1_N", "median_N", "q3_N",
+                      "whisker_high_N", "value_N", "type", "note")
+
+
+def paper_fig6(data_dir=None):
+    """The paper's digitised Fig. 6 statistics (``data/paper_fig6.csv``, method.md 8: T7, T9-T16, T21).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`PAPER_FIG6_COLUMNS`; numbers in N (NaN where not readable).
+
+    Raises
+    ------
+    DataFileError
+        Missing file or provenance record, wrong columns, or box statistics out of order.
+    """
+    import json
+
+    from .errors import DataFileError
+    from .paths import DATA_DIR
+
+    d = DATA_DIR if data_dir is None else data_dir
+    from pathlib import Path
+
+    path = Path(d) / "paper_fig6.csv"
+    prov = path.with_name("paper_fig6.provenance.json")
+    try:
+        json.loads(prov.read_text())
+        df = pd.read_csv(path, dtype={"class": str, "note": str})
+    except (OSError, ValueError) as exc:
+        raise DataFileError(f"{path}: cannot read the file or its provenance record ({exc})") from exc
+    if tuple(df.columns) != PAPER_FIG6_COLUMNS:
+        raise DataFileError(f"{path.name}: columns {list(df.columns)}; expected {list(PAPER_FIG6_COLUMNS)}")
+    box = df[["whisker_low_N", "q1_N", "median_N", "q3_N", "whisker_high_N"]].to_numpy(float)
+    for row, vals in zip(df["target"], box):
+        v = vals[~np.isnan(vals)]
+        if np.any(np.diff(v) < 0):
+            raise DataFileError(f"{path.name}: row {row}: box statistics must be non-decreasing, got {vals}")
+    return df
+
+
+def admissibility_trace(template, rng, *, null_test="lp", max_draws=100_000):
+    """Every draw of :func:`draw_admissible`'s sequence up to the first admissible one, with verdicts.
+
+    Parameters
+    ----------
+    template : (N, m) 0/1 array
+    rng : numpy.random.Generator
+        Consumed exactly as :func:`draw_admissible` would (same blocks), so the last entry is the
+        matrix it returns.
+
+    Returns
+    -------
+    list of dict
+        ``draw`` (1-based), ``signs`` ((N, m) array), ``admissible`` (bool), ``failed`` (names of the
+        failed conditions), ``detail`` (their messages).
+    """
+    out = []
+    while len(out) < max_draws:
+        block = structure.random_signs(template, rng, size=_BLOCK)
+        for s in block:
+            conds = structure.admissibility_conditions(s, null_test=null_test)
+            ok = bool(structure.is_admissible(s, null_test=null_test))
+            bad = [c for c in conds if not c.holds]
+            out.append({"draw": len(out) + 1, "signs": s, "admissible": ok,
+                        "failed": [c.name for c in bad], "detail": "; ".join(c.detail for c in bad)})
+            if ok:
+                return out
+    raise ParameterError(f"no admissible fill in {max_draws} draws")
+
+
+def _figure_spec():
+    from .params import Str
+
+    return {"config": Str()}
+
+
+#: ``fig6a_monte_carlo`` and ``fig7_routings`` notebooks: the study configuration to read
+#: (checked against ``handgrasp.study.CONFIGS`` by ``load_stage``).
+FIGURE_SPEC = _figure_spec()

@@ -505,3 +505,14 @@ def admissible_counts_3dof():
                      "lp": int(is_admissible_batch(P).sum()),
                      "svd": int(is_admissible_batch(P, null_test="svd").sum())})
     return pd.DataFrame(rows)
+
+
+def _procedure_spec():
+    from .params import Choice, Int
+
+    return {"finger": Choice("index", "thumb"), "design_class": Choice(*CLASSES),
+            "seed": Int(0, 2**63 - 1), "null_test": Choice(*NULL_TESTS)}
+
+
+#: ``fig3_procedure`` notebook parameters.
+PROCEDURE_SPEC = _procedure_spec()

@@ -313,3 +313,13 @@ def exact_admissible_count(template):
     first = np.array([[row[np.flatnonzero(row)[0]] if row.any() else 1 for row in p] for p in P])
     reps = P[(first == 1).all(axis=1)]
     return int(sum(verify_admissible(p).admissible for p in reps)) * (len(P) // len(reps))
+
+
+def _page_spec():
+    from .params import Real, Str
+
+    return {"example_signs": Str(), "u_example": Real(-1.0, 1.0)}
+
+
+#: ``admissibility`` notebook: the example sign matrix (string form) and a centre shift to try.
+ADMISSIBILITY_SPEC = _page_spec()

@@ -328,7 +328,10 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
     volQ = f[1]["vol4"] * f[2]["area"] + f[2]["vol4"] * f[1]["area"] + mixed
     volume = detT * volQ
 
-    # Inradius: candidate facet normals u (fast-metrics 4.3), h_GWS evaluated from the vertices.
+    # Inradius: candidate facet normals u (fast-metrics 4.3). Every candidate is a valid supporting
+    # direction, so min h_GWS(u)/|u| over a superset of the facet normals is r_ball exactly.
+    # Cases (c)/(d) are screened with the separable h(u_kj) = h_i(eta_k) + s_k h_j(psi_j); the few
+    # best candidates of every class are then re-evaluated directly from the vertices.
     cands = []
     for i, j in ((2, 1), (1, 2)):  # cases (a) and (b): u acts on x_j only, edges of pi A_j
         cands.append((geo[j]["Lx"].T @ f[j]["edges"].T).T @ Pb[j].T)
@@ -344,10 +347,18 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
                     continue
                 nu = s * di["axes"][ax]
                 psi = xi @ geo[j]["Lx"] + nu @ geo[j]["Ly"]  # (J, 4) nodes with V-part nu
-                a_k = di["eta"][sel] @ Pb[i].T  # (k, 6)
+                eta = di["eta"][sel]
+                a_k = eta @ Pb[i].T  # (k, 6)
                 b_j = psi @ Pb[j].T  # (J, 6)
                 s_k = np.linalg.norm(di["beta"][sel], axis=1)
-                cands.append((a_k[:, None, :] + s_k[:, None, None] * b_j[None, :, :]).reshape(-1, 6))
+                h_k = np.max(eta @ di["s4"].T, axis=1)
+                h_j = np.max(psi @ f[j]["s4"].T, axis=1)
+                n2 = (np.sum(a_k * a_k, axis=1)[:, None] + 2 * s_k[:, None] * (a_k @ b_j.T)
+                      + (s_k ** 2)[:, None] * np.sum(b_j * b_j, axis=1)[None, :])
+                ratio = (h_k[:, None] + s_k[:, None] * h_j[None, :]) / np.sqrt(n2)
+                best = np.argsort(ratio, axis=None)[:4]
+                kk, jj = np.unravel_index(best, ratio.shape)
+                cands.append(a_k[kk] + s_k[kk, None] * b_j[jj])
     U = np.vstack(cands)
     U /= np.linalg.norm(U, axis=1, keepdims=True)
     h = np.max(U @ f[1]["W"].T, axis=1) + np.max(U @ f[2]["W"].T, axis=1)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from handgrasp.paths import BOOK_DIR
+from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR
 
 pytestmark = pytest.mark.book
 
@@ -129,9 +129,20 @@ def test_mathjax_is_local(built_book: Path):
         assert srcs and all("_static/mathjax/tex-mml-chtml.js" in s for s in srcs), f"{page.name}: MathJax from {srcs}"
 
 
+def figure_notebook_pages() -> list[str]:
+    """Notebook pages of the toc whose source notebook draws a figure (calls ``show_figure``)."""
+    pages = []
+    for f in toc_files():
+        if f.startswith("figures/"):
+            src = NOTEBOOKS_DIR / f"{Path(f).name}.ipynb"
+            if not src.exists() or "show_figure(" in src.read_text(encoding="utf-8"):
+                pages.append(f)
+    return pages
+
+
 def test_figure_pages_have_images_and_provenance(built_book: Path):
-    figure_pages = [f for f in toc_files() if f.startswith("figures/")]
-    assert figure_pages, "no notebook pages in _toc.yml"
+    figure_pages = figure_notebook_pages()
+    assert figure_pages, "no figure notebook pages in _toc.yml"
     for f in figure_pages:
         page = built_book / f"{f}.html"
         text = page.read_text(encoding="utf-8")

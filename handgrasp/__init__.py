@@ -28,12 +28,9 @@ __all__ = [
     "ResultsFileError",
 ]
 
-# The geometry engine and the robot model are imported when present so that
-# the package stays importable while modules are being added.
-try:  # pragma: no cover - transitional
-    from .forceset import ForceSet  # noqa: F401
-    from .quality import GraspQuality, grasp_quality  # noqa: F401
+from .forceset import ForceSet  # noqa: E402
+from .quality import GraspQuality, grasp_quality  # noqa: E402
+from .structure import is_admissible  # noqa: E402
+from .symbolic import verify_admissible  # noqa: E402
 
-    __all__ += ["ForceSet", "GraspQuality", "grasp_quality"]
-except ImportError:  # pragma: no cover
-    pass
+__all__ += ["ForceSet", "GraspQuality", "grasp_quality", "is_admissible", "verify_admissible"]

@@ -387,6 +387,47 @@ def _execute(name: str, params: Mapping[str, Any], out_dir: Path, notebooks_dir:
     return time.perf_counter() - t0
 
 
+def plan_parameters(
+    names: Sequence[str],
+    *,
+    quick: bool = False,
+    overrides: Mapping[str, Any] | None = None,
+    notebooks_dir: str | os.PathLike = NOTEBOOKS_DIR,
+) -> dict[str, dict[str, Any]]:
+    """The papermill parameters of each notebook: quick-mode dict (if ``quick``), then ``-p`` overrides.
+
+    An override applies to every notebook whose ``parameters`` cell assigns that name.
+
+    Raises
+    ------
+    BuildError
+        If a notebook does not exist, or an override names a parameter no selected notebook has.
+    """
+    notebooks_dir = Path(notebooks_dir)
+    overrides = dict(overrides or {})
+    plan: dict[str, dict[str, Any]] = {}
+    used: set[str] = set()
+    for name in names:
+        src = notebooks_dir / f"{name}.ipynb"
+        if not src.exists():
+            known = ", ".join(sorted(p.stem for p in notebooks_dir.glob("*.ipynb")))
+            raise BuildError(f"no notebook named {name!r} in {notebooks_dir} (known: {known})")
+        defaults = notebook_parameters(src)
+        params = quick_parameters(src) if quick else {}
+        for key, value in overrides.items():
+            if key in defaults:
+                params[key] = value
+                used.add(key)
+        plan[name] = params
+    unused = sorted(set(overrides) - used)
+    if unused:
+        raise BuildError(
+            f"-p {unused[0]}: no selected notebook has a parameter named {unused[0]!r} "
+            f"(selected: {', '.join(names)})"
+        )
+    return plan
+
+
 def run_notebooks(
     names: Sequence[str],
     *,
@@ -430,26 +471,7 @@ def run_notebooks(
     """
     notebooks_dir, figures_dir = Path(notebooks_dir), Path(figures_dir)
     overrides = dict(overrides or {})
-    plan: dict[str, dict[str, Any]] = {}
-    used: set[str] = set()
-    for name in names:
-        src = notebooks_dir / f"{name}.ipynb"
-        if not src.exists():
-            known = ", ".join(sorted(p.stem for p in notebooks_dir.glob("*.ipynb")))
-            raise BuildError(f"no notebook named {name!r} in {notebooks_dir} (known: {known})")
-        defaults = notebook_parameters(src)
-        params = quick_parameters(src) if quick else {}
-        for key, value in overrides.items():
-            if key in defaults:
-                params[key] = value
-                used.add(key)
-        plan[name] = params
-    unused = sorted(set(overrides) - used)
-    if unused:
-        raise BuildError(
-            f"-p {unused[0]}: no selected notebook has a parameter named {unused[0]!r} "
-            f"(selected: {', '.join(names)})"
-        )
+    plan = plan_parameters(names, quick=quick, overrides=overrides, notebooks_dir=notebooks_dir)
 
     figures_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".figures-staging-", dir=figures_dir.parent))
@@ -615,6 +637,11 @@ def build(
     else:
         names = order
     log(f"handgrasp build: {'quick' if quick else 'paper'} scale, {len(names)} notebook(s)")
+    plan_parameters(names, quick=quick, overrides=overrides)  # bad -p / --only fail before the study runs
+    in_toc = set(toc_notebooks())
+    for name in names:
+        if name not in in_toc:
+            log(f"  note: {name} is not in book/_toc.yml; it is executed but not shown in the book")
     study_info = _run_study(quick, workers, log=log)
     info = run_notebooks(
         names,

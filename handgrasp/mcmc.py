@@ -45,6 +45,7 @@ __all__ = [
     "NONNEGATIVITY",
     "CENTRE_BOUNDS",
     "two_tendon_demo",
+    "two_tendon_optimum",
 ]
 
 #: Bounds of the normalised joint centre ``u`` (the centre may not leave the joint diameter).
@@ -502,3 +503,9 @@ def two_tendon_demo(
     chain = run_chain(np.asarray(start, float) * total, objective, propose, n_iter,
                       np.random.default_rng(seed), floors=(-np.inf, -np.inf))
     return chain, np.array(recorded).reshape(n_iter, 3, 2)
+
+
+def two_tendon_optimum(total: float = 100.0, arms_mm=(13.2, 7.77)) -> float:
+    """F_1 (N) maximising ``min(F_1 r^+, F_2 r^-)`` on ``F_1 + F_2 = S`` (see :func:`two_tendon_demo`)."""
+    rp, rm = (float(a) for a in arms_mm)
+    return float(total) * rm / (rp + rm)

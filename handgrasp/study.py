@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -63,6 +64,10 @@ __all__ = [
     "run_study",
     "load_stage",
     "stage_dir",
+    "stage_provenance",
+    "finger_design",
+    "timings",
+    "convergence_stats",
     "cli",
 ]
 
@@ -79,6 +84,9 @@ UPSTREAM = {
 STREAMS = {"montecarlo": 1, "step1": 2, "step2": 3, "convergence_step1": 4, "convergence_step2": 5,
            "convergence_starts": 6}
 FINGER_CODE = {"index": 0, "thumb": 1}
+
+#: Package files that only the summary stage depends on (their edits do not rerun the MCMC).
+SUMMARY_ONLY_SOURCES = ("summary.py",)
 
 #: Files of each stage: name → file.
 OUTPUTS = {
@@ -201,6 +209,11 @@ def hand_evaluation(index_design, thumb_design, grasp: Mapping[str, Any]) -> Eva
 
     q, mi, mt = hand_quality(index_design, thumb_design, **grasp)
     return Evaluation(float(q.value), float(mi), float(mt))
+
+
+def finger_design(rec: Mapping[str, Any], finger: str):
+    """The :class:`handgrasp.robot.FingerDesign` of one finger of a stored hand design record."""
+    return _finger_from_record(finger, rec[finger])
 
 
 def _finger_from_record(finger: str, rec: Mapping[str, Any]):
@@ -429,8 +442,6 @@ def _stage_step2(cfg, up, ckpt, workers, progress, log):
 
 
 def _stage_convergence(cfg, up, ckpt, workers, progress, log):
-    from .summary import convergence_stats
-
     d = cfg["convergence_design"]
     # step 1: the crossover design as selected (both fingers centred, equal tensions)
     start_hand = _hands_from_selected(up["crossover"]["selected"])[d]
@@ -454,6 +465,44 @@ def _stage_summary(cfg, up, ckpt, workers, progress, log):
     from . import summary
 
     return summary.build(up, cfg)
+
+
+def _gain_fraction(trace: pd.DataFrame, iteration: int) -> float:
+    gq = trace.sort_values("iteration")["gq"].to_numpy(float)
+    gain = gq[-1] - gq[0]
+    if gain <= 0:
+        return float("nan")
+    return float((gq[min(iteration, len(gq) - 1)] - gq[0]) / gain)
+
+
+def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *, gain_iteration: int = 50) -> dict:
+    """Figure-8 statistics of the convergence chains (see the module docstring).
+
+    Parameters
+    ----------
+    step1_chains, step2_chains : DataFrame
+        Traces with a ``run`` column (one chain per run; run 0 of step 1 is the centre start).
+    gain_iteration : int
+        The paper's 50.
+    """
+    out: dict[str, Any] = {"gain_iteration": int(gain_iteration)}
+    for tag, df in (("step1", step1_chains), ("step2", step2_chains)):
+        runs = sorted(df["run"].unique())
+        finals = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[-1] for r in runs], float)
+        starts = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[0] for r in runs], float)
+        fracs = np.array([_gain_fraction(df[df["run"] == r], gain_iteration) for r in runs], float)
+        ok = np.isfinite(fracs)
+        out[tag] = {
+            "runs": [int(r) for r in runs],
+            "start_gq": [float(x) for x in starts],
+            "final_gq": [float(x) for x in finals],
+            "final_min": float(finals.min()), "final_max": float(finals.max()), "final_mean": float(finals.mean()),
+            "range_pct_of_mean": float(100 * (finals.max() - finals.min()) / finals.mean()),
+            "gain_fraction": [None if not math.isfinite(f) else float(f) for f in fracs],
+            "gain_fraction_mean": float(fracs[ok].mean()) if ok.any() else None,
+            "gain_fraction_first_run": None if not ok[0] else float(fracs[0]),
+        }
+    return out
 
 
 RUNNERS = {"montecarlo": _stage_montecarlo, "crossover": _stage_crossover, "step1": _stage_step1,
@@ -569,9 +618,11 @@ def run_study(config: str | Mapping[str, Any] = "paper", out: Path | str | None 
         if stage not in wanted:
             continue
         # the claims table only feeds the summary: editing it must not rerun the MCMC
+        # (and summary.py only formats the table: editing it reruns the summary alone)
         sdata = {k: h for k, h in data.items() if stage == "summary" or not k.startswith("paper_claims")}
+        ssrc = {k: h for k, h in sources.items() if stage == "summary" or k not in SUMMARY_ONLY_SOURCES}
         inp = cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
-                           sources, sdata)
+                           ssrc, sdata)
         key = keys[stage] = cache.stage_key(inp)
         sdir = root / stage
         fresh, why = cache.status(sdir, inp)

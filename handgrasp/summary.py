@@ -30,8 +30,9 @@ import pandas as pd
 
 from .errors import DataFileError
 from .paths import DATA_DIR
+from .study import convergence_stats  # noqa: F401  (re-exported: the convergence stage computes it)
 
-__all__ = ["CLAIMS_FILE", "CLAIM_RULES", "claims", "convergence_stats", "numbers", "reproduction_table", "build"]
+__all__ = ["paper_boxes", "format_table", "CLAIMS_FILE", "CLAIM_RULES", "claims", "convergence_stats", "numbers", "reproduction_table", "build"]
 
 CLAIMS_FILE = DATA_DIR / "paper_claims.csv"
 CLASS_ORDER = ("N+1", "N+2", "N+3", "2N")
@@ -85,44 +86,6 @@ def claims(path=CLAIMS_FILE) -> pd.DataFrame:
         if r["id"] not in CLAIM_RULES:
             raise DataFileError(f"{path}: claim {r['id']!r} has no rule in handgrasp.summary.CLAIM_RULES")
     return df
-
-
-def _gain_fraction(trace: pd.DataFrame, iteration: int) -> float:
-    gq = trace.sort_values("iteration")["gq"].to_numpy(float)
-    gain = gq[-1] - gq[0]
-    if gain <= 0:
-        return float("nan")
-    return float((gq[min(iteration, len(gq) - 1)] - gq[0]) / gain)
-
-
-def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *, gain_iteration: int = 50) -> dict:
-    """Figure-8 statistics of the convergence chains (see the module docstring).
-
-    Parameters
-    ----------
-    step1_chains, step2_chains : DataFrame
-        Traces with a ``run`` column (one chain per run; run 0 of step 1 is the centre start).
-    gain_iteration : int
-        The paper's 50.
-    """
-    out: dict[str, Any] = {"gain_iteration": int(gain_iteration)}
-    for tag, df in (("step1", step1_chains), ("step2", step2_chains)):
-        runs = sorted(df["run"].unique())
-        finals = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[-1] for r in runs], float)
-        starts = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[0] for r in runs], float)
-        fracs = np.array([_gain_fraction(df[df["run"] == r], gain_iteration) for r in runs], float)
-        ok = np.isfinite(fracs)
-        out[tag] = {
-            "runs": [int(r) for r in runs],
-            "start_gq": [float(x) for x in starts],
-            "final_gq": [float(x) for x in finals],
-            "final_min": float(finals.min()), "final_max": float(finals.max()), "final_mean": float(finals.mean()),
-            "range_pct_of_mean": float(100 * (finals.max() - finals.min()) / finals.mean()),
-            "gain_fraction": [None if not math.isfinite(f) else float(f) for f in fracs],
-            "gain_fraction_mean": float(fracs[ok].mean()) if ok.any() else None,
-            "gain_fraction_first_run": None if not ok[0] else float(fracs[0]),
-        }
-    return out
 
 
 def _pct_below(x, ref):
@@ -241,3 +204,34 @@ def build(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, Any]:
                "table": [{k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in row.items()}
                          for row in table.to_dict("records")]}
     return {"summary": summary, "table": table}
+
+
+def paper_boxes(claims_df: pd.DataFrame | None = None) -> dict[str, dict[str, float]]:
+    """The paper's digitised Fig. 6 medians, keyed by box label (for :mod:`handgrasp.plotting.optimisation`)."""
+    c = (claims() if claims_df is None else claims_df).set_index("id")
+    ids = {"N+1": "mc_median_n1", "N+2": "mc_median_n2", "N+3": "mc_median_n3", "2N": "mc_median_2n",
+           "step 2": "step2_median"}
+    return {label: {"median": float(c.loc[i, "paper_value"])} for label, i in ids.items() if i in c.index}
+
+
+def _fmt(x, unit):
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "–"
+    return f"{x:.1f}" if unit == "%" or abs(x) >= 10 else f"{x:.2f}"
+
+
+def format_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The reproduction table as display strings: quantity, paper, ours, ratio, claim, holds."""
+    rows = []
+    for _, r in table.iterrows():
+        single = not (isinstance(r["paper"], float) and math.isnan(r["paper"]))
+        if single:
+            paper, ours, ratio = _fmt(r["paper"], r["unit"]), _fmt(r["ours"], r["unit"]), f"{r['ratio']:.2f}"
+        else:
+            paper = f"{_fmt(r['paper_low'], r['unit'])}–{_fmt(r['paper_high'], r['unit'])}"
+            ours = f"{_fmt(r['ours_low'], r['unit'])}–{_fmt(r['ours_high'], r['unit'])}"
+            ratio = f"{r['ratio_low']:.2f} / {r['ratio_high']:.2f}"
+        rows.append({"target": r["target"], "quantity": f"{r['quantity']} ({r['unit']})", "paper": paper,
+                     "ours": ours, "ours / paper": ratio, "qualitative claim": r["claim"],
+                     "holds": "yes" if r["holds"] else "no", "where printed": r["where"]})
+    return pd.DataFrame(rows)

@@ -185,3 +185,14 @@ def test_accepts_strict():
     assert not accepts(Evaluation(5.0, 3.0, 6.0), cur, (2.89, 5.37))
     assert accepts(Evaluation(5.1, 2.89, 5.37), cur, (2.89, 5.37))
     assert not accepts(Evaluation(9.0, 3.0, 5.3), cur, (2.89, 5.37))
+
+
+def test_two_tendon_demo_moves_towards_the_optimum():
+    from handgrasp.mcmc import two_tendon_demo, two_tendon_optimum
+
+    chain, steps = two_tendon_demo(n_iter=40)
+    opt = two_tendon_optimum()
+    assert steps.shape == (40, 3, 2)
+    assert np.allclose(steps[:, 2].sum(axis=1), 100.0)  # projected points are on the sum line
+    assert np.array_equal(steps[chain.accepted[1:], 2], chain.state[1:][chain.accepted[1:]])
+    assert abs(chain.final_state[0] - opt) < abs(chain.state[0, 0] - opt)

@@ -7,7 +7,7 @@ Drawing only: every number comes in as an argument, read from the study's result
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import matplotlib
 
@@ -17,19 +17,43 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ..params import Choice, Int, Real  # noqa: E402
+from ..study import CONFIGS  # noqa: E402
 from .human import _equal_3d, _polytope, INDEX_COLOR, THUMB_COLOR  # noqa: E402
 
 __all__ = [
+    "NOTEBOOK_SPECS",
     "joint_centre_figure",
     "tension_mcmc_figure",
     "grasp_quality_boxes_figure",
     "convergence_figure",
+    "progress_figure",
     "routing_figure",
     "tensions_figure",
     "force_sets_figure",
 ]
 
 CLASS_ORDER = ("N+1", "N+2", "N+3", "2N")
+
+_CONFIG_CHOICE = Choice(*CONFIGS)
+
+#: ``papermill -p`` parameters of each notebook of the optimisation and results chapters.
+NOTEBOOK_SPECS: dict[str, dict[str, Any]] = {
+    "fig4_joint_centre": {"config": _CONFIG_CHOICE, "finger": Choice("index", "thumb"), "joint": Int(0, 3),
+                          "sigma_fraction": Real(0.0, 0.5, open_low=True), "seed": Int(0, 2**63 - 1),
+                          "u_shift": Real(-1.0, 1.0)},
+    "fig5_tension_mcmc": {"config": _CONFIG_CHOICE, "total": Real(0.0, None, open_low=True),
+                          "flexor_arm_mm": Real(0.0, None, open_low=True),
+                          "extensor_arm_mm": Real(0.0, None, open_low=True),
+                          "start_flexor_fraction": Real(0.0, 1.0, open_low=True),
+                          "sigma_fraction": Real(0.0, 0.5, open_low=True), "n_iter": Int(1, 10000),
+                          "seed": Int(0, 2**63 - 1)},
+    "fig6_optimised": {"config": _CONFIG_CHOICE},
+    "fig8_convergence": {"config": _CONFIG_CHOICE, "dim_x": Int(0, 3), "dim_y": Int(0, 3)},
+    "fig9_best_designs": {"config": _CONFIG_CHOICE},
+    "results_table": {"config": _CONFIG_CHOICE},
+}
+
 HUMAN_COLOR = "k"
 INTUITIVE_COLOR = "tab:red"
 
@@ -122,7 +146,7 @@ def tension_mcmc_figure(states: np.ndarray, steps: np.ndarray, accepted: np.ndar
         ax.plot([refl[0], proj[0]], [refl[1], proj[1]], color="0.55", lw=0.6, ls=":")
         ax.plot(*proj, "o", ms=4, color=col, mfc=col if ok else "white")
     ax.plot(states[:, 0], states[:, 1], "-", color="k", lw=1.8, alpha=0.6, label="accepted path")
-    ax.plot(*states[0], "s", color="k", ms=7, label="start (F1 = 0.9 S)")
+    ax.plot(*states[0], "s", color="k", ms=7, label="start")
     if optimum is not None:
         ax.plot(optimum, S - optimum, "*", color="gold", mec="k", ms=14, label="objective's maximum")
     handles = [plt.Line2D([], [], color="tab:green", marker="o", label="accepted proposal"),
@@ -234,6 +258,19 @@ def convergence_figure(chains: pd.DataFrame, dims: tuple[int, int] = (0, 1), *, 
     b.set_ylabel("best grasp quality (N)")
     b.set_title("(b) progress of the best found result", fontsize=9)
     b.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def progress_figure(chains: pd.DataFrame, *, title: str = "step 2: maximal tensions, one chain per seed"):
+    """Best GQ vs iteration of several chains (``run``, ``iteration``, ``gq``)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for n, r in enumerate(sorted(chains["run"].unique())):
+        df = chains[chains["run"] == r].sort_values("iteration")
+        ax.plot(df["iteration"], df["gq"], lw=1.0, color=plt.get_cmap("tab10")(n % 10))
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("best grasp quality (N)")
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig
 

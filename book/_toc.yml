@@ -6,9 +6,9 @@
 # notebooks in this order (environment last) and fails (-W) on an entry whose
 # notebook does not exist, so add a notebook's line when the notebook lands:
 #
-#   - file: human
+#   - file: <chapter page>
 #     sections:
-#     - file: figures/table1_joint_diameters
+#     - file: figures/<notebook name>
 #
 format: jb-book
 root: intro

@@ -85,15 +85,14 @@ def hpsm(G, abs_tol=HPSM_ABS_TOL):
     """
     G = np.asarray(G, dtype=float)
     n, m = G.shape
-    subsets = np.array(list(itertools.combinations(range(m), n - 1)), dtype=int)
+    subsets, rows, signs = _hpsm_indices(n, m)
     if subsets.size == 0:
         return np.empty((0, n)), np.empty(0)
-    GS = np.transpose(G[:, subsets], (1, 0, 2))  # (S, n, n-1): generators of each subset
-    c = np.empty((len(subsets), n))
+    # (c_S)_k = (-1)^k det(G_S with row k deleted), i.e. det(G[rows[k]][:, S]): all k and all
+    # subsets in one stacked determinant call.
+    minors = np.transpose(G[rows][:, :, subsets], (0, 2, 1, 3))  # (n, S, n-1, n-1)
     with np.errstate(divide="ignore", invalid="ignore"):  # singular minors give det 0: fine
-        for k in range(n):
-            # (c_S)_k = (-1)^k det(G_S with row k deleted): one stacked determinant per k.
-            c[:, k] = (-1) ** k * np.linalg.det(np.delete(GS, k, axis=1))
+        c = (np.linalg.det(minors) * signs[:, None]).T  # (S, n)
     gmax = np.max(np.linalg.norm(G, axis=0))
     norm = np.linalg.norm(c, axis=1)
     keep = norm > abs_tol * gmax ** (n - 1)
@@ -101,6 +100,17 @@ def hpsm(G, abs_tol=HPSM_ABS_TOL):
     c = np.vstack([c, -c])
     h = np.maximum(c @ G, 0.0).sum(axis=1)
     return c, h
+
+
+@functools.lru_cache(maxsize=64)
+def _hpsm_indices(n, m):
+    """(n-1)-subsets of range(m) (S, n-1), rows-without-k (n, n-1) and (-1)^k (n,), read-only."""
+    subsets = np.array(list(itertools.combinations(range(m), n - 1)), dtype=int).reshape(-1, n - 1)
+    rows = np.array([[i for i in range(n) if i != k] for k in range(n)], dtype=int).reshape(n, n - 1)
+    signs = np.array([(-1.0) ** k for k in range(n)])
+    for a in (subsets, rows, signs):
+        a.setflags(write=False)
+    return subsets, rows, signs
 
 
 def slice_vertices(A, C=None):

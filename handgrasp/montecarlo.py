@@ -76,7 +76,8 @@ COLUMNS = ("class", "design", "n_tendons_index", "n_tendons_thumb", "index_signs
 #: Draws per block when searching for an admissible fill (a fixed block size keeps the stream use,
 #: hence the result, independent of anything but the design's own stream).
 _BLOCK = 64
-_SUB = 6
+#: First sub-batch of the full test (then doubling); any sizes give the same first admissible draw.
+_SUB = 2
 
 
 def draw_admissible(template, rng, *, null_test="lp", max_draws=1_000_000):
@@ -101,14 +102,19 @@ def draw_admissible(template, rng, *, null_test="lp", max_draws=1_000_000):
     drawn = 0
     while drawn < max_draws:
         block = structure.random_signs(template, rng, size=_BLOCK)
-        # Row-sign condition on the whole block (cheap), the full test on the survivors in draw order,
-        # a few at a time, stopping at the first admissible one.
+        # Row-sign condition and the {-1,0,1}^N separating-direction certificate on the whole block
+        # (cheap, exact necessary conditions: they only skip draws the full test would reject), then
+        # the full test on the survivors in draw order, a few at a time, stopping at the first
+        # admissible one.
         cand = np.flatnonzero(structure._row_signs_ok(block))
-        for start in range(0, cand.size, _SUB):
-            sub = cand[start:start + _SUB]
+        cand = cand[structure._no_ternary_separator(block[cand])]
+        start, size = 0, _SUB
+        while start < cand.size:
+            sub = cand[start:start + size]
             hit = sub[structure.is_admissible_batch(block[sub], null_test=null_test)]
             if hit.size:
                 return block[hit[0]], drawn + int(hit[0]) + 1
+            start, size = start + size, 2 * size
         drawn += _BLOCK
     raise ParameterError(f"no admissible fill of template {template.tolist()} in {max_draws} draws")
 
@@ -128,6 +134,8 @@ def _one_design(seed, ci, k, model):
         T = structure.template_from_termination(t, robot.N_JOINTS[finger])
         signs, draws = draw_admissible(T, np.random.default_rng(ss), null_test=model["null_test"],
                                        max_draws=model["max_draws"])
+        if model["null_test"] == "lp":  # the FingerDesign check is this same test: skip repeating it
+            robot._note_admissible(signs)
         designs[finger] = robot.FingerDesign.equal_tensions(finger, signs)
         row[f"n_tendons_{finger}"] = int(signs.shape[1])
         row[f"{finger}_signs"] = structure.signs_to_string(signs)

@@ -76,8 +76,25 @@ def _table1():
 
 @lru_cache(maxsize=4096)
 def _sign_admissible(finger, shape, raw):
+    if (shape, raw) in _KNOWN_ADMISSIBLE:
+        return True
     S = np.frombuffer(raw, dtype=np.int64).reshape(shape)
     return structure.is_admissible(S)
+
+
+#: Sign patterns already found admissible by ``structure.is_admissible_batch`` (default "lp" test)
+#: elsewhere in this process, e.g. by the Monte Carlo's rejection sampler, so that constructing their
+#: FingerDesign does not repeat the same (deterministic) test. Bounded; cleared when full.
+_KNOWN_ADMISSIBLE = set()
+_KNOWN_ADMISSIBLE_MAX = 200_000
+
+
+def _note_admissible(signs):
+    """Record a sign matrix that ``structure.is_admissible_batch(..., null_test="lp")`` accepted."""
+    S = np.ascontiguousarray(signs, dtype=np.int64)
+    if len(_KNOWN_ADMISSIBLE) >= _KNOWN_ADMISSIBLE_MAX:
+        _KNOWN_ADMISSIBLE.clear()
+    _KNOWN_ADMISSIBLE.add((S.shape, S.tobytes()))
 
 
 @dataclass(frozen=True, eq=False)

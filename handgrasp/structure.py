@@ -325,6 +325,36 @@ def _row_signs_ok(A):
     return np.all((A > 0).any(axis=2) & (A < 0).any(axis=2), axis=1)
 
 
+@lru_cache(maxsize=16)
+def _ternary_directions(n):
+    """All nonzero c in {-1, 0, 1}^n, (3^n - 1, n) float array (read-only)."""
+    D = np.array([d for d in itertools.product((-1.0, 0.0, 1.0), repeat=n) if any(d)])
+    D.setflags(write=False)
+    return D
+
+
+def _no_ternary_separator(A):
+    """Cheap exact necessary condition for positive spanning, for each R of a stack (B, N, m).
+
+    If some direction c makes ``c . r_j <= 0`` for every column r_j, the columns cannot positively
+    span R^N (no tendon pulls towards c), so R is not admissible under any null test. Checked for
+    all c in {-1, 0, 1}^N (the row-sign condition is the case c = +-e_i). For sign matrices the
+    products are small integers, computed exactly; a False here is therefore always also a False of
+    :func:`is_admissible_batch`, and it rejects most random fills before the HPSM test (used by
+    :func:`handgrasp.montecarlo.draw_admissible` to prefilter).
+
+    Returns
+    -------
+    (B,) bool array
+        False where such a separating direction exists.
+    """
+    A = np.asarray(A, dtype=float)
+    if A.shape[0] == 0:
+        return np.zeros(0, bool)
+    proj = _ternary_directions(A.shape[1]) @ A  # (B, 3^N - 1, m)
+    return ~np.any(np.all(proj <= 0.0, axis=2), axis=1)
+
+
 def _rank_ok(A):
     n = A.shape[1]
     if A.shape[2] < n:
@@ -338,16 +368,33 @@ def _subsets(m, k):
     return np.array(list(itertools.combinations(range(m), k)), dtype=int).reshape(-1, k)
 
 
+@lru_cache(maxsize=32)
+def _other_rows(n):
+    """(n, n-1) int array: row k lists 0..n-1 without k (read-only)."""
+    r = np.array([[i for i in range(n) if i != k] for k in range(n)], dtype=int).reshape(n, n - 1)
+    r.setflags(write=False)
+    return r
+
+
+@lru_cache(maxsize=32)
+def _alt_signs(n):
+    """(n,) array of (-1)^k (read-only)."""
+    s = np.array([(-1.0) ** k for k in range(n)])
+    s.setflags(write=False)
+    return s
+
+
 def _positive_span_ok(A):
     """Origin interior to R [0,1]^m for each R of a stack (assumes rank N): HPSM offsets all > 0."""
     B, n, m = A.shape
     if n == 1:
         return (A > 0).any(axis=2)[:, 0] & (A < 0).any(axis=2)[:, 0]
     sub = _subsets(m, n - 1)
-    GS = np.transpose(A[:, :, sub], (0, 2, 1, 3))  # (B, S, n, n-1)
-    c = np.empty((B, len(sub), n))
-    for k in range(n):
-        c[:, :, k] = (-1) ** k * np.linalg.det(np.delete(GS, k, axis=2))
+    # (c_S)_k = (-1)^k det(R[rows != k][:, S]): the minors of R[:, S] without row k, all k in one
+    # stacked determinant call (the same matrices as deleting row k, hence the same values).
+    minors = A[:, _other_rows(n)][:, :, :, sub]  # (B, n, n-1, S, n-1)
+    det = np.linalg.det(np.transpose(minors, (0, 1, 3, 2, 4)))  # (B, n, S)
+    c = np.transpose(det * _alt_signs(n)[None, :, None], (0, 2, 1))  # (B, S, n)
     gmax = np.linalg.norm(A, axis=1).max(axis=1)  # (B,)
     norm = np.linalg.norm(c, axis=2)
     keep = norm > _HPSM_ABS_TOL * gmax[:, None] ** (n - 1)

@@ -26,7 +26,15 @@ import pandas as pd
 from .errors import ParameterError
 from .mcmc import Evaluation
 
-__all__ = ["top_structures", "cross", "select"]
+__all__ = ["canonical_signs", "top_structures", "cross", "select"]
+
+
+def canonical_signs(signs: str) -> str:
+    """The sign string with its columns in sorted order: equal for matrices that differ only in the
+    numbering of their tendons (the same structure matrix, hence the same finger)."""
+    rows = signs.split("/")
+    cols = sorted(zip(*rows))
+    return "/".join("".join(c[i] for c in cols) for i in range(len(rows)))
 
 
 def _need(df: pd.DataFrame, cols, what: str) -> None:
@@ -56,9 +64,10 @@ def top_structures(
     k : int
         How many matrices (paper: 10).
     unique : bool
-        Count a matrix drawn more than once (in several hand designs) once. Its MIV is the
-        same each time (centred joints, equal tensions), so without this a duplicate could
-        take two of the ``k`` places. Default True.
+        Count a matrix drawn more than once (in several hand designs), or drawn again with its
+        tendons in another order (:func:`canonical_signs`), once. Its MIV is the same each time
+        (centred joints, equal tensions), so without this a duplicate could take two of the
+        ``k`` places. Default True.
 
     Returns
     -------
@@ -78,7 +87,7 @@ def top_structures(
         df["class"] = designs["class"].to_numpy()
     df["source_row"] = designs.index.to_numpy()
     if unique:
-        df = df.drop_duplicates(subset="signs", keep="first")
+        df = df[~df["signs"].map(canonical_signs).duplicated(keep="first")]
     if len(df) < k:
         raise ParameterError(f"top_structures needs at least k={k} distinct {finger} matrices, got {len(df)}")
     df = df.sort_values("miv", ascending=False, kind="mergesort").head(int(k)).reset_index(drop=True)

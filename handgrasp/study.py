@@ -85,8 +85,16 @@ STREAMS = {"montecarlo": 1, "step1": 2, "step2": 3, "convergence_step1": 4, "con
            "convergence_starts": 6}
 FINGER_CODE = {"index": 0, "thumb": 1}
 
-#: Package files that only the summary stage depends on (their edits do not rerun the MCMC).
-SUMMARY_ONLY_SOURCES = ("summary.py",)
+#: Package files a stage does not depend on: editing them does not rerun it (the rest of the
+#: package, minus :data:`handgrasp.cache.SOURCE_EXCLUDE`, is part of every stage's key).
+STAGE_SOURCE_EXCLUDE = {
+    "montecarlo": ("crossover.py", "mcmc.py", "summary.py"),
+    "crossover": ("mcmc.py", "summary.py"),
+    "step1": ("summary.py",),
+    "step2": ("summary.py",),
+    "convergence": ("summary.py",),
+    "summary": (),
+}
 
 #: Files of each stage: name → file.
 OUTPUTS = {
@@ -618,9 +626,8 @@ def run_study(config: str | Mapping[str, Any] = "paper", out: Path | str | None 
         if stage not in wanted:
             continue
         # the claims table only feeds the summary: editing it must not rerun the MCMC
-        # (and summary.py only formats the table: editing it reruns the summary alone)
         sdata = {k: h for k, h in data.items() if stage == "summary" or not k.startswith("paper_claims")}
-        ssrc = {k: h for k, h in sources.items() if stage == "summary" or k not in SUMMARY_ONLY_SOURCES}
+        ssrc = {k: h for k, h in sources.items() if k not in STAGE_SOURCE_EXCLUDE[stage]}
         inp = cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
                            ssrc, sdata)
         key = keys[stage] = cache.stage_key(inp)

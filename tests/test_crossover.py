@@ -9,12 +9,16 @@ from handgrasp.errors import ParameterError
 from handgrasp.mcmc import Evaluation
 
 
+def signs(rng, rows, cols):
+    return "/".join("".join(rng.choice(list("+-0"), cols)) for _ in range(rows))
+
+
 def table(n=60, seed=0):
     rng = np.random.default_rng(seed)
     return pd.DataFrame({
         "class": rng.choice(["N+1", "N+2", "N+3", "2N"], n),
-        "index_signs": [f"i{k}" for k in range(n)],
-        "thumb_signs": [f"t{k}" for k in range(n)],
+        "index_signs": [signs(rng, 4, 7) for _ in range(n)],
+        "thumb_signs": [signs(rng, 5, 9) for _ in range(n)],
         "index_miv": rng.uniform(0, 10, n),
         "thumb_miv": rng.uniform(0, 10, n),
     })
@@ -40,8 +44,19 @@ def test_duplicates_count_once():
     assert len(top_structures(df2, "index", 10, unique=False)["signs"].unique()) == 9
 
 
+def test_column_permutations_count_once():
+    from handgrasp.crossover import canonical_signs
+
+    assert canonical_signs("+-0/-+-") == canonical_signs("-+0/+--") == canonical_signs("0+-/--+")
+    assert canonical_signs("+-/-+") != canonical_signs("++/--")
+    df = pd.DataFrame({"index_signs": ["+-+/0-+", "+-+/0+-", "-++/+0-", "++-/0--"],
+                       "index_miv": [5.0, 4.0, 3.0, 2.0]})
+    top = top_structures(df, "index", 3)
+    assert top["signs"].tolist() == ["+-+/0-+", "+-+/0+-", "++-/0--"]  # "-++/+0-" permutes the first
+
+
 def evaluate(i, t):
-    a, b = int(i[1:]), int(t[1:])
+    a, b = sum(map(ord, i)) % 97, sum(map(ord, t)) % 89
     return Evaluation(float((a * 7 + b * 3) % 23), 3.0 if a % 5 else 1.0, 6.0)
 
 

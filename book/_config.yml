@@ -21,8 +21,8 @@ html:
   use_edit_page_button: false
   use_download_button: true          # downloads the local .ipynb/.md source, no network
   use_multitoc_numbering: false
-  google_analytics_id: ""
   favicon: ""
+  analytics: {}
   comments:
     hypothesis: false
     utterances: false
@@ -51,4 +51,3 @@ sphinx:
     html_show_sphinx: false
     html_last_updated_fmt: null
     nb_merge_streams: true
-    suppress_warnings: ["mystnb.unknown_mime_type"]

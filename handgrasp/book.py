@@ -553,7 +553,7 @@ def build_html(book_dir: str | os.PathLike = BOOK_DIR, *, full: bool = True, log
     seconds = time.perf_counter() - t0
     marker = html / "BUILD_FAILED.txt"
     if proc.returncode != 0:
-        lines = (proc.stdout + proc.stderr).strip().splitlines()
+        lines = re.sub(r"\x1b\[[0-9;]*m", "", proc.stdout + proc.stderr).strip().splitlines()
         problems = [ln for ln in lines if "WARNING" in ln or "ERROR" in ln or "Error" in ln]
         html.mkdir(parents=True, exist_ok=True)
         (html / "index.html").unlink(missing_ok=True)

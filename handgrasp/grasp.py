@@ -26,7 +26,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection
 from .forceset import ForceSet
 from .friction import FrictionPyramid
 
-__all__ = ["Contact", "pinch_contacts", "grasp_map", "contact_force_set",
+__all__ = ["Contact", "pinch_contacts", "grasp_map", "contact_force_set", "contact_hull",
            "soft_contact_vertices", "NORMAL"]
 
 #: The inward normal in every contact frame.
@@ -116,12 +116,40 @@ def contact_force_set(ffs_normals, ffs_offsets, interior_point, pyramid: Frictio
     (V, 3) array
         Deduplicated vertices (N); the apex (origin) is among them.
     """
-    hs = np.vstack([np.hstack([ffs_normals, -np.asarray(ffs_offsets)[:, None]]),
-                    np.hstack([pyramid.normals, np.zeros((len(pyramid.normals), 1))])])
+    pyr_hs = np.hstack([pyramid.normals, np.zeros((len(pyramid.normals), 1))])
+    return contact_hull(ffs_normals, ffs_offsets, interior_point, pyr_hs)[0]
+
+
+def contact_hull(ffs_normals, ffs_offsets, interior_point, pyramid_halfspaces):
+    """S3 = FFS ∩ pyramid: vertices and the boundary triangulation of their 3-D hull.
+
+    Parameters
+    ----------
+    ffs_normals, ffs_offsets, interior_point :
+        As in :func:`contact_force_set`.
+    pyramid_halfspaces : (K, 4) array
+        ``[pyramid.normals, 0]`` (Qhull halfspace rows ``a . f + 0 <= 0``).
+
+    Returns
+    -------
+    vertices : (V, 3) array
+        Deduplicated vertices (the same array :func:`contact_force_set` returns).
+    triangles : (T, 3) int array
+        Boundary triangles as indices into ``vertices``.
+    normals : (T, 3) array
+        Their unit outward normals.
+    volume : float
+        vol_3(S3).
+    """
+    hs = np.vstack([np.hstack([ffs_normals, -np.asarray(ffs_offsets)[:, None]]), pyramid_halfspaces])
     pts = HalfspaceIntersection(hs, np.asarray(interior_point, dtype=float)).intersections
     # Degenerate vertices (many planes through the apex) are reported once per dual facet; a 3-D
-    # hull keeps one copy of each extreme point.
-    return pts[ConvexHull(pts).vertices]
+    # hull keeps one copy of each extreme point. Its triangulation is reused (indices remapped).
+    hull = ConvexHull(pts)
+    keep = hull.vertices
+    idx = np.empty(len(pts), dtype=int)
+    idx[keep] = np.arange(len(keep))
+    return pts[keep], idx[hull.simplices], hull.equations[:, :3], float(hull.volume)
 
 
 def soft_contact_vertices(s3_vertices, mu_rot):

@@ -21,6 +21,7 @@ No Qhull call above 3-D is made. ``method="reference"`` runs the slow 6-D oracle
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -30,7 +31,8 @@ from scipy.spatial import ConvexHull
 from .errors import ParameterError
 from .forceset import ForceSet, numerical_rank
 from .friction import CONE_KINDS, friction_pyramid
-from .grasp import NORMAL, contact_force_set, grasp_map, pinch_contacts, soft_contact_vertices
+from .grasp import (NORMAL, contact_force_set, contact_hull, grasp_map, pinch_contacts,
+                    soft_contact_vertices)
 
 __all__ = ["GraspQuality", "grasp_quality", "characteristic_length", "METHODS"]
 
@@ -212,15 +214,21 @@ def _geometry(G1, G2):
     return out, abs(np.linalg.det(T)), P
 
 
-def _finger_facets(s3, mu_rot):
+def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
     """Volume and facet data of S4 from the 3-D hull of S3 (fast-metrics 2.5, 4.2).
+
+    ``tri`` (T, 3) indices into s3, ``normals`` (T, 3) unit outward normals and ``vol3`` of the
+    boundary triangulation may be passed when already known (:func:`contact_hull`); otherwise the
+    hull of s3 is built here.
 
     Returns vol_4(S4) (contact coordinates), unit facet normals eta (F, 4) and their 3-D measures
     vol3c (F,).
     """
-    hull = ConvexHull(s3)
-    tri = s3[hull.simplices]  # (T, 3, 3)
-    a = hull.equations[:, :3]  # unit outward normals
+    if tri is None:
+        hull = ConvexHull(s3)
+        tri, normals, vol3 = hull.simplices, hull.equations[:, :3], hull.volume
+    tri = s3[tri]  # (T, 3, 3)
+    a = normals  # unit outward normals
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
     g = tri.mean(axis=1)
     # Cone the boundary triangles from an interior point: exact tetrahedral decomposition of S3.
@@ -228,7 +236,7 @@ def _finger_facets(s3, mu_rot):
     tv = np.abs(np.einsum("ij,ij->i", np.cross(tri[:, 1] - p0, tri[:, 2] - p0), tri[:, 0] - p0)) / 6
     tc = (tri.sum(axis=1) + p0) / 4
     int_nf = float(np.sum(tv * (tc @ NORMAL)))  # integral of n.f over S3
-    vol3 = float(hull.volume)
+    vol3 = float(vol3)
     vol4 = 2.0 * mu_rot * int_nf
     side_eta = np.hstack([a, np.zeros((len(a), 1))])
     side_w = 2.0 * mu_rot * area * np.maximum(g @ NORMAL, 0.0)  # clip round-off below 0
@@ -239,13 +247,14 @@ def _finger_facets(s3, mu_rot):
     return vol4, eta, vol3c
 
 
-def _axes(beta, tol=1e-9):
+def _axes(beta, tol=1e-9, nb=None):
     """Group V-directions beta (F, 2) into axes (angle mod pi, within tol rad).
 
     Returns per-facet axis label (-1 when |beta| ~ 0), sign (+1/-1) relative to the axis
     direction, and the axis unit vectors (A, 2).
     """
-    nb = np.linalg.norm(beta, axis=1)
+    if nb is None:
+        nb = np.linalg.norm(beta, axis=1)
     ok = nb > 1e-12 * max(nb.max(), 1e-300)
     lab = np.full(len(beta), -1)
     if not ok.any():
@@ -258,9 +267,9 @@ def _axes(beta, tol=1e-9):
         cl[cl == cl[-1]] = 0
     labs = np.empty(len(sa), dtype=int)
     labs[order] = cl
-    uniq, labs = np.unique(labs, return_inverse=True)
+    uniq, first, labs = np.unique(labs, return_index=True, return_inverse=True)
     lab[ok] = labs
-    axes = np.array([beta[ok][labs == j][0] / nb[ok][labs == j][0] for j in range(len(uniq))])
+    axes = beta[ok][first] / nb[ok][first, None]  # first facet of each axis (in facet order)
     sign = np.ones(len(beta))
     sign[ok] = np.sign(np.einsum("ij,ij->i", beta[ok], axes[labs]))
     sign[sign == 0] = 1.0
@@ -274,48 +283,153 @@ def _projection(X, Yc, nu):
     envelope over the x-plane and xi are the x-parts of the envelope facets' normals scaled to a
     unit third component (the nodes of case (c)/(d)).
     """
-    pts = np.hstack([X, (Yc @ nu)[:, None]])
+    pts = np.empty((len(X), 3))
+    pts[:, :2] = X
+    pts[:, 2] = Yc @ nu
     hull = ConvexHull(pts)
     e = hull.equations
-    tri = pts[hull.simplices]
-    ax = 0.5 * np.abs((tri[:, 1, 0] - tri[:, 0, 0]) * (tri[:, 2, 1] - tri[:, 0, 1])
-                      - (tri[:, 2, 0] - tri[:, 0, 0]) * (tri[:, 1, 1] - tri[:, 0, 1]))
-    mh = tri[:, :, 2].mean(axis=1)
+    p0, p1, p2 = (pts[hull.simplices[:, c]] for c in range(3))
+    ax = 0.5 * np.abs((p1[:, 0] - p0[:, 0]) * (p2[:, 1] - p0[:, 1])
+                      - (p2[:, 0] - p0[:, 0]) * (p1[:, 1] - p0[:, 1]))
+    mh = (p0[:, 2] + p1[:, 2] + p2[:, 2]) / 3.0
     up, lo = e[:, 2] > 1e-12, e[:, 2] < -1e-12
     return {+1: (float(np.sum(ax[up] * mh[up])), e[up, :2] / e[up, 2:3]),
             -1: (float(-np.sum(ax[lo] * mh[lo])), e[lo, :2] / (-e[lo, 2:3]))}
 
 
-def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_radius):
-    """r_ball (N), volume (N^6), weakest direction and degeneracy reason by the fast method."""
+def _projections_from_s3(s3, tri, a3, Lx, Ly, Lx3_pinv, mu_rot, nus, area_moment):
+    """Envelope data of B(nu) for several nu as linear images of S3 (no hull; fast-metrics 4.2).
+
+    Valid when the torsion coordinate m is invisible in x (``Lx[:, 3] = 0``, true for the antipodal
+    pinch: the torsion about the normal lies in the shared subspace V). Then for
+    ``(f, m) in S4`` the point of B(nu) is ``(Lx3 f, l . f + c m)`` with ``Lx3 = Lx[:, :3]``,
+    ``(l, c) = nu^T Ly`` and ``|m| <= mu_rot n.f`` (n.f >= 0 on S3), so the upper envelope of B(nu)
+    is the upper envelope of the linear image of S3 under ``M_up = [Lx3; l + mu_rot |c| n]`` and
+    the lower one that of ``M_lo = [Lx3; l - mu_rot |c| n]``:
+
+    * ``M`` invertible: the boundary triangles of S3 map to boundary triangles of the image, with
+      outward normals ``a M^-1``; the envelope is the union of those facing up (down);
+    * ``M`` singular (the height row is ``lambda^T Lx3``; this happens exactly for the torsion-facet
+      directions of the other finger): the image is flat and the envelope is the plane
+      ``z = lambda . x`` over the whole polygon pi A, so H = lambda . (first moment of pi A) and
+      there is a single node.
+
+    Parameters
+    ----------
+    area_moment : (2,) array
+        First moment ``integral of x over pi A`` (from the 2-D hull).
+
+    Returns
+    -------
+    list of dict
+        As :func:`_projection`, one per nu.
+    """
+    T = s3[tri]  # (T, 3, 3)
+    Xt = T @ Lx[:, :3].T  # (T, 3, 2): x-projections of the triangles (shared by all maps)
+    ax = 0.5 * np.abs((Xt[:, 1, 0] - Xt[:, 0, 0]) * (Xt[:, 2, 1] - Xt[:, 0, 1])
+                      - (Xt[:, 2, 0] - Xt[:, 0, 0]) * (Xt[:, 1, 1] - Xt[:, 0, 1]))
+    g = T.sum(axis=1) / 3.0  # (T, 3) triangle centroids in force space
+    lc = np.asarray(nus) @ Ly  # (A, 4)
+    tors = mu_rot * np.abs(lc[:, 3])[:, None] * NORMAL  # (A, 3)
+    heights = np.stack([lc[:, :3] + tors, lc[:, :3] - tors], axis=1)  # (A, 2, 3): up, lo rows
+    M = np.empty(heights.shape[:2] + (3, 3))
+    M[:, :, :2] = Lx[:, :3]
+    M[:, :, 2] = heights
+    det = np.linalg.det(M)  # (A, 2)
+    scale = np.linalg.norm(Lx[:, :3], axis=1).prod() * np.linalg.norm(heights, axis=2)
+    flat = np.abs(det) <= 1e-9 * np.maximum(scale, 1e-300)
+    Minv = np.linalg.inv(np.where(flat[..., None, None], np.eye(3), M))
+    e = np.einsum("tk,abkl->abtl", a3, Minv)  # (A, 2, T, 3) outward normals, unnormalised
+    e3 = e[..., 2] / np.linalg.norm(e, axis=3)
+    mh = np.einsum("tk,abk->abt", g, heights)  # mean height of every mapped triangle
+    lam = heights @ Lx3_pinv  # (A, 2, 2): height rows as functionals of x (used where flat)
+    out = []
+    for k in range(len(lc)):
+        if flat[k, 0]:
+            upper = (float(lam[k, 0] @ area_moment), -lam[k, 0][None, :])
+        else:
+            up = e3[k, 0] > 1e-12
+            upper = (float(np.sum(ax[up] * mh[k, 0, up])), e[k, 0, up, :2] / e[k, 0, up, 2:3])
+        if flat[k, 1]:
+            lower = (float(-(lam[k, 1] @ area_moment)), lam[k, 1][None, :])
+        else:
+            lo = e3[k, 1] < -1e-12
+            lower = (float(-np.sum(ax[lo] * mh[k, 1, lo])), e[k, 1, lo, :2] / (-e[k, 1, lo, 2:3]))
+        out.append({+1: upper, -1: lower})
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def _setup(mu, torsion_ratio, cone_sides, cone, object_radius):
+    """Per-geometry constants of the fast path (fast-metrics 4.4 step 2), cached per settings.
+
+    Returns None when [G_index, G_thumb] has rank < 6, else a dict with the friction pyramid's
+    halfspace rows, mu_rot, and per finger: the grasp map G, Y, L = M^-1 (rows L_x, L_y), |det M|,
+    the pseudo-inverse block Pb, L_x Pb^T (case (a)/(b) candidates), plus |det T|. All arrays
+    read-only.
+    """
     pyr = friction_pyramid(mu, cone_sides, cone)
-    mu_rot = mu / torsion_ratio
     contacts = pinch_contacts(object_radius)
     G = {1: grasp_map(contacts[0], object_radius), 2: grasp_map(contacts[1], object_radius)}
     if numerical_rank(np.hstack([G[1], G[2]])) < 6:
-        return 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6"
+        return None
     geo, detT, P = _geometry(G[1], G[2])
     Pb = {1: P[:, :4], 2: P[:, 4:]}
+    out = {"pyr_hs": np.hstack([pyr.normals, np.zeros((len(pyr.normals), 1))]),
+           "mu_rot": mu / torsion_ratio, "detT": detT}
+    for i in (1, 2):
+        g = geo[i]
+        out[i] = dict(G=G[i], GT=np.ascontiguousarray(G[i].T), Y=g["Y"], Lx=g["Lx"], Ly=g["Ly"],
+                      LxT=np.ascontiguousarray(g["Lx"].T), LyT=np.ascontiguousarray(g["Ly"].T),
+                      detM=g["detM"], PbT=np.ascontiguousarray(Pb[i].T),
+                      LxPbT=g["Lx"] @ Pb[i].T,
+                      # x-coordinates blind to the torsion m: B(nu) is a linear image of S3
+                      Lx3_pinv=np.linalg.pinv(g["Lx"][:, :3]),
+                      x_torsion_free=bool(np.linalg.norm(g["Lx"][:, 3]) <= 1e-12 * np.linalg.norm(g["Lx"])))
+    for v in [out["pyr_hs"]] + [a for i in (1, 2) for a in out[i].values() if isinstance(a, np.ndarray)]:
+        v.setflags(write=False)
+    return out
+
+
+def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_radius):
+    """r_ball (N), volume (N^6), weakest direction and degeneracy reason by the fast method."""
+    cst = _setup(mu, torsion_ratio, cone_sides, cone, object_radius)
+    if cst is None:
+        return 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6"
+    mu_rot = cst["mu_rot"]
     f = {}
     for i, fs in ((1, index), (2, thumb)):
-        s3, s4 = finger_contact_vertices(fs, pyr, mu_rot)
+        s3, tri, a3, vol3 = contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, cst["pyr_hs"])
         if numerical_rank(s3 - s3.mean(axis=0)) < 3:
             name = "index" if i == 1 else "thumb"
             return 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior"
-        vol4, eta, vol3c = _finger_facets(s3, mu_rot)
-        g = geo[i]
-        X, Yc = s4 @ g["Lx"].T, s4 @ g["Ly"].T
+        s4 = soft_contact_vertices(s3, mu_rot)
+        vol4, eta, vol3c = _finger_facets(s3, mu_rot, tri=tri, normals=a3, vol3=vol3)
+        g = cst[i]
+        X, Yc = s4 @ g["LxT"], s4 @ g["LyT"]
         hx = ConvexHull(X)
+        Pv = X[hx.vertices]  # pi A as a counter-clockwise polygon
+        Pn = np.roll(Pv, -1, axis=0)
+        cr = Pv[:, 0] * Pn[:, 1] - Pn[:, 0] * Pv[:, 1]
+        moment = np.sum((Pv + Pn) * cr[:, None], axis=0) / 6.0  # integral of x over pi A
         beta = eta @ g["Y"]
-        w = vol3c * np.linalg.norm(beta, axis=1) / g["detM"]
-        lab, sign, axes = _axes(beta)
-        f[i] = dict(s4=s4, W=s4 @ G[i].T, X=X, Yc=Yc, vol4=vol4 / g["detM"], area=hx.volume,
-                    edges=hx.equations[:, :2], eta=eta, beta=beta, w=w, lab=lab, sign=sign,
-                    axes=axes)
+        nb = np.linalg.norm(beta, axis=1)
+        lab, sign, axes = _axes(beta, nb=nb)
+        f[i] = dict(s3=s3, tri=tri, a3=a3, s4=s4, W=s4 @ g["GT"], X=X, Yc=Yc, vol4=vol4 / g["detM"], area=hx.volume,
+                    edges=hx.equations[:, :2], eta=eta, beta=beta, nb=nb,
+                    w=vol3c * nb / g["detM"], moment=moment, lab=lab, sign=sign, axes=axes,
+                    a=eta @ g["PbT"], h=np.max(eta @ s4.T, axis=1))
+        f[i]["a2"] = np.sum(f[i]["a"] * f[i]["a"], axis=1)
     # Projection hulls B_j(nu) for the axes of the other finger's facets (one hull per +-nu).
     proj = {}
     for i, j in ((1, 2), (2, 1)):
-        proj[j] = [_projection(f[j]["X"], f[j]["Yc"], nu) for nu in f[i]["axes"]]
+        pj = None
+        if cst[j]["x_torsion_free"] and len(f[i]["axes"]):
+            pj = _projections_from_s3(f[j]["s3"], f[j]["tri"], f[j]["a3"], cst[j]["Lx"], cst[j]["Ly"],
+                                      cst[j]["Lx3_pinv"], mu_rot, f[i]["axes"], f[j]["moment"])
+        if pj is None:
+            pj = [_projection(f[j]["X"], f[j]["Yc"], nu) for nu in f[i]["axes"]]
+        proj[j] = pj
 
     # Volume: vol4(A1) area(piA2) + vol4(A2) area(piA1) + sum_l w_l H_1(nu_l) over facets of A2.
     mixed = 0.0
@@ -326,39 +440,50 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
             if sel.any():
                 mixed += d2["w"][sel].sum() * proj[1][ax][s][0]
     volQ = f[1]["vol4"] * f[2]["area"] + f[2]["vol4"] * f[1]["area"] + mixed
-    volume = detT * volQ
+    volume = cst["detT"] * volQ
 
     # Inradius: candidate facet normals u (fast-metrics 4.3). Every candidate is a valid supporting
     # direction, so min h_GWS(u)/|u| over a superset of the facet normals is r_ball exactly.
     # Cases (c)/(d) are screened with the separable h(u_kj) = h_i(eta_k) + s_k h_j(psi_j); the few
     # best candidates of every class are then re-evaluated directly from the vertices.
     cands = []
-    for i, j in ((2, 1), (1, 2)):  # cases (a) and (b): u acts on x_j only, edges of pi A_j
-        cands.append((geo[j]["Lx"].T @ f[j]["edges"].T).T @ Pb[j].T)
+    for j in (1, 2):  # cases (b) and (a): u acts on x_j only, edges of pi A_j
+        cands.append(f[j]["edges"] @ cst[j]["LxPbT"])
     for i, j in ((1, 2), (2, 1)):  # cases (c) and (d): a facet of S4_i plus an envelope facet of B_j
-        di = f[i]
+        di, dj, gj = f[i], f[j], cst[j]
+        xis, nus, ks = [], [], []  # per direction class: nodes' x-parts, V-part nu, facets of S4_i
         for ax in range(len(di["axes"])):
             for s in (+1, -1):
-                sel = (di["lab"] == ax) & (di["sign"] == s)
-                if not sel.any():
-                    continue
                 xi = proj[j][ax][s][1]
                 if len(xi) == 0:
                     continue
-                nu = s * di["axes"][ax]
-                psi = xi @ geo[j]["Lx"] + nu @ geo[j]["Ly"]  # (J, 4) nodes with V-part nu
-                eta = di["eta"][sel]
-                a_k = eta @ Pb[i].T  # (k, 6)
-                b_j = psi @ Pb[j].T  # (J, 6)
-                s_k = np.linalg.norm(di["beta"][sel], axis=1)
-                h_k = np.max(eta @ di["s4"].T, axis=1)
-                h_j = np.max(psi @ f[j]["s4"].T, axis=1)
-                n2 = (np.sum(a_k * a_k, axis=1)[:, None] + 2 * s_k[:, None] * (a_k @ b_j.T)
-                      + (s_k ** 2)[:, None] * np.sum(b_j * b_j, axis=1)[None, :])
-                ratio = (h_k[:, None] + s_k[:, None] * h_j[None, :]) / np.sqrt(n2)
-                best = np.argsort(ratio, axis=None)[:4]
-                kk, jj = np.unravel_index(best, ratio.shape)
-                cands.append(a_k[kk] + s_k[kk, None] * b_j[jj])
+                sel = np.flatnonzero((di["lab"] == ax) & (di["sign"] == s))
+                if not sel.size:
+                    continue
+                xis.append(xi)
+                nus.append(np.broadcast_to(s * di["axes"][ax], xi.shape))
+                ks.append(sel)
+        if not ks:
+            continue
+        psi = np.vstack(xis) @ gj["Lx"] + np.vstack(nus) @ gj["Ly"]  # (J, 4) nodes with V-part nu
+        b_j = psi @ gj["PbT"]  # (J, 6)
+        h_j = np.max(psi @ dj["s4"].T, axis=1)
+        b2 = np.sum(b_j * b_j, axis=1)
+        # All (facet k, node j) pairs of every class, k-major within a class, classes in order.
+        nj = [len(x) for x in xis]
+        j0 = np.cumsum([0] + nj[:-1])
+        kk = np.concatenate([np.repeat(sel, n) for sel, n in zip(ks, nj)])
+        jj = np.concatenate([np.tile(np.arange(o, o + n), len(sel)) for sel, o, n in zip(ks, j0, nj)])
+        cl = np.repeat(np.arange(len(ks)), [len(sel) * n for sel, n in zip(ks, nj)])
+        s_k = di["nb"][kk]
+        n2 = (di["a2"][kk] + 2 * s_k * np.einsum("ij,ij->i", di["a"][kk], b_j[jj])
+              + s_k ** 2 * b2[jj])
+        ratio = (di["h"][kk] + s_k * h_j[jj]) / np.sqrt(n2)
+        # The 4 best screened pairs of every class (sorted by class, then ratio).
+        order = np.lexsort((ratio, cl))
+        rank = np.arange(len(order)) - np.searchsorted(cl[order], cl[order], side="left")
+        best = order[rank < 4]
+        cands.append(di["a"][kk[best]] + s_k[best, None] * b_j[jj[best]])
     U = np.vstack(cands)
     U /= np.linalg.norm(U, axis=1, keepdims=True)
     h = np.max(U @ f[1]["W"].T, axis=1) + np.max(U @ f[2]["W"].T, axis=1)

@@ -214,6 +214,15 @@ def _geometry(G1, G2):
     return out, abs(np.linalg.det(T)), P
 
 
+def _cross(u, v):
+    """Row-wise cross product of (T, 3) arrays (np.cross without its generic overhead)."""
+    out = np.empty_like(u)
+    out[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
+    out[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
+    out[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    return out
+
+
 def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
     """Volume and facet data of S4 from the 3-D hull of S3 (fast-metrics 2.5, 4.2).
 
@@ -227,14 +236,15 @@ def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
     if tri is None:
         hull = ConvexHull(s3)
         tri, normals, vol3 = hull.simplices, hull.equations[:, :3], hull.volume
-    tri = s3[tri]  # (T, 3, 3)
+    t0, t1, t2 = s3[tri[:, 0]], s3[tri[:, 1]], s3[tri[:, 2]]  # (T, 3) corners
     a = normals  # unit outward normals
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    g = tri.mean(axis=1)
+    area = 0.5 * np.linalg.norm(_cross(t1 - t0, t2 - t0), axis=1)
+    tsum = t0 + t1 + t2
+    g = tsum / 3.0
     # Cone the boundary triangles from an interior point: exact tetrahedral decomposition of S3.
     p0 = s3.mean(axis=0)
-    tv = np.abs(np.einsum("ij,ij->i", np.cross(tri[:, 1] - p0, tri[:, 2] - p0), tri[:, 0] - p0)) / 6
-    tc = (tri.sum(axis=1) + p0) / 4
+    tv = np.abs(np.einsum("ij,ij->i", _cross(t1 - p0, t2 - p0), t0 - p0)) / 6
+    tc = (tsum + p0) / 4
     int_nf = float(np.sum(tv * (tc @ NORMAL)))  # integral of n.f over S3
     vol3 = float(vol3)
     vol4 = 2.0 * mu_rot * int_nf
@@ -259,19 +269,24 @@ def _axes(beta, tol=1e-9, nb=None):
     lab = np.full(len(beta), -1)
     if not ok.any():
         return lab, np.ones(len(beta)), np.zeros((0, 2))
-    ang = np.mod(np.arctan2(beta[ok, 1], beta[ok, 0]), np.pi)
+    bo, no = beta[ok], nb[ok]
+    ang = np.mod(np.arctan2(bo[:, 1], bo[:, 0]), np.pi)
     order = np.argsort(ang)
     sa = ang[order]
-    cl = np.r_[0, np.cumsum(np.diff(sa) > tol)]
+    cl = np.zeros(len(sa), dtype=int)
+    np.cumsum(np.diff(sa) > tol, out=cl[1:])
     if len(sa) > 1 and sa[0] + np.pi - sa[-1] <= tol:  # wrap-around at pi
         cl[cl == cl[-1]] = 0
     labs = np.empty(len(sa), dtype=int)
     labs[order] = cl
-    uniq, first, labs = np.unique(labs, return_index=True, return_inverse=True)
+    # Labels are contiguous 0..A-1 in angle order (the wrap-around merges the last one into 0);
+    # each axis is taken from its first facet in facet order.
+    first = np.full(int(labs.max()) + 1, len(labs))
+    np.minimum.at(first, labs, np.arange(len(labs)))
     lab[ok] = labs
-    axes = beta[ok][first] / nb[ok][first, None]  # first facet of each axis (in facet order)
+    axes = bo[first] / no[first, None]  # first facet of each axis (in facet order)
     sign = np.ones(len(beta))
-    sign[ok] = np.sign(np.einsum("ij,ij->i", beta[ok], axes[labs]))
+    sign[ok] = np.sign(np.einsum("ij,ij->i", bo, axes[labs]))
     sign[sign == 0] = 1.0
     return lab, sign, axes
 
@@ -451,35 +466,32 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
         cands.append(f[j]["edges"] @ cst[j]["LxPbT"])
     for i, j in ((1, 2), (2, 1)):  # cases (c) and (d): a facet of S4_i plus an envelope facet of B_j
         di, dj, gj = f[i], f[j], cst[j]
-        xis, nus, ks = [], [], []  # per direction class: nodes' x-parts, V-part nu, facets of S4_i
+        # Direction class of a facet of S4_i: (axis, sign) -> 2 * axis + (sign < 0); -1 if none.
+        fcls = np.where(di["lab"] >= 0, 2 * di["lab"] + (di["sign"] < 0), -1)
+        xis, nus, ncls = [], [], []  # nodes of B_j(+-nu) per class: x-parts, V-part nu, class
         for ax in range(len(di["axes"])):
-            for s in (+1, -1):
+            for s, sk in ((+1, 0), (-1, 1)):
                 xi = proj[j][ax][s][1]
-                if len(xi) == 0:
-                    continue
-                sel = np.flatnonzero((di["lab"] == ax) & (di["sign"] == s))
-                if not sel.size:
-                    continue
-                xis.append(xi)
-                nus.append(np.broadcast_to(s * di["axes"][ax], xi.shape))
-                ks.append(sel)
-        if not ks:
+                if len(xi):
+                    xis.append(xi)
+                    nus.append(np.broadcast_to(s * di["axes"][ax], xi.shape))
+                    ncls.append(np.full(len(xi), 2 * ax + sk))
+        if not xis:
+            continue
+        ncls = np.concatenate(ncls)
+        kk, jj = np.nonzero(fcls[:, None] == ncls[None, :])  # all (facet k, node j) pairs per class
+        if not kk.size:
             continue
         psi = np.vstack(xis) @ gj["Lx"] + np.vstack(nus) @ gj["Ly"]  # (J, 4) nodes with V-part nu
         b_j = psi @ gj["PbT"]  # (J, 6)
         h_j = np.max(psi @ dj["s4"].T, axis=1)
-        b2 = np.sum(b_j * b_j, axis=1)
-        # All (facet k, node j) pairs of every class, k-major within a class, classes in order.
-        nj = [len(x) for x in xis]
-        j0 = np.cumsum([0] + nj[:-1])
-        kk = np.concatenate([np.repeat(sel, n) for sel, n in zip(ks, nj)])
-        jj = np.concatenate([np.tile(np.arange(o, o + n), len(sel)) for sel, o, n in zip(ks, j0, nj)])
-        cl = np.repeat(np.arange(len(ks)), [len(sel) * n for sel, n in zip(ks, nj)])
+        b2 = np.einsum("ij,ij->i", b_j, b_j)
         s_k = di["nb"][kk]
         n2 = (di["a2"][kk] + 2 * s_k * np.einsum("ij,ij->i", di["a"][kk], b_j[jj])
               + s_k ** 2 * b2[jj])
         ratio = (di["h"][kk] + s_k * h_j[jj]) / np.sqrt(n2)
         # The 4 best screened pairs of every class (sorted by class, then ratio).
+        cl = fcls[kk]
         order = np.lexsort((ratio, cl))
         rank = np.arange(len(order)) - np.searchsorted(cl[order], cl[order], side="left")
         best = order[rank < 4]

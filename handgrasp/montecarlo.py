@@ -99,9 +99,12 @@ def draw_admissible(template, rng, *, null_test="lp", max_draws=1_000_000):
     draws : int
         Its 1-based position in the sequence: the number of draws needed until admissible.
     """
+    T = structure._check_template(template)
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     drawn = 0
     while drawn < max_draws:
-        block = structure.random_signs(template, rng, size=_BLOCK)
+        block = structure._fill_signs(T, rng, size=_BLOCK)  # = random_signs(template, rng, 64)
         # Row-sign condition and the {-1,0,1}^N separating-direction certificate on the whole block
         # (cheap, exact necessary conditions: they only skip draws the full test would reject), then
         # the full test on the survivors in draw order, a few at a time, stopping at the first

@@ -133,7 +133,7 @@ class FingerDesign:
         if S.ndim != 2 or S.shape[0] != n or S.shape[1] < n + 1:
             raise ParameterError(
                 f"{self.finger} signs must have shape ({n}, m) with m >= {n + 1}, got {np.shape(self.signs)}")
-        if not np.all(np.isin(S, (-1, 0, 1))):
+        if not structure._all_in(S, (-1, 0, 1)):
             raise ParameterError(f"signs entries must be -1, 0 or +1, got {S!r}")
         S = S.astype(np.int64)
         m = S.shape[1]

@@ -183,9 +183,19 @@ def class_template(finger, design_class, terminations=None):
 
 def _check_template(template):
     T = np.asarray(template)
-    if T.ndim != 2 or T.size == 0 or not np.all(np.isin(T, (0, 1))):
+    if T.ndim != 2 or T.size == 0 or not _all_in(T, (0, 1)):
         raise ParameterError(f"a template must be a non-empty 2-D 0/1 array, got {template!r}")
     return T.astype(int)
+
+
+def _all_in(a, values):
+    """``np.all(np.isin(a, values))``, without isin's overhead for numeric arrays."""
+    if a.dtype.kind in "biuf":
+        ok = np.zeros(a.shape, bool)
+        for v in values:
+            ok |= a == v
+        return bool(ok.all())
+    return bool(np.all(np.isin(a, values)))
 
 
 def random_signs(template, rng, size=None):
@@ -205,6 +215,11 @@ def random_signs(template, rng, size=None):
     T = _check_template(template)
     if not isinstance(rng, np.random.Generator):
         raise ParameterError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    return _fill_signs(T, rng, size)
+
+
+def _fill_signs(T, rng, size=None):
+    """:func:`random_signs` for an already checked (N, m) int template (same use of ``rng``)."""
     shape = T.shape if size is None else (int(size),) + T.shape
     s = rng.integers(0, 2, size=shape, dtype=np.int8).astype(int) * 2 - 1
     return s * T
@@ -238,7 +253,7 @@ def signs_from_string(text):
 
 def _check_signs(signs):
     S = np.asarray(signs)
-    if S.ndim != 2 or S.size == 0 or not np.all(np.isin(S, (-1, 0, 1))):
+    if S.ndim != 2 or S.size == 0 or not _all_in(S, (-1, 0, 1)):
         raise ParameterError(f"a sign matrix must be a non-empty 2-D array of -1/0/+1, got {signs!r}")
     return S.astype(int)
 

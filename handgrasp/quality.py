@@ -351,7 +351,9 @@ def _projections_from_s3(s3, tri, a3, Lx, Ly, Lx3_pinv, mu_rot, nus, area_moment
     M[:, :, :2] = Lx[:, :3]
     M[:, :, 2] = heights
     det = np.linalg.det(M)  # (A, 2)
-    scale = np.linalg.norm(Lx[:, :3], axis=1).prod() * np.linalg.norm(heights, axis=2)
+    # Scale of the height rows before the cancellation l -+ mu_rot |c| n (a flat row may be ~0).
+    hscale = np.linalg.norm(lc[:, :3], axis=1) + mu_rot * np.abs(lc[:, 3])  # (A,)
+    scale = np.linalg.norm(Lx[:, :3], axis=1).prod() * hscale[:, None]
     flat = np.abs(det) <= 1e-9 * np.maximum(scale, 1e-300)
     Minv = np.linalg.inv(np.where(flat[..., None, None], np.eye(3), M))
     e = np.einsum("tk,abkl->abtl", a3, Minv)  # (A, 2, T, 3) outward normals, unnormalised

@@ -15,6 +15,7 @@ from handgrasp.forceset import ForceSet
 from handgrasp.friction import friction_pyramid
 from handgrasp.grasp import grasp_map, pinch_contacts
 from handgrasp.quality import GraspQuality, finger_contact_vertices, grasp_quality
+from scipy.spatial import ConvexHull
 
 # method.md sections 3.1 / 3.2 (index at 25 %, thumb at 1/3 of maximal tension).
 _INDEX_25 = np.array([
@@ -265,3 +266,48 @@ def test_bad_finger_arguments(human):
         grasp_quality(index.A, thumb)
     with pytest.raises(ValueError, match=r"^thumb "):
         grasp_quality(index, None)
+
+
+# ------------------------------------------------------------------ exact shortcuts of the fast path
+
+@pytest.mark.parametrize("seed", range(6))
+def test_hull_free_envelopes_equal_qhull_projections(seed):
+    """B(nu) envelopes from the S3 triangulation (incl. the flat torsion case) = 3-D Qhull of B(nu)."""
+    from handgrasp import quality as Q
+    from handgrasp.grasp import NORMAL, contact_hull, soft_contact_vertices
+
+    rng = np.random.default_rng(seed)
+    cst = Q._setup(0.5, 7.0, 8 + 4 * (seed % 3), "inscribed", 0.03)
+    fs = [random_forceset(rng, 7, 1), random_forceset(rng, 8, 2)]
+    data = {}
+    for i, f in ((1, fs[0]), (2, fs[1])):
+        s3, tri, a3, vol3 = contact_hull(f.normals, f.offsets, 0.5 * f.miv * NORMAL, cst["pyr_hs"])
+        s4 = soft_contact_vertices(s3, cst["mu_rot"])
+        _, eta, _ = Q._finger_facets(s3, cst["mu_rot"], tri=tri, normals=a3, vol3=vol3)
+        data[i] = (s3, tri, a3, s4, Q._axes(eta @ cst[i]["Y"])[2])
+    n_flat = 0
+    for i, j in ((1, 2), (2, 1)):
+        s3, tri, a3, s4, _ = data[j]
+        g = cst[j]
+        assert g["x_torsion_free"]
+        X = s4 @ g["Lx"].T
+        hull = ConvexHull(X)
+        P = X[hull.vertices]
+        Pn = np.roll(P, -1, axis=0)
+        cr = P[:, 0] * Pn[:, 1] - Pn[:, 0] * P[:, 1]
+        moment = np.sum((P + Pn) * cr[:, None], axis=0) / 6.0
+        nus = data[i][4]
+        new = Q._projections_from_s3(s3, tri, a3, g["Lx"], g["Ly"], g["Lx3_pinv"], cst["mu_rot"], nus,
+                                     moment)
+        for nu, got in zip(nus, new):
+            ref = Q._projection(X, s4 @ g["Ly"].T, nu)
+            for s in (+1, -1):
+                scale = np.abs(X).max() * hull.volume * np.abs(s4).max()
+                assert got[s][0] == pytest.approx(ref[s][0], rel=1e-10, abs=1e-12 * scale)
+                a, b = got[s][1], ref[s][1]
+                n_flat += len(a) == 1
+                # same node sets (Qhull may repeat a node once per coplanar triangle)
+                tol = 1e-7 * max(1.0, np.abs(b).max())
+                assert np.all(np.min(np.linalg.norm(a[:, None] - b[None], axis=2), axis=1) <= tol)
+                assert np.all(np.min(np.linalg.norm(b[:, None] - a[None], axis=2), axis=1) <= tol)
+    assert n_flat >= 2  # the torsion-facet directions give flat envelopes (closed form)

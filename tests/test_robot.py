@@ -70,3 +70,35 @@ def test_hand_quality_unequal_tensions_and_centres():
     assert not S.is_admissible(shifted.moment_arms())
     gq, _, mt = robot.hand_quality(robot.FingerDesign.equal_tensions("index", FIG3), shifted)
     assert mt == 0.0 and "thumb" in gq.degenerate
+
+
+def test_2n_designs_saturate_at_the_capped_friction_pyramid():
+    """Why several random 2N designs have exactly the intuitive 2N design's GQ (7.361143 N).
+
+    With two tendons on the distal joint, the fingertip normal force is capped by that joint alone
+    (J_v's last column is l_N * n, so f_n <= F0 (D_N / 2) / l_N), and when the rest of the FFS
+    contains the friction pyramid below that cap, FFS ∩ pyramid is exactly the capped pyramid:
+    the same contact set, hence the same GQ, whatever the MIV (which also counts pulling forces).
+    """
+    from handgrasp.friction import friction_pyramid
+    from handgrasp.quality import finger_contact_vertices
+
+    pyr = friction_pyramid(0.5, 8)
+    designs = {"intuitive": (robot.intuitive_2n("index"), robot.intuitive_2n("thumb")),
+               # Monte Carlo seed 2013, class 2N, design 75
+               "random": (robot.FingerDesign.equal_tensions("index", S.signs_from_string(
+                   "-+--+-+-/00+-++++/0000+-++/000000+-")),
+                   robot.FingerDesign.equal_tensions("thumb", S.signs_from_string(
+                       "+--+++-+--/00+++-+-+-/0000--+-++/000000-+-+/00000000-+")))}
+    gq = {}
+    for name, (di, dt) in designs.items():
+        q, mi, mt = robot.hand_quality(di, dt)
+        gq[name] = (q.value, mi, mt)
+        for d, total, link in ((di, 764.0, 0.026), (dt, 478.0, 0.0275)):
+            s3, _ = finger_contact_vertices(robot.finger_forceset(d), pyr, 0.5 / 7)
+            cap = total / d.n_tendons * robot.joint_diameters(d.finger)[-1] / 2e3 / link
+            assert np.allclose(s3[s3[:, 0] > 1e-9, 0], cap, rtol=1e-12)  # apex + 8 edges at the cap
+            assert len(s3) == 9
+    assert gq["random"][0] == pytest.approx(gq["intuitive"][0], rel=1e-12)
+    assert gq["intuitive"][0] == pytest.approx(7.361143, abs=1e-6)
+    assert gq["random"][1] < 0.2 * gq["intuitive"][1]  # very different index MIV, same GQ

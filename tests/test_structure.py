@@ -89,3 +89,17 @@ def test_random_signs_fill_template_only():
     s = S.random_signs(T, np.random.default_rng(0), size=200)
     assert np.array_equal(np.abs(s[0]), T) and set(np.unique(s)) == {-1, 0, 1}
     assert abs((s[:, T == 1] > 0).mean() - 0.5) < 0.05
+
+
+@pytest.mark.parametrize("finger", ["index", "thumb"])
+def test_ternary_certificate_is_a_necessary_condition(finger):
+    """The Monte Carlo prefilter never rejects an admissible matrix (so draws are unchanged)."""
+    rng = np.random.default_rng(3)
+    for cls in S.CLASSES:
+        B = S.random_signs(S.class_template(finger, cls), rng, size=1500)
+        pre = S._no_ternary_separator(B)
+        for test in ("lp", "svd"):
+            assert not np.any(S.is_admissible_batch(B, null_test=test) & ~pre)
+        assert pre.sum() < S._row_signs_ok(B).sum()  # and it does reject more than the row signs
+    R = S.moment_arm_matrix(B[0], np.full(B.shape[1], 10.0), rng.uniform(-0.9, 0.9, B.shape[1]))
+    assert S._no_ternary_separator(R[None])[0] >= S.is_admissible(R)

@@ -1,55 +1,104 @@
-"""Wall time of the paper-scale Monte Carlo (4 classes x 1000 hand designs).
+"""Wall time of the paper-scale Monte Carlo (4 classes x 1000 hand designs), serial and in parallel.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_montecarlo.py [--n-per-class 1000] [--workers 2]
+    .venv/bin/python benchmarks/bench_montecarlo.py [--n-per-class 1000] [--workers 1,2] [--sample 40]
 
-Prints the wall time of the whole run, and per-design medians of admissible-matrix generation and of
-evaluation (two finger force sets + grasp quality), timed serially on a sample of designs.
+Prints
+
+* per-stage medians and minima per design (CPU time of this process and wall time), timed serially
+  on a sample of designs of every class: drawing the admissible index + thumb sign matrices
+  (rejection sampling), building the two finger force sets, and the grasp quality;
+* the total wall time of ``run_monte_carlo(n_per_class=...)`` for every requested worker count
+  (``workers=`` argument; 1 = in-process), the speed-up over the first, and a check that every
+  worker count gives the identical table;
+* the load average (1/5/15 min) at the start and at the end: the machine may be shared, so
+  compare runs only under similar load.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
 
 from handgrasp import montecarlo as MC
 from handgrasp import robot, structure
+from handgrasp.quality import grasp_quality
+
+
+def load():
+    try:
+        return "load average %.2f %.2f %.2f" % os.getloadavg()
+    except OSError:
+        return "load average n/a"
+
+
+def clocks():
+    return time.process_time(), time.perf_counter()
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-per-class", type=int, default=1000)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--sample", type=int, default=40, help="designs per class for the per-design medians")
+    ap.add_argument("--workers", default="1,2", help="comma-separated worker counts, e.g. 1,2")
+    ap.add_argument("--sample", type=int, default=40, help="designs per class for the per-stage medians")
     ap.add_argument("--seed", type=int, default=MC.MONTE_CARLO_DEFAULTS["seed"])
     a = ap.parse_args()
+    workers = [int(w) for w in a.workers.split(",") if w.strip()]
+    print(f"# start: {load()} ({os.cpu_count()} CPUs)")
 
-    gen, ev = {c: [] for c in structure.CLASSES}, {c: [] for c in structure.CLASSES}
+    stages = ("generation", "force sets", "grasp quality")
+    t = {c: {s: {"cpu": [], "wall": []} for s in stages} for c in structure.CLASSES}
     for ci, cls in enumerate(structure.CLASSES):
         for k in range(a.sample):
-            t0 = time.perf_counter()
+            c0, w0 = clocks()
             d = {}
             for finger, ss in zip(("index", "thumb"), MC.design_streams(a.seed, ci, k)):
                 T = structure.class_template(finger, cls)
                 s, _ = MC.draw_admissible(T, np.random.default_rng(ss))
+                getattr(robot, "_note_admissible", lambda s: None)(s)  # as run_monte_carlo does
                 d[finger] = robot.FingerDesign.equal_tensions(finger, s)
-            t1 = time.perf_counter()
-            robot.hand_quality(d["index"], d["thumb"])
-            t2 = time.perf_counter()
-            gen[cls].append(t1 - t0)
-            ev[cls].append(t2 - t1)
-    print(f"per-design medians over {a.sample} designs per class (serial, ms):")
+            c1, w1 = clocks()
+            fi, ft = robot.finger_forceset(d["index"]), robot.finger_forceset(d["thumb"])
+            c2, w2 = clocks()
+            grasp_quality(fi, ft)
+            c3, w3 = clocks()
+            for s, (ca, cb, wa, wb) in zip(stages, ((c0, c1, w0, w1), (c1, c2, w1, w2), (c2, c3, w2, w3))):
+                t[cls][s]["cpu"].append(cb - ca)
+                t[cls][s]["wall"].append(wb - wa)
+    print(f"\n# per design, serial, {a.sample} designs per class: median / minimum, ms")
+    print(f"{'class':5s} " + " ".join(f"{s + ' cpu':>22s} {s + ' wall':>22s}" for s in stages))
     for cls in structure.CLASSES:
-        print(f"  {cls:4s} generation {1e3 * np.median(gen[cls]):6.2f}   evaluation {1e3 * np.median(ev[cls]):6.2f}")
+        cells = []
+        for s in stages:
+            for clk in ("cpu", "wall"):
+                v = 1e3 * np.asarray(t[cls][s][clk])
+                cells.append(f"{np.median(v):13.2f} / {v.min():6.2f}")
+        print(f"{cls:5s} " + " ".join(cells))
+    allc = {s: 1e3 * np.concatenate([t[c][s]["cpu"] for c in structure.CLASSES]) for s in stages}
+    tot = sum(allc.values())
+    print("all   " + ", ".join(f"{s} {np.median(allc[s]):.2f} ms" for s in stages)
+          + f"; whole design {np.median(tot):.2f} ms (cpu medians)")
 
-    t0 = time.perf_counter()
-    df = MC.run_monte_carlo(n_per_class=a.n_per_class, seed=a.seed, workers=a.workers, progress=False)
-    wall = time.perf_counter() - t0
-    print(f"Monte Carlo {len(df)} designs, workers={a.workers}: wall time {wall:.1f} s "
-          f"({1e3 * wall / len(df):.1f} ms per design)")
+    print(f"\n# run_monte_carlo(n_per_class={a.n_per_class}, seed={a.seed}): total wall time")
+    first = None
+    for w in workers:
+        l0 = load()
+        c0, w0 = clocks()
+        df = MC.run_monte_carlo(n_per_class=a.n_per_class, seed=a.seed, workers=w, progress=False)
+        c1, w1 = clocks()
+        wall = w1 - w0
+        same = ""
+        if first is None:
+            first = (df, wall)
+        else:
+            same = f", speed-up {first[1] / wall:.2f}x over workers={workers[0]}, table identical: {df.equals(first[0])}"
+        print(f"workers={w}: {len(df)} designs, wall {wall:.1f} s ({1e3 * wall / len(df):.2f} ms per design), "
+              f"parent cpu {c1 - c0:.1f} s{same}  [{l0} before]")
+    print(f"\n# end: {load()}")
 
 
 if __name__ == "__main__":

@@ -510,6 +510,13 @@ def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *,
             "gain_fraction_mean": float(fracs[ok].mean()) if ok.any() else None,
             "gain_fraction_first_run": None if not ok[0] else float(fracs[0]),
         }
+        # where the chains end: the paper's "converged to roughly the same point" is about this
+        scols = sorted((c for c in df.columns if c.startswith("state_")), key=lambda c: int(c.split("_")[1]))
+        ends = np.array([df[df["run"] == r].sort_values("iteration")[scols].iloc[-1].to_numpy(float) for r in runs])
+        out[tag]["final_state"] = [[float(x) for x in e] for e in ends]
+        out[tag]["final_state_range"] = [float(x) for x in ends.max(axis=0) - ends.min(axis=0)]
+        mivs = np.array([df[df["run"] == r].sort_values("iteration")["miv_index"].iloc[-1] for r in runs], float)
+        out[tag]["final_miv_index_min"], out[tag]["final_miv_index_max"] = float(mivs.min()), float(mivs.max())
     return out
 
 

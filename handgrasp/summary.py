@@ -32,7 +32,7 @@ from .errors import DataFileError
 from .paths import DATA_DIR
 from .study import convergence_stats  # noqa: F401  (re-exported: the convergence stage computes it)
 
-__all__ = ["paper_boxes", "format_table", "CLAIMS_FILE", "CLAIM_RULES", "claims", "convergence_stats", "numbers", "reproduction_table", "build"]
+__all__ = ["best_designs", "paper_boxes", "format_table", "CLAIMS_FILE", "CLAIM_RULES", "claims", "convergence_stats", "numbers", "reproduction_table", "build"]
 
 CLAIMS_FILE = DATA_DIR / "paper_claims.csv"
 CLASS_ORDER = ("N+1", "N+2", "N+3", "2N")
@@ -235,3 +235,8 @@ def format_table(table: pd.DataFrame) -> pd.DataFrame:
                      "ours": ours, "ours / paper": ratio, "qualitative claim": r["claim"],
                      "holds": "yes" if r["holds"] else "no", "where printed": r["where"]})
     return pd.DataFrame(rows)
+
+
+def best_designs(designs: list[Mapping[str, Any]], k: int = 2) -> list[Mapping[str, Any]]:
+    """The ``k`` hand-design records of highest grasp quality, best first (stable on ties)."""
+    return sorted(designs, key=lambda d: -float(d["gq"]))[:k]

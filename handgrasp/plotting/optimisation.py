@@ -383,6 +383,6 @@ def force_sets_figure(sets: Sequence[Mapping[str, np.ndarray]], titles: Sequence
         ax.set_title(f"{title}{sub}", fontsize=9)
     fig.legend(handles=[plt.Line2D([], [], color=INDEX_COLOR, lw=6, alpha=0.5, label="index FFS"),
                         plt.Line2D([], [], color=THUMB_COLOR, lw=6, alpha=0.5, label="thumb FFS")],
-               loc="lower center", ncol=2, fontsize=8)
+               loc="upper center", ncol=2, fontsize=8)
     fig.tight_layout()
     return fig

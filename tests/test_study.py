@@ -175,17 +175,23 @@ def _interrupt_when(proc, pattern_dir: Path, glob: str, sig, timeout=240):
     raise AssertionError("no checkpoint appeared")
 
 
-@pytest.mark.parametrize("sig,workers,where", [(signal.SIGKILL, 1, "step1"), (signal.SIGINT, 2, "convergence")])
-def test_interrupted_study_resumes_bit_identically(tmp_path, sig, workers, where):
+@pytest.mark.parametrize("sig,workers,where,glob", [
+    (signal.SIGKILL, 1, "step1", "*.partial.json"),      # mid-chain: resumes from the saved RNG state
+    (signal.SIGINT, 2, "convergence", "*.partial.json"),  # Ctrl-C with worker processes
+    (signal.SIGKILL, 2, "montecarlo", "class0.csv"),      # between Monte Carlo chunks
+])
+def test_interrupted_study_resumes_bit_identically(tmp_path, sig, workers, where, glob):
+    cfg = {**SLOW, "n_per_class": 16} if where == "montecarlo" else SLOW
     ref = tmp_path / "ref"
-    run(SLOW, ref, workers=1)
+    run(cfg, ref, workers=1)
     out = tmp_path / "int"
-    proc = _child(SLOW, out, workers)
-    _interrupt_when(proc, out / where / ".checkpoints", "*.partial.json", sig)
+    proc = _child(cfg, out, workers)
+    _interrupt_when(proc, out / where / ".checkpoints", glob, sig)
     assert proc.returncode != 0
     assert not (out / where / "manifest.json").exists()  # really interrupted inside the stage
-    lines = run(SLOW, out, workers=workers)
+    lines = run(cfg, out, workers=workers)
     by = {l.split(":")[0]: l for l in lines if "done in" not in l}
-    assert "cached" in by["montecarlo"]
+    if where != "montecarlo":
+        assert "cached" in by["montecarlo"]
     assert "(resuming from checkpoints)" in by[where]
     assert files(out) == files(ref)

@@ -648,6 +648,9 @@ def run_study(config: str | Mapping[str, Any] = "paper", out: Path | str | None 
         resumed = ckpt.dir.exists() and any(ckpt.dir.iterdir())
         say(f"{stage}: {'computing' if why == 'no results yet' else 'recomputing: ' + why}"
             f"{' (resuming from checkpoints)' if resumed else ''}")
+        # a kill during an atomic write can leave its temporary file behind: never part of the results
+        for tmp in sdir.glob(".*.tmp") if sdir.is_dir() else ():
+            tmp.unlink(missing_ok=True)
         up = {u: results.get(u) or _read_outputs(root / u, u) for u in UPSTREAM[stage]}
         t0 = time.perf_counter()
         outputs = RUNNERS[stage](cfg, up, ckpt, workers, progress, say)

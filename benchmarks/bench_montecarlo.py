@@ -10,8 +10,9 @@ Prints
   on a sample of designs of every class: drawing the admissible index + thumb sign matrices
   (rejection sampling), building the two finger force sets, and the grasp quality;
 * the total wall time of ``run_monte_carlo(n_per_class=...)`` for every requested worker count
-  (``workers=`` argument; 1 = in-process), the speed-up over the first, and a check that every
-  worker count gives the identical table;
+  (``workers=`` argument; 1 = in-process), the CPU time of the parent and of the worker processes
+  (so "cores busy" = CPU / wall shows whether the cores were actually available), the speed-up over
+  the first, and a check that every worker count gives the identical table;
 * the load average (1/5/15 min) at the start and at the end: the machine may be shared, so
   compare runs only under similar load.
 """
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import time
 
 import numpy as np
@@ -87,9 +89,12 @@ def main():
     first = None
     for w in workers:
         l0 = load()
+        k0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         c0, w0 = clocks()
         df = MC.run_monte_carlo(n_per_class=a.n_per_class, seed=a.seed, workers=w, progress=False)
         c1, w1 = clocks()
+        k1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        child = (k1.ru_utime + k1.ru_stime) - (k0.ru_utime + k0.ru_stime)
         wall = w1 - w0
         same = ""
         if first is None:
@@ -97,7 +102,8 @@ def main():
         else:
             same = f", speed-up {first[1] / wall:.2f}x over workers={workers[0]}, table identical: {df.equals(first[0])}"
         print(f"workers={w}: {len(df)} designs, wall {wall:.1f} s ({1e3 * wall / len(df):.2f} ms per design), "
-              f"parent cpu {c1 - c0:.1f} s{same}  [{l0} before]")
+              f"cpu: parent {c1 - c0:.1f} s + workers {child:.1f} s = {(c1 - c0 + child) / wall:.2f} cores busy"
+              f"{same}  [{l0} before]")
     print(f"\n# end: {load()}")
 
 

@@ -15,9 +15,27 @@ root: intro
 chapters:
 - file: methods
 - file: human
+  sections:
+  - file: figures/table1_joint_diameters
+  - file: figures/fig1_human_hand
+  - file: figures/human_sensitivity
 - file: random_designs
+  sections:
+  - file: figures/fig2_posture
+  - file: figures/fig3_procedure
+  - file: figures/admissibility
+  - file: figures/fig6a_monte_carlo
+  - file: figures/fig7_routings
 - file: optimisation
+  sections:
+  - file: figures/fig4_joint_centre
+  - file: figures/fig5_tension_mcmc
+  - file: figures/fig8_convergence
 - file: results
+  sections:
+  - file: figures/fig6_optimised
+  - file: figures/fig9_best_designs
+  - file: figures/results_table
 - file: assumptions
 - file: own_parameters
 - file: environment

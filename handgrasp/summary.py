@@ -217,7 +217,8 @@ def paper_boxes(claims_df: pd.DataFrame | None = None) -> dict[str, dict[str, fl
 def _fmt(x, unit):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "–"
-    return f"{x:.1f}" if unit == "%" or abs(x) >= 10 else f"{x:.2f}"
+    # percentages to 0.1 %; forces to 4 significant digits (the paper prints 16.08, 19.3, 34.8 N)
+    return f"{x:.1f}" if unit == "%" else f"{x:.4g}"
 
 
 def format_table(table: pd.DataFrame) -> pd.DataFrame:

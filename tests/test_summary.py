@@ -17,9 +17,11 @@ def synthetic():
     step1 = {"designs": [{"gq": g} for g in (20.0, 19.5, 19.3)]}
     step2 = {"designs": [{"gq": g} for g in (34.8, 30.0, 29.0)]}
     it = np.arange(151)
-    c1 = pd.concat([pd.DataFrame({"run": r, "iteration": it, "gq": 12 + 4 * (1 - np.exp(-it / (20 + r)))})
+    c1 = pd.concat([pd.DataFrame({"run": r, "iteration": it, "gq": 12 + 4 * (1 - np.exp(-it / (20 + r))),
+                                  "miv_index": 3.0, "state_0": 0.01 * r, "state_1": -0.02 * r})
                     for r in range(11)])
-    c2 = pd.concat([pd.DataFrame({"run": r, "iteration": it, "gq": 16 + 8 * (1 - np.exp(-it / 10))})
+    c2 = pd.concat([pd.DataFrame({"run": r, "iteration": it, "gq": 16 + 8 * (1 - np.exp(-it / 10)),
+                                  "miv_index": 2.9, "state_0": 100.0 + r, "state_1": 664.0 - r})
                     for r in range(10)])
     conv = {"stats": summary.convergence_stats(c1, c2, gain_iteration=50)}
     return mc, crossover, step1, step2, conv
@@ -41,6 +43,9 @@ def test_numbers_and_table():
     assert v["best_design_1_gq"] == 34.8 and v["best_design_2_gq"] == 30.0
     assert v["conv2_gain_at_50_mean_pct"] == pytest.approx(100 * (1 - np.exp(-5)) / (1 - np.exp(-15)))
     assert 0 < v["conv1_range_pct_of_mean"] < 5
+    st = synthetic()[4]["stats"]
+    assert st["step1"]["final_state_range"] == pytest.approx([0.1, 0.2])
+    assert st["step2"]["final_miv_index_min"] == 2.9
     t = summary.reproduction_table(v)
     assert len(t) == len(summary.claims())
     row = t.set_index("id").loc["best_design_1"]

@@ -230,10 +230,20 @@ def propose_tensions(
     return x, False
 
 
-def accepts(candidate: Evaluation, current: Evaluation, floors: tuple[float, float]) -> bool:
-    """Greedy acceptance: GQ strictly higher and both MIV floors met (index, thumb) in N."""
+def accepts(
+    candidate: Evaluation, current: Evaluation, floors: tuple[float, float], min_gain: float = 1e-9
+) -> bool:
+    """Greedy acceptance: GQ higher by more than ``min_gain`` (relative) and both MIV floors met.
+
+    ``min_gain`` exists because the GQ landscape has exact plateaus (e.g. when the
+    MIV face of one finger limits the friction-cone cut): with a bare ``>`` a
+    proposal on a plateau would be accepted or not by the last bit of round-off, so
+    the whole chain would depend on floating-point details of the engine.  A
+    relative threshold of 1e-9 is far above round-off (1e-15) and far below any
+    physically meaningful gain.
+    """
     return bool(
-        candidate.value > current.value
+        candidate.value > current.value + min_gain * abs(current.value)
         and candidate.miv_index >= floors[0]
         and candidate.miv_thumb >= floors[1]
     )
@@ -343,6 +353,7 @@ def run_chain(
     resume: Mapping[str, Any] | None = None,
     checkpoint: Callable[[dict[str, Any]], None] | None = None,
     checkpoint_every: int = 0,
+    min_gain: float = 1e-9,
 ) -> Chain:
     """Run one greedy MCMC chain and return its full trace.
 
@@ -369,6 +380,8 @@ def run_chain(
         Called with a JSON-serialisable dict every ``checkpoint_every`` iterations.
     checkpoint_every : int
         0 = never.
+    min_gain : float
+        Smallest relative GQ rise that counts as an improvement (see :func:`accepts`).
 
     Returns
     -------
@@ -399,7 +412,7 @@ def run_chain(
         if valid:
             cand = objective(prop)
             cand = Evaluation(float(cand.value), float(cand.miv_index), float(cand.miv_thumb))
-            ok = accepts(cand, current, floors)
+            ok = accepts(cand, current, floors, min_gain)
         else:
             cand, ok = Evaluation(float("nan"), float("nan"), float("nan")), False
         if ok:

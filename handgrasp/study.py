@@ -119,6 +119,9 @@ _COMMON = {
     "unique_structures": True, "require_floors": True,
     # MCMC (IJRR §2.3.2–2.3.3): σ = 2 % of the joint diameter / tension sum
     "sigma_centres": 0.02, "sigma_tensions": 0.02, "nonnegativity": "iterate", "max_rounds": 50,
+    # greedy acceptance needs a GQ rise above this relative threshold, so exact plateaus of the
+    # GQ landscape are not crossed by round-off (mcmc.accepts)
+    "min_relative_gain": 1e-9,
     "finger_order": "index,thumb",
     # convergence study (IJRR §3.2, Fig. 8): design 0 = the best crossover design
     "convergence_design": 0, "gain_iteration": 50, "max_redraws": 10000,
@@ -148,6 +151,7 @@ CONFIG_SPEC = {
     "unique_structures": Bool(), "require_floors": Bool(),
     "sigma_centres": Real(0.0, 0.5, open_low=True), "sigma_tensions": Real(0.0, 0.5, open_low=True),
     "nonnegativity": Choice("iterate", "reject"), "max_rounds": Int(1, 10000),
+    "min_relative_gain": Real(0.0, 1e-3),
     "finger_order": Choice("index,thumb", "thumb,index"),
     "convergence_design": Int(0, None), "gain_iteration": Int(0, None), "max_redraws": Int(1, 10**7),
     "checkpoint_every": Int(0, None),
@@ -162,11 +166,12 @@ _FLOORS = ("miv_floor_index", "miv_floor_thumb")
 STAGE_PARAMS = {
     "montecarlo": ("n_per_class", "null_test") + _GRASP,
     "crossover": ("n_top", "n_designs", "unique_structures", "require_floors") + _GRASP + _FLOORS,
-    "step1": ("n_iter_centres", "sigma_centres", "finger_order") + _GRASP + _FLOORS,
-    "step2": ("n_iter_tensions", "sigma_tensions", "nonnegativity", "max_rounds", "finger_order") + _GRASP + _FLOORS,
+    "step1": ("n_iter_centres", "sigma_centres", "finger_order", "min_relative_gain") + _GRASP + _FLOORS,
+    "step2": ("n_iter_tensions", "sigma_tensions", "nonnegativity", "max_rounds", "finger_order",
+              "min_relative_gain") + _GRASP + _FLOORS,
     "convergence": ("convergence_design", "n_random_starts", "n_tension_seeds", "n_iter_centres",
                     "n_iter_tensions", "sigma_centres", "sigma_tensions", "nonnegativity", "max_rounds",
-                    "gain_iteration", "max_redraws") + _GRASP + _FLOORS,
+                    "gain_iteration", "max_redraws", "min_relative_gain") + _GRASP + _FLOORS,
     "summary": ("gain_iteration",) + _GRASP,
 }
 
@@ -288,13 +293,14 @@ def _chain_from_json(obj: Mapping[str, list]) -> Chain:
 
 
 def _checkpointed_chain(ckpt: cache.Checkpoints, name: str, x0, objective, propose, n_iter, rng, floors,
-                        every: int) -> Chain:
+                        every: int, min_gain: float) -> Chain:
     """Run (or resume, or reload) one chain; the finished chain is saved atomically as ``name``."""
     done = ckpt.load(name)
     if done is None:
         partial_state = ckpt.load(name + ".partial")
         chain = run_chain(x0, objective, propose, n_iter, rng, floors=floors, resume=partial_state,
-                          checkpoint=lambda s: ckpt.save(name + ".partial", s), checkpoint_every=every)
+                          checkpoint=lambda s: ckpt.save(name + ".partial", s), checkpoint_every=every,
+                          min_gain=min_gain)
         ckpt.save(name, _chain_to_json(chain))
         ckpt.discard(name + ".partial")
         done = ckpt.load(name)
@@ -313,7 +319,7 @@ def _optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
         x0 = np.asarray(hand[finger][field], float)
         chain = _checkpointed_chain(ckpt, f"design{job['design']:03d}_{finger}", x0,
                                     _objective(hand, finger, field, _grasp(cfg)), _proposal(field, hand, finger, cfg),
-                                    n_iter, rng, _floors(cfg), cfg["checkpoint_every"])
+                                    n_iter, rng, _floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
         hand[finger][field] = [float(v) for v in chain.final_state]
         frames.append(chain.to_frame(design=job["design"], finger=finger))
         hand["gq"], hand["miv_index"], hand["miv_thumb"] = chain.final
@@ -347,7 +353,7 @@ def _convergence_job(job: Mapping[str, Any]) -> dict[str, Any]:
         stream = STREAMS["convergence_step2"]
     rng = _rng(cfg["seed"], stream, n)
     chain = _checkpointed_chain(ckpt, f"{field}_run{n:03d}", x0, objective, _proposal(field, hand, "index", cfg),
-                                n_iter, rng, _floors(cfg), cfg["checkpoint_every"])
+                                n_iter, rng, _floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
     return {"field": field, "run": n, "chain": chain.to_frame(step=1 if field == "centres" else 2, run=n,
                                                               start="centre" if (field == "centres" and n == 0)
                                                               else ("random" if field == "centres" else "seed"))}

@@ -196,3 +196,24 @@ def test_two_tendon_demo_moves_towards_the_optimum():
     assert np.allclose(steps[:, 2].sum(axis=1), 100.0)  # projected points are on the sum line
     assert np.array_equal(steps[chain.accepted[1:], 2], chain.state[1:][chain.accepted[1:]])
     assert abs(chain.final_state[0] - opt) < abs(chain.state[0, 0] - opt)
+
+
+def test_round_off_does_not_cross_a_plateau():
+    """On an exactly flat objective, round-off-sized 'gains' (1e-14 relative) are never accepted.
+
+    Without the relative threshold the chain would follow the last bits of the engine's
+    arithmetic; with it, a plateau keeps the start and a real gain is still taken.
+    """
+    cur = Evaluation(12.0, 3.0, 6.0)
+    assert not accepts(Evaluation(12.0 * (1 + 1e-14), 3.0, 6.0), cur, (2.89, 5.37))
+    assert accepts(Evaluation(12.0 * (1 + 1e-6), 3.0, 6.0), cur, (2.89, 5.37))
+    assert accepts(Evaluation(12.0 * (1 + 1e-14), 3.0, 6.0), cur, (2.89, 5.37), min_gain=0.0)
+
+    def plateau_objective(x):
+        # flat up to round-off noise driven by the state itself
+        return Evaluation(10.0 + 1e-13 * float(np.sin(1e3 * x[0])), 3.0, 6.0)
+
+    chain = run_chain(np.zeros(3), plateau_objective, partial(propose_centres, sigma=0.04), 40,
+                      np.random.default_rng(5), floors=(2.89, 5.37))
+    assert not chain.accepted[1:].any()
+    assert np.array_equal(chain.final_state, np.zeros(3))

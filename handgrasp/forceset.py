@@ -139,8 +139,12 @@ def slice_vertices(A, C=None):
     if k == 0:
         corners = np.array(list(itertools.product((0.0, 1.0), repeat=m)))
         return corners @ A.T
-    pts = []
-    scale = np.max(np.abs(Ceff))
+    # Only the null space of C matters here: solve with an orthonormal row basis, so that
+    # badly scaled (even subnormal) constraint rows cannot turn the solves into inf/NaN.
+    Ceff = np.linalg.svd(Ceff, full_matrices=False)[2][:k]
+    # a = 0 always satisfies C a = 0: keeping it guarantees a non-empty candidate set.
+    pts = [np.zeros((1, 3))]
+    scale = 1.0
     for free in itertools.combinations(range(m), k):
         free = list(free)
         fixed = [j for j in range(m) if j not in free]
@@ -155,7 +159,7 @@ def slice_vertices(A, C=None):
         a[:, free] = np.clip(af[ok], 0.0, 1.0)
         a[:, fixed] = pat[ok]
         pts.append(a @ A.T)
-    return np.vstack(pts) if pts else np.zeros((1, 3))
+    return np.vstack(pts)
 
 
 def _independent_rows(C, m):

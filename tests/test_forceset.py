@@ -242,3 +242,20 @@ def test_immutable():
 def test_bad_input(A, C, word):
     with pytest.raises(ValueError, match=rf"^{word} "):
         ForceSet.from_basis(A, C)
+
+
+def test_subnormal_constraint_rows_give_finite_vertices():
+    """A constraint row of subnormal numbers (found by hypothesis) must not turn the slice
+    enumeration into inf/NaN: the slice is still {a : C a = 0} and its vertices are finite."""
+    import warnings
+
+    A = np.array([[-5e-324, 5e-324, 5e-324, 1.5, 5e-324, -5e-324, -5e-324],
+                  [0.0, 0.0, 20.0, 2.2e-308, 0.0, 0.0, -20.0],
+                  [-20.0, 2.2e-308, -1.0, 1.0, 20.0, -2.2e-308, 1.0]])
+    C = np.array([[5e-324, -5e-324, -5e-324, 0.0, 5e-324, 0.0, 5e-324]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        fs = ForceSet.from_basis(A, C)
+        V = fs.vertices
+    assert len(V) > 0 and np.all(np.isfinite(V))
+    assert fs.miv == 0.0 and fs.degenerate

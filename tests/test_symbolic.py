@@ -9,21 +9,18 @@ from handgrasp import symbolic as Y
 from handgrasp.errors import ParameterError
 
 
-def _row_flip_representatives(P):
-    first = np.array([[row[np.flatnonzero(row)[0]] for row in p] for p in P])
-    return P[(first == 1).all(axis=1)]
-
-
 @pytest.mark.parametrize("name,lp_count", [("N+1", 24), ("N+2a", 88), ("N+2b", 296), ("2N", 936)])
 def test_exact_matches_numeric_on_every_3dof_pattern(name, lp_count):
-    """Row flips R -> diag(+-1) R preserve all three conditions exactly, so checking one pattern per
-    flip orbit (first nonzero of every row = +1) covers every sign pattern of the template."""
+    """Every sign pattern of the 3-DOF template is decided exactly and agrees with the numeric test.
+
+    Published counts (STAR Fig. 4): 24, 88, 296, 872; the LP reading gives 936 for 2N (method.md 5.3).
+    """
     P = S.sign_patterns(S.class_template(3, name))
-    Q = _row_flip_representatives(P)
-    assert len(Q) * 8 == len(P)
-    exact = np.array([Y.verify_admissible(q).admissible for q in Q])
-    assert np.array_equal(exact, S.is_admissible_batch(Q))
-    assert exact.sum() * 8 == lp_count == S.is_admissible_batch(P).sum()
+    exact = np.array([Y.verify_admissible(p).admissible for p in P])
+    assert np.array_equal(exact, S.is_admissible_batch(P))
+    assert exact.sum() == lp_count
+    # the orbit shortcut used by exact_admissible_count gives the same number
+    assert Y.exact_admissible_count(S.class_template(3, name)) == lp_count
 
 
 def test_row_flip_symmetry_exact_on_sample():

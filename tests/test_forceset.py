@@ -11,26 +11,12 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
+from handgrasp import human as human_data
 from handgrasp.forceset import ForceSet, hpsm, slice_vertices
 
-# method.md section 3.1 (VC00 Fig. 3, 25 % of maximal tension; rows fx, fy, fz, tau_y) and 3.2
-# (P04 Table 1 opposition pinch, PLM/ULN/PRX at 1/3 of maximal tension).
-_INDEX_25 = np.array([
-    [6.7, 2.3, 0.88, -0.039], [17.0, 4.4, -1.1, 0.18], [-0.27, 0.61, 1.1, 0.0043],
-    [-0.76, 0.16, 2.7, 0.018], [-1.2, -0.19, -2.6, -0.019], [0.4, -3.9, -2.5, 0.014],
-    [-1.7, 4.9, -8.6, 0.015]]).T
-_THUMB_THIRD = np.array([
-    [0.4, -1.4, 0.3], [0.1, -0.8, 3.1], [2.5, 0.4, -1.6], [1.3, 1.4, -3.3], [0.0, 0.5, -1.1],
-    [-1.0, -0.1, 0.7], [-1.1, 1.3, 0.1], [0.7, -0.1, -1.4], [5.8, -0.9, 3.9], [-0.1, -0.2, -2.3]]).T
-
-
 def human_bases():
-    """(index (4, 7), thumb (3, 10)) at maximal tension; from handgrasp.human when it exists."""
-    try:
-        from handgrasp import human
-        return np.asarray(human.index_basis(), float), np.asarray(human.thumb_basis(), float)
-    except (ImportError, AttributeError):
-        return 4.0 * _INDEX_25, 3.0 * _THUMB_THIRD
+    """(index (4, 7), thumb (3, 10)) cadaveric basis vectors at maximal tension (handgrasp.human)."""
+    return human_data.index_basis(), human_data.thumb_basis()
 
 
 def brute_force_miv(fs):

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import ast
 import datetime as _dt
-import importlib.util
 import json
 import os
 import platform
@@ -573,11 +572,8 @@ def build_html(book_dir: str | os.PathLike = BOOK_DIR, *, full: bool = True, log
 
 
 def _run_study(quick: bool, workers: int | None, log=print) -> dict[str, Any]:
-    """Run ``handgrasp.study.run_study`` if that module exists (it caches its results)."""
-    if importlib.util.find_spec("handgrasp.study") is None:
-        log("  study: handgrasp.study not present, skipped")
-        return {"ran": False}
-    from . import study  # type: ignore[attr-defined]
+    """Run ``handgrasp.study.run_study`` (it caches its results, so an unchanged study is not rerun)."""
+    from . import study
 
     config = "quick" if quick else "paper"
     t0 = time.perf_counter()

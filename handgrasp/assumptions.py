@@ -1,0 +1,471 @@
+"""How much each gap of the reproduction matters, computed with the package's own code.
+
+The paper, its companion papers and the cadaveric data leave fifteen things open (``method.md``
+section 7, gaps G1-G15). This module measures the effect of every gap that can be measured cheaply
+by re-running the existing model with the alternative settings:
+
+* G1 robot posture: intuitive-2N GQ and small seeded Monte Carlo medians at postures with one (or
+  every) flexion angle moved by +-step (within the joint limits); ours / paper class medians of the
+  cached paper-scale study;
+* G3 templates: Monte Carlo medians of the index N+2 class for the alternative termination vectors
+  of ``method.md`` 5.1;
+* G4 positive-null test: the 3-DOF admissible counts (LP, SVD, published) and the Monte Carlo median
+  with the SVD test;
+* G5 intuitive 2N: the IJRR and ASB12 variants;
+* G6 torsion ratio: the human GQ under the four readings (:func:`handgrasp.human.torsion_sensitivity`);
+* G7 cone linearisation: the human GQ for 8 / 32 sides, inscribed / circumscribed (the engine has no
+  pyramid-phase option, so the phase is not varied);
+* G9 rounding of the cadaveric means: :func:`handgrasp.human.rounding_study`;
+* G11 MIV filtering: the fraction of the cached Monte Carlo designs meeting both floors and the class
+  medians of those designs.
+
+The other gaps (G2, G8, G10, G12-G15) are conventions or unrecoverable inputs; :data:`GAPS` states
+them qualitatively. Nothing here draws; :mod:`handgrasp.plotting.assumptions` draws
+:func:`effect_ranges`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+import pandas as pd
+
+from . import human, kinematics, montecarlo, robot, structure, study
+from .params import Choice, Int, Real
+
+__all__ = [
+    "ASSUMPTIONS_SPEC",
+    "GAPS",
+    "N2_TERMINATIONS",
+    "grasp_settings",
+    "posture_variants",
+    "posture_effect",
+    "paper_ratio",
+    "template_effect",
+    "null_test_effect",
+    "intuitive_variants",
+    "torsion_effect",
+    "cone_effect",
+    "rounding_effect",
+    "floor_effect",
+    "effect_ranges",
+    "gap_table",
+]
+
+#: ``papermill -p`` parameters of ``notebooks/assumptions.ipynb``.
+ASSUMPTIONS_SPEC = {
+    "config": Choice(*study.CONFIGS),   # study configuration: cached Monte Carlo and grasp settings
+    "n_per_class": Int(1, 10000),       # designs per class in the small Monte Carlo runs (G1, G3, G4)
+    "posture_step_deg": Real(0.0, 45.0, open_low=True),  # flexion-angle change of the G1 postures
+    "seed": Int(0, 2**63 - 1),          # root seed of the small Monte Carlo runs
+    "workers": Int(1, 64),              # processes of the small Monte Carlo runs (result independent)
+    "rounding_draws": Int(0, 100000),   # perturbed data sets of the G9 rounding study
+    "rounding_seed": Int(0, 2**63 - 1),
+}
+
+#: Index N+2 termination vectors: the default first, then the alternatives of ``method.md`` 5.1.
+N2_TERMINATIONS = (
+    structure.TERMINATIONS["index"]["N+2"],
+    (1, 1, 2, 3, 4, 4),
+    (1, 2, 3, 3, 4, 4),
+    (1, 2, 3, 4, 4, 4),
+)
+
+_GRASP_KEYS = ("mu", "torsion_ratio", "cone_sides", "cone", "ball_radius")
+
+
+def grasp_settings(config: str | Mapping[str, Any] = "paper") -> dict[str, Any]:
+    """The grasp-model settings (mu, torsion_ratio, cone_sides, cone, ball_radius) of a study config."""
+    cfg = study.get_config(config)
+    return {k: cfg[k] for k in _GRASP_KEYS}
+
+
+def _fmt_posture(p) -> str:
+    return "(" + ", ".join(f"{a:g}" for a in p) + ")"
+
+
+def posture_variants(step_deg: float = 10.0) -> pd.DataFrame:
+    """The default grasp posture and postures with flexion angles moved by ``+-step_deg``.
+
+    One variant per flexion joint and sign (index MCP, PIP, DIP; thumb CMC, MP, IP flexion), plus
+    "every flexion angle" +step and -step. Angles are clipped to
+    :data:`handgrasp.kinematics.JOINT_LIMITS`; a variant that clipping makes equal to the default is
+    dropped.
+
+    Parameters
+    ----------
+    step_deg : float
+        Change of the flexion angle(s) (deg, > 0).
+
+    Returns
+    -------
+    DataFrame
+        Columns ``variant`` (label; ``"default"`` first), ``index_posture``, ``thumb_posture``
+        (tuples, deg).
+    """
+    step = float(step_deg)
+    base = {f: np.array(kinematics.DEFAULT_POSTURE[f], float) for f in kinematics.FINGERS}
+    lim = {f: np.array(kinematics.JOINT_LIMITS[f], float) for f in kinematics.FINGERS}
+    flex = {f: [i for i, t in enumerate(kinematics.JOINT_TYPES[f]) if t == "flex"] for f in kinematics.FINGERS}
+    rows = [{"variant": "default", "index_posture": tuple(base["index"]), "thumb_posture": tuple(base["thumb"])}]
+    seen = {(tuple(base["index"]), tuple(base["thumb"]))}
+
+    def add(label, post):
+        post = {f: np.clip(post[f], lim[f][:, 0], lim[f][:, 1]) for f in post}
+        key = (tuple(post["index"]), tuple(post["thumb"]))
+        if key not in seen:
+            seen.add(key)
+            rows.append({"variant": label, "index_posture": key[0], "thumb_posture": key[1]})
+
+    for f in kinematics.FINGERS:
+        for i in flex[f]:
+            for s in (+1, -1):
+                post = {g: base[g].copy() for g in base}
+                post[f][i] += s * step
+                add(f"{f} {kinematics.JOINT_NAMES[f][i]} {'+' if s > 0 else '-'}{step:g} deg", post)
+    for s in (+1, -1):
+        post = {g: base[g].copy() for g in base}
+        for f in base:
+            post[f][flex[f]] += s * step
+        add(f"every flexion angle {'+' if s > 0 else '-'}{step:g} deg", post)
+    return pd.DataFrame(rows)
+
+
+def _medians(mc: pd.DataFrame) -> dict[str, float]:
+    out = {f"median_{c}": float(mc.loc[mc["class"] == c, "gq"].median()) for c in structure.CLASSES
+           if (mc["class"] == c).any()}
+    out["median_all"] = float(mc["gq"].median())
+    return out
+
+
+def posture_effect(step_deg: float = 10.0, *, n_per_class: int = 100, seed: int = 2013, workers: int = 1,
+                   **grasp_kwargs) -> pd.DataFrame:
+    """G1: intuitive-2N GQ and Monte Carlo medians at each posture of :func:`posture_variants`.
+
+    Every posture uses the same seed, hence the same random sign matrices (admissibility does not
+    depend on the posture), so the medians are paired comparisons.
+
+    Parameters
+    ----------
+    step_deg : float
+        See :func:`posture_variants`.
+    n_per_class : int
+        Designs per class of each Monte Carlo run.
+    seed, workers : int
+        Passed to :func:`handgrasp.montecarlo.run_monte_carlo`.
+    **grasp_kwargs
+        Grasp settings (:func:`grasp_settings`).
+
+    Returns
+    -------
+    DataFrame
+        :func:`posture_variants` plus ``intuitive_2n_gq``, ``median_<class>`` and ``median_all`` (N).
+    """
+    var = posture_variants(step_deg)
+    ii, it = robot.intuitive_2n("index"), robot.intuitive_2n("thumb")
+    rows = []
+    for _, v in var.iterrows():
+        q, _, _ = robot.hand_quality(ii, it, index_posture=v["index_posture"], thumb_posture=v["thumb_posture"],
+                                     **grasp_kwargs)
+        mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, seed=seed, workers=workers, progress=False,
+                                        index_posture=v["index_posture"], thumb_posture=v["thumb_posture"],
+                                        **grasp_kwargs)
+        rows.append({"intuitive_2n_gq": float(q.value), **_medians(mc)})
+    out = pd.concat([var, pd.DataFrame(rows)], axis=1)
+    out["index_posture"] = out["index_posture"].map(_fmt_posture)
+    out["thumb_posture"] = out["thumb_posture"].map(_fmt_posture)
+    return out
+
+
+def paper_ratio(mc: pd.DataFrame) -> pd.DataFrame:
+    """Ours / paper class medians of a Monte Carlo table (e.g. the cached paper-scale study).
+
+    Returns
+    -------
+    DataFrame
+        ``class``, ``ours_median_N``, ``paper_median_N`` (IJRR Fig. 6, digitised), ``ratio``.
+    """
+    paper = montecarlo.paper_fig6()
+    paper = paper[paper["quantity"] == "original Monte Carlo box"].set_index("class")["median_N"]
+    rows = []
+    for c in structure.CLASSES:
+        ours = float(mc.loc[mc["class"] == c, "gq"].median())
+        rows.append({"class": c, "ours_median_N": ours, "paper_median_N": float(paper[c]),
+                     "ratio": ours / float(paper[c])})
+    return pd.DataFrame(rows)
+
+
+def template_effect(*, n_per_class: int = 100, seed: int = 2013, workers: int = 1,
+                    terminations=N2_TERMINATIONS, **grasp_kwargs) -> pd.DataFrame:
+    """G3: GQ of random N+2 hand designs for each index N+2 termination vector.
+
+    Returns
+    -------
+    DataFrame
+        ``termination`` (string, default first), ``median_N``, ``q1_N``, ``q3_N``, ``floors_met``
+        (fraction).
+    """
+    rows = []
+    for t in terminations:
+        mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, classes=("N+2",), seed=seed, workers=workers,
+                                        progress=False, terminations={"index": {"N+2": tuple(t)}},
+                                        **grasp_kwargs)
+        g = mc["gq"].astype(float)
+        rows.append({"termination": ",".join(map(str, t)), "median_N": float(g.median()),
+                     "q1_N": float(g.quantile(0.25)), "q3_N": float(g.quantile(0.75)),
+                     "floors_met": float(mc["floors_met"].astype(bool).mean())})
+    return pd.DataFrame(rows)
+
+
+def null_test_effect(*, n_per_class: int = 100, seed: int = 2013, workers: int = 1,
+                     **grasp_kwargs) -> pd.DataFrame:
+    """G4: Monte Carlo medians with the LP (default) and the paper-literal SVD positive-null test.
+
+    Returns
+    -------
+    DataFrame
+        ``null_test`` ("lp", "svd"), ``median_<class>``, ``median_all`` (N).
+    """
+    rows = []
+    for test in ("lp", "svd"):
+        mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, seed=seed, workers=workers, progress=False,
+                                        null_test=test, **grasp_kwargs)
+        rows.append({"null_test": test, **_medians(mc)})
+    return pd.DataFrame(rows)
+
+
+def intuitive_variants(**grasp_kwargs) -> dict[str, float]:
+    """G5: GQ (N) of the intuitive 2N hand, ``{"ijrr": ..., "asb12": ...}`` (:func:`robot.intuitive_2n`)."""
+    out = {}
+    for v in robot.INTUITIVE_VARIANTS:
+        q, _, _ = robot.hand_quality(robot.intuitive_2n("index", v), robot.intuitive_2n("thumb", v), **grasp_kwargs)
+        out[v] = float(q.value)
+    return out
+
+
+def torsion_effect(*, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed", ball_radius=0.03) -> pd.DataFrame:
+    """G6: human r_ball, CL, GQ for each reading of the torsion ratio (default reading first).
+
+    Thin wrapper of :func:`handgrasp.human.torsion_sensitivity` with the study's grasp settings.
+    """
+    return human.torsion_sensitivity(mu=mu, cone_sides=cone_sides, cone=cone, ball_radius=ball_radius,
+                                     ratio=torsion_ratio)
+
+
+def cone_effect(*, sides=(8, 32), mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
+                ball_radius=0.03) -> pd.DataFrame:
+    """G7: human GQ for each pyramid in ``sides`` x (inscribed, circumscribed).
+
+    ``cone_sides`` and ``cone`` name the default pyramid (flagged in column ``default``). The pyramid
+    phase is not varied: :func:`handgrasp.grasp_quality` has no phase option.
+
+    Returns
+    -------
+    DataFrame
+        :func:`handgrasp.human.sensitivity_table` rows plus ``default`` (bool).
+    """
+    ks = sorted(set(int(k) for k in sides) | {int(cone_sides)})
+    t = human.sensitivity_table(mu=mu, torsion_ratio=torsion_ratio, ball_radius=ball_radius, cone_sides=ks)
+    t["default"] = (t["cone_sides"] == int(cone_sides)) & (t["cone"] == cone)
+    return t
+
+
+def rounding_effect(n_draws: int = 200, seed: int = 20130924, **grasp_kwargs) -> dict[str, float]:
+    """G9: spread of the human GQ over perturbed cadaveric means (:func:`handgrasp.human.rounding_study`).
+
+    Returns
+    -------
+    dict
+        ``n_draws``, ``gq_sd``, ``gq_lo`` / ``gq_hi`` (2.5 / 97.5 % quantiles), ``gq_min``, ``gq_max``
+        (N); NaN when ``n_draws`` is 0.
+    """
+    d = human.rounding_study(n_draws, seed, **grasp_kwargs)
+    q = d["grasp_quality_N"].astype(float)
+    if not len(q):
+        return {"n_draws": 0.0, **{k: float("nan") for k in ("gq_sd", "gq_lo", "gq_hi", "gq_min", "gq_max")}}
+    return {"n_draws": float(len(q)), "gq_sd": float(q.std()), "gq_lo": float(q.quantile(0.025)),
+            "gq_hi": float(q.quantile(0.975)), "gq_min": float(q.min()), "gq_max": float(q.max())}
+
+
+def floor_effect(mc: pd.DataFrame) -> pd.DataFrame:
+    """G11: per class (and ``"all"``), the fraction meeting both MIV floors and the medians with and
+    without keeping only those designs.
+
+    Returns
+    -------
+    DataFrame
+        ``class``, ``n``, ``floors_met`` (fraction), ``median_all_N``, ``median_floors_met_N``
+        (NaN if none meets them).
+    """
+    rows = []
+    for c in structure.CLASSES + ("all",):
+        sub = mc if c == "all" else mc[mc["class"] == c]
+        ok = sub["floors_met"].astype(bool)
+        rows.append({"class": c, "n": int(len(sub)), "floors_met": float(ok.mean()),
+                     "median_all_N": float(sub["gq"].median()),
+                     "median_floors_met_N": float(sub.loc[ok, "gq"].median()) if ok.any() else float("nan")})
+    return pd.DataFrame(rows)
+
+
+def effect_ranges(*, posture: pd.DataFrame, templates: pd.DataFrame, null_tests: pd.DataFrame,
+                  intuitive: Mapping[str, float], torsion: pd.DataFrame, cone: pd.DataFrame,
+                  rounding: Mapping[str, float], floors: pd.DataFrame) -> pd.DataFrame:
+    """One row per quantified effect: the default value and the range over the alternatives.
+
+    Returns
+    -------
+    DataFrame
+        ``gap``, ``quantity``, ``default_N``, ``low_N``, ``high_N`` (over the default and all
+        alternatives), ``low_pct``, ``high_pct`` (relative to the default, %).
+    """
+    rows = []
+
+    def add(gap, quantity, default, values):
+        v = np.asarray([default] + [x for x in values if np.isfinite(x)], float)
+        rows.append({"gap": gap, "quantity": quantity, "default_N": float(default), "low_N": float(v.min()),
+                     "high_N": float(v.max())})
+
+    add("G1", "intuitive 2N GQ, postures", posture["intuitive_2n_gq"].iloc[0], posture["intuitive_2n_gq"].iloc[1:])
+    add("G1", "random-design median GQ, postures", posture["median_all"].iloc[0], posture["median_all"].iloc[1:])
+    add("G3", "N+2 median GQ, index N+2 templates", templates["median_N"].iloc[0], templates["median_N"].iloc[1:])
+    add("G4", "random-design median GQ, LP vs SVD test", null_tests["median_all"].iloc[0],
+        null_tests["median_all"].iloc[1:])
+    add("G5", "intuitive 2N GQ, IJRR vs ASB12", intuitive["ijrr"], [intuitive["asb12"]])
+    add("G6", "human GQ, torsion readings", torsion["grasp_quality_N"].iloc[0], torsion["grasp_quality_N"].iloc[1:])
+    dflt = cone.loc[cone["default"], "grasp_quality_N"]
+    add("G7", "human GQ, pyramid sides / kind", float(dflt.iloc[0]), cone.loc[~cone["default"], "grasp_quality_N"])
+    human_gq = float(torsion["grasp_quality_N"].iloc[0])
+    add("G9", "human GQ, rounding (95 % of draws)", human_gq, [rounding["gq_lo"], rounding["gq_hi"]])
+    allrow = floors[floors["class"] == "all"].iloc[0]
+    add("G11", "random-design median GQ, floor-meeting only", allrow["median_all_N"], [allrow["median_floors_met_N"]])
+    df = pd.DataFrame(rows)
+    df["low_pct"] = 100.0 * (df["low_N"] / df["default_N"] - 1.0)
+    df["high_pct"] = 100.0 * (df["high_N"] / df["default_N"] - 1.0)
+    return df
+
+
+def _posture_text() -> str:
+    p, L = kinematics.DEFAULT_POSTURE, kinematics.LINK_AFTER_JOINT
+    parts = []
+    for f in kinematics.FINGERS:
+        links = "/".join(f"{1000 * x:g}" for x in L[f] if x > 0)
+        angles = ", ".join(f"{n} {a:g}°" for n, a in zip(kinematics.JOINT_NAMES[f], p[f]))
+        parts.append(f"{f}: links {links} mm; {angles}")
+    return ("Idealised chains with Shadow link lengths in the human cadaver postures (" + "; ".join(parts)
+            + "); contact normal = palmar direction of the distal phalanx")
+
+
+def _torsion_text(settings) -> str:
+    r = human.torsion_readings(mu=settings["mu"], ratio=settings["torsion_ratio"], ball_radius=settings["ball_radius"])
+    return (f"mu_rot = mu/{settings['torsion_ratio']:g} in the scaled wrench space, i.e. a physical torsion "
+            f"coefficient of {r['gamma_mm'].iloc[0]:.2f} mm")
+
+
+#: The fifteen gaps: what the paper leaves open and the default used here (``method.md`` section 7).
+#: ``effect`` is the qualitative statement of a gap that is not quantified; quantified gaps get
+#: their effect from :func:`gap_table`.
+GAPS = (
+    {"gap": "G1", "open": "The robot's grasp posture: joint angles of the Shadow index and thumb holding the ball, "
+                          "hence the Jacobians and the contact normals", "default": None},
+    {"gap": "G2", "open": "Which Shadow joint is which thumb joint, and the row order of R",
+     "default": "Rows proximal to distal: index (MCP ab-ad, MCP flex, PIP, DIP); thumb (CMC ab-ad, CMC flex, "
+                "MP ab-ad, MP flex, IP)",
+     "effect": "Fixes the meaning of the templates; a convention with no free number"},
+    {"gap": "G3", "open": "The N+2 and N+3 templates (index) and all thumb templates",
+     "default": "Built with the termination rule of the printed N+1 and 2N templates"},
+    {"gap": "G4", "open": "How 'a strictly positive null-space vector exists' is tested",
+     "default": "A linear program; the SVD basis-vector test the text describes is an option"},
+    {"gap": "G5", "open": "The 'intuitive' 2N design",
+     "default": "Flexor tendons with zero ab-adduction moment arms (the paper's wording)"},
+    {"gap": "G6", "open": "Units of the 'ratio 7' between linear and rotational friction", "default": None},
+    {"gap": "G7", "open": "Linearisation of the friction cone", "default": None},
+    {"gap": "G8", "open": "Whether the feasible object force sets were simplified (to about 12 vertices)",
+     "default": "No simplification",
+     "effect": "None for the reference numbers; simplification would only trade accuracy (the T-RO paper reports "
+               "its size) for speed, which the exact fast method does not need. Not modelled"},
+    {"gap": "G9", "open": "Unrounded means of the cadaveric data",
+     "default": "The published tables as printed (two to three significant figures)"},
+    {"gap": "G10", "open": "Details of the greedy searches: finger order, reflection formula, proposal shape, "
+                           "random numbers",
+     "default": "Index finger first, then the thumb; reflection x -> 2b - x until inside; isotropic Gaussian steps; "
+                "steps that break an MIV floor are rejected; explicit seeds",
+     "effect": "Changes individual chains, not the reported ranges; the convergence figure shows the spread over "
+               "seeds"},
+    {"gap": "G11", "open": "Whether the 4000 Monte Carlo designs were filtered by MIV",
+     "default": "Not filtered; the fraction meeting both human MIVs is reported"},
+    {"gap": "G12", "open": "Sign convention of a joint-centre shift",
+     "default": "A positive shift enlarges the flexion (abduction) moment arms",
+     "effect": "A convention; no effect on results"},
+    {"gap": "G13", "open": "The exact routings and centres of the paper's optimised designs",
+     "default": "Not recoverable: only drawings and tension bars are printed",
+     "effect": "Optimised designs are compared by distribution and range, not one by one"},
+    {"gap": "G14", "open": "Random seeds and the specific 4000 designs",
+     "default": "Not published; this package's seeds are parameters",
+     "effect": "Comparisons are statistical (quartiles, ranges)"},
+    {"gap": "G15", "open": "Origin of the torques", "default": "The centre of the ball",
+     "effect": "With lambda = 1/r and antipodal contacts, the grasp quality does not depend on the hand's "
+               "global pose"},
+)
+
+
+def _lo_hi(x) -> str:
+    return f"{float(np.min(x)):.2f}–{float(np.max(x)):.2f} N"
+
+
+def gap_table(*, settings: Mapping[str, Any], posture: pd.DataFrame, ratio: pd.DataFrame,
+              templates: pd.DataFrame, counts: pd.DataFrame, null_tests: pd.DataFrame,
+              intuitive: Mapping[str, float], torsion: pd.DataFrame, cone: pd.DataFrame,
+              rounding: Mapping[str, float], floors: pd.DataFrame) -> pd.DataFrame:
+    """The chapter's gap table: what is open, the default, and how much it matters (computed).
+
+    Every number in the ``how much it matters`` column is formatted from the arguments (outputs of
+    the functions of this module); the qualitative gaps carry the statements of :data:`GAPS`.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``#``, ``what the paper leaves open``, ``default used here``, ``how much it matters``.
+    """
+    s = dict(settings)
+    pi = posture["intuitive_2n_gq"]
+    pm = posture["median_all"]
+    defaults = {
+        "G1": _posture_text(),
+        "G6": _torsion_text(s),
+        "G7": f"{'Inscribed' if s['cone'] == 'inscribed' else 'Circumscribed'} pyramid with {s['cone_sides']} sides, "
+              f"phase 0, height larger than any feasible normal force",
+    }
+    n = len(posture) - 1
+    a = floors[floors["class"] == "all"].iloc[0]
+    eff = {
+        "G1": (f"Not published. With the default posture the paper-scale class medians are "
+               f"{ratio['ratio'].min():.0%}–{ratio['ratio'].max():.0%} of the paper's. Over {n} postures with "
+               f"flexion angles moved: random-design median {_lo_hi(pm)} (default {pm.iloc[0]:.2f} N), intuitive "
+               f"2N GQ {_lo_hi(pi)} (default {pi.iloc[0]:.2f} N)"),
+        "G3": (f"Index N+2 median GQ {_lo_hi(templates['median_N'])} over {len(templates)} termination vectors "
+               f"(default {templates['median_N'].iloc[0]:.2f} N)"),
+        "G4": ("3-DOF admissible counts LP " + "/".join(str(int(x)) for x in counts["lp"]) + ", SVD "
+               + "/".join(str(int(x)) for x in counts["svd"]) + ", published "
+               + "/".join(str(int(x)) for x in counts["published"])
+               + f"; random-design median {null_tests['median_all'].iloc[0]:.2f} N (LP) vs "
+               f"{null_tests['median_all'].iloc[1]:.2f} N (SVD)"),
+        "G5": (f"Intuitive 2N GQ {intuitive['ijrr']:.2f} N (IJRR wording) vs {intuitive['asb12']:.2f} N (ASB12 "
+               f"matrix): {intuitive['ijrr'] - intuitive['asb12']:+.2f} N"),
+        "G6": ("Human GQ " + ", ".join(f"{g:.1f}" for g in torsion["grasp_quality_N"])
+               + " N for the readings torsion_ratio = " + ", ".join(f"{t:g}" for t in torsion["torsion_ratio"])
+               + " (default first)"),
+        "G7": ("Human GQ " + "; ".join(f"{k} {c}: {g:.2f} N" for k, c, g in
+                                       zip(cone["cone_sides"], cone["cone"], cone["grasp_quality_N"]))
+               + ". Pyramid phase not varied (no engine option)"),
+        "G9": (f"Human GQ SD {rounding['gq_sd']:.2f} N over {int(rounding['n_draws'])} perturbed data sets "
+               f"(95 % within {rounding['gq_lo']:.2f}–{rounding['gq_hi']:.2f} N)"),
+        "G11": (f"{a['floors_met']:.1%} of the {a['n']} designs meet both floors; overall median "
+                f"{a['median_all_N']:.2f} N, {a['median_floors_met_N']:.2f} N if only those were kept"),
+    }
+    rows = []
+    for g in GAPS:
+        rows.append({"#": g["gap"], "what the paper leaves open": g["open"],
+                     "default used here": g["default"] if g["default"] is not None else defaults[g["gap"]],
+                     "how much it matters": eff.get(g["gap"], g.get("effect", ""))})
+    return pd.DataFrame(rows)

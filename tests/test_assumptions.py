@@ -1,0 +1,75 @@
+"""handgrasp.assumptions: the effect sizes of the assumptions chapter are the package's own numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from handgrasp import assumptions, kinematics, robot, structure
+
+
+def test_g5_variants_equal_direct_intuitive_2n():
+    got = assumptions.intuitive_variants()
+    for v in robot.INTUITIVE_VARIANTS:
+        q, _, _ = robot.hand_quality(robot.intuitive_2n("index", v), robot.intuitive_2n("thumb", v))
+        assert got[v] == pytest.approx(float(q.value), rel=1e-12)
+    assert got["ijrr"] != pytest.approx(got["asb12"], abs=1e-3)
+
+
+def test_g6_smaller_torsion_coefficient_gives_smaller_gq():
+    t = assumptions.torsion_effect()
+    assert list(t["torsion_ratio"]) == pytest.approx([7.0, 210.0, 21.0, 12.0])
+    # a larger torsion_ratio is a smaller physical torsion coefficient gamma
+    by_gamma = t.sort_values("gamma_mm")["grasp_quality_N"].to_numpy()
+    assert np.all(np.diff(by_gamma) > 0)
+
+
+def test_g4_counts():
+    c = structure.admissible_counts_3dof()
+    assert list(c["lp"]) == [24, 88, 296, 936]
+    assert list(c["svd"]) == [24, 64, 192, 344]
+    assert list(c["published"]) == [24, 88, 296, 872]
+
+
+def test_g7_default_flagged_and_circumscribed_larger():
+    c = assumptions.cone_effect(sides=(8, 32))
+    assert int(c["default"].sum()) == 1
+    assert c.loc[c["default"], ["cone_sides", "cone"]].values.tolist() == [[8, "inscribed"]]
+    g = c.set_index(["cone_sides", "cone"])["grasp_quality_N"]
+    for k in (8, 32):
+        assert g[(k, "circumscribed")] > g[(k, "inscribed")]
+
+
+def test_posture_variants_within_limits_and_distinct():
+    v = assumptions.posture_variants(10.0)
+    assert v["variant"].iloc[0] == "default"
+    keys = set()
+    for _, r in v.iterrows():
+        for f in ("index", "thumb"):
+            p = np.array(r[f"{f}_posture"])
+            lim = np.array(kinematics.JOINT_LIMITS[f])
+            assert np.all(p >= lim[:, 0]) and np.all(p <= lim[:, 1])
+        keys.add((r["index_posture"], r["thumb_posture"]))
+    assert len(keys) == len(v)
+    # thumb CMC flexion is at its lower limit (0 deg), so its "-10 deg" variant is dropped
+    assert not any("CMC flex -" in s for s in v["variant"])
+
+
+def test_floor_effect_and_ranges_on_a_tiny_table():
+    mc = pd.DataFrame({"class": ["N+1", "N+1", "N+2", "N+2", "N+3", "N+3", "2N", "2N"],
+                       "gq": [1.0, 3.0, 2.0, 4.0, 5.0, 7.0, 6.0, 8.0],
+                       "floors_met": [False, True, False, False, True, True, False, True]})
+    f = assumptions.floor_effect(mc).set_index("class")
+    assert f.loc["all", "floors_met"] == pytest.approx(0.5)
+    assert f.loc["N+1", "median_floors_met_N"] == pytest.approx(3.0)
+    assert np.isnan(f.loc["N+2", "median_floors_met_N"])
+    assert f.loc["all", "median_floors_met_N"] == pytest.approx(np.median([3.0, 5.0, 7.0, 8.0]))
+
+
+def test_small_monte_carlo_is_paired_across_postures():
+    p = assumptions.posture_effect(10.0, n_per_class=2, seed=5, workers=1)
+    assert len(p) == len(assumptions.posture_variants(10.0))
+    assert np.all(np.isfinite(p["median_all"]))
+    t = assumptions.template_effect(n_per_class=2, seed=5, workers=1)
+    assert list(t["termination"]) == [",".join(map(str, x)) for x in assumptions.N2_TERMINATIONS]

@@ -36,7 +36,9 @@ chapters:
   - file: figures/fig6_optimised
   - file: figures/fig9_best_designs
   - file: figures/results_table
-- file: assumptions
+- file: assumptions_intro
+  sections:
+  - file: figures/assumptions
 - file: own_parameters
 - file: environment
   sections:

@@ -46,8 +46,9 @@ __all__ = [
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
-#: Package files that cannot change a result (figures, the book runner, the CLI router).
-SOURCE_EXCLUDE = ("plotting/", "book.py", "cli.py", "__main__.py")
+#: Package files that cannot change a study result: figures, the book runner, the CLI router, and
+#: ``assumptions.py``, which only reads the study's results and reruns small side studies of its own.
+SOURCE_EXCLUDE = ("plotting/", "book.py", "cli.py", "__main__.py", "assumptions.py")
 
 #: Files in ``data/`` that describe rather than feed the computation.
 DATA_EXCLUDE = ("README.md",)

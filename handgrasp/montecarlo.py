@@ -250,7 +250,7 @@ def run_monte_carlo(*, n_per_class=1000, classes=structure.CLASSES, seed=MONTE_C
     tasks = [(structure.CLASSES.index(c), k) for c in classes for k in range(n)]
     chunks = [(seed, tasks[i:i + chunk_size], model) for i in range(0, len(tasks), chunk_size)]
     show = sys.stderr.isatty() if progress is None else bool(progress)
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # the console bar: tqdm.auto warns inside kernels without ipywidgets
 
     bar = tqdm(total=len(tasks), desc="Monte Carlo designs", disable=not show, file=sys.stderr)
     rows = []

@@ -361,7 +361,7 @@ def _convergence_job(job: Mapping[str, Any]) -> dict[str, Any]:
 
 def _map(fn, jobs: list, workers: int, progress: bool, desc: str) -> list:
     """Run ``fn`` over ``jobs`` (in worker processes if workers > 1); results in job order."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # the console bar: tqdm.auto warns inside kernels without ipywidgets
 
     out: list = [None] * len(jobs)
     bar = tqdm(total=len(jobs), desc=desc, disable=not progress, leave=False)

@@ -14,9 +14,9 @@ Paper nouns (Inouye & Valero-Cuevas, IJRR 2013; Inouye et al., T-RO 2012):
 Method. ``FFS = {f : (f, 0) in Z'}`` where ``Z'`` is the (3+k)-D zonotope with generators the
 columns of ``[A; C]``. The vectorised hyperplane-shifting method (HPSM) gives an exact (redundant)
 H-representation of ``Z'``; restricting it to ``(f, 0)`` gives the FFS directly, and the MIV is the
-smallest normalised offset (``fast-metrics.md`` sections 2.1-2.2). Vertices come from a 3-D
-``HalfspaceIntersection`` of that H-representation. An independent vertex enumeration of the slice
-(``slice_vertices``) is used for degenerate sets and by the slow reference oracle.
+smallest normalised offset (``fast-metrics.md`` sections 2.1-2.2). Vertices come from an
+independent route, the exact vertex enumeration of the slice (``slice_vertices``) followed by a 3-D
+hull, so the H- and V-representations check each other in the tests.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.spatial import ConvexHull, HalfspaceIntersection
+from scipy.spatial import ConvexHull
 
 from .errors import ParameterError
 
@@ -86,14 +86,19 @@ def hpsm(G, abs_tol=HPSM_ABS_TOL):
     G = np.asarray(G, dtype=float)
     n, m = G.shape
     subsets, rows, signs = _hpsm_indices(n, m)
-    if subsets.size == 0:
+    big = float(np.max(np.abs(G))) if G.size else 0.0
+    if subsets.size == 0 or big == 0.0:
         return np.empty((0, n)), np.empty(0)
+    # The normals only need directions: scale the generators by an exact power of two to unit
+    # size, so that minors and norms of very small (1e-128) or large inputs neither underflow nor
+    # overflow; the offsets below use the unscaled generators.
+    Gs = np.ldexp(G, -np.frexp(big)[1])
     # (c_S)_k = (-1)^k det(G_S with row k deleted), i.e. det(G[rows[k]][:, S]): all k and all
     # subsets in one stacked determinant call.
-    minors = np.transpose(G[rows][:, :, subsets], (0, 2, 1, 3))  # (n, S, n-1, n-1)
+    minors = np.transpose(Gs[rows][:, :, subsets], (0, 2, 1, 3))  # (n, S, n-1, n-1)
     with np.errstate(divide="ignore", invalid="ignore"):  # singular minors give det 0: fine
         c = (np.linalg.det(minors) * signs[:, None]).T  # (S, n)
-    gmax = np.max(np.linalg.norm(G, axis=0))
+    gmax = np.max(np.linalg.norm(Gs, axis=0))
     norm = np.linalg.norm(c, axis=1)
     keep = norm > abs_tol * gmax ** (n - 1)
     c = c[keep] / norm[keep, None]
@@ -225,8 +230,9 @@ def _affine_extreme_points(P, tol):
     d = int(np.count_nonzero(s > max(tol, 1e-9 * s[0])))
     if d == 0:
         return P[:1], 0, Vt
-    # Work in units of the extent: Qhull's fixed round-off fails on tiny (e.g. 1e-180) inputs.
-    X = (P - c) @ Vt[:d].T / s[0]
+    # Whiten along the principal axes (an affine map keeps the extreme points): Qhull's fixed
+    # round-off fails on tiny (e.g. 1e-180) inputs and on very thin (aspect 1e-8) ones.
+    X = (P - c) @ Vt[:d].T / s[:d]
     if d == 1:
         return P[[np.argmin(X[:, 0]), np.argmax(X[:, 0])]], 1, Vt
     return P[ConvexHull(X).vertices], d, Vt
@@ -298,8 +304,15 @@ class ForceSet:
             C = _check_matrix("C", C, cols=m)
         Ceff = _independent_rows(C, m)
         k = Ceff.shape[0]
-        G = np.vstack([A, Ceff])
         fscale = float(np.linalg.norm(A, axis=0).sum())  # largest reachable force magnitude, N
+        # Only the null space of C matters, so the constraint rows may be rescaled freely: give
+        # them the size of the force rows (an orthonormal basis times the largest force), so that
+        # HPSM's absolute threshold is not fooled by mixed units (N m against N, or 1 against 1e-7).
+        if k:
+            Cunit = np.linalg.svd(Ceff, full_matrices=False)[2][:k]
+            G = np.vstack([A, Cunit * float(np.max(np.linalg.norm(A, axis=0)))])
+        else:
+            G = A
         rank = numerical_rank(G)
         if fscale == 0.0 or rank < 3 + k:
             # Some nonzero w has w^T A in the row space of C, so w . f = 0 on the FFS: it is flat.
@@ -309,6 +322,9 @@ class ForceSet:
         c, h = hpsm(G)
         cf = c[:, :3]
         nf = np.linalg.norm(cf, axis=1)
+        if nf.size == 0 or nf.max() == 0.0:
+            return cls._flat(A, C, Ceff, "empty interior: no facet normal survives the rank "
+                             "threshold (numerically flat force set)", fscale)
         # Rows with c_f = 0 read 0 <= h(c), which always holds (h >= 0): drop them.
         keep = nf > 1e-12 * nf.max()
         normals = cf[keep] / nf[keep, None]
@@ -353,8 +369,17 @@ class ForceSet:
                 rows.append(w)
                 offs.append(w @ V[i])
         elif d == 3:  # thinner than the LP tolerance but not flat to the SVD: use its hull
-            eq = ConvexHull(V).equations
-            rows, offs = list(eq[:, :3]), list(-eq[:, 3])
+            # hull in whitened principal coordinates (tiny or thin sets defeat Qhull's fixed
+            # round-off), facets mapped back: n . X + b <= 0 with X = (f - c0) W
+            sv = np.linalg.svd(V - c0, compute_uv=False)
+            W = Vt[:3].T / sv[:3]
+            eq = ConvexHull((V - c0) @ W).equations
+            a = eq[:, :3] @ W.T
+            b = a @ c0 - eq[:, 3]
+            t = np.max(np.abs(a), axis=1)  # W may be huge: normalise without squaring overflow
+            a, b = a / t[:, None], b / t
+            na = np.linalg.norm(a, axis=1)
+            rows, offs = list(a / na[:, None]), list(b / na)
         obj = cls(_readonly(A), None if C is None else _readonly(C),
                   _readonly(np.array(rows, dtype=float).reshape(-1, 3)),
                   _readonly(np.array(offs, dtype=float)), 0.0, reason, None, _readonly(Ceff))
@@ -366,11 +391,12 @@ class ForceSet:
         """(V, 3) array: the FFS vertices (N), deduplicated."""
         if self.interior_point is None:
             return self.__dict__["_flat_vertices"]
-        hs = np.hstack([self.normals, -self.offsets[:, None]])
-        pts = HalfspaceIntersection(hs, np.asarray(self.interior_point)).intersections
-        # Many planes meet at each vertex, so Qhull reports it once per dual facet: a 3-D hull
-        # of the intersection points keeps exactly one copy of each extreme point.
-        return _readonly(pts[ConvexHull(pts).vertices])
+        # Exact slice enumeration rather than a halfspace intersection of the H-representation:
+        # every candidate is a combination of generators (exact to round-off), and thin sets
+        # (aspect ratio 1e-8) do not defeat Qhull's dual step.  At most C(m, k) 2^(m-k) points.
+        tol = 1e-12 * max(float(np.linalg.norm(self.A, axis=0).sum()), 1e-300)
+        V, _, _ = _affine_extreme_points(slice_vertices(self.A, self._constraints), tol)
+        return _readonly(V)
 
     @functools.cached_property
     def volume(self):

@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests: reproducible in CI (the same examples on every run, so a green CI cannot turn red
+# by luck and a red one can be rerun); exploratory (random) on a developer's machine.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT
 

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
@@ -138,8 +138,15 @@ def test_contains_agrees_with_vertex_hull():
 finite = st.floats(-20, 20, allow_nan=False, allow_infinity=False)
 
 
+_EPS32 = 5.96046448e-08  # thin sets found by hypothesis in CI: aspect ratio about 1e-7
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(arrays(float, (3, 4), elements=finite), arrays(float, (3, 3), elements=finite))
+@example(A1=np.array([[_EPS32, 0.0, 1.0, _EPS32], [1.0, _EPS32, _EPS32, _EPS32], [_EPS32] * 4]),
+         A2=np.zeros((3, 3)))
+@example(A1=np.zeros((3, 4)),
+         A2=np.array([[0.0, _EPS32, _EPS32], [_EPS32, 1.0, _EPS32], [_EPS32] * 3]))
 def test_minkowski_sum_contains_both_summands(A1, A2):
     """FFS([A1 A2]) = FFS(A1) ⊕ FFS(A2) (no slice), and both contain 0: it contains each summand."""
     s1, s2 = ForceSet.from_basis(A1), ForceSet.from_basis(A2)
@@ -157,6 +164,8 @@ def test_minkowski_sum_contains_both_summands(A1, A2):
           suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(arrays(float, (3, 4), elements=finite), arrays(float, (1, 8), elements=finite),
        st.floats(1.0, 4.0))
+@example(B=np.array([[0, 1.2e-7, 1.2e-7, 1.2e-7], [1.2e-7, 0, 1.2e-7, 1.2e-7], [1.2e-7] * 4]),
+         C=np.ones((1, 8)), s=1.0)  # force rows 1e-7 against a constraint row of 1: mixed scales
 def test_scaling_scales_miv_and_volume(B, C, s):
     """Scaling A by s scales the FFS by s (C untouched): MIV x s, volume x s^3."""
     A = np.hstack([B, -B])  # positively spanning when rank B = 3, so the origin is usually interior

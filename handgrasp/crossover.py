@@ -13,7 +13,8 @@ Three pure steps on tidy tables:
    ``evaluate(index_signs, thumb_signs) -> Evaluation`` (so tests need no hand model);
 3. :func:`select` — the ``k`` pairs with the highest grasp quality.
 
-Ties are broken by table order (stable sorts), so the selection is deterministic.
+Ties (equal to :data:`RANK_DIGITS` significant digits) are broken by table order (stable sorts),
+so the selection is deterministic and does not depend on round-off.
 """
 
 from __future__ import annotations
@@ -41,6 +42,18 @@ def _need(df: pd.DataFrame, cols, what: str) -> None:
     missing = [c for c in cols if c not in df.columns]
     if missing:
         raise ParameterError(f"{what} needs column(s) {missing}; the table has {list(df.columns)}")
+
+
+#: Significant digits that count when ranking by MIV or GQ. Values equal to this precision are
+#: ties, broken by table order: many top matrices share an MIV exactly (e.g. the palmar force cap
+#: of the distal joint), and ranking on the last bits would let round-off choose the designs.
+RANK_DIGITS = 9
+
+
+def _rank_key(values) -> np.ndarray:
+    """``values`` rounded to :data:`RANK_DIGITS` significant digits (the sort key)."""
+    v = np.asarray(values, dtype=float)
+    return np.array([float(f"{x:.{RANK_DIGITS}g}") for x in v])
 
 
 def top_structures(
@@ -90,7 +103,9 @@ def top_structures(
         df = df[~df["signs"].map(canonical_signs).duplicated(keep="first")]
     if len(df) < k:
         raise ParameterError(f"top_structures needs at least k={k} distinct {finger} matrices, got {len(df)}")
-    df = df.sort_values("miv", ascending=False, kind="mergesort").head(int(k)).reset_index(drop=True)
+    df = df.assign(_key=_rank_key(df["miv"]))
+    df = df.sort_values("_key", ascending=False, kind="mergesort").head(int(k))
+    df = df.drop(columns="_key").reset_index(drop=True)
     df.insert(0, "rank", np.arange(len(df)))
     return df
 
@@ -160,7 +175,8 @@ def select(crossed: pd.DataFrame, k: int = 10, *, require_floors: bool = True) -
     if int(k) != k or k < 1 or k > len(crossed):
         raise ParameterError(f"k={k!r} is not allowed: expected an integer in [1, {len(crossed)}]")
     _need(crossed, ["gq", "floors_met"], "select")
-    df = crossed.sort_values("gq", ascending=False, kind="mergesort")
+    df = crossed.assign(_key=_rank_key(crossed["gq"]))
+    df = df.sort_values("_key", ascending=False, kind="mergesort").drop(columns="_key")
     if require_floors:
         df = df.sort_values("floors_met", ascending=False, kind="mergesort")
     df = df.head(int(k)).reset_index(drop=True)

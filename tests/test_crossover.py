@@ -83,3 +83,18 @@ def test_errors():
         top_structures(df, "pinky", 2)
     with pytest.raises(ParameterError, match="column"):
         top_structures(df.drop(columns="thumb_miv"), "thumb", 2)
+
+
+def test_round_off_does_not_change_the_selection():
+    """Ties at the top (many matrices share the distal joint's palmar force cap as their MIV) are
+    broken by table order, whatever the last bits of the computed values say."""
+    df = table(n=40, seed=3)
+    df.loc[5:24, "index_miv"] = 10.788  # 20 exact ties above every other value
+    rng = np.random.default_rng(4)
+    noisy = df.copy()
+    noisy["index_miv"] = df["index_miv"] * (1 + 1e-15 * rng.standard_normal(len(df)))
+    a, b = top_structures(df, "index", 10), top_structures(noisy, "index", 10)
+    assert a["source_row"].tolist() == b["source_row"].tolist() == list(range(5, 15))
+    # a real difference (1e-6 relative) still decides
+    noisy.loc[20, "index_miv"] = 10.788 * (1 + 1e-6)
+    assert top_structures(noisy, "index", 10)["source_row"].iloc[0] == 20

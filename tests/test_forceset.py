@@ -11,28 +11,14 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
-from handgrasp import human as human_data
+from forcesets import human_bases, random_forceset
 from handgrasp.forceset import ForceSet, hpsm, slice_vertices
-
-def human_bases():
-    """(index (4, 7), thumb (3, 10)) cadaveric basis vectors at maximal tension (handgrasp.human)."""
-    return human_data.index_basis(), human_data.thumb_basis()
 
 
 def brute_force_miv(fs):
     """MIV from an independent route: slice-vertex enumeration, 3-D hull, smallest facet offset."""
     hull = ConvexHull(slice_vertices(fs.A, fs.C))
     return float(np.min(-hull.equations[:, 3])), hull
-
-
-def random_forceset(rng, m, k, scale=10.0):
-    """Random Gaussian FFS with the origin interior (rejection sampling, fixed rng)."""
-    while True:
-        A = rng.normal(size=(3, m)) * scale
-        C = rng.normal(size=(k, m)) if k else None
-        fs = ForceSet.from_basis(A, C)
-        if fs.miv > 1e-3:
-            return fs
 
 
 # ------------------------------------------------------------------ analytic cases

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from handgrasp import human as human_data
+from forcesets import human_bases, random_forceset
 from handgrasp.forceset import ForceSet
 from handgrasp.friction import friction_pyramid
 from handgrasp.grasp import grasp_map, pinch_contacts
@@ -19,24 +19,10 @@ from handgrasp.quality import GraspQuality, finger_contact_vertices, grasp_quali
 from scipy.spatial import ConvexHull
 
 
-def human_bases():
-    """(index (4, 7), thumb (3, 10)) cadaveric basis vectors at maximal tension (handgrasp.human)."""
-    return human_data.index_basis(), human_data.thumb_basis()
-
-
 @pytest.fixture(scope="module")
 def human():
     Bi, Bt = human_bases()
     return ForceSet.from_basis(Bi[:3], Bi[3:]), ForceSet.from_basis(Bt)
-
-
-def random_forceset(rng, m, k, scale=10.0):
-    while True:
-        A = rng.normal(size=(3, m)) * scale
-        C = rng.normal(size=(k, m)) if k else None
-        fs = ForceSet.from_basis(A, C)
-        if fs.miv > 1e-3:
-            return fs
 
 
 def rot_x(theta):

@@ -17,17 +17,13 @@ import warnings
 import numpy as np
 import pytest
 
-from handgrasp import human as human_data
+from forcesets import human_bases
 from handgrasp.forceset import ForceSet
 from handgrasp.quality import grasp_quality
 
 N_CASES = 50
 MAX_FALLBACKS = 5
 RTOL = 1e-9
-
-def human_bases():
-    """(index (4, 7), thumb (3, 10)) cadaveric basis vectors at maximal tension (handgrasp.human)."""
-    return human_data.index_basis(), human_data.thumb_basis()
 
 
 def random_forceset(rng, m, k):

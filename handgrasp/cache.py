@@ -28,6 +28,7 @@ import shutil
 from pathlib import Path
 from typing import Any, Mapping
 
+from . import faults
 from .errors import ResultsFileError
 from .paths import DATA_DIR
 from .provenance import canonical_json, record
@@ -165,6 +166,7 @@ class Checkpoints:
     """
 
     def __init__(self, stage_dir: Path, key: str, log=None):
+        self.stage = Path(stage_dir).name
         self.root = Path(stage_dir) / ".checkpoints"
         self.dir = self.root / key[:16]
         self.key = key
@@ -175,6 +177,7 @@ class Checkpoints:
 
     def save(self, name: str, obj: Any) -> None:
         write_json(self.path(name), obj, {"stage_key": self.key, "checkpoint": name})
+        faults.after_checkpoint(self.stage, name)
 
     def load(self, name: str) -> Any | None:
         """The checkpoint ``name``, or None if absent; a corrupted one is reported and ignored."""

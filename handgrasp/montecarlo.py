@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pandas as pd
 
 from . import robot, structure
 from .errors import ParameterError
+from .executor import map_ordered
 from .params import Choice, Int, Real
 
 __all__ = [
@@ -250,22 +250,8 @@ def run_monte_carlo(*, n_per_class=1000, classes=structure.CLASSES, seed=MONTE_C
     tasks = [(structure.CLASSES.index(c), k) for c in classes for k in range(n)]
     chunks = [(seed, tasks[i:i + chunk_size], model) for i in range(0, len(tasks), chunk_size)]
     show = sys.stderr.isatty() if progress is None else bool(progress)
-    from tqdm import tqdm  # the console bar: tqdm.auto warns inside kernels without ipywidgets
-
-    bar = tqdm(total=len(tasks), desc="Monte Carlo designs", disable=not show, file=sys.stderr)
-    rows = []
-    try:
-        if workers == 1 or len(chunks) == 1:
-            for ch in chunks:
-                rows += _run_chunk(ch)
-                bar.update(len(ch[1]))
-        else:
-            with ProcessPoolExecutor(max_workers=min(workers, len(chunks))) as ex:
-                for ch, res in zip(chunks, ex.map(_run_chunk, chunks)):
-                    rows += res
-                    bar.update(len(ch[1]))
-    finally:
-        bar.close()
+    rows = [row for chunk in map_ordered(_run_chunk, chunks, workers=workers, progress=show,
+                                         desc="Monte Carlo designs") for row in chunk]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
     return df
 

@@ -21,13 +21,17 @@ Tests of condition 3 (``null_test``):
   published 3-DOF counts 24 / 88 / 296 (and 936 for 2N, published 872);
 * ``"linprog"``: the same condition by scipy/HiGHS ``linprog`` (slower; a cross-check);
 * ``"svd"``: the IJRR text read literally, "a null-space basis vector found via SVD existed whose
-  elements all had the same sign" (LAPACK's SVD basis of the null space; counts 24 / 64 / 192 / 344).
+  elements all had the same sign". An SVD basis of a null space of dimension >= 2 is not unique (it
+  depends on the LAPACK kernel), so the test is made canonical and exact: it passes iff one of the
+  orthogonal projections of the tendon axes onto null(R) has all entries strictly of one sign
+  (:func:`_svd_ok_batch`; identical to the literal test when the null space is one-dimensional).
 """
 
 from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from fractions import Fraction
 from functools import lru_cache
 
 import numpy as np
@@ -429,14 +433,98 @@ def _linprog_ok(R):
     return res.status == 0
 
 
-def _svd_ok(R, tol=1e-10):
-    n, m = R.shape
-    _, s, Vt = np.linalg.svd(R)
-    r = int(np.count_nonzero(s > _RANK_RTOL * max(s[0], 1e-300)))
-    for v in Vt[r:]:
-        if np.all(v > tol) or np.all(v < -tol):
-            return True
-    return False
+def _exact_matrix(R):
+    """R as a list of rows of exact ``Fraction`` (floats converted exactly, by their binary value)."""
+    return [[Fraction(float(v)) if not float(v).is_integer() else Fraction(int(v)) for v in row] for row in R]
+
+
+def _fraction_null_projector(R):
+    """Exact ``P = I - R^T (R R^T)^-1 R`` (m x m, Fractions) of a full-row-rank R, or None if rank R < N."""
+    n, m = len(R), len(R[0])
+    G = [[sum(R[i][k] * R[j][k] for k in range(m)) for j in range(n)] for i in range(n)]
+    # Gauss-Jordan on [G | R]: X = G^-1 R, exactly.
+    A = [G[i][:] + R[i][:] for i in range(n)]
+    for c in range(n):
+        piv = next((r for r in range(c, n) if A[r][c] != 0), None)
+        if piv is None:
+            return None
+        A[c], A[piv] = A[piv], A[c]
+        inv = 1 / A[c][c]
+        A[c] = [v * inv for v in A[c]]
+        for r in range(n):
+            if r != c and A[r][c] != 0:
+                f = A[r][c]
+                A[r] = [a - f * b for a, b in zip(A[r], A[c])]
+    X = [row[n:] for row in A]  # (n, m)
+    return [[(1 if i == j else 0) - sum(R[k][i] * X[k][j] for k in range(n)) for j in range(m)]
+            for i in range(m)]
+
+
+def _integer_null_projectors(A):
+    """``det(G) (I - R^T G^-1 R)`` with ``G = R R^T`` for a stack of integer matrices, exactly.
+
+    Returns the (B, m, m) int64 numerators and a (B,) bool array saying which were verified exact
+    (``G adj(G) == det(G) I`` in integer arithmetic); the others must be recomputed with Fractions.
+    The adjugate is obtained by rounding ``det(G) G^-1``: for these small integer matrices the
+    float error is many orders of magnitude below 0.5, and the integer check proves the result.
+    """
+    A = np.asarray(A)
+    B, n, m = A.shape
+    Ai = A.astype(np.int64)
+    G = np.einsum("bik,bjk->bij", Ai, Ai)
+    Gf = G.astype(float)
+    det = np.rint(np.linalg.det(Gf)).astype(np.int64)
+    ok = det != 0
+    adj = np.zeros_like(G)
+    if ok.any():
+        adj[ok] = np.rint(det[ok, None, None] * np.linalg.inv(Gf[ok])).astype(np.int64)
+    eye = np.eye(n, dtype=np.int64)
+    ok &= np.all(np.einsum("bij,bjk->bik", G, adj) == det[:, None, None] * eye, axis=(1, 2))
+    num = det[:, None, None] * np.eye(m, dtype=np.int64) - np.einsum("bki,bkl,blj->bij", Ai, adj, Ai)
+    return num, ok
+
+
+def _one_signed_column(P):
+    """Does some column of the (m, m) matrix ``P`` have all entries strictly of one sign?"""
+    P = np.asarray(P)
+    return bool(np.any(np.all(P > 0, axis=0) | np.all(P < 0, axis=0)))
+
+
+def _svd_ok_batch(A):
+    """The paper-literal null-vector test, made canonical and exact, for a stack (B, N, m).
+
+    IJRR: "tested if a null-space basis vector found via singular value decomposition existed whose
+    elements all had the same sign". When the null space of R is one-dimensional its basis vector is
+    unique up to sign and the test is well defined. When it has dimension >= 2, the basis an SVD
+    returns is arbitrary (LAPACK's choice, which depends on the CPU's BLAS kernel), so the verdict
+    would depend on the machine. The canonical replacement used here: the test passes iff one of the
+    orthogonal projections ``P e_j`` of the m tendon axes onto null(R), ``P = I - R^T (R R^T)^-1 R``,
+    has all m entries strictly of one sign. For a 1-D null space spanned by x, ``P e_j = x_j x / |x|^2``,
+    which is exactly the paper's test; for any dimension the set of ``P e_j`` spans the null space,
+    does not depend on a basis choice, and is unchanged by renumbering the tendons. It is computed in
+    exact integer / rational arithmetic, so no floating-point round-off enters the verdict.
+    """
+    A = np.asarray(A, dtype=float)
+    out = np.zeros(len(A), bool)
+    integral = np.all(A == np.rint(A), axis=(1, 2)) & np.all(np.abs(A) < 2**20, axis=(1, 2))
+    idx = np.flatnonzero(integral)
+    rest = list(np.flatnonzero(~integral))
+    if idx.size:
+        num, exact = _integer_null_projectors(np.rint(A[idx]).astype(np.int64))
+        for k, i in enumerate(idx):
+            if exact[k]:
+                out[i] = _one_signed_column(num[k])
+            else:
+                rest.append(i)
+    for i in rest:
+        P = _fraction_null_projector(_exact_matrix(A[i]))
+        out[i] = P is not None and _one_signed_column(np.array([[float(np.sign(v)) for v in row] for row in P]))
+    return out
+
+
+def _svd_ok(R):
+    """:func:`_svd_ok_batch` of one (N, m) matrix."""
+    return bool(_svd_ok_batch(np.asarray(R, dtype=float)[None])[0])
 
 
 def is_admissible_batch(R, *, null_test="lp"):
@@ -465,7 +553,7 @@ def is_admissible_batch(R, *, null_test="lp"):
         elif null_test == "linprog":
             ok[idx] = [_linprog_ok(A[i]) for i in idx]
         else:
-            ok[idx] = [_svd_ok(A[i]) for i in idx]
+            ok[idx] = _svd_ok_batch(A[idx])
     return ok
 
 

@@ -38,7 +38,6 @@ import math
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -46,8 +45,9 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from . import cache
+from . import cache, faults
 from .errors import HandgraspError, ParameterError
+from .executor import map_ordered
 from .mcmc import Chain, Evaluation, centre_sigma, propose_centres, propose_tensions, run_chain, tension_sigma
 from .params import Bool, Choice, Int, Real, Str, validate
 from .paths import RESULTS_DIR
@@ -361,24 +361,7 @@ def _convergence_job(job: Mapping[str, Any]) -> dict[str, Any]:
 
 def _map(fn, jobs: list, workers: int, progress: bool, desc: str) -> list:
     """Run ``fn`` over ``jobs`` (in worker processes if workers > 1); results in job order."""
-    from tqdm import tqdm  # the console bar: tqdm.auto warns inside kernels without ipywidgets
-
-    out: list = [None] * len(jobs)
-    bar = tqdm(total=len(jobs), desc=desc, disable=not progress, leave=False)
-    try:
-        if workers <= 1 or len(jobs) <= 1:
-            for i, j in enumerate(jobs):
-                out[i] = fn(j)
-                bar.update()
-        else:
-            with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as ex:
-                futs = {ex.submit(fn, j): i for i, j in enumerate(jobs)}
-                for f in as_completed(futs):
-                    out[futs[f]] = f.result()
-                    bar.update()
-    finally:
-        bar.close()
-    return out
+    return map_ordered(fn, jobs, workers=workers, progress=progress, desc=desc)
 
 
 # ------------------------------------------------------------------------------------------
@@ -540,6 +523,7 @@ class _StageCheckpoints(cache.Checkpoints):
 
     def save_table(self, name, df):
         write_table(self.dir / f"{name}.csv", df, {"stage_key": self.key, "checkpoint": name})
+        faults.after_checkpoint(self.stage, name)
 
     def load_table(self, name):
         p = self.dir / f"{name}.csv"

@@ -28,7 +28,7 @@ def test_g6_smaller_torsion_coefficient_gives_smaller_gq():
 def test_g4_counts():
     c = structure.admissible_counts_3dof()
     assert list(c["lp"]) == [24, 88, 296, 936]
-    assert list(c["svd"]) == [24, 64, 192, 344]
+    assert list(c["svd"]) == [24, 72, 200, 264]
     assert list(c["published"]) == [24, 88, 296, 872]
 
 

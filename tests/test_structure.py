@@ -37,7 +37,57 @@ def test_3dof_2n_and_svd_counts():
     assert S.is_admissible_batch(P).sum() == 936  # published 872 (unexplained, method.md 5.3)
     counts = {n: int(S.is_admissible_batch(S.sign_patterns(S.class_template(3, n)), null_test="svd").sum())
               for n in S.TERMINATIONS_3DOF}
-    assert counts == {"N+1": 24, "N+2a": 64, "N+2b": 192, "2N": 344}
+    # regression pin of the canonical SVD-literal test (its correctness is tested below)
+    assert counts == {"N+1": 24, "N+2a": 72, "N+2b": 200, "2N": 264}
+
+
+def _sympy_svd_literal(R):
+    """Independent slow path: exact projector from sympy's pseudo-inverse, one-signed column?"""
+    import sympy as sp
+
+    M = sp.Matrix(R.tolist())
+    P = sp.eye(M.cols) - M.pinv() * M
+    return any(all(P[i, j] > 0 for i in range(M.cols)) or all(P[i, j] < 0 for i in range(M.cols))
+               for j in range(M.cols))
+
+
+def test_svd_test_matches_an_exact_sympy_projector():
+    rng = np.random.default_rng(11)
+    for name in S.TERMINATIONS_3DOF:
+        P = S.sign_patterns(S.class_template(3, name))
+        P = P[S._rank_ok(P.astype(float))]
+        pick = P[rng.choice(len(P), size=min(25, len(P)), replace=False)]
+        got = S.is_admissible_batch(pick, null_test="svd")
+        want = [_sympy_svd_literal(R) and S._row_signs_ok(R[None].astype(float))[0] for R in pick]
+        assert list(got) == want
+
+
+def test_svd_test_is_the_literal_test_for_a_one_dimensional_null_space():
+    """m = N + 1 tendons, rank N: the null space is a line and its basis vector is unique up to sign."""
+    rng = np.random.default_rng(12)
+    for finger, cls in (("index", "N+1"), ("thumb", "N+1"), (3, "N+1")):
+        B = S.random_signs(S.class_template(finger, cls), rng, size=300) if finger != 3 else \
+            S.sign_patterns(S.class_template(3, cls))
+        B = B[S._rank_ok(B.astype(float)) & S._row_signs_ok(B.astype(float))]
+        v = np.linalg.svd(B.astype(float))[2][:, -1, :]  # the (unique up to sign) null vector
+        literal = np.all(v > 1e-9, axis=1) | np.all(v < -1e-9, axis=1)
+        assert np.array_equal(S.is_admissible_batch(B, null_test="svd"), literal)
+
+
+def test_svd_test_is_canonical_exact_and_implies_the_lp_test():
+    rng = np.random.default_rng(13)
+    D = np.array([35.6, 40.4, 15.5, 20.2, 11.0])
+    for cls in S.CLASSES:
+        B = S.random_signs(S.class_template("thumb", cls), rng, size=300)
+        svd = S.is_admissible_batch(B, null_test="svd")
+        perm = rng.permutation(B.shape[2])
+        assert np.array_equal(S.is_admissible_batch(B[:, :, perm], null_test="svd"), svd)  # tendon order
+        flip = np.where(rng.random(5) < 0.5, -1, 1)[:, None]
+        assert np.array_equal(S.is_admissible_batch(B * flip, null_test="svd"), svd)  # joint sign convention
+        assert not np.any(svd & ~S.is_admissible_batch(B))  # a one-signed projection is a positive null vector
+        # moment arms at centred joints scale the rows: same null space, same verdict (exact Fraction path)
+        R = np.array([S.moment_arm_matrix(b, D, np.zeros(5)) for b in B[:40]])
+        assert np.array_equal(S.is_admissible_batch(R, null_test="svd"), svd[:40])
 
 
 def test_fast_test_equals_linprog_on_random_moment_arm_matrices():

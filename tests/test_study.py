@@ -5,16 +5,14 @@ Runs the tiny ``test`` configuration (a few seconds per full study) into tempora
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from handgrasp import cache, study
+from handgrasp import cache, faults, study
 from handgrasp.errors import ParameterError
 
 TEST = dict(study.CONFIGS["test"])
@@ -154,41 +152,29 @@ CHILD = (
 )
 
 
-def _child(cfg, out, workers):
-    import json
+def _child(cfg, out, workers, env=None):
     snap = json.dumps(cache.source_hashes())  # the frozen snapshot (see frozen_sources)
     return subprocess.Popen([sys.executable, "-c", CHILD, json.dumps(cfg), str(out), str(workers), snap],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                            env={**os.environ, **(env or {})})
 
 
-def _interrupt_when(proc, pattern_dir: Path, glob: str, sig, timeout=240):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        if proc.poll() is not None:
-            raise AssertionError(f"study finished before the interruption: {proc.stderr.read().decode()[-2000:]}")
-        if pattern_dir.exists() and any(pattern_dir.rglob(glob)):
-            os.killpg(proc.pid, sig)  # the child's own process group (it and its workers)
-            proc.wait(timeout=60)
-            return
-        time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)
-    raise AssertionError("no checkpoint appeared")
-
-
-@pytest.mark.parametrize("sig,workers,where,glob", [
-    (signal.SIGKILL, 1, "step1", "*.partial.json"),      # mid-chain: resumes from the saved RNG state
-    (signal.SIGINT, 2, "convergence", "*.partial.json"),  # Ctrl-C with worker processes
-    (signal.SIGKILL, 2, "montecarlo", "class0.csv"),      # between Monte Carlo chunks
+@pytest.mark.parametrize("sig,workers,where,name", [
+    ("SIGKILL", 1, "step1", "*.partial"),      # mid-chain: resumes from the saved RNG state
+    ("SIGINT", 2, "convergence", "*.partial"),  # Ctrl-C with worker processes
+    ("SIGKILL", 2, "montecarlo", "class0"),     # between Monte Carlo classes
 ])
-def test_interrupted_study_resumes_bit_identically(tmp_path, sig, workers, where, glob):
+def test_interrupted_study_resumes_bit_identically(tmp_path, sig, workers, where, name):
+    """The study is stopped right after a known checkpoint (handgrasp.faults), not "after a while"."""
     cfg = {**SLOW, "n_per_class": 16} if where == "montecarlo" else SLOW
     ref = tmp_path / "ref"
     run(cfg, ref, workers=1)
     out = tmp_path / "int"
-    proc = _child(cfg, out, workers)
-    _interrupt_when(proc, out / where / ".checkpoints", glob, sig)
-    assert proc.returncode != 0
-    assert not (out / where / "manifest.json").exists()  # really interrupted inside the stage
+    proc = _child(cfg, out, workers, env={faults.SIGNAL_ENV: f"{sig}@{where}/{name}"})
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode != 0, err.decode()[-2000:]
+    assert any((out / where / ".checkpoints").rglob("*"))  # stopped inside the stage, checkpoints kept
+    assert not (out / where / "manifest.json").exists()
     lines = run(cfg, out, workers=workers)
     by = {l.split(":")[0]: l for l in lines if "done in" not in l}
     if where != "montecarlo":

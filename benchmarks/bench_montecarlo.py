@@ -61,7 +61,7 @@ def main():
             for finger, ss in zip(("index", "thumb"), MC.design_streams(a.seed, ci, k)):
                 T = structure.class_template(finger, cls)
                 s, _ = MC.draw_admissible(T, np.random.default_rng(ss))
-                getattr(robot, "_note_admissible", lambda s: None)(s)  # as run_monte_carlo does
+                getattr(robot, "note_admissible", lambda s: None)(s)  # as run_monte_carlo does
                 d[finger] = robot.FingerDesign.equal_tensions(finger, s)
             c1, w1 = clocks()
             fi, ft = robot.finger_forceset(d["index"]), robot.finger_forceset(d["thumb"])

@@ -12,7 +12,7 @@ end: on a shared machine, compare numbers only between runs with similar load.
 Robot-like designs: each finger gets a random pseudo-triangular +-1 structure pattern R (N x m),
 moment arms 5-15 mm, random maximal tensions F0 (sum ~764 N index / ~478 N thumb) and a random
 well-conditioned flexed-posture Jacobian J_v (3 x N, singular values ~20-110 mm); then
-A = (J_v^T)^+ R F0 and C = N_l^T R F0 (fast-metrics section 2; method.md section 2.1). Only
+A = (J_v^T)^+ R F0 and C = N_l^T R F0 (book § methods-ffs, § fast-hpsm). Only
 designs whose force set contains the origin in its interior are kept.
 """
 

@@ -14,6 +14,9 @@ format: jb-book
 root: intro
 chapters:
 - file: methods
+  sections:
+  - file: methods_fast_quality
+  - file: methods_numerics
 - file: human
   sections:
   - file: figures/table1_joint_diameters

@@ -1,36 +1,48 @@
 """handgrasp: reproducible grasp analysis of tendon-driven hands.
 
-Reproduces and extends Inouye & Valero-Cuevas, "Anthropomorphic tendon-driven
-robotic hands can exceed human grasping capabilities following optimization",
-IJRR 2013 (DOI 10.1177/0278364913504247).
+Reproduces and extends Inouye & Valero-Cuevas, "Anthropomorphic tendon-driven robotic hands can
+exceed human grasping capabilities following optimization", IJRR 2013
+(DOI 10.1177/0278364913504247).
+
+The flat API: :class:`ForceSet` (a finger force set and its MIV), :func:`grasp_quality` (the
+paper's metric of a two-finger pinch), :func:`is_admissible` / :func:`verify_admissible`
+(structure matrices), and :mod:`handgrasp.config` (every parameter, from ``params/paper.yaml``).
 """
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
-from .errors import (  # noqa: E402
+from . import config, params
+from .errors import (
     DataFileError,
+    DesignFileError,
     HandgraspError,
     InadmissibleError,
     ParameterError,
     PostureError,
     ResultsFileError,
+    StudyBusyError,
 )
+from .forceset import ForceSet
+from .quality import GraspQuality, grasp_quality
+from .structure import is_admissible
+from .symbolic import verify_admissible
+from .version import __version__
 
 __all__ = [
     "__version__",
+    "config",
+    "params",
     "HandgraspError",
     "ParameterError",
     "DataFileError",
+    "DesignFileError",
     "InadmissibleError",
     "PostureError",
     "ResultsFileError",
+    "StudyBusyError",
+    "ForceSet",
+    "GraspQuality",
+    "grasp_quality",
+    "is_admissible",
+    "verify_admissible",
 ]
-
-from .forceset import ForceSet  # noqa: E402
-from .quality import GraspQuality, grasp_quality  # noqa: E402
-from .structure import is_admissible  # noqa: E402
-from .symbolic import verify_admissible  # noqa: E402
-
-__all__ += ["ForceSet", "GraspQuality", "grasp_quality", "is_admissible", "verify_admissible"]

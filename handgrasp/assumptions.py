@@ -1,21 +1,21 @@
 """How much each gap of the reproduction matters, computed with the package's own code.
 
-The paper, its companion papers and the cadaveric data leave fifteen things open (``method.md``
-section 7, gaps G1-G15). This module measures the effect of every gap that can be measured cheaply
+The paper, its companion papers and the cadaveric data leave fifteen things open (gaps G1-G15,
+:data:`GAPS`). This module measures the effect of every gap that can be measured cheaply
 by re-running the existing model with the alternative settings:
 
 * G1 robot posture: intuitive-2N GQ and small seeded Monte Carlo medians at postures with one (or
   every) flexion angle moved by +-step (within the joint limits); ours / paper class medians of the
   cached paper-scale study;
 * G3 templates: Monte Carlo medians of the index N+2 class for the alternative termination vectors
-  of ``method.md`` 5.1;
+  of the assumptions chapter;
 * G4 positive-null test: the 3-DOF admissible counts (LP, SVD, published) and the Monte Carlo median
   with the SVD test;
 * G5 intuitive 2N: the IJRR and ASB12 variants;
-* G6 torsion ratio: the human GQ under the four readings (:func:`handgrasp.human.torsion_sensitivity`);
+* G6 torsion ratio: the human GQ under the four readings (:func:`torsion_sensitivity`);
 * G7 cone linearisation: the human GQ for 8 / 32 sides, inscribed / circumscribed (the engine has no
   pyramid-phase option, so the phase is not varied);
-* G9 rounding of the cadaveric means: :func:`handgrasp.human.rounding_study`;
+* G9 rounding of the cadaveric means: :func:`rounding_study`;
 * G11 MIV filtering: the fraction of the cached Monte Carlo designs meeting both floors and the class
   medians of those designs.
 
@@ -31,11 +31,17 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from . import human, kinematics, montecarlo, robot, structure, study
-from .params import Choice, Int, Real
+from . import config, human, kinematics, montecarlo, robot, structure
+from .forceset import ForceSet
+from .params import Int, check_value
+from .quality import grasp_quality
 
 __all__ = [
-    "ASSUMPTIONS_SPEC",
+    "SENSITIVITY_CONE_SIDES",
+    "torsion_readings",
+    "sensitivity_table",
+    "torsion_sensitivity",
+    "rounding_study",
     "GAPS",
     "N2_TERMINATIONS",
     "grasp_settings",
@@ -53,39 +59,159 @@ __all__ = [
     "gap_table",
 ]
 
-#: ``papermill -p`` parameters of ``notebooks/assumptions.ipynb``.
-ASSUMPTIONS_SPEC = {
-    "config": Choice(*study.CONFIGS),   # study configuration: cached Monte Carlo and grasp settings
-    "n_per_class": Int(1, 10000),       # designs per class in the small Monte Carlo runs (G1, G3, G4)
-    "posture_step_deg": Real(0.0, 45.0, open_low=True),  # flexion-angle change of the G1 postures
-    "seed": Int(0, 2**63 - 1),          # root seed of the small Monte Carlo runs
-    "workers": Int(1, 64),              # processes of the small Monte Carlo runs (result independent)
-    "rounding_draws": Int(0, 100000),   # perturbed data sets of the G9 rounding study
-    "rounding_seed": Int(0, 2**63 - 1),
-}
+_G = config.grasp_defaults()
+_N = config.PAPER["sensitivity_n_per_class"]
+_SEED = config.PAPER["sensitivity_seed"]
+#: Cone side counts of the human cone-sensitivity study (those above a page's maximum are skipped).
+SENSITIVITY_CONE_SIDES = (4, 6, 8, 12, 16, 32, 64)
 
-#: Index N+2 termination vectors: the default first, then the alternatives of ``method.md`` 5.1.
+#: Index N+2 termination vectors: the default first, then the alternative single-extra-tendon placements.
 N2_TERMINATIONS = (
-    structure.TERMINATIONS["index"]["N+2"],
+    config.TERMINATION_PRESETS["rule"]["index"]["N+2"],
     (1, 1, 2, 3, 4, 4),
     (1, 2, 3, 3, 4, 4),
     (1, 2, 3, 4, 4, 4),
 )
 
-_GRASP_KEYS = ("mu", "torsion_ratio", "cone_sides", "cone", "ball_radius")
+def grasp_settings(scenario: str | Mapping[str, Any] = "paper") -> dict[str, Any]:
+    """The grasp-model settings (mu, torsion_ratio, cone_sides, cone, ball_radius) of a scenario."""
+    return config.load(scenario).grasp
 
 
-def grasp_settings(config: str | Mapping[str, Any] = "paper") -> dict[str, Any]:
-    """The grasp-model settings (mu, torsion_ratio, cone_sides, cone, ball_radius) of a study config."""
-    cfg = study.get_config(config)
-    return {k: cfg[k] for k in _GRASP_KEYS}
+def torsion_readings(mu: float = _G["mu"], ratio: float = _G["torsion_ratio"],
+                     ball_radius: float = _G["ball_radius"]) -> pd.DataFrame:
+    """Readings of the paper's "ratio of linear to rotational friction = 7" as ``torsion_ratio``.
+
+    ``grasp_quality`` bounds the scaled torsion by ``lambda |tau_n| <= (mu / torsion_ratio) f_n``
+    with ``lambda = 1 / ball_radius``. A physical torsional coefficient gamma (a length, ``|tau_n| <=
+    gamma f_n``) is therefore the setting ``torsion_ratio = mu * ball_radius / gamma``
+    (the book's {ref}`methods-torsion`).
+
+    Parameters
+    ----------
+    mu : float
+        Coulomb coefficient.
+    ratio : float
+        The paper's ratio (7).
+    ball_radius : float
+        r (m), the torque scale length.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``reading``, ``gamma_mm`` (physical torsional coefficient, mm), ``scaled``
+        (``lambda gamma``, dimensionless) and ``torsion_ratio`` (the equivalent argument of
+        ``grasp_quality``).
+    """
+    r_mm = 1000.0 * ball_radius
+    gammas = {
+        "mu/7 in the scaled wrench space (default)": r_mm * mu / ratio,
+        "gamma = (mu/7) mm": mu / ratio,
+        "gamma = (mu/7) cm": 10.0 * mu / ratio,
+        "gamma = 2.5 mm x mu (T-RO)": 2.5 * mu,
+    }
+    rows = [{"reading": k, "gamma_mm": g, "scaled": g / r_mm, "torsion_ratio": mu * r_mm / g}
+            for k, g in gammas.items()]
+    return pd.DataFrame(rows)
+
+
+def sensitivity_table(*, cone_sides=SENSITIVITY_CONE_SIDES, data_dir=None, **grasp) -> pd.DataFrame:
+    """Human GQ, r_ball and CL versus the friction-pyramid linearisation.
+
+    Parameters
+    ----------
+    cone_sides : sequence of int
+        Pyramid side counts K.
+    **grasp
+        The fixed grasp settings (``mu``, ``torsion_ratio``, ``ball_radius``; the paper's by default).
+
+    Returns
+    -------
+    DataFrame
+        One row per (K, kind): ``cone_sides``, ``cone``, ``ball_radius_N``, ``characteristic_length_N``,
+        ``grasp_quality_N``.
+    """
+    G = config.grasp_settings(**grasp)
+    ifs, tfs = human.index_forceset(data_dir), human.thumb_forceset(data_dir)
+    rows = []
+    for K in cone_sides:
+        for kind in ("inscribed", "circumscribed"):
+            q = grasp_quality(ifs, tfs, mu=G["mu"], torsion_ratio=G["torsion_ratio"], cone_sides=int(K),
+                              cone=kind, ball_radius=G["ball_radius"])
+            rows.append({"cone_sides": int(K), "cone": kind, "ball_radius_N": float(q.ball_radius),
+                         "characteristic_length_N": float(q.characteristic_length),
+                         "grasp_quality_N": float(q.value)})
+    return pd.DataFrame(rows)
+
+
+def torsion_sensitivity(*, data_dir=None, **grasp) -> pd.DataFrame:
+    """Human r_ball, CL and GQ for each reading of the torsion ratio (:func:`torsion_readings`).
+
+    Returns
+    -------
+    DataFrame
+        :func:`torsion_readings` plus ``ball_radius_N``, ``characteristic_length_N``,
+        ``grasp_quality_N``.
+    """
+    G = config.grasp_settings(**grasp)
+    ifs, tfs = human.index_forceset(data_dir), human.thumb_forceset(data_dir)
+    df = torsion_readings(mu=G["mu"], ratio=G["torsion_ratio"], ball_radius=G["ball_radius"])
+    res = [grasp_quality(ifs, tfs, mu=G["mu"], torsion_ratio=float(t), cone_sides=G["cone_sides"], cone=G["cone"],
+                         ball_radius=G["ball_radius"]) for t in df["torsion_ratio"]]
+    df["ball_radius_N"] = [float(q.ball_radius) for q in res]
+    df["characteristic_length_N"] = [float(q.characteristic_length) for q in res]
+    df["grasp_quality_N"] = [float(q.value) for q in res]
+    return df
+
+
+
+def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = config.PAPER["rounding_seed"], *,
+                   data_dir=None, **grasp_kwargs) -> pd.DataFrame:
+    """How much the published 2-significant-figure rounding can move the human numbers.
+
+    Each draw adds to every printed mean an independent uniform error within half a unit of its
+    last printed digit (:func:`handgrasp.human.rounding_half_units`), applies the published scaling (x4, x3) and
+    recomputes MIVs and GQ. This is the spread to expect between the printed means and the
+    authors' presumably unrounded specimen means.
+
+    Parameters
+    ----------
+    n_draws : int
+        Number of perturbed data sets.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    **grasp_kwargs
+        Grasp settings (paper defaults).
+
+    Returns
+    -------
+    DataFrame
+        One row per draw: ``index_miv``, ``thumb_miv``, ``ball_radius_N``,
+        ``characteristic_length_N``, ``grasp_quality_N``.
+    """
+    n_draws = check_value("n_draws", n_draws, Int(0, None))
+    rng = np.random.default_rng(seed)
+    Bi, Bt = human.index_basis(data_dir) / human.INDEX_SCALE, human.thumb_basis(data_dir) / human.THUMB_SCALE
+    hi, ht = human.rounding_half_units(data_dir)
+    rows = []
+    for _ in range(n_draws):
+        Pi = human.INDEX_SCALE * (Bi + rng.uniform(-1, 1, Bi.shape) * hi)
+        Pt = human.THUMB_SCALE * (Bt + rng.uniform(-1, 1, Bt.shape) * ht)
+        ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
+        q = grasp_quality(ifs, tfs, **grasp_kwargs)
+        rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv),
+                     "ball_radius_N": float(q.ball_radius),
+                     "characteristic_length_N": float(q.characteristic_length),
+                     "grasp_quality_N": float(q.value)})
+    return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N",
+                                       "characteristic_length_N", "grasp_quality_N"])
 
 
 def _fmt_posture(p) -> str:
     return "(" + ", ".join(f"{a:g}" for a in p) + ")"
 
 
-def posture_variants(step_deg: float = 10.0) -> pd.DataFrame:
+def posture_variants(step_deg: float = config.PAPER["posture_step_deg"]) -> pd.DataFrame:
     """The default grasp posture and postures with flexion angles moved by ``+-step_deg``.
 
     One variant per flexion joint and sign (index MCP, PIP, DIP; thumb CMC, MP, IP flexion), plus
@@ -139,7 +265,8 @@ def _medians(mc: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-def posture_effect(step_deg: float = 10.0, *, n_per_class: int = 100, seed: int = 2013, workers: int = 1,
+def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_class: int = _N, seed: int = _SEED,
+                   workers: int = 1,
                    **grasp_kwargs) -> pd.DataFrame:
     """G1: intuitive-2N GQ and Monte Carlo medians at each posture of :func:`posture_variants`.
 
@@ -196,7 +323,7 @@ def paper_ratio(mc: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def template_effect(*, n_per_class: int = 100, seed: int = 2013, workers: int = 1,
+def template_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int = 1,
                     terminations=N2_TERMINATIONS, **grasp_kwargs) -> pd.DataFrame:
     """G3: GQ of random N+2 hand designs for each index N+2 termination vector.
 
@@ -218,7 +345,7 @@ def template_effect(*, n_per_class: int = 100, seed: int = 2013, workers: int = 
     return pd.DataFrame(rows)
 
 
-def null_test_effect(*, n_per_class: int = 100, seed: int = 2013, workers: int = 1,
+def null_test_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int = 1,
                      **grasp_kwargs) -> pd.DataFrame:
     """G4: Monte Carlo medians with the LP (default) and the paper-literal SVD positive-null test.
 
@@ -244,17 +371,15 @@ def intuitive_variants(**grasp_kwargs) -> dict[str, float]:
     return out
 
 
-def torsion_effect(*, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed", ball_radius=0.03) -> pd.DataFrame:
+def torsion_effect(**grasp) -> pd.DataFrame:
     """G6: human r_ball, CL, GQ for each reading of the torsion ratio (default reading first).
 
-    Thin wrapper of :func:`handgrasp.human.torsion_sensitivity` with the study's grasp settings.
+    :func:`torsion_sensitivity` with the given (default: the paper's) grasp settings.
     """
-    return human.torsion_sensitivity(mu=mu, cone_sides=cone_sides, cone=cone, ball_radius=ball_radius,
-                                     ratio=torsion_ratio)
+    return torsion_sensitivity(**grasp)
 
 
-def cone_effect(*, sides=(8, 32), mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
-                ball_radius=0.03) -> pd.DataFrame:
+def cone_effect(*, sides=(8, 32), **grasp) -> pd.DataFrame:
     """G7: human GQ for each pyramid in ``sides`` x (inscribed, circumscribed).
 
     ``cone_sides`` and ``cone`` name the default pyramid (flagged in column ``default``). The pyramid
@@ -263,16 +388,18 @@ def cone_effect(*, sides=(8, 32), mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
     Returns
     -------
     DataFrame
-        :func:`handgrasp.human.sensitivity_table` rows plus ``default`` (bool).
+        :func:`sensitivity_table` rows plus ``default`` (bool).
     """
-    ks = sorted(set(int(k) for k in sides) | {int(cone_sides)})
-    t = human.sensitivity_table(mu=mu, torsion_ratio=torsion_ratio, ball_radius=ball_radius, cone_sides=ks)
-    t["default"] = (t["cone_sides"] == int(cone_sides)) & (t["cone"] == cone)
+    G = config.grasp_settings(**grasp)
+    ks = sorted(set(int(k) for k in sides) | {G["cone_sides"]})
+    t = sensitivity_table(cone_sides=ks, **{k: G[k] for k in ("mu", "torsion_ratio", "ball_radius")})
+    t["default"] = (t["cone_sides"] == G["cone_sides"]) & (t["cone"] == G["cone"])
     return t
 
 
-def rounding_effect(n_draws: int = 200, seed: int = 20130924, **grasp_kwargs) -> dict[str, float]:
-    """G9: spread of the human GQ over perturbed cadaveric means (:func:`handgrasp.human.rounding_study`).
+def rounding_effect(n_draws: int = config.PAPER["rounding_draws"], seed: int = config.PAPER["rounding_seed"],
+                    **grasp_kwargs) -> dict[str, float]:
+    """G9: spread of the human GQ over perturbed cadaveric means (:func:`rounding_study`).
 
     Returns
     -------
@@ -280,7 +407,7 @@ def rounding_effect(n_draws: int = 200, seed: int = 20130924, **grasp_kwargs) ->
         ``n_draws``, ``gq_sd``, ``gq_lo`` / ``gq_hi`` (2.5 / 97.5 % quantiles), ``gq_min``, ``gq_max``
         (N); NaN when ``n_draws`` is 0.
     """
-    d = human.rounding_study(n_draws, seed, **grasp_kwargs)
+    d = rounding_study(n_draws, seed, **grasp_kwargs)
     q = d["grasp_quality_N"].astype(float)
     if not len(q):
         return {"n_draws": 0.0, **{k: float("nan") for k in ("gq_sd", "gq_lo", "gq_hi", "gq_min", "gq_max")}}
@@ -357,12 +484,12 @@ def _posture_text() -> str:
 
 
 def _torsion_text(settings) -> str:
-    r = human.torsion_readings(mu=settings["mu"], ratio=settings["torsion_ratio"], ball_radius=settings["ball_radius"])
+    r = torsion_readings(mu=settings["mu"], ratio=settings["torsion_ratio"], ball_radius=settings["ball_radius"])
     return (f"mu_rot = mu/{settings['torsion_ratio']:g} in the scaled wrench space, i.e. a physical torsion "
             f"coefficient of {r['gamma_mm'].iloc[0]:.2f} mm")
 
 
-#: The fifteen gaps: what the paper leaves open and the default used here (``method.md`` section 7).
+#: The fifteen gaps: what the paper leaves open and the default used here.
 #: ``effect`` is the qualitative statement of a gap that is not quantified; quantified gaps get
 #: their effect from :func:`gap_table`.
 GAPS = (

@@ -1,13 +1,15 @@
-"""Content-addressed stage cache and checkpoints of the study (style.md §4, items 9 and 11).
+"""Content-addressed stage cache and checkpoints of the study.
 
 A stage's **key** is the SHA-256 of the canonical JSON of
 
 * the stage name,
 * the stage's parameters (only those it depends on),
 * the seed,
-* the library source: the SHA-256 of every ``handgrasp/**/*.py`` file except those that only
-  draw or route commands (:data:`SOURCE_EXCLUDE`: recolouring a plot must not rerun the MCMC),
-* the SHA-256 of every file in ``data/``,
+* the code it runs: :func:`code_sources` follows the stage function's references (the helper
+  functions it calls and the ``handgrasp`` modules it uses, with everything they import) and
+  hashes each module's syntax tree without docstrings, so a comment, a docstring or a module the
+  stage never reaches (plotting, the book, the command line) does not rerun it,
+* the SHA-256 of every file in ``data/`` (the claims table only for the summary),
 * the keys of the upstream stages.
 
 Each finished stage folder holds a ``manifest.json`` (written last, atomically, checksummed)
@@ -23,19 +25,33 @@ under another key is never reused. They are deleted once the stage's manifest is
 
 from __future__ import annotations
 
+import ast
+import fnmatch
 import hashlib
+import importlib
+import importlib.util
+import inspect
 import shutil
+import sys
+import textwrap
+import types
+from collections.abc import Callable, Mapping
+from functools import lru_cache
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
+
+import pandas as pd
 
 from . import faults
 from .errors import ResultsFileError
 from .paths import DATA_DIR
 from .provenance import canonical_json, record
-from .storage import read_json, read_result, write_json
+from .storage import read_json, read_result, read_table, write_json, write_table
 
 __all__ = [
-    "SOURCE_EXCLUDE",
+    "source_hash",
+    "module_closure",
+    "code_sources",
     "source_hashes",
     "data_hashes",
     "stage_key",
@@ -46,13 +62,12 @@ __all__ = [
 ]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
+PACKAGE = "handgrasp"
 
-#: Package files that cannot change a study result: figures, the book runner, the CLI router, and
-#: ``assumptions.py``, which only reads the study's results and reruns small side studies of its own.
-SOURCE_EXCLUDE = ("plotting/", "book.py", "cli.py", "__main__.py", "assumptions.py")
-
-#: Files in ``data/`` that describe rather than feed the computation.
-DATA_EXCLUDE = ("README.md",)
+#: Files in ``data/`` that describe rather than feed the computation. A provenance record is checked
+#: when its table loads (a wrong one is an error, never another result), so editing its prose must
+#: not rerun a stage.
+DATA_EXCLUDE = ("README.md", "*.provenance.json")
 
 MANIFEST = "manifest.json"
 
@@ -61,15 +76,136 @@ def _sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def source_hashes(package_dir: Path = PACKAGE_DIR) -> dict[str, str]:
-    """``{relative path: sha256}`` of the package's Python sources that can change results."""
-    out = {}
-    for p in sorted(package_dir.rglob("*.py")):
-        rel = p.relative_to(package_dir).as_posix()
-        if any(rel.startswith(x) for x in SOURCE_EXCLUDE):
+class _StripDocstrings(ast.NodeTransformer):
+    def _strip(self, node):
+        self.generic_visit(node)
+        body = getattr(node, "body", None)
+        if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+                and isinstance(body[0].value.value, str):
+            node.body = body[1:] or [ast.Pass()]
+        return node
+
+    visit_Module = visit_FunctionDef = visit_AsyncFunctionDef = visit_ClassDef = _strip
+
+
+def source_hash(text: str) -> str:
+    """SHA-256 of Python source by meaning: its syntax tree without docstrings (comments and
+    layout never enter a syntax tree), so documentation edits do not change it.
+    """
+    tree = _StripDocstrings().visit(ast.parse(textwrap.dedent(text)))
+    return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
+
+
+def _module_file(name: str) -> Path | None:
+    mod = sys.modules.get(name) or importlib.import_module(name)
+    f = getattr(mod, "__file__", None)
+    return Path(f).resolve() if f else None
+
+
+def _rel(path: Path) -> str:
+    return path.relative_to(PACKAGE_DIR).as_posix()
+
+
+def _is_module(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, AttributeError, ValueError):
+        return False
+
+
+@lru_cache(maxsize=None)
+def _imports_of(name: str) -> tuple[str, ...]:
+    """``handgrasp`` modules imported anywhere in module ``name`` (static: its syntax tree)."""
+    path = _module_file(name)
+    if path is None:
+        return ()
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    pkg = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.split(".")[0] == PACKAGE)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")
+                base = base[:len(base) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            if mod.split(".")[0] != PACKAGE:
+                continue
+            for a in node.names:
+                sub = f"{mod}.{a.name}"
+                found.add(sub if _is_module(sub) else mod)
+    # A submodule import also runs its package's __init__, but a package __init__ here only
+    # re-exports names: it is a dependency only where its own names are used (``mod`` above).
+    found.discard(name)
+    return tuple(sorted(found))
+
+
+def module_closure(name: str) -> set[str]:
+    """Module ``name`` and every ``handgrasp`` module it imports, transitively (names)."""
+    seen: set[str] = set()
+    todo = [name]
+    while todo:
+        m = todo.pop()
+        if m in seen:
             continue
-        out[rel] = _sha(p)
-    return out
+        seen.add(m)
+        todo.extend(_imports_of(m))
+    return seen
+
+
+def _names(fn: Callable) -> set[str]:
+    """Names a function's body uses (annotations are not code that runs)."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    node = tree.body[0]
+    body = node.body if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) else [node]
+    defaults = node.args.defaults + node.args.kw_defaults if isinstance(node, (ast.FunctionDef,
+                                                                                ast.AsyncFunctionDef)) else []
+    return {n.id for part in list(body) + [d for d in defaults if d is not None] for n in ast.walk(part)
+            if isinstance(n, ast.Name)}
+
+
+def code_sources(fn: Callable) -> dict[str, str]:
+    """``{file: source hash}`` of the code a function runs.
+
+    The function itself and every function of its own module it refers to are hashed by their
+    own source (``<file>:<qualname>``); every ``handgrasp`` module or object of another module it
+    refers to brings that module's :func:`module_closure`, each module hashed whole
+    (:func:`source_hash`).
+    """
+    out: dict[str, str] = {}
+    modules: set[str] = set()
+    todo, seen = [fn], set()
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        path = Path(inspect.getsourcefile(f)).resolve()
+        out[f"{_rel(path)}:{f.__qualname__}"] = source_hash(inspect.getsource(f))
+        for name in _names(f):
+            obj = f.__globals__.get(name)
+            if isinstance(obj, types.ModuleType):
+                if obj.__name__.split(".")[0] == PACKAGE:
+                    modules.add(obj.__name__)
+            elif getattr(obj, "__module__", "").split(".")[0] == PACKAGE:
+                if obj.__module__ == f.__module__ and inspect.isfunction(obj):
+                    todo.append(obj)
+                else:
+                    modules.add(obj.__module__)
+    for m in sorted({c for m in modules for c in module_closure(m)}):
+        path = _module_file(m)
+        if path is not None:
+            out[_rel(path)] = source_hash(path.read_text(encoding="utf-8"))
+    return dict(sorted(out.items()))
+
+
+def source_hashes(package_dir: Path = PACKAGE_DIR) -> dict[str, str]:
+    """``{relative path: source hash}`` of every Python file of the package (for reports and tests)."""
+    return {p.relative_to(package_dir).as_posix(): source_hash(p.read_text(encoding="utf-8"))
+            for p in sorted(package_dir.rglob("*.py"))}
 
 
 def data_hashes(data_dir: Path = DATA_DIR) -> dict[str, str]:
@@ -77,7 +213,7 @@ def data_hashes(data_dir: Path = DATA_DIR) -> dict[str, str]:
     if not data_dir.is_dir():
         return {}
     return {p.relative_to(data_dir).as_posix(): _sha(p) for p in sorted(data_dir.rglob("*"))
-            if p.is_file() and p.name not in DATA_EXCLUDE}
+            if p.is_file() and not any(fnmatch.fnmatchcase(p.name, pat) for pat in DATA_EXCLUDE)}
 
 
 def inputs(stage: str, params: Mapping[str, Any], seed: int | None, upstream: Mapping[str, str],
@@ -166,7 +302,8 @@ class Checkpoints:
     """
 
     def __init__(self, stage_dir: Path, key: str, log=None):
-        self.stage = Path(stage_dir).name
+        self.stage_dir = Path(stage_dir)
+        self.stage = self.stage_dir.name
         self.root = Path(stage_dir) / ".checkpoints"
         self.dir = self.root / key[:16]
         self.key = key
@@ -191,6 +328,41 @@ class Checkpoints:
                 self.log(f"  checkpoint {name} ignored: {exc}")
             return None
         return obj
+
+    def require(self, name: str) -> Any:
+        """The checkpoint ``name``, which must exist: one that vanished after it was saved means that
+        another process is using the folder (or a disk failure), never a silent ``None``.
+        """
+        obj = self.load(name)
+        if obj is None:
+            raise ResultsFileError(f"checkpoint {name} of {self.stage_dir} vanished or broke after it was saved: "
+                                   "is another process using this results folder?")
+        return obj
+
+    def save_table(self, name: str, df: pd.DataFrame) -> None:
+        """Save a table checkpoint ``<name>.csv`` (atomically, checksummed)."""
+        write_table(self.dir / f"{name}.csv", df, {"stage_key": self.key, "checkpoint": name})
+        faults.after_checkpoint(self.stage, name)
+
+    def load_table(self, name: str) -> pd.DataFrame | None:
+        """A table checkpoint, or None if absent; a corrupted one is reported and ignored."""
+        p = self.dir / f"{name}.csv"
+        if not p.exists():
+            return None
+        try:
+            return read_table(p)[0]
+        except ResultsFileError as exc:
+            if self.log:
+                self.log(f"  checkpoint {name} ignored: {exc}")
+            return None
+
+    def require_table(self, name: str) -> pd.DataFrame:
+        """The table checkpoint ``name``, which must exist (see :meth:`require`)."""
+        df = self.load_table(name)
+        if df is None:
+            raise ResultsFileError(f"checkpoint {name}.csv of {self.stage_dir} vanished or broke after it was "
+                                   "saved: is another process using this results folder?")
+        return df
 
     def discard(self, name: str) -> None:
         for p in (self.path(name), self.path(name).with_name(self.path(name).name + ".meta.json")):

@@ -1,65 +1,265 @@
-"""The ``handgrasp`` command (also ``python -m handgrasp``): a thin router.
+"""The ``handgrasp`` command (also ``python -m handgrasp``): every subcommand's arguments.
 
 Subcommands
 -----------
-build   run the study cache, every notebook (papermill) and the book (see :mod:`handgrasp.book`)
-pin     pin nbval reference outputs into a source notebook (see :func:`handgrasp.book.pin`)
-human   the human-hand grasp quality (delegates to ``handgrasp.human.cli``)
-study   the robot design study (delegates to ``handgrasp.study.cli``)
+build   the cached study, every notebook (papermill) and the HTML book
+pin     pin nbval reference outputs into a source notebook
+study   the robot design study (Monte Carlo, crossover, two greedy MCMC steps; cached, resumable)
+human   the human-hand grasp quality
+params  every parameter of the scenarios: default, allowed values, unit, meaning
+
+Errors are one line on stderr, ``error: …``, with exit status 2 (bad input), 1 (a failed step), 130
+(interrupted by Ctrl-C or SIGTERM; rerun the same command to resume) or 141 (stdout closed, e.g.
+piped into ``head``). No traceback is printed for an expected failure.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
+import json
+import os
 import sys
-from typing import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
-__all__ = ["main"]
+from . import config, human, study
+from .book import pinning as book_pin
+from .book.build import build as build_book
+from .book.runner import BuildError, parse_value
+from .errors import HandgraspError, ParameterError
+from .executor import Terminated, terminate_on_sigterm
+from .study.schema import STAGES
 
-#: Subcommands whose arguments are parsed by another module's ``cli(argv)``.
-DELEGATED = {
-    "human": ("handgrasp.human", "human-hand grasp quality (options: --json --mu --cone-sides --cone --torsion-ratio)"),
-    "study": ("handgrasp.study", "robot design study: Monte Carlo, MCMC, cached results"),
-}
+__all__ = ["main", "build_parser"]
 
 
-def _delegate(module: str, argv: list[str]) -> int:
+class _ParamAction(argparse.Action):
+    def __call__(self, parser, namespace, values, option_string=None):
+        name, value = values
+        items = list(getattr(namespace, self.dest) or [])  # never mutate the shared default
+        items.append((name, parse_value(value)))
+        setattr(namespace, self.dest, items)
+
+
+def _add_param_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("-f", "--file", default=None, metavar="FILE",
+                   help="parameter file (YAML) of the scenario (default: params/paper.yaml)")
+    p.add_argument("-p", "--parameter", dest="param", nargs=2, metavar=("NAME", "VALUE"), action=_ParamAction,
+                   default=[], help="override one parameter (value parsed like papermill: True/False/None, int, "
+                   "float, else string); repeatable; `handgrasp params` lists them")
+
+
+def _scenario_source(args: argparse.Namespace, quick_name: str = "quick") -> str:
+    if getattr(args, "quick", False):
+        if args.file:
+            raise ParameterError("give either --quick or -f FILE, not both")
+        return quick_name
+    return args.file or "paper"
+
+
+# --------------------------------------------------------------------------------------------- build
+
+def _cmd_build(args: argparse.Namespace) -> int:
     try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name == module:
-            print(f"error: {module} is not available in this checkout", file=sys.stderr)
-            return 2
-        raise
-    rc = mod.cli(argv)
-    return int(rc or 0)
+        build_book(scenario=_scenario_source(args), overrides=dict(args.param), only=args.only or None,
+                         workers=args.workers, html=not args.no_html, pin_after=args.pin)
+    except BuildError as exc:
+        print(f"handgrasp build FAILED: {exc}", file=sys.stderr)
+        if exc.figures_updated:
+            print("book/figures/ holds this run's executed notebooks; fix the book and rerun.", file=sys.stderr)
+        else:
+            print("book/figures/ and book/_build/html were left as they were.", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _add_build(sub: Any) -> None:
+    p = sub.add_parser("build", help="run the study, every notebook (papermill) and build the book",
+                       description="Run the cached study, execute every notebooks/*.ipynb with papermill into a "
+                       "staging folder, move them into book/figures/ only if all succeed, then build the HTML book "
+                       "(book/_build/html/index.html) with warnings as errors.")
+    p.add_argument("--quick", action="store_true", help="the small scenario params/quick.yaml (same as -f quick)")
+    _add_param_options(p)
+    p.add_argument("--only", nargs="+", metavar="NAME", default=[], help="run only these notebooks (and environment)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes for the study (default: all cores)")
+    p.add_argument("--no-html", action="store_true", help="run the notebooks but do not build the book")
+    p.add_argument("--pin", action="store_true", help="afterwards re-pin every notebook's key numbers "
+                   "(full paper-scale build only)")
+    p.set_defaults(func=_cmd_build)
+
+
+# --------------------------------------------------------------------------------------------- pin
+
+def _cmd_pin(args: argparse.Namespace) -> int:
+    if args.all:
+        if args.src or args.executed:
+            raise ParameterError("pin: give either --all or SRC EXECUTED, not both")
+        for name in book_pin.pin_all():
+            print(f"pinned notebooks/{name}.ipynb from book/figures/{name}.ipynb")
+        return 0
+    if not (args.src and args.executed):
+        raise ParameterError("pin: give SRC EXECUTED (source notebook, papermill output) or --all")
+    n = book_pin.pin(args.src, args.executed)
+    overrides = book_pin.read_notebook(args.executed).metadata.get("papermill", {}).get("parameters") or {}
+    extra = {k: v for k, v in overrides.items() if not (k == "scenario" and v == "paper")}
+    if extra:
+        print(f"warning: {args.executed} was run with parameters {extra}; the pinned numbers will not match the "
+              "notebook's defaults and nbval will fail", file=sys.stderr)
+    print(f"pinned {n} cell(s) of {args.src} from {args.executed}; all other outputs cleared")
+    return 0
+
+
+def _add_pin(sub: Any) -> None:
+    p = sub.add_parser("pin", help="copy the nbval-check-output cells' outputs from an executed notebook into its "
+                       "source", description="Copy outputs + execution_count of the cells tagged nbval-check-output "
+                       "from a papermill-executed notebook into the source notebook; clear every other cell's outputs.")
+    p.add_argument("src", nargs="?", help="source notebook, e.g. notebooks/fig1_human_hand.ipynb (rewritten)")
+    p.add_argument("executed", nargs="?", help="papermill output of that notebook")
+    p.add_argument("--all", action="store_true", help="re-pin every notebook from book/figures/ (after a paper-scale "
+                   "build)")
+    p.set_defaults(func=_cmd_pin)
+
+
+# --------------------------------------------------------------------------------------------- study
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    scen = config.load(_scenario_source(args, args.config), **dict(args.param))
+    stages = None if args.stages is None else [s.strip() for s in args.stages.split(",") if s.strip()]
+    root = study.run_study(scen, out=args.out, workers=args.workers, force=args.force, stages=stages,
+                           progress=False if args.no_progress else None, wait=args.wait)
+    print(f"results in {root}")
+    return 0
+
+
+def _add_study(sub: Any) -> None:
+    p = sub.add_parser("study", help="robot design study: Monte Carlo, crossover, MCMC (cached, resumable)",
+                       description="Run the cached, resumable design study (Monte Carlo → crossover → step 1 → "
+                       "step 2 → convergence → summary).")
+    p.add_argument("--config", default="paper", help="named scenario: paper (default), quick, test")
+    _add_param_options(p)
+    p.add_argument("--out", default=None, help="results folder (default: results/<scenario>/)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--force", action="store_true", help="recompute every stage even if cached")
+    p.add_argument("--stages", default=None, help=f"comma-separated stages to run (with their upstream): "
+                   f"{', '.join(STAGES)}")
+    p.add_argument("--wait", action="store_true", help="if another study uses the folder, wait for it (default: "
+                   "refuse)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_study)
+
+
+# --------------------------------------------------------------------------------------------- human
+
+def _cmd_human(args: argparse.Namespace) -> int:
+    grasp = config.grasp_settings(mu=args.mu, torsion_ratio=args.torsion_ratio, cone_sides=args.cone_sides,
+                                  cone=args.cone, ball_radius=args.ball_radius)
+    numbers = human.human_hand_numbers(method=args.method, **grasp)
+    if args.json:
+        out = {**numbers, "params": {**grasp, "method": args.method},
+               "paper": {k: human.PAPER[k] for k in ("index_miv", "thumb_miv", "grasp_quality")}}
+        print(json.dumps(out, indent=1, allow_nan=False))
+        return 0
+    print(f"human hand, {grasp['cone_sides']}-sided {grasp['cone']} pyramid, mu {grasp['mu']}, "
+          f"torsion ratio {grasp['torsion_ratio']}, ball radius {grasp['ball_radius']} m, {args.method}")
+    rows = [("index MIV", "index_miv"), ("thumb MIV", "thumb_miv"), ("largest-ball radius", "ball_radius"),
+            ("characteristic length", "characteristic_length"), ("grasp quality", "grasp_quality")]
+    for label, key in rows:
+        paper = f"   (paper {human.PAPER[key]:.2f} N)" if key in human.PAPER else ""
+        print(f"  {label:<22} {numbers[key]:8.3f} N{paper}")
+    return 0
+
+
+def _add_human(sub: Any) -> None:
+    g = config.PAPER
+    p = sub.add_parser("human", help="human-hand grasp quality from the cadaveric basis vectors",
+                       description="Grasp quality of the human index-thumb pinch of a 6 cm ball (IJRR Fig. 1, 9), "
+                       "from the cadaveric basis vectors.")
+    p.add_argument("--json", action="store_true", help="print the numbers as one JSON object")
+    p.add_argument("--mu", type=float, default=g["mu"], help=f"Coulomb friction coefficient (paper: {g['mu']})")
+    p.add_argument("--cone-sides", type=int, default=g["cone_sides"],
+                   help=f"sides of the friction pyramid (paper: {g['cone_sides']})")
+    p.add_argument("--cone", default=g["cone"], help="inscribed (paper) or circumscribed pyramid")
+    p.add_argument("--torsion-ratio", type=float, default=g["torsion_ratio"],
+                   help="linear / torsional friction ratio, in the scaled wrench space (paper: 7)")
+    p.add_argument("--ball-radius", type=float, default=g["ball_radius"], help="ball radius in m (paper: 0.03)")
+    p.add_argument("--method", default="fast", choices=("fast", "reference"),
+                   help="fast (exact, ms) or reference (6-D Qhull oracle, slow)")
+    p.set_defaults(func=_cmd_human)
+
+
+# --------------------------------------------------------------------------------------------- params
+
+def _cmd_params(args: argparse.Namespace) -> int:
+    rows = config.describe()
+    if args.file:
+        scen = config.load(args.file)
+        for r in rows:
+            r["value"] = scen[r["parameter"]]
+    if args.json:
+        print(json.dumps(rows, indent=1, default=str))
+        return 0
+    for r in rows:
+        unit = f" {r['unit']}" if r["unit"] else ""
+        value = f" (here: {r['value']})" if "value" in r and r["value"] != r["default"] else ""
+        print(f"{r['parameter']:<30} {r['default']}{unit}{value}\n    {r['meaning']}; allowed: {r['allowed']}")
+    return 0
+
+
+def _add_params(sub: Any) -> None:
+    p = sub.add_parser("params", help="list every parameter: default (params/paper.yaml), allowed values, meaning")
+    p.add_argument("-f", "--file", default=None, help="also show the values of this parameter file (validated)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_params)
+
+
+# --------------------------------------------------------------------------------------------- main
+
+_ADDERS: tuple[Callable[[Any], None], ...] = (_add_build, _add_pin, _add_study, _add_human, _add_params)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import book
-
-    parser = argparse.ArgumentParser(
-        prog="handgrasp",
-        description="Reproduce Inouye & Valero-Cuevas (IJRR 2013): study, notebooks and book.",
-    )
+    """The argument parser of the ``handgrasp`` command."""
+    parser = argparse.ArgumentParser(prog="handgrasp",
+                                     description="Reproduce Inouye & Valero-Cuevas (IJRR 2013): study, notebooks "
+                                     "and book.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    book.add_build_parser(sub)
-    book.add_pin_parser(sub)
-    for name, (_module, help_text) in DELEGATED.items():
-        p = sub.add_parser(name, help=help_text, add_help=False)
-        p.add_argument("args", nargs=argparse.REMAINDER)
+    for add in _ADDERS:
+        add(sub)
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    # Delegated subcommands get their arguments untouched (including --help).
-    if argv and argv[0] in DELEGATED:
-        return _delegate(DELEGATED[argv[0]][0], argv[1:])
-    args = build_parser().parse_args(argv)
+def _quiet_stdout() -> None:
+    # stdout went away (e.g. `| head`): silence the final flush instead of a second traceback
     try:
-        return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``handgrasp`` command; returns its exit status."""
+    args = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+    terminate_on_sigterm()
+    try:
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return rc
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 141
+    except (KeyboardInterrupt, Terminated) as exc:
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        print(f"{what}: rerun the same command to resume from the last checkpoints", file=sys.stderr)
+        return 130
+    except HandgraspError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"error: {exc.strerror or exc}{where}", file=sys.stderr)
+        try:
+            sys.stdout.flush()
+        except OSError:  # stdout itself failed (e.g. a full disk): do not fail again at exit
+            _quiet_stdout()
         return 2

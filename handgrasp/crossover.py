@@ -24,6 +24,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from . import config
 from .errors import ParameterError
 from .mcmc import Evaluation
 
@@ -32,7 +33,8 @@ __all__ = ["canonical_signs", "top_structures", "cross", "select"]
 
 def canonical_signs(signs: str) -> str:
     """The sign string with its columns in sorted order: equal for matrices that differ only in the
-    numbering of their tendons (the same structure matrix, hence the same finger)."""
+    numbering of their tendons (the same structure matrix, hence the same finger).
+    """
     rows = signs.split("/")
     cols = sorted(zip(*rows))
     return "/".join("".join(c[i] for c in cols) for i in range(len(rows)))
@@ -115,7 +117,7 @@ def cross(
     thumb_top: pd.DataFrame,
     evaluate: Callable[[str, str], Evaluation],
     *,
-    floors: tuple[float, float] = (2.89, 5.37),
+    floors: tuple[float, float] = (config.MIV_FLOOR["index"], config.MIV_FLOOR["thumb"]),
 ) -> pd.DataFrame:
     """Every index × thumb combination of the chosen matrices, with its grasp quality.
 

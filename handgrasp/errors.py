@@ -14,6 +14,8 @@ __all__ = [
     "InadmissibleError",
     "PostureError",
     "ResultsFileError",
+    "StudyBusyError",
+    "DesignFileError",
 ]
 
 
@@ -39,3 +41,11 @@ class PostureError(HandgraspError):
 
 class ResultsFileError(HandgraspError):
     """A results file is truncated, corrupted or does not match its checksum/metadata."""
+
+
+class StudyBusyError(HandgraspError):
+    """Another study (or search) is using the same results folder."""
+
+
+class DesignFileError(HandgraspError):
+    """A hand-design file is missing, malformed, or has a field outside its allowed values."""

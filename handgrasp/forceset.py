@@ -14,7 +14,7 @@ Paper nouns (Inouye & Valero-Cuevas, IJRR 2013; Inouye et al., T-RO 2012):
 Method. ``FFS = {f : (f, 0) in Z'}`` where ``Z'`` is the (3+k)-D zonotope with generators the
 columns of ``[A; C]``. The vectorised hyperplane-shifting method (HPSM) gives an exact (redundant)
 H-representation of ``Z'``; restricting it to ``(f, 0)`` gives the FFS directly, and the MIV is the
-smallest normalised offset (``fast-metrics.md`` sections 2.1-2.2). Vertices come from an
+smallest normalised offset (book § fast-hpsm). Vertices come from an
 independent route, the exact vertex enumeration of the slice (``slice_vertices``) followed by a 3-D
 hull, so the H- and V-representations check each other in the tests.
 """
@@ -33,7 +33,7 @@ from .errors import ParameterError
 
 __all__ = ["ForceSet", "hpsm", "slice_vertices", "numerical_rank"]
 
-#: HPSM cross products below ABS_TOL * (max |g|)^(n-1) are round-off, not normals (fast-metrics 2.3).
+#: HPSM cross products below ABS_TOL * (max |g|)^(n-1) are round-off, not normals (book § numerics-thresholds).
 HPSM_ABS_TOL = 1e-10
 #: Relative singular-value threshold of the explicit rank tests.
 RANK_RTOL = 1e-10
@@ -123,7 +123,7 @@ def slice_vertices(A, C=None):
 
     A vertex of ``{a in [0,1]^m : C a = 0}`` (rank C = k) has at most k fractional coordinates, so
     all vertices are found by choosing k free coordinates, setting the others to 0/1 and solving
-    (``method.md`` section 9). Costs ``C(m, k) * 2^(m-k)`` small solves, vectorised.
+    (book § methods-ffs). Costs ``C(m, k) * 2^(m-k)`` small solves, vectorised.
 
     Parameters
     ----------

@@ -9,7 +9,7 @@ Convention (fixed here, in one place). Contact frame: x = inward contact normal 
 measured from +z towards +y, so one edge lies along the proximal axis; facet normals sit at
 ``theta_k + pi / K``. ``"inscribed"``: edges on the circle of radius mu (facets at mu cos(pi/K));
 ``"circumscribed"``: facets tangent to that circle (edges at radius mu / cos(pi/K)). For K
-divisible by 4 this is the phase of ``method.md`` section 2.3.
+divisible by 4 this is also the phase of a generator along normalize(n x e_x) in the object frame (book § methods-friction).
 """
 
 from __future__ import annotations
@@ -18,11 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from . import config
 
 __all__ = ["FrictionPyramid", "friction_pyramid", "CONE_KINDS"]
 
 CONE_KINDS = ("inscribed", "circumscribed")
+_G = config.grasp_defaults()
 
 _N = np.array([1.0, 0.0, 0.0])   # inward normal (palmar axis x)
 _T1 = np.array([0.0, 0.0, 1.0])  # proximal axis z: the first edge generator's tangential direction
@@ -54,7 +55,7 @@ class FrictionPyramid:
     generators: np.ndarray
 
 
-def friction_pyramid(mu=0.5, sides=8, kind="inscribed"):
+def friction_pyramid(mu: float = _G["mu"], sides: int = _G["cone_sides"], kind: str = _G["cone"]) -> FrictionPyramid:
     """Linearised friction cone around the contact normal (contact-frame x axis).
 
     Parameters
@@ -69,14 +70,7 @@ def friction_pyramid(mu=0.5, sides=8, kind="inscribed"):
     -------
     FrictionPyramid
     """
-    if (isinstance(mu, bool) or not isinstance(mu, (int, float, np.integer, np.floating))
-            or not np.isfinite(mu) or mu < 0):
-        raise ParameterError(f"mu must be a finite number >= 0, got {mu!r}")
-    if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
-        raise ParameterError(f"cone_sides must be an integer >= 3, got {sides!r}")
-    if kind not in CONE_KINDS:
-        raise ParameterError(f"cone must be one of {CONE_KINDS}, got {kind!r}")
-    K = int(sides)
+    mu, K, kind = config.check("mu", mu), config.check("cone_sides", sides), config.check("cone", kind)
     half = np.pi / K
     theta = 2 * np.pi * np.arange(K) / K
     rho = mu if kind == "inscribed" else mu / np.cos(half)   # edge radius at unit normal force

@@ -8,26 +8,31 @@ Paper nouns (IJRR section 2.1; T-RO section II-A): a ball of radius r (6 cm diam
 
 Units: torques are scaled by ``lambda = 1 / r`` so that every wrench coordinate is in N; the
 torsion m in contact coordinates is already scaled (physical torsion / r), and ``mu_rot`` is
-dimensionless in that scaled space (``method.md`` section 2.6).
+dimensionless in that scaled space (book § methods-torsion).
 
 Contact coordinates of a finger: ``c = (f_x, f_y, f_z, m)`` with f in its contact frame
 (x = inward normal, y, z = proximal). Frames (finger -> object): index x->-Z, y->+Y, z->+X at
 ``(0, 0, +r)``; thumb x->+Z, y->+Y, z->+X at ``(0, 0, -r)``. (The thumb map is a reflection; by the
-invariances of ``method.md`` section 2.8 only "x = inward normal" matters.)
+invariances of book § methods-invariances only "x = inward normal" matters.)
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Mapping
 
 import numpy as np
+from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
+from . import config
+from .errors import ParameterError
 from .forceset import ForceSet
-from .friction import FrictionPyramid
+from .friction import FrictionPyramid, friction_pyramid
 
 __all__ = ["Contact", "pinch_contacts", "grasp_map", "contact_force_set", "contact_hull",
-           "soft_contact_vertices", "NORMAL"]
+           "soft_contact_vertices", "finger_contact_vertices", "contact_sets", "fofs_sum", "resists_wrench",
+           "external_wrench_test", "NORMAL"]
 
 #: The inward normal in every contact frame.
 NORMAL = np.array([1.0, 0.0, 0.0])
@@ -177,3 +182,153 @@ def soft_contact_vertices(s3_vertices, mu_rot):
     top = np.hstack([v, (mu_rot * fn)[:, None]])
     bot = np.hstack([v[~apex], (-mu_rot * fn[~apex])[:, None]])
     return np.vstack([top, bot])
+
+
+def finger_contact_vertices(fs: ForceSet, pyramid: FrictionPyramid, mu_rot: float) -> tuple[np.ndarray, np.ndarray]:
+    """S3 vertices (V, 3) and S4 vertices (V', 4) of one finger (from the FFS H-representation).
+
+    The interior point of the halfspace intersection is ``MIV/2`` along the normal
+    ({ref}`fast-contact-set`).
+    """
+    s3 = contact_force_set(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, pyramid)
+    return s3, soft_contact_vertices(s3, mu_rot)
+
+
+# --------------------------------------------------------------------------------------------
+# two-finger wrench tests (IJRR Fig. 1c-e)
+
+def contact_sets(index: ForceSet, thumb: ForceSet, **grasp_kwargs: Any) -> dict[str, dict[str, np.ndarray]]:
+    """Per-finger contact sets of the pinch of two force sets, in the object frame.
+
+    Object frame: ball centre at the origin, index contact at (0, 0, +r), thumb at (0, 0, -r);
+    index x (palmar) -> -Z, thumb x -> +Z, both z (proximal) -> +X, y -> +Y
+    ({ref}`methods-frames` of the book).
+
+    Parameters
+    ----------
+    index, thumb : ForceSet
+        Finger force sets with the origin in their interior (MIV > 0).
+    **grasp_kwargs
+        ``mu``, ``torsion_ratio``, ``cone_sides``, ``cone``, ``ball_radius`` (object radius, m);
+        the paper's values by default.
+
+    Returns
+    -------
+    dict
+        ``{"index": {...}, "thumb": {...}}``, each with ``ffs`` (V, 3) FFS vertices and ``fofs``
+        (V', 3) vertices of FFS ∩ friction pyramid, both as object-frame forces (N);
+        ``wrenches`` (V'', 6) vertices of the finger's object wrench set (forces N, torques
+        scaled by 1/r, N); ``position`` (3,) contact point (m); ``normal`` (3,) inward normal.
+    """
+    P = config.grasp_settings(**grasp_kwargs)
+    pyramid = friction_pyramid(P["mu"], P["cone_sides"], P["cone"])
+    mu_rot = P["mu"] / P["torsion_ratio"]
+    out = {}
+    for fs, contact in zip((index, thumb), pinch_contacts(P["ball_radius"])):
+        s3, s4 = finger_contact_vertices(fs, pyramid, mu_rot)
+        Q = contact.rotation
+        out[contact.name] = {"ffs": fs.vertices @ Q.T, "fofs": s3 @ Q.T,
+                             "wrenches": s4 @ grasp_map(contact, P["ball_radius"]).T,
+                             "position": np.array(contact.position), "normal": np.array(contact.normal)}
+    return out
+
+
+def fofs_sum(sets: Mapping[str, Mapping[str, np.ndarray]]) -> np.ndarray:
+    """Vertices of the Minkowski sum of the two FOFS: the force part of the GWS (IJRR Fig. 1d).
+
+    Parameters
+    ----------
+    sets : dict
+        As returned by :func:`contact_sets`.
+
+    Returns
+    -------
+    (V, 3) array
+        Object-frame forces (N): the extreme points of all pairwise vertex sums.
+    """
+    a, b = sets["index"]["fofs"], sets["thumb"]["fofs"]
+    pts = (a[:, None, :] + b[None, :, :]).reshape(-1, 3)
+    return pts[ConvexHull(pts).vertices]
+
+
+def _wrench_lp(U, V, rhs_dir=None, rhs=None, cost=None):
+    """Solve ``U^T l + V^T m (+ t d) = rhs`` over convex weights l, m.
+
+    Maximises t if ``rhs_dir`` is given, else minimises ``cost . (l, m)`` (zero cost: feasibility).
+    """
+    n1, n2 = len(U), len(V)
+    extra = int(rhs_dir is not None)
+    cols = [U.T, V.T]
+    c = np.zeros(n1 + n2) if cost is None else np.asarray(cost, dtype=float)
+    if rhs_dir is not None:
+        cols.append(np.asarray(rhs_dir, float)[:, None])
+        c = np.append(c, -1.0)  # maximise t
+    A_eq = np.vstack([np.hstack(cols),
+                      np.hstack([np.ones(n1), np.zeros(n2 + extra)]),
+                      np.hstack([np.zeros(n1), np.ones(n2), np.zeros(extra)])])
+    b_eq = np.concatenate([np.zeros(6) if rhs is None else rhs, [1.0, 1.0]])
+    res = linprog(c, A_eq=A_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    return res, n1, n2
+
+
+def resists_wrench(external, sets: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any]:
+    """Can the pinch hold the ball against an external wrench? (IJRR Fig. 1e).
+
+    The grasp is maintained iff ``-external`` lies in the GWS = W_index ⊕ W_thumb, i.e. iff convex
+    weights over each finger's wrench-set vertices exist whose two wrenches sum to ``-external``.
+    That is decided exactly by one linear program (HiGHS). Among the finger wrenches that balance
+    the load it returns those with the least total normal force (the lightest squeeze), so the
+    answer is unique in its objective and physically meaningful for a figure.
+
+    Parameters
+    ----------
+    external : (6,) array_like
+        External wrench on the ball, object frame: force (N) and torque / r (N).
+    sets : dict
+        The pinch's :func:`contact_sets`.
+
+    Returns
+    -------
+    dict
+        ``maintained`` (bool); ``external`` (6,); ``index_wrench``, ``thumb_wrench`` (6,) the
+        finger wrenches of the lightest squeeze that holds the load (zeros when not maintained).
+    """
+    w = np.asarray(external, dtype=float).reshape(-1)
+    if w.shape != (6,) or not np.all(np.isfinite(w)):
+        raise ParameterError(f"external wrench must be 6 finite numbers (force N, torque/r N), got {external!r}")
+    U, V = sets["index"]["wrenches"], sets["thumb"]["wrenches"]
+    # normal force of each vertex: its force along the contact's inward normal
+    cost = np.concatenate([U[:, :3] @ sets["index"]["normal"], V[:, :3] @ sets["thumb"]["normal"]])
+    res, n1, _ = _wrench_lp(U, V, rhs=-w, cost=cost)
+    ok = res.status == 0
+    lam = res.x if ok else np.zeros(len(U) + len(V))
+    return {"maintained": bool(ok), "external": w,
+            "index_wrench": lam[:n1] @ U, "thumb_wrench": lam[n1:] @ V}
+
+
+def external_wrench_test(direction, sets: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any]:
+    """Largest external load along ``direction`` that the pinch resists.
+
+    Solves ``max t`` such that ``-t d`` is in the GWS (an exact LP over the finger wrench vertices).
+
+    Parameters
+    ----------
+    direction : (6,) array_like
+        External wrench direction d (object frame; normalised here).
+
+    Returns
+    -------
+    dict
+        ``max_load`` t* (N, along the unit d), ``direction`` (6,) unit d, ``index_wrench`` and
+        ``thumb_wrench`` (6,) the finger wrenches at t*.
+    """
+    d = np.asarray(direction, dtype=float).reshape(-1)
+    if d.shape != (6,) or not np.all(np.isfinite(d)) or not np.linalg.norm(d) > 0:
+        raise ParameterError(f"direction must be 6 finite numbers, not all zero, got {direction!r}")
+    d = d / np.linalg.norm(d)
+    U, V = sets["index"]["wrenches"], sets["thumb"]["wrenches"]
+    res, n1, n2 = _wrench_lp(U, V, rhs_dir=d)
+    if res.status != 0:
+        raise RuntimeError(f"wrench LP failed unexpectedly: {res.message}")
+    return {"max_load": float(res.x[-1]), "direction": d,
+            "index_wrench": res.x[:n1] @ U, "thumb_wrench": res.x[n1:n1 + n2] @ V}

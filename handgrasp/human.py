@@ -10,33 +10,33 @@ Paper nouns (Inouye & Valero-Cuevas, IJRR 2013, section 2.1 and Table 1):
 * each digit's own frame: x = palmar (the inward contact normal in the pinch), y = ulnar,
   z = proximal;
 * **feasible force sets** (FFS): index = the zero-fingertip-torque (tau_y = 0) slice of the 4-D
-  zonotope; thumb = the 3-D zonotope of all 10 muscles (``method.md`` section 2.2, proven by the
+  zonotope; thumb = the 3-D zonotope of all 10 muscles (book § methods-ffs, proven by the
   MIVs 2.89 / 5.37 N);
 * **joint diameters** (IJRR Table 1) = largest positive minus smallest negative moment arm at a joint,
   from Valero-Cuevas et al. 1998 (VC98, index) and 2003 (VC03, thumb, opposition pinch);
 * the human **grasp quality** of the 6 cm ball pinch (IJRR Fig. 9: 24.0 N).
 
-Every data file in ``data/`` is validated on load against the expectations written in this module
-(columns, muscles in order, finite numbers, tension sums) and against its ``<stem>.provenance.json``
-record (file name, tension sum, loader scale factor); any mismatch raises
-:class:`~handgrasp.errors.DataFileError` naming the file and the problem.
+Every data file is read through :func:`handgrasp.datafiles.load_table` (columns, rows, numbers,
+ranges, provenance record); this module adds the checks that tie the data to the model (tension
+sums, loader scale factors, dependent moment arms, thumb force magnitudes). Any mismatch raises
+:class:`~handgrasp.errors.DataFileError` naming the file and the problem. This module is the human
+model only: its sensitivity studies are in :mod:`handgrasp.assumptions`, the two-finger wrench tests
+of Fig. 1e in :mod:`handgrasp.grasp`, its command line in :mod:`handgrasp.cli`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 import pandas as pd
 
-from .errors import DataFileError, ParameterError
-from .params import Choice, Int, Real, validate
-from .paths import DATA_DIR
+from . import datafiles
+from .errors import DataFileError
+from .forceset import ForceSet
+from .quality import GraspQuality, grasp_quality
 
 __all__ = [
     "INDEX_MUSCLES",
@@ -48,11 +48,6 @@ __all__ = [
     "INDEX_JOINTS",
     "THUMB_JOINTS",
     "PAPER",
-    "GRASP_SPEC",
-    "FIG1_SPEC",
-    "TABLE1_SPEC",
-    "SENSITIVITY_SPEC",
-    "SENSITIVITY_CONE_SIDES",
     "index_basis",
     "thumb_basis",
     "index_basis_sd",
@@ -72,16 +67,7 @@ __all__ = [
     "thumb_forceset",
     "human_grasp_quality",
     "human_hand_numbers",
-    "torsion_readings",
-    "contact_sets",
-    "fofs_sum",
-    "resists_wrench",
-    "external_wrench_test",
-    "sensitivity_table",
-    "torsion_sensitivity",
     "rounding_half_units",
-    "rounding_study",
-    "cli",
 ]
 
 # --------------------------------------------------------------------------------------------
@@ -101,12 +87,6 @@ THUMB_SCALE = 3.0
 INDEX_TENSION_SUM = 764.0
 THUMB_TENSION_SUM = 477.9
 
-INDEX_BASIS_COLUMNS = ("muscle", "alias", "F_max_N", "fx_N", "fx_sd_N", "fy_N", "fy_sd_N",
-                       "fz_N", "fz_sd_N", "tau_y_Nm", "tau_y_sd_Nm")
-THUMB_BASIS_COLUMNS = ("muscle", "F_max_test_N", "plm_N", "uln_N", "prx_N", "norm_N", "norm_sd_N")
-INDEX_MOMENT_COLUMNS = ("joint", "muscle", "moment_arm_mm", "derived_from", "factor", "note")
-THUMB_MOMENT_COLUMNS = ("joint", "muscle", "moment_arm_mm", "note")
-TABLE1_COLUMNS = ("finger", "joint", "label", "diameter_mm", "decimals")
 
 #: Joints in IJRR Table 1 order (rows of the robot's structure matrices).
 INDEX_JOINTS = ("MCP_abad", "MCP_flex", "PIP", "DIP")
@@ -136,91 +116,10 @@ PAPER = {"index_miv": 2.89, "thumb_miv": 5.37, "grasp_quality": 24.0,
 THUMB_NORM_TOL = 0.1
 
 # --------------------------------------------------------------------------------------------
-# Parameter specifications (notebooks and CLI validate against these).
-
-#: Grasp settings of the human pinch (IJRR section 2.1): friction, cone linearisation, ball.
-GRASP_SPEC = {
-    "mu": Real(0.0, 5.0, open_low=True),
-    "torsion_ratio": Real(0.0, None, open_low=True),
-    "cone_sides": Int(3, 512),
-    "cone": Choice("inscribed", "circumscribed"),
-    "ball_radius": Real(0.001, 1.0),
-}
-#: ``table1_joint_diameters`` notebook.
-TABLE1_SPEC = {"thumb_posture": Choice("opposition")}
-#: ``fig1_human_hand`` notebook: the paper's grasp settings plus the two Fig. 1e test loads (N).
-FIG1_SPEC = {**GRASP_SPEC, "load_maintained": Real(0.0, None, open_low=True),
-             "load_failed": Real(0.0, None, open_low=True)}
-#: ``human_sensitivity`` notebook: the paper's grasp settings, the largest cone side count, and the
-#: size and seed of the rounding study.
-SENSITIVITY_SPEC = {**GRASP_SPEC, "max_cone_sides": Int(4, 512), "rounding_draws": Int(0, 100000),
-                    "seed": Int(0, None)}
-#: Cone side counts of the sensitivity study (those above ``max_cone_sides`` are skipped).
-SENSITIVITY_CONE_SIDES = (4, 6, 8, 12, 16, 32, 64)
-
-
-# --------------------------------------------------------------------------------------------
 # Reading and validating files.
 
-def _dir(data_dir) -> Path:
-    return DATA_DIR if data_dir is None else Path(data_dir)
-
-
-def _provenance(path: Path) -> dict[str, Any]:
-    ppath = path.with_name(path.stem + ".provenance.json")
-    try:
-        rec = json.loads(ppath.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DataFileError(f"{path.name}: provenance record {ppath} is missing; every data file "
-                            "needs its <stem>.provenance.json next to it") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise DataFileError(f"{path.name}: provenance record {ppath} is unreadable: {exc}") from None
-    if not isinstance(rec, dict) or rec.get("file") != path.name:
-        raise DataFileError(f"{path.name}: provenance record {ppath.name} does not describe this file "
-                            f"(its 'file' is {rec.get('file') if isinstance(rec, dict) else None!r})")
-    return rec
-
-
-def _read_csv(path: Path, columns: Sequence[str]) -> pd.DataFrame:
-    try:
-        df = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except FileNotFoundError:
-        raise DataFileError(f"data file {path} is missing") from None
-    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise DataFileError(f"data file {path} is not a readable CSV: {exc}") from None
-    got = tuple(str(c).strip() for c in df.columns)
-    if got != tuple(columns):
-        raise DataFileError(f"{path.name}: columns are {list(got)}; expected exactly {list(columns)}")
-    df.columns = list(columns)
-    return df.apply(lambda s: s.str.strip())
-
-
-def _numeric(df: pd.DataFrame, path: Path, columns: Sequence[str], *, allow_empty=()) -> pd.DataFrame:
-    """Convert ``columns`` to float; empty cells only where ``allow_empty`` (they become NaN there)."""
-    out = df.copy()
-    for col in columns:
-        vals = []
-        for i, text in enumerate(df[col]):
-            if text == "" and col in allow_empty:
-                vals.append(math.nan)
-                continue
-            try:
-                v = float(text)
-            except ValueError:
-                v = math.nan
-            if not math.isfinite(v):
-                raise DataFileError(f"{path.name}: row {i + 2}, column {col!r} is {text!r}; "
-                                    "expected a finite number")
-            vals.append(v)
-        out[col] = np.array(vals, dtype=float)
-    return out
-
-
-def _check_muscles(df: pd.DataFrame, path: Path, expected: Sequence[str]) -> None:
-    got = tuple(df["muscle"])
-    if got != tuple(expected):
-        raise DataFileError(f"{path.name}: muscles are {list(got)}; expected exactly {list(expected)} "
-                            "in this order")
+def _load(name: str, data_dir) -> tuple[pd.DataFrame, dict[str, Any]]:
+    return datafiles.load_table(name, data_dir)
 
 
 def _check_sum(path: Path, rec: Mapping[str, Any], tensions: np.ndarray, expected: float) -> None:
@@ -240,35 +139,19 @@ def _check_scale(path: Path, rec: Mapping[str, Any], expected: float) -> None:
                             f"applies {expected}")
 
 
-def _check_nonnegative(df: pd.DataFrame, path: Path, columns: Sequence[str]) -> None:
-    for col in columns:
-        bad = np.flatnonzero(df[col].to_numpy() < 0)
-        if bad.size:
-            raise DataFileError(f"{path.name}: row {bad[0] + 2}, column {col!r} is {df[col].iloc[bad[0]]}; "
-                                "expected a value >= 0 (a tension or an SD)")
-
-
 def _index_table(data_dir=None) -> pd.DataFrame:
-    path = _dir(data_dir) / "human_index_basis.csv"
-    rec = _provenance(path)
-    df = _read_csv(path, INDEX_BASIS_COLUMNS)
-    _check_muscles(df, path, INDEX_MUSCLES)
+    df, rec = _load("human_index_basis.csv", data_dir)
+    path = datafiles.data_dir(data_dir) / "human_index_basis.csv"
     if tuple(df["alias"]) != INDEX_ALIASES:
         raise DataFileError(f"{path.name}: aliases are {list(df['alias'])}; expected {list(INDEX_ALIASES)}")
-    df = _numeric(df, path, INDEX_BASIS_COLUMNS[2:])
-    _check_nonnegative(df, path, ["F_max_N", "fx_sd_N", "fy_sd_N", "fz_sd_N", "tau_y_sd_Nm"])
     _check_sum(path, rec, df["F_max_N"].to_numpy(), INDEX_TENSION_SUM)
     _check_scale(path, rec, INDEX_SCALE)
     return df
 
 
 def _thumb_table(data_dir=None) -> pd.DataFrame:
-    path = _dir(data_dir) / "human_thumb_basis.csv"
-    rec = _provenance(path)
-    df = _read_csv(path, THUMB_BASIS_COLUMNS)
-    _check_muscles(df, path, THUMB_MUSCLES)
-    df = _numeric(df, path, THUMB_BASIS_COLUMNS[1:])
-    _check_nonnegative(df, path, ["F_max_test_N", "norm_N", "norm_sd_N"])
+    df, rec = _load("human_thumb_basis.csv", data_dir)
+    path = datafiles.data_dir(data_dir) / "human_thumb_basis.csv"
     _check_sum(path, rec, THUMB_SCALE * df["F_max_test_N"].to_numpy(), THUMB_TENSION_SUM)
     _check_scale(path, rec, THUMB_SCALE)
     comp = np.linalg.norm(df[["plm_N", "uln_N", "prx_N"]].to_numpy(), axis=1)
@@ -402,12 +285,10 @@ def index_moment_arms(data_dir=None) -> pd.DataFrame:
     DataFileError
         Missing/malformed file, unexpected rows, or a dependent value that breaks its rule.
     """
-    path = _dir(data_dir) / "human_index_moment_arms.csv"
-    rec = _provenance(path)
+    df, rec = _load("human_index_moment_arms.csv", data_dir)
+    path = datafiles.data_dir(data_dir) / "human_index_moment_arms.csv"
     _check_scale(path, rec, 1.0)
-    df = _read_csv(path, INDEX_MOMENT_COLUMNS)
     _check_rows(df, path, INDEX_MOMENT_ROWS)
-    df = _numeric(df, path, ["moment_arm_mm", "factor"], allow_empty=("factor",))
     for i, row in df.iterrows():
         ref, fac = row["derived_from"], row["factor"]
         if (ref == "") != math.isnan(fac):
@@ -436,12 +317,11 @@ def thumb_moment_arms(data_dir=None) -> pd.DataFrame:
         ``muscle``, ``moment_arm_mm`` (signed, mm; positive = abduction at the ab-ad joints,
         flexion elsewhere), ``note``.
     """
-    path = _dir(data_dir) / "human_thumb_moment_arms.csv"
-    rec = _provenance(path)
+    df, rec = _load("human_thumb_moment_arms.csv", data_dir)
+    path = datafiles.data_dir(data_dir) / "human_thumb_moment_arms.csv"
     _check_scale(path, rec, 1.0)
-    df = _read_csv(path, THUMB_MOMENT_COLUMNS)
     _check_rows(df, path, THUMB_MOMENT_ROWS)
-    return _numeric(df, path, ["moment_arm_mm"]).reset_index(drop=True)
+    return df.reset_index(drop=True)
 
 
 def _extreme(group: pd.DataFrame, pick) -> tuple[float, str]:
@@ -454,7 +334,7 @@ def joint_diameters(data_dir=None) -> pd.DataFrame:
     """Joint diameters implied by the human moment arms (IJRR section 2.2, Table 1).
 
     Diameter = largest positive moment arm - smallest (most negative) moment arm at the joint
-    (``method.md`` section 4.2).
+    (book § methods-moment-arms).
 
     Returns
     -------
@@ -485,19 +365,13 @@ def joint_diameters(data_dir=None) -> pd.DataFrame:
 
 def paper_table1(data_dir=None) -> pd.DataFrame:
     """IJRR Table 1 as printed: ``finger``, ``joint``, ``label``, ``diameter_mm``, ``decimals``."""
-    path = _dir(data_dir) / "paper_table1.csv"
-    rec = _provenance(path)
+    df, rec = _load("paper_table1.csv", data_dir)
+    path = datafiles.data_dir(data_dir) / "paper_table1.csv"
     _check_scale(path, rec, 1.0)
-    df = _read_csv(path, TABLE1_COLUMNS)
     want = [("index", j) for j in INDEX_JOINTS] + [("thumb", j) for j in THUMB_JOINTS]
     got = list(zip(df["finger"], df["joint"]))
     if got != want:
         raise DataFileError(f"{path.name}: (finger, joint) rows are {got}; expected {want}")
-    df = _numeric(df, path, ["diameter_mm", "decimals"])
-    if np.any(df["diameter_mm"] <= 0) or np.any(df["decimals"] != np.round(df["decimals"])) \
-            or np.any(df["decimals"] < 0):
-        raise DataFileError(f"{path.name}: diameters must be > 0 mm and 'decimals' a whole number >= 0")
-    df["decimals"] = df["decimals"].astype(int)
     return df
 
 
@@ -539,7 +413,7 @@ def table1_comparison(data_dir=None) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------
 # Force sets and the grasp.
 
-def index_forceset(data_dir=None):
+def index_forceset(data_dir=None) -> ForceSet:
     """Human index FFS: the tau_y = 0 slice ``{A a : t a = 0, a in [0,1]^7}`` (forces in N).
 
     ``A`` = the force rows of :func:`index_basis`, ``t`` = its torque row (N m).
@@ -548,25 +422,21 @@ def index_forceset(data_dir=None):
     -------
     handgrasp.ForceSet
     """
-    from .forceset import ForceSet
-
     B = index_basis(data_dir)
     return ForceSet.from_basis(B[:3], B[3:4])
 
 
-def thumb_forceset(data_dir=None):
+def thumb_forceset(data_dir=None) -> ForceSet:
     """Human thumb FFS: the zonotope ``{B a : a in [0,1]^10}`` of :func:`thumb_basis` (N).
 
     Returns
     -------
     handgrasp.ForceSet
     """
-    from .forceset import ForceSet
-
     return ForceSet.from_basis(thumb_basis(data_dir))
 
 
-def human_grasp_quality(*, data_dir=None, **grasp_kwargs):
+def human_grasp_quality(*, data_dir=None, **grasp_kwargs) -> GraspQuality:
     """The grasp quality of the human pinch (``handgrasp.grasp_quality`` on the two human FFS).
 
     Parameters
@@ -580,8 +450,6 @@ def human_grasp_quality(*, data_dir=None, **grasp_kwargs):
     -------
     handgrasp.GraspQuality
     """
-    from .quality import grasp_quality
-
     return grasp_quality(index_forceset(data_dir), thumb_forceset(data_dir), **grasp_kwargs)
 
 
@@ -602,8 +470,6 @@ def human_hand_numbers(*, data_dir=None, **grasp_kwargs) -> dict[str, Any]:
         ``characteristic_length`` (N), ``grasp_quality`` (N), ``weakest_direction`` (list of 6
         floats, unit wrench direction, scaled object frame) -- plain Python types.
     """
-    from .quality import grasp_quality
-
     ifs, tfs = index_forceset(data_dir), thumb_forceset(data_dir)
     q = grasp_quality(ifs, tfs, **grasp_kwargs)
     wd = q.weakest_direction
@@ -615,95 +481,6 @@ def human_hand_numbers(*, data_dir=None, **grasp_kwargs) -> dict[str, Any]:
         "grasp_quality": float(q.value),
         "weakest_direction": None if wd is None else [float(x) for x in np.asarray(wd).ravel()],
     }
-
-
-def torsion_readings(mu=0.5, ratio=7.0, ball_radius=0.03) -> pd.DataFrame:
-    """Readings of the paper's "ratio of linear to rotational friction = 7" as ``torsion_ratio``.
-
-    ``grasp_quality`` bounds the scaled torsion by ``lambda |tau_n| <= (mu / torsion_ratio) f_n``
-    with ``lambda = 1 / ball_radius``. A physical torsional coefficient gamma (a length, ``|tau_n| <=
-    gamma f_n``) is therefore the setting ``torsion_ratio = mu * ball_radius / gamma``
-    (``method.md`` section 2.6).
-
-    Parameters
-    ----------
-    mu : float
-        Coulomb coefficient.
-    ratio : float
-        The paper's ratio (7).
-    ball_radius : float
-        r (m), the torque scale length.
-
-    Returns
-    -------
-    DataFrame
-        Columns ``reading``, ``gamma_mm`` (physical torsional coefficient, mm), ``scaled``
-        (``lambda gamma``, dimensionless) and ``torsion_ratio`` (the equivalent argument of
-        ``grasp_quality``).
-    """
-    r_mm = 1000.0 * ball_radius
-    gammas = {
-        "mu/7 in the scaled wrench space (default)": r_mm * mu / ratio,
-        "gamma = (mu/7) mm": mu / ratio,
-        "gamma = (mu/7) cm": 10.0 * mu / ratio,
-        "gamma = 2.5 mm x mu (T-RO)": 2.5 * mu,
-    }
-    rows = [{"reading": k, "gamma_mm": g, "scaled": g / r_mm, "torsion_ratio": mu * r_mm / g}
-            for k, g in gammas.items()]
-    return pd.DataFrame(rows)
-
-
-def sensitivity_table(*, mu=0.5, torsion_ratio=7.0, ball_radius=0.03,
-                      cone_sides=SENSITIVITY_CONE_SIDES, data_dir=None) -> pd.DataFrame:
-    """Human GQ, r_ball and CL versus the friction-pyramid linearisation.
-
-    Parameters
-    ----------
-    mu, torsion_ratio, ball_radius : float
-        Fixed grasp settings.
-    cone_sides : sequence of int
-        Pyramid side counts K.
-
-    Returns
-    -------
-    DataFrame
-        One row per (K, kind): ``cone_sides``, ``cone``, ``ball_radius_N``, ``characteristic_length_N``,
-        ``grasp_quality_N``.
-    """
-    from .quality import grasp_quality
-
-    ifs, tfs = index_forceset(data_dir), thumb_forceset(data_dir)
-    rows = []
-    for K in cone_sides:
-        for kind in ("inscribed", "circumscribed"):
-            q = grasp_quality(ifs, tfs, mu=mu, torsion_ratio=torsion_ratio, cone_sides=int(K),
-                              cone=kind, ball_radius=ball_radius)
-            rows.append({"cone_sides": int(K), "cone": kind, "ball_radius_N": float(q.ball_radius),
-                         "characteristic_length_N": float(q.characteristic_length),
-                         "grasp_quality_N": float(q.value)})
-    return pd.DataFrame(rows)
-
-
-def torsion_sensitivity(*, mu=0.5, cone_sides=8, cone="inscribed", ball_radius=0.03,
-                        ratio=7.0, data_dir=None) -> pd.DataFrame:
-    """Human r_ball, CL and GQ for each reading of the torsion ratio (:func:`torsion_readings`).
-
-    Returns
-    -------
-    DataFrame
-        :func:`torsion_readings` plus ``ball_radius_N``, ``characteristic_length_N``,
-        ``grasp_quality_N``.
-    """
-    from .quality import grasp_quality
-
-    ifs, tfs = index_forceset(data_dir), thumb_forceset(data_dir)
-    df = torsion_readings(mu=mu, ratio=ratio, ball_radius=ball_radius)
-    res = [grasp_quality(ifs, tfs, mu=mu, torsion_ratio=float(t), cone_sides=cone_sides, cone=cone,
-                         ball_radius=ball_radius) for t in df["torsion_ratio"]]
-    df["ball_radius_N"] = [float(q.ball_radius) for q in res]
-    df["characteristic_length_N"] = [float(q.characteristic_length) for q in res]
-    df["grasp_quality_N"] = [float(q.value) for q in res]
-    return df
 
 
 def _half_unit(text: str) -> float:
@@ -725,265 +502,10 @@ def rounding_half_units(data_dir=None) -> tuple[np.ndarray, np.ndarray]:
     thumb : (3, 10) array
         For PLM, ULN, PRX (N) at F_MAX (unscaled, as printed).
     """
-    d = _dir(data_dir)
+    d = datafiles.data_dir(data_dir)
     _index_table(data_dir), _thumb_table(data_dir)  # validate first
     it = pd.read_csv(d / "human_index_basis.csv", dtype=str, keep_default_na=False)
     tt = pd.read_csv(d / "human_thumb_basis.csv", dtype=str, keep_default_na=False)
     hi = np.array([[_half_unit(x) for x in it[c]] for c in ("fx_N", "fy_N", "fz_N", "tau_y_Nm")])
     ht = np.array([[_half_unit(x) for x in tt[c]] for c in ("plm_N", "uln_N", "prx_N")])
     return hi, ht
-
-
-def rounding_study(n_draws=200, seed=0, *, data_dir=None, **grasp_kwargs) -> pd.DataFrame:
-    """How much the published 2-significant-figure rounding can move the human numbers.
-
-    Each draw adds to every printed mean an independent uniform error within half a unit of its
-    last printed digit (:func:`rounding_half_units`), applies the published scaling (x4, x3) and
-    recomputes MIVs and GQ. This is the spread to expect between the printed means and the
-    authors' presumably unrounded specimen means.
-
-    Parameters
-    ----------
-    n_draws : int
-        Number of perturbed data sets.
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    **grasp_kwargs
-        Grasp settings (paper defaults).
-
-    Returns
-    -------
-    DataFrame
-        One row per draw: ``index_miv``, ``thumb_miv``, ``ball_radius_N``,
-        ``characteristic_length_N``, ``grasp_quality_N``.
-    """
-    from .forceset import ForceSet
-    from .quality import grasp_quality
-
-    if isinstance(n_draws, bool) or not isinstance(n_draws, (int, np.integer)) or n_draws < 0:
-        raise ParameterError(f"n_draws must be an integer >= 0, got {n_draws!r}")
-    rng = np.random.default_rng(seed)
-    Bi, Bt = index_basis(data_dir) / INDEX_SCALE, thumb_basis(data_dir) / THUMB_SCALE
-    hi, ht = rounding_half_units(data_dir)
-    rows = []
-    for _ in range(int(n_draws)):
-        Pi = INDEX_SCALE * (Bi + rng.uniform(-1, 1, Bi.shape) * hi)
-        Pt = THUMB_SCALE * (Bt + rng.uniform(-1, 1, Bt.shape) * ht)
-        ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
-        q = grasp_quality(ifs, tfs, **grasp_kwargs)
-        rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv),
-                     "ball_radius_N": float(q.ball_radius),
-                     "characteristic_length_N": float(q.characteristic_length),
-                     "grasp_quality_N": float(q.value)})
-    return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N",
-                                       "characteristic_length_N", "grasp_quality_N"])
-
-
-# --------------------------------------------------------------------------------------------
-# Grasp geometry for Figure 1c-e. General two-finger computations, kept here until they are
-# folded into handgrasp.grasp / handgrasp.quality.
-
-def _settings(mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed", ball_radius=0.03):
-    return validate({"mu": mu, "torsion_ratio": torsion_ratio, "cone_sides": cone_sides,
-                     "cone": cone, "ball_radius": ball_radius}, GRASP_SPEC)
-
-
-def contact_sets(*, data_dir=None, **grasp_kwargs) -> dict[str, dict[str, np.ndarray]]:
-    """Per-finger contact sets of the human pinch, in the object frame.
-
-    Object frame: ball centre at the origin, index contact at (0, 0, +r), thumb at (0, 0, -r);
-    index x (palmar) -> -Z, thumb x -> +Z, both z (proximal) -> +X, y -> +Y.
-
-    Parameters
-    ----------
-    data_dir : path-like, optional
-    **grasp_kwargs
-        ``mu``, ``torsion_ratio``, ``cone_sides``, ``cone``, ``ball_radius`` (object radius, m).
-
-    Returns
-    -------
-    dict
-        ``{"index": {...}, "thumb": {...}}``, each with ``ffs`` (V, 3) FFS vertices and ``fofs``
-        (V', 3) vertices of FFS ∩ friction pyramid, both as object-frame forces (N);
-        ``wrenches`` (V'', 6) vertices of the finger's object wrench set (forces N, torques
-        scaled by 1/r, N); ``position`` (3,) contact point (m); ``normal`` (3,) inward normal.
-    """
-    from .friction import friction_pyramid
-    from .grasp import grasp_map, pinch_contacts
-    from .quality import finger_contact_vertices
-
-    P = _settings(**grasp_kwargs)
-    pyramid = friction_pyramid(P["mu"], P["cone_sides"], P["cone"])
-    mu_rot = P["mu"] / P["torsion_ratio"]
-    out = {}
-    for fs, contact in zip((index_forceset(data_dir), thumb_forceset(data_dir)),
-                           pinch_contacts(P["ball_radius"])):
-        s3, s4 = finger_contact_vertices(fs, pyramid, mu_rot)
-        Q = contact.rotation
-        out[contact.name] = {"ffs": fs.vertices @ Q.T, "fofs": s3 @ Q.T,
-                             "wrenches": s4 @ grasp_map(contact, P["ball_radius"]).T,
-                             "position": np.array(contact.position), "normal": np.array(contact.normal)}
-    return out
-
-
-def fofs_sum(sets: Mapping[str, Mapping[str, np.ndarray]]) -> np.ndarray:
-    """Vertices of the Minkowski sum of the two FOFS: the force part of the GWS (IJRR Fig. 1d).
-
-    Parameters
-    ----------
-    sets : dict
-        As returned by :func:`contact_sets`.
-
-    Returns
-    -------
-    (V, 3) array
-        Object-frame forces (N): the extreme points of all pairwise vertex sums.
-    """
-    from scipy.spatial import ConvexHull
-
-    a, b = sets["index"]["fofs"], sets["thumb"]["fofs"]
-    pts = (a[:, None, :] + b[None, :, :]).reshape(-1, 3)
-    return pts[ConvexHull(pts).vertices]
-
-
-def _wrench_lp(U, V, rhs_dir=None, rhs=None, cost=None):
-    """Solve ``U^T l + V^T m (+ t d) = rhs`` over convex weights l, m.
-
-    Maximises t if ``rhs_dir`` is given, else minimises ``cost . (l, m)`` (zero cost: feasibility).
-    """
-    from scipy.optimize import linprog
-
-    n1, n2 = len(U), len(V)
-    extra = int(rhs_dir is not None)
-    cols = [U.T, V.T]
-    c = np.zeros(n1 + n2) if cost is None else np.asarray(cost, dtype=float)
-    if rhs_dir is not None:
-        cols.append(np.asarray(rhs_dir, float)[:, None])
-        c = np.append(c, -1.0)  # maximise t
-    A_eq = np.vstack([np.hstack(cols),
-                      np.hstack([np.ones(n1), np.zeros(n2 + extra)]),
-                      np.hstack([np.zeros(n1), np.ones(n2), np.zeros(extra)])])
-    b_eq = np.concatenate([np.zeros(6) if rhs is None else rhs, [1.0, 1.0]])
-    res = linprog(c, A_eq=A_eq, b_eq=b_eq, bounds=(0, None), method="highs")
-    return res, n1, n2
-
-
-def resists_wrench(external, *, sets=None, data_dir=None, **grasp_kwargs) -> dict[str, Any]:
-    """Can the human pinch hold the ball against an external wrench? (IJRR Fig. 1e).
-
-    The grasp is maintained iff ``-external`` lies in the GWS = W_index ⊕ W_thumb, i.e. iff convex
-    weights over each finger's wrench-set vertices exist whose two wrenches sum to ``-external``.
-    That is decided exactly by one linear program (HiGHS). Among the finger wrenches that balance
-    the load it returns those with the least total normal force (the lightest squeeze), so the
-    answer is unique in its objective and physically meaningful for a figure.
-
-    Parameters
-    ----------
-    external : (6,) array_like
-        External wrench on the ball, object frame: force (N) and torque / r (N).
-    sets : dict, optional
-        Precomputed :func:`contact_sets` (else computed with ``grasp_kwargs``).
-
-    Returns
-    -------
-    dict
-        ``maintained`` (bool); ``external`` (6,); ``index_wrench``, ``thumb_wrench`` (6,) the
-        finger wrenches of the lightest squeeze that holds the load (zeros when not maintained).
-    """
-    w = np.asarray(external, dtype=float).reshape(-1)
-    if w.shape != (6,) or not np.all(np.isfinite(w)):
-        raise ParameterError(f"external wrench must be 6 finite numbers (force N, torque/r N), got {external!r}")
-    sets = contact_sets(data_dir=data_dir, **grasp_kwargs) if sets is None else sets
-    U, V = sets["index"]["wrenches"], sets["thumb"]["wrenches"]
-    # normal force of each vertex: its force along the contact's inward normal
-    cost = np.concatenate([U[:, :3] @ sets["index"]["normal"], V[:, :3] @ sets["thumb"]["normal"]])
-    res, n1, _ = _wrench_lp(U, V, rhs=-w, cost=cost)
-    ok = res.status == 0
-    lam = res.x if ok else np.zeros(len(U) + len(V))
-    return {"maintained": bool(ok), "external": w,
-            "index_wrench": lam[:n1] @ U, "thumb_wrench": lam[n1:] @ V}
-
-
-def external_wrench_test(direction, *, sets=None, data_dir=None, **grasp_kwargs) -> dict[str, Any]:
-    """Largest external load along ``direction`` that the pinch resists.
-
-    Solves ``max t`` such that ``-t d`` is in the GWS (an exact LP over the finger wrench vertices).
-
-    Parameters
-    ----------
-    direction : (6,) array_like
-        External wrench direction d (object frame; normalised here).
-
-    Returns
-    -------
-    dict
-        ``max_load`` t* (N, along the unit d), ``direction`` (6,) unit d, ``index_wrench`` and
-        ``thumb_wrench`` (6,) the finger wrenches at t*.
-    """
-    d = np.asarray(direction, dtype=float).reshape(-1)
-    if d.shape != (6,) or not np.all(np.isfinite(d)) or not np.linalg.norm(d) > 0:
-        raise ParameterError(f"direction must be 6 finite numbers, not all zero, got {direction!r}")
-    d = d / np.linalg.norm(d)
-    sets = contact_sets(data_dir=data_dir, **grasp_kwargs) if sets is None else sets
-    U, V = sets["index"]["wrenches"], sets["thumb"]["wrenches"]
-    res, n1, n2 = _wrench_lp(U, V, rhs_dir=d)
-    if res.status != 0:
-        raise RuntimeError(f"wrench LP failed unexpectedly: {res.message}")
-    return {"max_load": float(res.x[-1]), "direction": d,
-            "index_wrench": res.x[:n1] @ U, "thumb_wrench": res.x[n1:n1 + n2] @ V}
-
-
-# --------------------------------------------------------------------------------------------
-# Command line: handgrasp human.
-
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="handgrasp human",
-        description="Grasp quality of the human index-thumb pinch of a 6 cm ball (IJRR Fig. 1, 9), "
-                    "from the cadaveric basis vectors.")
-    p.add_argument("--json", action="store_true", help="print the numbers as one JSON object")
-    p.add_argument("--mu", type=float, default=0.5, help="Coulomb friction coefficient (paper: 0.5)")
-    p.add_argument("--cone-sides", type=int, default=8, help="sides of the friction pyramid (paper: 8)")
-    p.add_argument("--cone", default="inscribed", help="inscribed (paper) or circumscribed pyramid")
-    p.add_argument("--torsion-ratio", type=float, default=7.0,
-                   help="linear / torsional friction ratio, in the scaled wrench space (paper: 7)")
-    p.add_argument("--method", default="fast", help="fast (exact, ms) or reference (6-D Qhull oracle, slow)")
-    return p
-
-
-def cli(argv: Sequence[str] | None = None) -> int:
-    """``handgrasp human [--json] [--mu M] [--cone-sides K] [--cone C] [--torsion-ratio T] [--method X]``.
-
-    Returns
-    -------
-    int
-        0 on success, 2 on bad arguments or data (message on stderr).
-    """
-    parser = _parser()
-    try:
-        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
-    except SystemExit as exc:  # argparse already printed the usage / help
-        return int(exc.code or 0)
-    try:
-        params = validate({"mu": args.mu, "torsion_ratio": args.torsion_ratio,
-                           "cone_sides": args.cone_sides, "cone": args.cone, "ball_radius": 0.03},
-                          GRASP_SPEC)
-        method = validate({"method": args.method}, {"method": Choice("fast", "reference")})["method"]
-        numbers = human_hand_numbers(method=method, **params)
-    except (ParameterError, DataFileError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    if args.json:
-        out = {**numbers, "params": {**params, "method": method},
-               "paper": {k: PAPER[k] for k in ("index_miv", "thumb_miv", "grasp_quality")}}
-        print(json.dumps(out, indent=1, allow_nan=False))
-        return 0
-    print(f"human hand, {params['cone_sides']}-sided {params['cone']} pyramid, mu {params['mu']}, "
-          f"torsion ratio {params['torsion_ratio']}, ball radius {params['ball_radius']} m, {method}")
-    rows = [("index MIV", "index_miv"), ("thumb MIV", "thumb_miv"), ("largest-ball radius", "ball_radius"),
-            ("characteristic length", "characteristic_length"), ("grasp quality", "grasp_quality")]
-    for label, key in rows:
-        paper = f"   (paper {PAPER[key]:.2f} N)" if key in PAPER else ""
-        print(f"  {label:<22} {numbers[key]:8.3f} N{paper}")
-    return 0
-

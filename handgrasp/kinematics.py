@@ -6,7 +6,7 @@ Dexterous Hand link lengths, in the **grasp posture** around the 6 cm ball, and 
 fingertip **Jacobian** ``J_v`` (3 x N) that maps joint velocities to fingertip velocity, so that
 joint torques are ``tau = J_v^T f`` for a fingertip force ``f``.
 
-Model (``method.md`` sections 4.1, 4.4, 7 G1/G2):
+Model (book § methods-frames; gaps G1/G2 of the assumptions chapter):
 
 * Idealised serial chains with Shadow link lengths: index 45 / 25 / 26 mm, thumb 38 / 32 / 27.5 mm.
   Ad-abduction and flexion axes of a universal joint intersect (index MCP, thumb CMC and MP).
@@ -17,12 +17,12 @@ Model (``method.md`` sections 4.1, 4.4, 7 G1/G2):
 * Contact frame (the frame of every finger force set): ``x`` = palmar normal of the distal phalanx
   (the inward contact normal), ``z`` = proximal along the distal phalanx, ``y = z x x`` (right-handed;
   equals the distal phalanx's lateral axis). The contact point is the end of the distal link (the pad
-  thickness is neglected, as in the calibration of ``method.md`` section 7).
+  thickness is neglected).
 * The grasp posture is **not published**. The default is the human cadaver posture (VC00, P04):
   index ab 0, MCP 45, PIP 45, DIP 10 deg; thumb CMC ab 45, CMC flex 0, MP ab 0, MP flex 10, IP 45 deg.
   Note that the first joint's angle never changes ``J_v`` expressed in the contact frame (the whole
   chain rotates about that joint's own axis).
-* Joint limits from the Shadow description (``method.md`` 4.1), mapped index (FFJ4, FFJ3, FFJ2, FFJ1) and
+* Joint limits from the Shadow Dexterous Hand description (``sr_description`` hand xacro), mapped index (FFJ4, FFJ3, FFJ2, FFJ1) and
   thumb (THJ5, THJ4, THJ3, THJ2, THJ1).
 """
 
@@ -33,6 +33,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import config
 from .errors import ParameterError, PostureError
 
 __all__ = [
@@ -52,7 +53,7 @@ __all__ = [
     "grasp_placement",
 ]
 
-FINGERS = ("index", "thumb")
+FINGERS = config.FINGERS
 
 #: Joint names, proximal -> distal; also the row order of every structure matrix.
 JOINT_NAMES = {
@@ -70,15 +71,10 @@ LINK_AFTER_JOINT = {
     "thumb": (0.0, 0.038, 0.0, 0.032, 0.0275),
 }
 #: Joint limits (deg), (low, high) per joint: Shadow FFJ4..FFJ1 and THJ5..THJ1.
-JOINT_LIMITS = {
-    "index": ((-20.0, 20.0), (-15.0, 90.0), (0.0, 90.0), (0.0, 90.0)),
-    "thumb": ((-60.0, 60.0), (0.0, 70.0), (-12.0, 12.0), (-40.0, 40.0), (-15.0, 90.0)),
-}
-#: Default grasp posture (deg): the human cadaver postures (method.md section 7, G1).
-DEFAULT_POSTURE = {
-    "index": (0.0, 45.0, 45.0, 10.0),
-    "thumb": (45.0, 0.0, 0.0, 10.0, 45.0),
-}
+JOINT_LIMITS = config.JOINT_LIMITS
+#: Default grasp posture (deg): the paper scenario's (``params/paper.yaml``; the human cadaver
+#: postures, since the paper does not publish the robot's).
+DEFAULT_POSTURE = {f: config.posture(f) for f in FINGERS}
 #: Largest accepted condition number sigma_max / sigma_min of J_v. Beyond it the finger force set
 #: becomes needle-like (forces of order 1e3 x the weakest direction) and the posture is called singular.
 MAX_CONDITION = 1.0e3
@@ -286,28 +282,3 @@ def grasp_placement(finger, posture=None, ball_radius=0.03):
     contact = np.array([0.0, 0.0, ball_radius if finger == "index" else -ball_radius])
     local = (chain.points - chain.tip) @ chain.contact_frame  # rows in contact coordinates
     return contact + local @ Q.T
-
-
-def _posture_spec():
-    from .params import Real
-
-    spec = {}
-    for finger, keys in POSTURE_PARAMS.items():
-        for key, (lo, hi) in zip(keys, JOINT_LIMITS[finger]):
-            spec[key] = Real(lo, hi)
-    spec["ball_radius"] = Real(0.0, None, open_low=True)
-    return spec
-
-
-#: Notebook parameter names of the posture angles (deg), proximal -> distal.
-POSTURE_PARAMS = {
-    "index": ("index_ab", "index_mcp", "index_pip", "index_dip"),
-    "thumb": ("thumb_cmc_ab", "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip"),
-}
-#: ``fig2_posture`` notebook: posture angles within the joint limits (deg) and the ball radius (m).
-POSTURE_SPEC = _posture_spec()
-
-
-def posture_from_params(P):
-    """``{finger: (N,) tuple of deg}`` from validated notebook parameters (:data:`POSTURE_SPEC`)."""
-    return {f: tuple(float(P[k]) for k in keys) for f, keys in POSTURE_PARAMS.items()}

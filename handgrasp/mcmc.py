@@ -14,7 +14,8 @@ Both steps are the same greedy chain on a different state:
 
 The chain is greedy: a proposal replaces the current state only if the grasp quality rises
 *and* both fingers still meet their MIV floors (2.89 N index, 5.37 N thumb; the floors are
-the paper's reason for the MIV constraint, its use inside the chain is method.md G10).
+the paper's reason for the MIV constraint; that the chain rejects a step breaking them is our
+reading, gap G10 of the book's assumptions chapter).
 
 Everything here is a pure function of arrays and an explicit ``numpy.random.Generator``.
 The objective is injected (``objective(x) -> Evaluation``), so the chain logic is tested on
@@ -23,12 +24,14 @@ cheap synthetic objectives and the study plugs in the hand model.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, NamedTuple
 
 import numpy as np
 import pandas as pd
 
+from . import config
 from .errors import ParameterError
 
 __all__ = [
@@ -44,6 +47,7 @@ __all__ = [
     "run_chain",
     "NONNEGATIVITY",
     "CENTRE_BOUNDS",
+    "convergence_stats",
     "two_tendon_demo",
     "two_tendon_optimum",
 ]
@@ -181,7 +185,7 @@ def propose_tensions(
     """Step-2 proposal: normal step, reflection into ``[0, S]^n``, projection onto ``Σ F = S``.
 
     The projection can push a small tension below zero (a tendon cannot push). What then
-    happens is the paper's open choice (method.md §6, step 2); ``nonnegativity`` names it.
+    happens is left open by the paper (book § methods-mcmc); ``nonnegativity`` names the choice.
     A valid proposal has every tension strictly > 0: a tendon of zero maximal tension would be
     a removed tendon, i.e. another structure matrix.
 
@@ -349,7 +353,7 @@ def run_chain(
     n_iter: int,
     rng: np.random.Generator,
     *,
-    floors: tuple[float, float] = (2.89, 5.37),
+    floors: tuple[float, float] = (config.MIV_FLOOR["index"], config.MIV_FLOOR["thumb"]),
     resume: Mapping[str, Any] | None = None,
     checkpoint: Callable[[dict[str, Any]], None] | None = None,
     checkpoint_every: int = 0,
@@ -461,6 +465,53 @@ def _checkpoint(rows, it, rng) -> dict[str, Any]:
         "rows": {k: [plain(v) for v in rows[k]] for k in _ROW},
         "rng_state": rng.bit_generator.state,
     }
+
+
+def _gain_fraction(trace: pd.DataFrame, iteration: int) -> float:
+    gq = trace.sort_values("iteration")["gq"].to_numpy(float)
+    gain = gq[-1] - gq[0]
+    if gain <= 0:
+        return float("nan")
+    return float((gq[min(iteration, len(gq) - 1)] - gq[0]) / gain)
+
+
+def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *,
+                      gain_iteration: int = config.PAPER["gain_iteration"]) -> dict:
+    """Figure-8 statistics of the convergence chains (IJRR §3.2): final-GQ range, share of the gain
+    by ``gain_iteration``, where the chains end.
+
+    Parameters
+    ----------
+    step1_chains, step2_chains : DataFrame
+        Traces with a ``run`` column (one chain per run; run 0 of step 1 is the centre start).
+    gain_iteration : int
+        The paper's 50.
+    """
+    out: dict[str, Any] = {"gain_iteration": int(gain_iteration)}
+    for tag, df in (("step1", step1_chains), ("step2", step2_chains)):
+        runs = sorted(df["run"].unique())
+        finals = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[-1] for r in runs], float)
+        starts = np.array([df[df["run"] == r].sort_values("iteration")["gq"].iloc[0] for r in runs], float)
+        fracs = np.array([_gain_fraction(df[df["run"] == r], gain_iteration) for r in runs], float)
+        ok = np.isfinite(fracs)
+        out[tag] = {
+            "runs": [int(r) for r in runs],
+            "start_gq": [float(x) for x in starts],
+            "final_gq": [float(x) for x in finals],
+            "final_min": float(finals.min()), "final_max": float(finals.max()), "final_mean": float(finals.mean()),
+            "range_pct_of_mean": float(100 * (finals.max() - finals.min()) / finals.mean()),
+            "gain_fraction": [None if not math.isfinite(f) else float(f) for f in fracs],
+            "gain_fraction_mean": float(fracs[ok].mean()) if ok.any() else None,
+            "gain_fraction_first_run": None if not ok[0] else float(fracs[0]),
+        }
+        # where the chains end: the paper's "converged to roughly the same point" is about this
+        scols = sorted((c for c in df.columns if c.startswith("state_")), key=lambda c: int(c.split("_")[1]))
+        ends = np.array([df[df["run"] == r].sort_values("iteration")[scols].iloc[-1].to_numpy(float) for r in runs])
+        out[tag]["final_state"] = [[float(x) for x in e] for e in ends]
+        out[tag]["final_state_range"] = [float(x) for x in ends.max(axis=0) - ends.min(axis=0)]
+        mivs = np.array([df[df["run"] == r].sort_values("iteration")["miv_index"].iloc[-1] for r in runs], float)
+        out[tag]["final_miv_index_min"], out[tag]["final_miv_index_max"] = float(mivs.min()), float(mivs.max())
+    return out
 
 
 def two_tendon_demo(

@@ -7,13 +7,14 @@ message naming the parameter and its allowed range.
 
 Examples
 --------
->>> spec = {"mu": Real(0.0, None), "cone_sides": Int(3, 512), "cone": Choice("inscribed", "circumscribed")}
+>>> spec = {"mu": Real(0.0, 5.0), "cone_sides": Int(3, 512), "cone": Choice("inscribed", "circumscribed")}
 >>> validate({"mu": 0.5, "cone_sides": 8, "cone": "inscribed"}, spec)["cone_sides"]
 8
 """
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
 from dataclasses import dataclass
@@ -21,26 +22,46 @@ from typing import Any, Mapping
 
 from .errors import ParameterError
 
-__all__ = ["Real", "Int", "Choice", "Bool", "Str", "validate"]
+__all__ = ["Rule", "Real", "Int", "Choice", "Bool", "Str", "validate", "check_value", "describe_value"]
+
+
+class Rule:
+    """What a parameter may be: ``check(value)`` returns the normalised value or raises
+    ``TypeError``/``ValueError``; ``describe()`` says in words what is allowed.
+    """
+
+    def describe(self) -> str:  # pragma: no cover - every rule overrides it
+        raise NotImplementedError
+
+    def check(self, value: Any) -> Any:  # pragma: no cover
+        raise NotImplementedError
 
 
 @dataclass(frozen=True)
-class Real:
-    """A finite real number in ``[low, high]`` (``None`` = unbounded); ``open_low`` excludes ``low``."""
+class Real(Rule):
+    """A real number in ``[low, high]`` (``None`` = unbounded); ``open_low`` excludes ``low``.
+
+    NaN is never allowed, infinity only with ``allow_inf`` (then ``+inf`` is allowed in addition to
+    the range). Complex numbers and booleans are rejected.
+    """
 
     low: float | None = None
     high: float | None = None
     open_low: bool = False
+    allow_inf: bool = False
 
     def describe(self) -> str:
         lo = "-inf" if self.low is None else repr(self.low)
         hi = "inf" if self.high is None else repr(self.high)
-        return f"a real number in {'(' if self.open_low else '['}{lo}, {hi}]"
+        extra = " or inf" if self.allow_inf else ""
+        return f"a real number in {'(' if self.open_low else '['}{lo}, {hi}]{extra}"
 
     def check(self, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise TypeError
         v = float(value)
+        if self.allow_inf and v == math.inf:
+            return v
         if not math.isfinite(v):
             raise TypeError
         if self.low is not None and (v < self.low or (self.open_low and v == self.low)):
@@ -51,7 +72,7 @@ class Real:
 
 
 @dataclass(frozen=True)
-class Int:
+class Int(Rule):
     """An integer in ``[low, high]`` (``None`` = unbounded)."""
 
     low: int | None = None
@@ -71,7 +92,7 @@ class Int:
         return v
 
 
-class Choice:
+class Choice(Rule):
     """One of a fixed set of values."""
 
     def __init__(self, *options: Any):
@@ -81,13 +102,13 @@ class Choice:
         return "one of " + ", ".join(repr(o) for o in self.options)
 
     def check(self, value: Any) -> Any:
-        if value not in self.options:
+        if isinstance(value, bool) or value not in self.options:
             raise ValueError
         return value
 
 
 @dataclass(frozen=True)
-class Bool:
+class Bool(Rule):
     """``True`` or ``False``."""
 
     def describe(self) -> str:
@@ -100,7 +121,7 @@ class Bool:
 
 
 @dataclass(frozen=True)
-class Str:
+class Str(Rule):
     """Any non-empty string."""
 
     def describe(self) -> str:
@@ -152,3 +173,17 @@ def validate(values: Mapping[str, Any], spec: Mapping[str, Any]) -> dict[str, An
                 f"expected {rule.describe()}"
             ) from None
     return out
+
+
+def check_value(name: str, value: Any, rule: Rule) -> Any:
+    """Validate one value (the same messages as :func:`validate`)."""
+    return validate({name: value}, {name: rule})[name]
+
+
+def describe_value(value: Any) -> str:
+    """A short text form of a parameter value for tables and messages."""
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, (dict, list, tuple)):
+        return json.dumps(value, default=str)
+    return str(value)

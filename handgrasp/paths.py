@@ -9,11 +9,15 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["ROOT", "DATA_DIR", "NOTEBOOKS_DIR", "BOOK_DIR", "RESULTS_DIR", "results_dir"]
+__all__ = ["ROOT", "DATA_DIR", "PARAMS_DIR", "NOTEBOOKS_DIR", "BOOK_DIR", "RESULTS_DIR", "DESIGNS_DIR", "results_dir"]
 
 #: Repository root (the package is installed editable from a checkout).
 ROOT = Path(__file__).resolve().parents[1]
 DATA_DIR = ROOT / "data"
+#: Parameter files of the named scenarios (paper, quick, test).
+PARAMS_DIR = ROOT / "params"
+#: Example design files (``handgrasp evaluate``).
+DESIGNS_DIR = ROOT / "designs"
 NOTEBOOKS_DIR = ROOT / "notebooks"
 BOOK_DIR = ROOT / "book"
 #: Study results (generated, git-ignored).  ``HANDGRASP_RESULTS`` overrides it.

@@ -18,6 +18,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .paths import ROOT
+from .version import __version__
 
 __all__ = ["canonical_json", "params_hash", "git_state", "record", "footer"]
 
@@ -75,8 +76,6 @@ def record(params: Mapping[str, Any], seed: int | None = None, **extra: Any) -> 
     **extra
         Further fields (e.g. ``notebook="fig1_human_hand"``, ``stage="montecarlo"``).
     """
-    from . import __version__
-
     git = git_state()
     rec = {
         "package": "handgrasp",

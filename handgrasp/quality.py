@@ -5,7 +5,7 @@ of the two fingers' object wrench sets), its **radius of the largest ball** r_ba
 the "weakest wrench"), its **characteristic length** CL = (6 V / pi^3)^(1/6) (radius of the 6-ball of
 equal volume V), and the **grasp quality** GQ = r_ball + CL, all in N.
 
-Method (``fast-metrics.md`` section 4): each finger's wrench set lives in a 4-D subspace of R^6; the
+Method (book § fast-quality): each finger's wrench set lives in a 4-D subspace of R^6; the
 two subspaces share a 2-D subspace V (normal force and torsion about the grasp axis). Writing each
 finger's contact coordinates as c_i = Z_i x_i + Y_i y_i with G_1 Y_1 = G_2 Y_2 gives GWS = T Q with the
 "fibre sum" Q = {(x_1, x_2, y_1 + y_2)}. Then
@@ -28,15 +28,16 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from . import config, reference
 from .errors import ParameterError
 from .forceset import ForceSet, numerical_rank
-from .friction import CONE_KINDS, friction_pyramid
-from .grasp import (NORMAL, contact_force_set, contact_hull, grasp_map, pinch_contacts,
-                    soft_contact_vertices)
+from .friction import friction_pyramid
+from .grasp import NORMAL, contact_hull, grasp_map, pinch_contacts, soft_contact_vertices
 
 __all__ = ["GraspQuality", "grasp_quality", "characteristic_length", "METHODS"]
 
 METHODS = ("fast", "reference")
+_G = config.grasp_defaults()
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,36 +89,18 @@ def characteristic_length(volume):
     return (6.0 * max(volume, 0.0) / math.pi ** 3) ** (1.0 / 6.0)
 
 
-def _check_number(name, x, allowed):
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a real number ({allowed}), got {x!r}")
-    x = float(x)
-    if math.isnan(x):
-        raise ParameterError(f"{name} must be {allowed}, got {x!r}")
-    return x
-
-
 def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_radius, method):
-    """Check the arguments of :func:`grasp_quality`; raise ValueError naming the bad one."""
+    """Check the arguments of :func:`grasp_quality` (the rules of :data:`handgrasp.config.SPEC`);
+    raise :class:`ParameterError` naming the bad one.
+    """
     for name, fs in (("index", index), ("thumb", thumb)):
         if not isinstance(fs, ForceSet):
             raise ParameterError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
-    mu = _check_number("mu", mu, "finite and >= 0")
-    if not math.isfinite(mu) or mu < 0:
-        raise ParameterError(f"mu must be finite and >= 0, got {mu!r}")
-    tr = _check_number("torsion_ratio", torsion_ratio, "> 0 (inf allowed: no torsion)")
-    if tr <= 0:
-        raise ParameterError(f"torsion_ratio must be > 0 (inf allowed: no torsion), got {tr!r}")
-    if isinstance(cone_sides, bool) or not isinstance(cone_sides, (int, np.integer)) or cone_sides < 3:
-        raise ParameterError(f"cone_sides must be an integer >= 3, got {cone_sides!r}")
-    if not isinstance(cone, str) or cone not in CONE_KINDS:
-        raise ParameterError(f"cone must be one of {CONE_KINDS}, got {cone!r}")
-    r = _check_number("ball_radius", ball_radius, "finite and > 0 (m)")
-    if not math.isfinite(r) or r <= 0:
-        raise ParameterError(f"ball_radius must be finite and > 0 (m), got {ball_radius!r}")
+    g = config.grasp_settings(mu=mu, torsion_ratio=torsion_ratio, cone_sides=cone_sides, cone=cone,
+                              ball_radius=ball_radius)
     if not isinstance(method, str) or method not in METHODS:
         raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
-    return mu, tr, int(cone_sides), cone, r, method
+    return g["mu"], g["torsion_ratio"], g["cone_sides"], g["cone"], g["ball_radius"], method
 
 
 def degeneracy(index, thumb, mu, torsion_ratio):
@@ -134,14 +117,9 @@ def degeneracy(index, thumb, mu, torsion_ratio):
     return None
 
 
-def finger_contact_vertices(fs, pyramid, mu_rot):
-    """S3 vertices (V, 3) and S4 vertices (V', 4) of one finger (fast path: HPSM H-rep)."""
-    s3 = contact_force_set(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, pyramid)
-    return s3, soft_contact_vertices(s3, mu_rot)
-
-
-def grasp_quality(index, thumb, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
-                  ball_radius=0.03, method="fast"):
+def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], torsion_ratio: float = _G["torsion_ratio"],
+                  cone_sides: int = _G["cone_sides"], cone: str = _G["cone"], ball_radius: float = _G["ball_radius"],
+                  method: str = "fast") -> GraspQuality:
     """Grasp quality GQ = r_ball + CL of the two-finger pinch of a ball.
 
     Parameters
@@ -177,8 +155,7 @@ def grasp_quality(index, thumb, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone
     if reason is not None:
         return GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, method, None, **settings)
     if method == "reference":
-        from .reference import reference_metrics
-        rb, vol, wd, opts, reason = reference_metrics(index, thumb, **settings)
+        rb, vol, wd, opts, reason = reference.reference_metrics(index, thumb, **settings)
     else:
         rb, vol, wd, reason = fast_metrics(index, thumb, **settings)
         opts = None
@@ -190,7 +167,7 @@ def grasp_quality(index, thumb, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone
 # fast path internals
 
 def _geometry(G1, G2):
-    """Split off the shared 2-D subspace (fast-metrics 4.1).
+    """Split off the shared 2-D subspace (book § fast-subspace).
 
     Returns Y_i, Z_i (4 x 2), L_x,i, L_y,i (2 x 4, rows of M_i^-1), |det M_i|, |det T| and
     P = pinv([G_1^T; G_2^T]) (6 x 8).
@@ -224,7 +201,7 @@ def _cross(u, v):
 
 
 def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
-    """Volume and facet data of S4 from the 3-D hull of S3 (fast-metrics 2.5, 4.2).
+    """Volume and facet data of S4 from the 3-D hull of S3 (book § fast-contact-set, § fast-volume).
 
     ``tri`` (T, 3) indices into s3, ``normals`` (T, 3) unit outward normals and ``vol3`` of the
     boundary triangulation may be passed when already known (:func:`contact_hull`); otherwise the
@@ -292,7 +269,7 @@ def _axes(beta, tol=1e-9, nb=None):
 
 
 def _projection(X, Yc, nu):
-    """Upper/lower envelope data of B(nu) = conv{(x, nu . y)} (fast-metrics 4.2).
+    """Upper/lower envelope data of B(nu) = conv{(x, nu . y)} (book § fast-volume).
 
     Returns ``{+1: (H(nu), xi_up), -1: (H(-nu), xi_down)}`` where H is the integral of the upper
     envelope over the x-plane and xi are the x-parts of the envelope facets' normals scaled to a
@@ -313,7 +290,7 @@ def _projection(X, Yc, nu):
 
 
 def _projections_from_s3(s3, tri, a3, Lx, Ly, Lx3_pinv, mu_rot, nus, area_moment):
-    """Envelope data of B(nu) for several nu as linear images of S3 (no hull; fast-metrics 4.2).
+    """Envelope data of B(nu) for several nu as linear images of S3 (no hull; book § fast-volume).
 
     Valid when the torsion coordinate m is invisible in x (``Lx[:, 3] = 0``, true for the antipodal
     pinch: the torsion about the normal lies in the shared subspace V). Then for
@@ -378,7 +355,7 @@ def _projections_from_s3(s3, tri, a3, Lx, Ly, Lx3_pinv, mu_rot, nus, area_moment
 
 @functools.lru_cache(maxsize=32)
 def _setup(mu, torsion_ratio, cone_sides, cone, object_radius):
-    """Per-geometry constants of the fast path (fast-metrics 4.4 step 2), cached per settings.
+    """Per-geometry constants of the fast path (book § fast-steps), cached per settings.
 
     Returns None when [G_index, G_thumb] has rank < 6, else a dict with the friction pyramid's
     halfspace rows, mu_rot, and per finger: the grasp map G, Y, L = M^-1 (rows L_x, L_y), |det M|,
@@ -459,7 +436,7 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
     volQ = f[1]["vol4"] * f[2]["area"] + f[2]["vol4"] * f[1]["area"] + mixed
     volume = cst["detT"] * volQ
 
-    # Inradius: candidate facet normals u (fast-metrics 4.3). Every candidate is a valid supporting
+    # Inradius: candidate facet normals u (book § fast-inradius). Every candidate is a valid supporting
     # direction, so min h_GWS(u)/|u| over a superset of the facet normals is r_ball exactly.
     # Cases (c)/(d) are screened with the separable h(u_kj) = h_i(eta_k) + s_k h_j(psi_j); the few
     # best candidates of every class are then re-evaluated directly from the vertices.

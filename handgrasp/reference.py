@@ -1,6 +1,6 @@
 """Slow reference oracle for the grasp-wrench-set metrics: one 6-D Qhull hull.
 
-This is the "naive path" of T-RO 2012 / ``method.md`` section 2.7, kept as an independent test
+This is the "naive path" of T-RO 2012 (book § numerics-reference), kept as an independent test
 oracle for :mod:`handgrasp.quality`:
 
 1. finger force set (FFS) vertices by exact slice-vertex enumeration (no hyperplane shifting) and
@@ -13,7 +13,7 @@ oracle for :mod:`handgrasp.quality`:
 Qhull options: ``"Qx Qt"`` first, then ``"Qx Qt Q12"``, then ``"QJ"``; only
 ``scipy.spatial.QhullError`` is caught, every fallback is recorded in the result and announced with
 ``warnings.warn``. ``Qbb``/``QbB`` are never passed (they rescale the input in place and report the
-volume in rescaled coordinates, ``fast-metrics.md`` section 3). The rank of the point set is
+volume in rescaled coordinates, book § numerics-reference). The rank of the point set is
 checked before any hull is attempted. Cost: ~1 s per small robot case, 20-60 s for the human hand.
 """
 

@@ -6,7 +6,7 @@ tensions** F0; its **finger force set** (FFS) and **MIV**; the **grasp quality**
 pinch; the **intuitive 2N design** (2N tendons that each control only flexion-extension or only
 ad-abduction, symmetric moment arms, equal tensions).
 
-The FFS of a robotic finger (``method.md`` 2.1, the "strong sense", zero fingertip torque)::
+The FFS of a robotic finger (book § methods-ffs, the "strong sense", zero fingertip torque)::
 
     FFS = { (J_v^T)^+ R F0 a  :  N_l^T R F0 a = 0,  0 <= a <= 1 }
 
@@ -16,15 +16,15 @@ forces are in N in the finger's contact frame (:mod:`handgrasp.kinematics`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-from . import kinematics, structure
-from .errors import InadmissibleError, ParameterError
+from . import config, human, kinematics, structure
+from .errors import ParameterError
 from .forceset import ForceSet
-from .quality import grasp_quality
+from .quality import GraspQuality, grasp_quality
 
 __all__ = [
     "FINGERS",
@@ -39,14 +39,15 @@ __all__ = [
     "finger_forceset",
     "hand_quality",
     "intuitive_2n",
+    "note_admissible",
 ]
 
 FINGERS = kinematics.FINGERS
-N_JOINTS = {"index": 4, "thumb": 5}
-#: Human MIVs (N), IJRR section 2.2: the floors every optimised design must meet.
-MIV_FLOOR = {"index": 2.89, "thumb": 5.37}
-#: Sum of the maximal tendon tensions (N), IJRR section 2.2 (the human muscles' sums).
-TENSION_SUM = {"index": 764.0, "thumb": 478.0}
+N_JOINTS = config.N_JOINTS
+#: Human MIVs (N), IJRR section 2.2: the floors every optimised design must meet (paper scenario).
+MIV_FLOOR = config.MIV_FLOOR
+#: Sum of the maximal tendon tensions (N), IJRR section 2.2 (the human muscles' sums; paper scenario).
+TENSION_SUM = config.TENSION_SUM
 #: Intuitive 2N variants: "ijrr" = IJRR wording (flexion tendons do not cross ab-ad joints),
 #: "asb12" = the naive ASB-2012 matrix (every flexion tendon also crosses the ab-ad joints, +/-1).
 INTUITIVE_VARIANTS = ("ijrr", "asb12")
@@ -64,10 +65,8 @@ def joint_diameters(finger):
 @lru_cache(maxsize=1)
 def _table1():
     # handgrasp.human reads and checks data/paper_table1.csv; read it once per process.
-    from .human import table1_diameters
-
     out = {}
-    for f, d in table1_diameters().items():
+    for f, d in human.table1_diameters().items():
         a = np.array(d, dtype=float)
         a.setflags(write=False)
         out[f] = a
@@ -89,7 +88,7 @@ _KNOWN_ADMISSIBLE = set()
 _KNOWN_ADMISSIBLE_MAX = 200_000
 
 
-def _note_admissible(signs):
+def note_admissible(signs):
     """Record a sign matrix that ``structure.is_admissible_batch(..., null_test="lp")`` accepted."""
     S = np.ascontiguousarray(signs, dtype=np.int64)
     if len(_KNOWN_ADMISSIBLE) >= _KNOWN_ADMISSIBLE_MAX:
@@ -133,7 +132,7 @@ class FingerDesign:
         if S.ndim != 2 or S.shape[0] != n or S.shape[1] < n + 1:
             raise ParameterError(
                 f"{self.finger} signs must have shape ({n}, m) with m >= {n + 1}, got {np.shape(self.signs)}")
-        if not structure._all_in(S, (-1, 0, 1)):
+        if not structure.all_in(S, (-1, 0, 1)):
             raise ParameterError(f"signs entries must be -1, 0 or +1, got {S!r}")
         S = S.astype(np.int64)
         m = S.shape[1]
@@ -222,7 +221,8 @@ def finger_forceset(design, *, posture=None, diameters_mm=None):
     return ForceSet.from_basis(P @ RF, Nl.T @ RF)
 
 
-def hand_quality(index_design, thumb_design, *, index_posture=None, thumb_posture=None, **grasp_kwargs):
+def hand_quality(index_design, thumb_design, *, index_posture=None, thumb_posture=None,
+                 **grasp_kwargs) -> tuple[GraspQuality, float, float]:
     """Grasp quality of the index-thumb pinch of two robotic finger designs.
 
     Parameters
@@ -248,7 +248,7 @@ def hand_quality(index_design, thumb_design, *, index_posture=None, thumb_postur
 
 
 def intuitive_2n(finger, variant="ijrr", total=None):
-    """The intuitive 2N design of a finger (IJRR section 3; ``method.md`` 5.1).
+    """The intuitive 2N design of a finger (IJRR section 3; book § methods-templates).
 
     Tendon pair k (columns 2k, 2k+1: +, -) terminates on joint k.
 

@@ -9,6 +9,7 @@ the checksum, so a truncated or corrupted file is *detected* and reported as
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import io
 import json
@@ -23,6 +24,8 @@ from .errors import ResultsFileError
 
 __all__ = [
     "atomic_write_bytes",
+    "atomic_write_text",
+    "ensure_writable_dir",
     "write_result",
     "read_result",
     "write_json",
@@ -39,8 +42,18 @@ def meta_path(path: Path | str) -> Path:
     return path.with_name(path.name + ".meta.json")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_bytes(path: Path | str, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see either the old or the new file, never half."""
+    """Write ``data`` to ``path`` so that readers see either the old or the new file, never half.
+
+    The file gets the normal permissions of a new file (``0o666`` minus the umask), not the
+    ``0o600`` of a temporary file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -49,6 +62,7 @@ def atomic_write_bytes(path: Path | str, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -56,6 +70,30 @@ def atomic_write_bytes(path: Path | str, data: bytes) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def atomic_write_text(path: Path | str, text: str) -> None:
+    """:func:`atomic_write_bytes` of UTF-8 text."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def ensure_writable_dir(path: Path | str) -> Path:
+    """Create ``path`` (and parents) if needed and check that files can be written in it.
+
+    Raises
+    ------
+    OSError
+        ``path`` names an existing file (``NotADirectoryError``), or it cannot be created or
+        written (e.g. a read-only folder): with the path in the message, before any work starts.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "not a folder (it is an existing file)", str(path))
+    path.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".write-test.", dir=path)
+    os.close(fd)
+    os.unlink(tmp)
+    return path
 
 
 def write_result(path: Path | str, data: bytes, provenance: Mapping[str, Any]) -> Path:

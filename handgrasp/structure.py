@@ -16,7 +16,7 @@ Paper nouns (IJRR sections 2.3-2.3.2, Figs. 3-4; Lee & Tsai 1991; STAR Fig. 4):
 Tests of condition 3 (``null_test``):
 
 * ``"lp"`` (default): feasibility of ``{x >= 1, R x = 0}``. Implemented, by default, with the exact
-  LP-free equivalent of ``fast-metrics.md`` 2.3 (with (1): the columns of R positively span R^N, iff the
+  LP-free equivalent of book § methods-admissibility (with (1): the columns of R positively span R^N, iff the
   origin is interior to the zonotope ``R [0,1]^m``, iff every HPSM facet offset is > 0); reproduces the
   published 3-DOF counts 24 / 88 / 296 (and 936 for 2N, published 872);
 * ``"linprog"``: the same condition by scipy/HiGHS ``linprog`` (slower; a cross-check);
@@ -35,8 +35,10 @@ from fractions import Fraction
 from functools import lru_cache
 
 import numpy as np
+import pandas as pd
 from scipy.optimize import linprog
 
+from . import config
 from .errors import InadmissibleError, ParameterError
 
 __all__ = [
@@ -57,29 +59,22 @@ __all__ = [
     "admissibility_conditions",
     "is_admissible",
     "is_admissible_batch",
+    "positive_span_ok",
+    "row_signs_ok",
+    "no_ternary_separator",
+    "check_template",
+    "fill_signs",
+    "all_in",
     "check_admissible",
     "admissible_counts_3dof",
     "PUBLISHED_COUNTS_3DOF",
 ]
 
-CLASSES = ("N+1", "N+2", "N+3", "2N")
+CLASSES = config.CLASSES
 
-#: Default termination vectors (method.md 5.1, "spread extra tendons proximal-to-distal").
-#: Only index N+1 and 2N are printed by the authors; the others follow the same rule [assumption].
-TERMINATIONS = {
-    "index": {
-        "N+1": (1, 2, 3, 4, 4),
-        "N+2": (1, 2, 2, 3, 4, 4),
-        "N+3": (1, 2, 2, 3, 3, 4, 4),
-        "2N": (1, 1, 2, 2, 3, 3, 4, 4),
-    },
-    "thumb": {
-        "N+1": (1, 2, 3, 4, 5, 5),
-        "N+2": (1, 2, 2, 3, 4, 5, 5),
-        "N+3": (1, 2, 2, 3, 3, 4, 5, 5),
-        "2N": (1, 1, 2, 2, 3, 3, 4, 4, 5, 5),
-    },
-}
+#: The paper scenario's template table ``{finger: {class: termination vector}}``
+#: (``params/paper.yaml``, key ``terminations``; presets in :data:`handgrasp.config.TERMINATION_PRESETS`).
+TERMINATIONS = config.terminations()
 #: The 3-DOF templates printed in STAR Fig. 4 with their published admissible counts.
 TERMINATIONS_3DOF = {
     "N+1": (1, 2, 3, 3),
@@ -91,7 +86,7 @@ PUBLISHED_COUNTS_3DOF = {"N+1": 24, "N+2a": 88, "N+2b": 296, "2N": 872}
 
 NULL_TESTS = ("lp", "linprog", "svd")
 
-#: HPSM cross products below this times (max column norm)^(N-1) are round-off (fast-metrics 2.3).
+#: HPSM cross products below this times (max column norm)^(N-1) are round-off (book § numerics-thresholds).
 _HPSM_ABS_TOL = 1e-10
 #: Relative singular-value threshold for the numerical rank.
 _RANK_RTOL = 1e-10
@@ -103,26 +98,8 @@ _INTERIOR_RTOL = 1e-9
 # templates
 
 def _as_termination(t, n_joints=None):
-    try:
-        arr = np.array(t)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"termination vector must be a sequence of integers, got {t!r}") from exc
-    if arr.ndim != 1 or arr.size == 0 or not np.issubdtype(arr.dtype, np.integer):
-        raise ParameterError(f"termination vector must be a 1-D sequence of integers, got {t!r}")
-    n = int(arr.max()) if n_joints is None else int(n_joints)
-    if np.any(arr < 1) or np.any(arr > n):
-        raise ParameterError(f"termination vector entries must lie in 1..{n} (joints), got {tuple(arr)}")
-    if np.any(np.diff(arr) < 0):
-        raise ParameterError(f"termination vector must be non-decreasing (tendons ordered by last joint), got {tuple(arr)}")
-    if np.count_nonzero(arr == n) < 2:
-        raise ParameterError(
-            f"termination vector {tuple(arr)}: at least two tendons must end at the last joint {n} "
-            "(one flexor and one extensor)")
-    if arr.size < n + 1:
-        raise ParameterError(
-            f"termination vector {tuple(arr)}: m = {arr.size} tendons < N + 1 = {n + 1}; "
-            "N joints need at least N + 1 tendons (Lee & Tsai 1991)")
-    return arr.astype(int), n
+    vals = config.check_termination(np.asarray(t).tolist() if isinstance(t, np.ndarray) else t, n_joints)
+    return np.array(vals, dtype=int), (max(vals) if n_joints is None else int(n_joints))
 
 
 def template_from_termination(t, n_joints=None):
@@ -170,7 +147,8 @@ def class_template(finger, design_class, terminations=None):
     design_class : str
         One of :data:`CLASSES` (3-DOF: one of ``TERMINATIONS_3DOF``).
     terminations : mapping or None
-        Overrides ``{class: termination vector}``; default :data:`TERMINATIONS`.
+        A finger's table ``{class: termination vector}``; default the paper scenario's
+        (:data:`TERMINATIONS`).
 
     Returns
     -------
@@ -185,14 +163,14 @@ def class_template(finger, design_class, terminations=None):
     return template_from_termination(table[design_class], n)
 
 
-def _check_template(template):
+def check_template(template):
     T = np.asarray(template)
-    if T.ndim != 2 or T.size == 0 or not _all_in(T, (0, 1)):
+    if T.ndim != 2 or T.size == 0 or not all_in(T, (0, 1)):
         raise ParameterError(f"a template must be a non-empty 2-D 0/1 array, got {template!r}")
     return T.astype(int)
 
 
-def _all_in(a, values):
+def all_in(a, values):
     """``np.all(np.isin(a, values))``, without isin's overhead for numeric arrays."""
     if a.dtype.kind in "biuf":
         ok = np.zeros(a.shape, bool)
@@ -216,13 +194,13 @@ def random_signs(template, rng, size=None):
     -------
     (N, m) or (size, N, m) int array of -1/0/+1
     """
-    T = _check_template(template)
+    T = check_template(template)
     if not isinstance(rng, np.random.Generator):
         raise ParameterError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-    return _fill_signs(T, rng, size)
+    return fill_signs(T, rng, size)
 
 
-def _fill_signs(T, rng, size=None):
+def fill_signs(T, rng, size=None):
     """:func:`random_signs` for an already checked (N, m) int template (same use of ``rng``)."""
     shape = T.shape if size is None else (int(size),) + T.shape
     s = rng.integers(0, 2, size=shape, dtype=np.int8).astype(int) * 2 - 1
@@ -231,7 +209,7 @@ def _fill_signs(T, rng, size=None):
 
 def sign_patterns(template):
     """All 2^(number of #) sign fills of a template, (P, N, m) int array (enumeration order fixed)."""
-    T = _check_template(template)
+    T = check_template(template)
     idx = np.flatnonzero(T)
     signs = np.array(list(itertools.product((1, -1), repeat=idx.size)), dtype=int)
     out = np.zeros((len(signs), T.size), dtype=int)
@@ -257,7 +235,7 @@ def signs_from_string(text):
 
 def _check_signs(signs):
     S = np.asarray(signs)
-    if S.ndim != 2 or S.size == 0 or not _all_in(S, (-1, 0, 1)):
+    if S.ndim != 2 or S.size == 0 or not all_in(S, (-1, 0, 1)):
         raise ParameterError(f"a sign matrix must be a non-empty 2-D array of -1/0/+1, got {signs!r}")
     return S.astype(int)
 
@@ -274,7 +252,7 @@ def moment_arms(diameters_mm, centres):
         Joint diameters D (mm), e.g. IJRR Table 1.
     centres : (N,) array_like
         Normalised centre of rotation u in [-1, 1]; ``u > 0`` enlarges the positive (flexion /
-        abduction) side (``method.md`` G12, a convention).
+        abduction) side (book § methods-moment-arms; a convention, gap G12).
 
     Returns
     -------
@@ -340,7 +318,7 @@ def _check_R(R):
     return A
 
 
-def _row_signs_ok(A):
+def row_signs_ok(A):
     return np.all((A > 0).any(axis=2) & (A < 0).any(axis=2), axis=1)
 
 
@@ -352,7 +330,7 @@ def _ternary_directions(n):
     return D
 
 
-def _no_ternary_separator(A):
+def no_ternary_separator(A):
     """Cheap exact necessary condition for positive spanning, for each R of a stack (B, N, m).
 
     If some direction c makes ``c . r_j <= 0`` for every column r_j, the columns cannot positively
@@ -403,7 +381,7 @@ def _alt_signs(n):
     return s
 
 
-def _positive_span_ok(A):
+def positive_span_ok(A):
     """Origin interior to R [0,1]^m for each R of a stack (assumes rank N): HPSM offsets all > 0."""
     B, n, m = A.shape
     if n == 1:
@@ -542,14 +520,14 @@ def is_admissible_batch(R, *, null_test="lp"):
     if null_test not in NULL_TESTS:
         raise ParameterError(f"null_test must be one of {NULL_TESTS}, got {null_test!r}")
     A = _check_R(R)
-    ok = _row_signs_ok(A)  # cheap early rejection first, then rank only on the survivors
+    ok = row_signs_ok(A)  # cheap early rejection first, then rank only on the survivors
     idx = np.flatnonzero(ok)
     if idx.size:
         ok[idx] = _rank_ok(A[idx])
     idx = np.flatnonzero(ok)
     if idx.size:
         if null_test == "lp":
-            ok[idx] = _positive_span_ok(A[idx])
+            ok[idx] = positive_span_ok(A[idx])
         elif null_test == "linprog":
             ok[idx] = [_linprog_ok(A[i]) for i in idx]
         else:
@@ -576,7 +554,7 @@ def is_admissible(R, *, null_test="lp"):
     """
     A = _check_R(R)
     if A.shape[0] != 1:
-        raise ParameterError(f"is_admissible takes one (N, m) matrix; use is_admissible_batch for a stack")
+        raise ParameterError("is_admissible takes one (N, m) matrix; use is_admissible_batch for a stack")
     return bool(is_admissible_batch(A, null_test=null_test)[0])
 
 
@@ -601,7 +579,7 @@ def admissibility_conditions(R, *, null_test="lp"):
     rank = int(np.linalg.matrix_rank(M, tol=_RANK_RTOL * max(np.linalg.norm(M, 2), 1e-300)))
     bad_rows = [i + 1 for i in range(n) if not ((M[i] > 0).any() and (M[i] < 0).any())]
     if null_test == "lp":
-        pos = bool(_positive_span_ok(A)[0]) if rank == n else _linprog_ok(M)
+        pos = bool(positive_span_ok(A)[0]) if rank == n else _linprog_ok(M)
     elif null_test == "linprog":
         pos = _linprog_ok(M)
     elif null_test == "svd":
@@ -645,8 +623,6 @@ def admissible_counts_3dof():
         One row per template: ``template``, ``termination``, ``patterns`` (2^#), ``published``
         (STAR Fig. 4), ``lp`` (x >= 1, R x = 0 feasible) and ``svd`` (paper-literal SVD basis test).
     """
-    import pandas as pd
-
     rows = []
     for name, t in TERMINATIONS_3DOF.items():
         P = sign_patterns(template_from_termination(t))
@@ -655,14 +631,3 @@ def admissible_counts_3dof():
                      "lp": int(is_admissible_batch(P).sum()),
                      "svd": int(is_admissible_batch(P, null_test="svd").sum())})
     return pd.DataFrame(rows)
-
-
-def _procedure_spec():
-    from .params import Choice, Int
-
-    return {"finger": Choice("index", "thumb"), "design_class": Choice(*CLASSES),
-            "seed": Int(0, 2**63 - 1), "null_test": Choice(*NULL_TESTS)}
-
-
-#: ``fig3_procedure`` notebook parameters.
-PROCEDURE_SPEC = _procedure_spec()

@@ -12,7 +12,7 @@ Definitions (the paper's wording, made explicit):
 * "x % below/above human" = ``100 (1 − GQ/GQ_human)`` / ``100 (GQ/GQ_human − 1)``, with our own
   human GQ (so the comparison is internally consistent);
 * "random designs on average 73 % weaker" = ``100 (1 − mean GQ_MC / GQ_human)`` over all Monte
-  Carlo designs (the abstract does not say which set; method.md T16);
+  Carlo designs (the abstract does not say which set);
 * "step 2 on average 55 % higher" = mean over the optimised designs of ``GQ_2 / GQ_1 − 1``;
 * "up to 435 % above the intuitive 2N" = ``max GQ_2 / GQ_2N − 1``;
 * convergence: final-GQ range ``max − min`` over the chains, divided by their mean; the share of
@@ -28,16 +28,13 @@ from typing import Any, Callable, Mapping
 import numpy as np
 import pandas as pd
 
+from . import config, datafiles, human, robot
 from .errors import DataFileError
-from .paths import DATA_DIR
-from .study import convergence_stats  # noqa: F401  (re-exported: the convergence stage computes it)
 
-__all__ = ["best_designs", "paper_boxes", "format_table", "CLAIMS_FILE", "CLAIM_RULES", "claims", "convergence_stats", "numbers", "reproduction_table", "build"]
+__all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "claims", "numbers",
+           "reproduction_table", "build"]
 
-CLAIMS_FILE = DATA_DIR / "paper_claims.csv"
-CLASS_ORDER = ("N+1", "N+2", "N+3", "2N")
-_CLAIM_COLUMNS = ("id", "target", "quantity", "unit", "paper_value", "paper_low", "paper_high", "kind", "where",
-                  "key", "key_low", "key_high", "claim")
+CLASS_ORDER = config.CLASSES
 
 
 #: Claim id → rule on the reproduced numbers deciding whether the paper's qualitative claim holds.
@@ -69,22 +66,26 @@ CLAIM_RULES: dict[str, Callable[[Mapping[str, float]], bool]] = {
 }
 
 
-def claims(path=CLAIMS_FILE) -> pd.DataFrame:
-    """The paper's headline claims (``data/paper_claims.csv``), validated."""
-    try:
-        df = pd.read_csv(path, dtype={"key": str, "key_low": str, "key_high": str})
-    except (OSError, ValueError) as exc:
-        raise DataFileError(f"{path}: cannot read the claims table: {exc}") from exc
-    missing = [c for c in _CLAIM_COLUMNS if c not in df.columns]
-    if missing:
-        raise DataFileError(f"{path}: missing column(s) {missing}; expected {list(_CLAIM_COLUMNS)}")
-    for _, r in df.iterrows():
+def claims(data_dir=None) -> pd.DataFrame:
+    """The paper's headline claims (``data/paper_claims.csv``), validated.
+
+    Raises
+    ------
+    DataFileError
+        A malformed file (see :func:`handgrasp.datafiles.load_table`), a claim with neither a single
+        value nor a range, or a claim without a rule in :data:`CLAIM_RULES`.
+    """
+    df, _ = datafiles.load_table("paper_claims.csv", data_dir)
+    df = df.replace({"key": {"": None}, "key_low": {"": None}, "key_high": {"": None}})
+    for i, r in df.iterrows():
         single = not pd.isna(r["paper_value"]) and isinstance(r["key"], str)
         ranged = not pd.isna(r["paper_low"]) and isinstance(r["key_low"], str) and isinstance(r["key_high"], str)
         if single == ranged:
-            raise DataFileError(f"{path}: claim {r['id']!r} needs either paper_value+key or paper_low/high+key_low/high")
+            raise DataFileError(f"paper_claims.csv: row {i + 2}: claim {r['id']!r} needs either paper_value+key "
+                                "or paper_low/high+key_low/high")
         if r["id"] not in CLAIM_RULES:
-            raise DataFileError(f"{path}: claim {r['id']!r} has no rule in handgrasp.summary.CLAIM_RULES")
+            raise DataFileError(f"paper_claims.csv: row {i + 2}: claim {r['id']!r} has no rule in "
+                                "handgrasp.summary.CLAIM_RULES")
     return df
 
 
@@ -102,11 +103,9 @@ def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, 
     """Every reproduced headline number, as plain floats (N or %)."""
     v: dict[str, float] = {"human_gq": float(human_gq), "intuitive_2n_gq": float(intuitive_2n_gq),
                            "intuitive_2n_asb12_gq": float(intuitive_2n_asb12_gq)}
-    gcol = "gq" if "gq" in mc.columns else "grasp_quality"
-    ccol = "class" if "class" in mc.columns else "design_class"
-    g = mc[gcol].astype(float)
+    g = mc["gq"].astype(float)
     for cls in CLASS_ORDER:
-        x = mc.loc[mc[ccol] == cls, gcol].astype(float)
+        x = mc.loc[mc["class"] == cls, "gq"].astype(float)
         if len(x):
             q = np.percentile(x, [0, 25, 50, 75, 100])
             for name, val in zip(("min", "q1", "median", "q3", "max"), q):
@@ -117,9 +116,7 @@ def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, 
     v["mc_weaker_than_human_median_pct"] = _pct_below(v["mc_median"], human_gq)
     v["mc_best_gq"] = float(g.max())
     v["mc_best_below_human_pct"] = _pct_below(v["mc_best_gq"], human_gq)
-    fm = [c for c in mc.columns if c in ("floors_met", "both_floors_met", "meets_floors")]
-    if fm:
-        v["mc_fraction_floors_met"] = float(mc[fm[0]].astype(bool).mean())
+    v["mc_fraction_floors_met"] = float(mc["floors_met"].astype(bool).mean())
     v["n_designs_mc"] = float(len(mc))
     sel = crossover["selected"]
     v["crossover_best_gq"] = float(crossover["crossed"]["gq"].max())
@@ -185,22 +182,22 @@ def reproduction_table(values: Mapping[str, float], claims_df: pd.DataFrame | No
 
 def build(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, Any]:
     """The study's summary stage: ``{"summary": {...}, "table": DataFrame}``."""
-    from .human import human_hand_numbers
-    from .robot import intuitive_2n
-    from .study import _grasp, hand_evaluation
-
-    grasp = _grasp(cfg)
-    human = human_hand_numbers(**grasp)
-    i2n = hand_evaluation(intuitive_2n("index"), intuitive_2n("thumb"), grasp)
-    a2n = hand_evaluation(intuitive_2n("index", "asb12"), intuitive_2n("thumb", "asb12"), grasp)
+    grasp = config.grasp_of(cfg)
+    post = config.postures_of(cfg)
+    sums = {f: cfg[f"tension_sum_{f}"] for f in config.FINGERS}
+    hum = human.human_hand_numbers(**grasp)
+    i2n, i2n_mi, i2n_mt = robot.hand_quality(robot.intuitive_2n("index", total=sums["index"]),
+                                             robot.intuitive_2n("thumb", total=sums["thumb"]), **post, **grasp)
+    a2n, _, _ = robot.hand_quality(robot.intuitive_2n("index", "asb12", total=sums["index"]),
+                                   robot.intuitive_2n("thumb", "asb12", total=sums["thumb"]), **post, **grasp)
     vals = numbers(up["montecarlo"]["designs"], up["crossover"], up["step1"], up["step2"], up["convergence"],
-                   human_gq=human["grasp_quality"], intuitive_2n_gq=i2n.value, intuitive_2n_asb12_gq=a2n.value)
+                   human_gq=hum["grasp_quality"], intuitive_2n_gq=i2n.value, intuitive_2n_asb12_gq=a2n.value)
     table = reproduction_table(vals)
     clean = {k: (None if not math.isfinite(x) else x) for k, x in vals.items()}
     summary = {"numbers": clean, "claims_holding": int(table["holds"].sum()), "claims_total": int(len(table)),
-               "human": {k: human[k] for k in ("index_miv", "thumb_miv", "ball_radius", "characteristic_length",
-                                               "grasp_quality")},
-               "intuitive_2n": {"gq": i2n.value, "miv_index": i2n.miv_index, "miv_thumb": i2n.miv_thumb},
+               "human": {k: hum[k] for k in ("index_miv", "thumb_miv", "ball_radius", "characteristic_length",
+                                             "grasp_quality")},
+               "intuitive_2n": {"gq": float(i2n.value), "miv_index": float(i2n_mi), "miv_thumb": float(i2n_mt)},
                "table": [{k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in row.items()}
                          for row in table.to_dict("records")]}
     return {"summary": summary, "table": table}

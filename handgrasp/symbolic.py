@@ -27,9 +27,10 @@ import sympy as sp
 from scipy.optimize import linprog
 from sympy.polys.domains import QQ
 from sympy.polys.matrices import DomainMatrix
+from sympy.solvers.simplex import linprog as exact_linprog
 
 from .errors import ParameterError
-from .structure import Condition, _positive_span_ok
+from .structure import Condition, positive_span_ok, sign_patterns
 
 __all__ = [
     "AdmissibilityReport",
@@ -210,8 +211,6 @@ def _separating_candidate(M, Rf):
 
 
 def _exact_simplex(M):
-    from sympy.solvers.simplex import linprog as exact_linprog
-
     n, m = M.shape
     # x = 1 + z with z >= 0 (sympy's default bounds): R z = -R 1. (The ``bounds`` argument and an
     # empty inequality block are avoided: sympy 1.14 mishandles both.)
@@ -262,7 +261,7 @@ def verify_admissible(R):
         method = "one-signed row"
     else:
         # Numeric hint only decides which certificate to look for first.
-        hint = bool(_positive_span_ok(Rf[None])[0]) if rank == n else True
+        hint = bool(positive_span_ok(Rf[None])[0]) if rank == n else True
         if hint:
             x = _positive_null_candidate(M, Rf)
             y = None if x is not None else _separating_candidate(M, Rf)
@@ -307,19 +306,7 @@ def exact_admissible_count(template):
     -------
     int
     """
-    from .structure import sign_patterns
-
     P = sign_patterns(template)
     first = np.array([[row[np.flatnonzero(row)[0]] if row.any() else 1 for row in p] for p in P])
     reps = P[(first == 1).all(axis=1)]
     return int(sum(verify_admissible(p).admissible for p in reps)) * (len(P) // len(reps))
-
-
-def _page_spec():
-    from .params import Real, Str
-
-    return {"example_signs": Str(), "u_example": Real(-1.0, 1.0)}
-
-
-#: ``admissibility`` notebook: the example sign matrix (string form) and a centre shift to try.
-ADMISSIBILITY_SPEC = _page_spec()

@@ -1,6 +1,5 @@
 """Force sets shared by the engine tests (imported by the test modules; not a test file)."""
 
-import numpy as np
 
 from handgrasp import human as human_data
 from handgrasp.forceset import ForceSet

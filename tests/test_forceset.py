@@ -6,12 +6,12 @@ import dataclasses
 
 import numpy as np
 import pytest
+from forcesets import human_bases, random_forceset
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
-from forcesets import human_bases, random_forceset
 from handgrasp.forceset import ForceSet, hpsm, slice_vertices
 
 
@@ -72,7 +72,7 @@ def test_human_index_miv():
     B, _ = human_bases()
     fs = ForceSet.from_basis(B[:3], B[3:])
     assert abs(fs.miv - 2.885) <= 0.005
-    assert len(fs.vertices) == 40  # method.md 3.1: 40 vertices, volume 76 215 N^3
+    assert len(fs.vertices) == 40  # an independent implementation: 40 vertices, volume 76 215 N^3
     assert fs.volume == pytest.approx(76215, abs=1.0)
 
 
@@ -80,12 +80,12 @@ def test_human_thumb_miv():
     _, B = human_bases()
     fs = ForceSet.from_basis(B)
     assert abs(fs.miv - 5.371) <= 0.005
-    assert len(fs.vertices) == 92  # method.md 3.2: 92 vertices, volume 17 462 N^3
+    assert len(fs.vertices) == 92  # an independent implementation: 92 vertices, volume 17 462 N^3
     assert fs.volume == pytest.approx(17462, abs=1.0)
 
 
 def test_human_index_ignoring_torque_is_the_plain_zonotope():
-    """method.md 3.1: ignoring tau_y gives MIV 8.66 N at x4 (so the slice matters)."""
+    """Ignoring tau_y gives MIV 8.66 N at x4 (so the slice matters)."""
     B, _ = human_bases()
     assert ForceSet.from_basis(B[:3]).miv == pytest.approx(8.66, abs=0.01)
 

@@ -81,5 +81,5 @@ def test_s4_vertices():
     (0.5, 8, "outer", "cone"),
 ])
 def test_bad_input(mu, K, kind, word):
-    with pytest.raises(ValueError, match=rf"^{word} "):
+    with pytest.raises(ValueError, match=rf"^parameter '{word}' = .* is not allowed: expected "):
         friction_pyramid(mu, K, kind)

@@ -93,7 +93,7 @@ def test_every_file_has_a_provenance_record():
 
 @pytest.fixture
 def data_copy(tmp_path):
-    for stem in STEMS:
+    for stem in STEMS + ("paper_fig6", "paper_claims"):
         for suffix in (".csv", ".provenance.json"):
             shutil.copy(DATA_DIR / f"{stem}{suffix}", tmp_path / f"{stem}{suffix}")
     return tmp_path
@@ -111,21 +111,21 @@ def test_copy_loads_like_the_original(data_copy):
 
 
 @pytest.mark.parametrize("loader, stem, old, new, needle", [
-    (human.index_basis, "human_index_basis", "FS,FDS,240", "FX,FDS,240", "muscles are"),
+    (human.index_basis, "human_index_basis", "FS,FDS,240", "FX,FDS,240", "row 3, column 'muscle' is 'FX'; expected 'FS'"),
     (human.index_basis, "human_index_basis", "tau_y_Nm,", "tau_z_Nm,", "columns are"),
     (human.index_basis, "human_index_basis", "FS,FDS,240", "FS,FDS,250", "sum to 774"),
     (human.index_basis, "human_index_basis", "17.0,4.2", "nan,4.2", "finite number"),
     (human.index_basis, "human_index_basis", "17.0,4.2", "abc,4.2", "'fx_N'"),
-    (human.index_basis, "human_index_basis", "17.0,4.2", "17.0,-4.2", ">= 0"),
+    (human.index_basis, "human_index_basis", "17.0,4.2", "17.0,-4.2", "row 3, column 'fx_sd_N' is '-4.2'; expected a value >= 0"),
     (human.index_basis, "human_index_basis", "PI,FPI,120,-1.7,2.2,4.9,2.3,-8.6,3.0,0.015,0.038\n", "",
-     "muscles are"),
+     "6 data rows; expected 7"),
     (human.thumb_basis, "human_thumb_basis", "FPL,26.1,5.8", "FPL,26.1,8.5", "transcription"),
     (human.thumb_basis, "human_thumb_basis", "OPP,18.3", "OPP,19.3", "sum to"),
     (human.thumb_basis, "human_thumb_basis", "norm_sd_N", "sd_N", "columns are"),
     (human.index_moment_arms, "human_index_moment_arms", "MCP_flex,FDS,13.2", "MCP_flex,FDS,13.3",
      "rule says"),
     (human.index_moment_arms, "human_index_moment_arms", "PIP,DI,0.0", "PIP,LUM,0.0", "rows differ"),
-    (human.thumb_moment_arms, "human_thumb_moment_arms", "IP,EPL,-4.4", "IP,EPL,", "finite number"),
+    (human.thumb_moment_arms, "human_thumb_moment_arms", "IP,EPL,-4.4", "IP,EPL,", "row 31, column 'moment_arm_mm' is empty"),
     (human.paper_table1, "paper_table1", "index,PIP", "thumb,PIP", "rows are"),
 ])
 def test_malformed_csv_raises_named_error(data_copy, loader, stem, old, new, needle):
@@ -169,3 +169,44 @@ def test_empty_and_garbled_files(data_copy):
     (data_copy / "human_thumb_moment_arms.csv").write_bytes(b"\xff\xfe\x00garbage")
     with pytest.raises(DataFileError, match="human_thumb_moment_arms.csv"):
         human.joint_diameters(data_copy)
+
+
+# ---------------------------------------------------------------------------------------------
+# every data file goes through the same validating loader (handgrasp.datafiles)
+
+from handgrasp import datafiles, montecarlo, summary  # noqa: E402
+
+
+def test_every_data_file_has_a_schema_and_loads():
+    csvs = sorted(p.name for p in DATA_DIR.glob("*.csv"))
+    assert csvs == sorted(datafiles.SCHEMAS), "each data/*.csv needs a schema in handgrasp.datafiles.SCHEMAS"
+    for name in csvs:
+        table, prov = datafiles.load_table(name)
+        assert len(table) and prov["file"] == name
+
+
+@pytest.mark.parametrize("stem, old, new, needle", [
+    ("paper_fig6", "T12,original", "T12x,original", "row 3, column 'target' is 'T12x'; expected 'T12'"),
+    ("paper_fig6", "1.48,3.28", "1.48,abc", "row 3, column 'q1_N' is 'abc'; expected a number"),
+    ("paper_fig6", "1.48,3.28", "1.48,inf", "expected a finite number"),
+    ("paper_fig6", "3.28,4.30", "4.31,4.30", "box statistics must be non-decreasing"),
+    ("paper_claims", "human_gq,T6,Human grasp quality,N,24.0", "human_gq,T6,Human grasp quality,N,twenty",
+     "row 2, column 'paper_value' is 'twenty'; expected a number"),
+    ("paper_claims", ",N,24.0,", ",kN,24.0,", "column 'unit' is 'kN'; expected one of"),
+])
+def test_paper_tables_are_validated(data_copy, stem, old, new, needle):
+    _edit(data_copy / f"{stem}.csv", old, new)
+    with pytest.raises(DataFileError) as exc:
+        (montecarlo.paper_fig6 if stem == "paper_fig6" else summary.claims)(data_copy)
+    assert f"{stem}.csv" in str(exc.value) and needle in str(exc.value), str(exc.value)
+
+
+def test_a_truncated_paper_table_does_not_load(data_copy):
+    lines = (data_copy / "paper_fig6.csv").read_text().splitlines()
+    (data_copy / "paper_fig6.csv").write_text("\n".join(lines[:2]) + "\n")  # header + one row
+    with pytest.raises(DataFileError, match="paper_fig6.csv: 1 data rows; expected 11"):
+        montecarlo.paper_fig6(data_copy)
+    lines = (data_copy / "paper_claims.csv").read_text().splitlines()
+    (data_copy / "paper_claims.csv").write_text("\n".join(lines[:2] + lines[1:2]) + "\n")  # a repeated claim
+    with pytest.raises(DataFileError, match="repeats human_gq"):
+        summary.claims(data_copy)

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from handgrasp import human
+from handgrasp import assumptions, cli, grasp, human
 from handgrasp.paths import ROOT
 
 
@@ -27,7 +27,7 @@ def test_force_sets_match_the_recomputed_reference():
     ifs, tfs = human.index_forceset(), human.thumb_forceset()
     assert len(ifs.vertices) == 40 and ifs.volume == pytest.approx(76215, rel=1e-4)
     assert len(tfs.vertices) == 92 and tfs.volume == pytest.approx(17462, rel=1e-4)
-    # every index FFS vertex is a tau_y = 0 combination; palmar force range as in method.md 3.1
+    # every index FFS vertex is a tau_y = 0 combination; palmar force range of an independent implementation (43.9 N)
     assert ifs.vertices[:, 0].max() == pytest.approx(43.9, abs=0.05)
     assert ifs.vertices[:, 0].min() == pytest.approx(-12.6, abs=0.05)
     assert tfs.vertices[:, 0].max() == pytest.approx(32.4, abs=0.05)
@@ -54,17 +54,19 @@ def test_human_grasp_quality_in_band(numbers):
 def test_circumscribed_cone_and_torsion_readings():
     q = human.human_hand_numbers(cone="circumscribed")
     assert q["characteristic_length"] == pytest.approx(19.154, abs=0.001)
-    tr = human.torsion_readings().set_index("reading")["torsion_ratio"]
+    tr = assumptions.torsion_readings().set_index("reading")["torsion_ratio"]
     assert list(tr) == pytest.approx([7.0, 210.0, 21.0, 12.0])
     gq = [human.human_hand_numbers(torsion_ratio=t)["grasp_quality"] for t in tr.iloc[1:]]
-    assert gq == pytest.approx([10.68, 16.96, 19.59], abs=0.01)  # method.md 2.6
+    # values of an independent implementation of the four readings (the book's methods-torsion table)
+    assert gq == pytest.approx([10.68, 16.96, 19.59], abs=0.01)
 
 
 def test_resisted_wrench_membership_is_exact():
-    res = human.external_wrench_test(direction=[-1, 0, 0, 0, 0, 0])
+    sets = grasp.contact_sets(human.index_forceset(), human.thumb_forceset())
+    res = grasp.external_wrench_test([-1, 0, 0, 0, 0, 0], sets)
     assert res["max_load"] > 0
-    inside = human.resists_wrench(0.99 * res["max_load"] * np.array([-1.0, 0, 0, 0, 0, 0]))
-    outside = human.resists_wrench(1.01 * res["max_load"] * np.array([-1.0, 0, 0, 0, 0, 0]))
+    inside = grasp.resists_wrench(0.99 * res["max_load"] * np.array([-1.0, 0, 0, 0, 0, 0]), sets)
+    outside = grasp.resists_wrench(1.01 * res["max_load"] * np.array([-1.0, 0, 0, 0, 0, 0]), sets)
     assert inside["maintained"] and not outside["maintained"]
     # the contact forces found balance the load
     total = inside["index_wrench"] + inside["thumb_wrench"]
@@ -72,14 +74,15 @@ def test_resisted_wrench_membership_is_exact():
 
 
 def test_cli_function(capsys):
-    assert human.cli(["--json"]) == 0
+    assert cli.main(["human", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["grasp_quality"] == pytest.approx(23.047, abs=0.001)
-    assert human.cli(["--mu", "-1"]) == 2
-    assert "mu" in capsys.readouterr().err
-    assert human.cli(["--cone", "round"]) == 2
+    assert cli.main(["human", "--mu", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "'mu'" in err
+    assert cli.main(["human", "--cone", "round"]) == 2
     assert "cone" in capsys.readouterr().err
-    assert human.cli([]) == 0
+    assert cli.main(["human"]) == 0
     assert "grasp quality" in capsys.readouterr().out
 
 

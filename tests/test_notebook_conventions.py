@@ -1,11 +1,12 @@
 """Every notebooks/*.ipynb follows the conventions the pipeline relies on; the pin and staging tools work.
 
 The conventions (README, "Notebook conventions"): kernelspec ``python3``; the first
-code cell is tagged ``parameters`` and holds plain literals; the second validates
-them with ``handgrasp.params.validate``; no ``def``/``class`` in notebooks; exactly
+code cell is tagged ``parameters`` and holds plain literals (the scenario); the second
+validates them with ``handgrasp.config.notebook("<name>", globals())``, and the notebook is
+registered in ``handgrasp.config.NOTEBOOKS``; no ``def``/``class`` in notebooks; exactly
 the cells tagged ``nbval-check-output`` carry committed outputs, with a non-null
-execution_count (nbval silently passes cells without one); quick-mode overrides
-name only real parameters; every notebook is in the book's table of contents.
+execution_count (nbval silently passes cells without one); every notebook is in the
+book's table of contents.
 """
 
 from __future__ import annotations
@@ -17,9 +18,10 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import yaml
 from conftest import load_notebook, source_notebooks
 
-from handgrasp import book
+from handgrasp import book, config
 from handgrasp.paths import BOOK_DIR
 
 NOTEBOOKS = source_notebooks()
@@ -74,9 +76,13 @@ def test_first_code_cell_is_parameters_with_literals(path: Path):
 def test_second_code_cell_validates_parameters(path: Path):
     cells = code_cells(load_notebook(path))
     assert len(cells) >= 2, f"{path.name}: needs a second code cell validating the parameters"
-    assert "validate(" in source(cells[1]), (
-        f"{path.name}: the second code cell must call handgrasp.params.validate(..., SPEC)"
-    )
+    call = f'P = handgrasp.config.notebook("{path.stem}", globals())'
+    assert call in source(cells[1]), f"{path.name}: the second code cell must run {call}"
+    assert path.stem in config.NOTEBOOKS, f"{path.name}: register its parameters in handgrasp.config.NOTEBOOKS"
+    # nothing but imports before the validation: every name defined so far is a parameter
+    head = source(cells[1]).split(call)[0]
+    for node in ast.parse(head).body:
+        assert isinstance(node, (ast.Import, ast.ImportFrom)), f"{path.name}: only imports may precede {call}"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
@@ -109,12 +115,10 @@ def test_only_pinned_cells_carry_outputs(path: Path):
             )
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
-def test_quick_overrides_name_real_parameters(path: Path):
-    quick = book.quick_parameters(path)
-    params = book.notebook_parameters(path)
-    unknown = sorted(set(quick) - set(params))
-    assert not unknown, f"{path.name}: metadata.handgrasp.quick names unknown parameter(s) {unknown}"
+def test_registry_names_only_notebooks_and_parameters():
+    assert set(config.NOTEBOOKS) == {p.stem for p in NOTEBOOKS}
+    for name, keys in config.NOTEBOOKS.items():
+        assert set(keys) <= set(config.SPEC), name
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
@@ -129,8 +133,6 @@ def test_toc_lists_only_existing_notebooks():
 
 
 def test_toc_pages_exist():
-    import yaml
-
     toc = yaml.safe_load((BOOK_DIR / "_toc.yml").read_text())
     pages = [toc["root"]] + [c["file"] for c in toc.get("chapters", [])]
     for page in pages:
@@ -231,16 +233,18 @@ def test_failed_run_names_notebook_and_cell_and_leaves_figures(tmp_path):
     nbformat.write(good, nbs / "good.ipynb")
     nbformat.write(bad, nbs / "bad.ipynb")
     with pytest.raises(book.BuildError) as info:
-        book.run_notebooks(["good", "bad"], notebooks_dir=nbs, figures_dir=figures, log=lambda *a: None)
+        book.run_notebooks(["good", "bad"], parameters={}, notebooks_dir=nbs, figures_dir=figures,
+                           log=lambda *a: None)
     msg = str(info.value)
     assert "notebook bad" in msg and "RuntimeError" in msg and "boom in cell two" in msg and "In [2]" in msg
     assert sorted(p.name for p in figures.iterdir()) == ["keep.txt"]
     assert not list(tmp_path.glob(".figures-staging-*")), "staging folder left behind"
 
 
-def test_unknown_override_is_rejected_before_running(tmp_path):
+def test_unknown_notebook_is_rejected_before_running(tmp_path):
     nbs = tmp_path / "notebooks"
     nbs.mkdir()
     nbformat.write(_nb(_src_cells()), nbs / "good.ipynb")
-    with pytest.raises(book.BuildError, match="no selected notebook has a parameter named 'y'"):
-        book.run_notebooks(["good"], overrides={"y": 2}, notebooks_dir=nbs, figures_dir=tmp_path / "f")
+    with pytest.raises(book.BuildError, match="no notebook named 'gone'"):
+        book.run_notebooks(["good", "gone"], parameters={}, notebooks_dir=nbs, figures_dir=tmp_path / "f")
+    assert not (tmp_path / "f").exists()

@@ -1,53 +1,136 @@
-"""A bad ``papermill -p`` fails in the first cells with a ParameterError naming the parameter and range.
+"""One validation path for every parameter: files, -p, papermill -p/-f, the API.
 
-Runs the cheapest notebook (``environment``) with a wrong type and an out-of-range
-value, and, when a notebook with a ``mu`` or ``cone_sides`` parameter exists, the
-same for the first such notebook (the validation happens before any compute).
+A bad value or a misspelt name fails in the notebook's validation cell (before any compute) with a
+ParameterError naming the parameter and what is allowed; a bad parameter file fails
+`handgrasp build -f` before any work, naming the file, the key and the allowed range.
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import papermill as pm
 import pytest
+import yaml
 from papermill.exceptions import PapermillExecutionError
 
-from handgrasp import book
-from handgrasp.paths import NOTEBOOKS_DIR, ROOT
+from handgrasp import config
+from handgrasp.errors import ParameterError
+from handgrasp.paths import NOTEBOOKS_DIR, PARAMS_DIR, ROOT
 
 
-def _first_with(name: str) -> str | None:
-    for path in sorted(NOTEBOOKS_DIR.glob("*.ipynb")):
-        if path.stem != "environment" and name in book.notebook_parameters(path):
-            return path.stem
-    return None
+def _run(notebook: str, tmp_path: Path, **kw):
+    return pm.execute_notebook(str(NOTEBOOKS_DIR / f"{notebook}.ipynb"), str(tmp_path / "out.ipynb"),
+                               kernel_name="python3", cwd=str(ROOT), progress_bar=False, **kw)
 
 
 CASES = [
-    pytest.param("environment", "timing_digits", 7, ["'timing_digits'", "7", "an integer in [0, 3]"], id="environment-out-of-range"),
-    pytest.param("environment", "timing_digits", "abc", ["'timing_digits'", "'abc'", "(str)", "an integer in [0, 3]"], id="environment-wrong-type"),
+    pytest.param("environment", {"timing_digits": 7}, ["'timing_digits'", "7", "an integer in [0, 3]"],
+                 id="out-of-range"),
+    pytest.param("environment", {"timing_digits": "abc"}, ["'timing_digits'", "'abc'", "(str)", "an integer in [0, 3]"],
+                 id="wrong-type"),
+    pytest.param("fig1_human_hand", {"cone_sides": 2}, ["'cone_sides'", "= 2", "an integer in [3, 512]"],
+                 id="fig1-cone_sides"),
+    pytest.param("fig1_human_hand", {"mu_typo": 0.5}, ["unknown parameter 'mu_typo'", "this notebook's parameters",
+                                                       "mu, torsion_ratio"], id="misspelt"),
+    pytest.param("fig1_human_hand", {"scenario": "nonexistent"}, ["nonexistent", "does not exist"],
+                 id="unknown-scenario"),
 ]
-for _param, _value, _needles in [("cone_sides", 2, ["'cone_sides'", "= 2"]), ("mu", "abc", ["'mu'", "'abc'", "a real number"])]:
-    _nb = _first_with(_param)
-    if _nb is not None:
-        CASES.append(pytest.param(_nb, _param, _value, _needles, id=f"{_nb}-{_param}-{_value}"))
 
 
-@pytest.mark.parametrize("notebook, name, value, needles", CASES)
-def test_bad_parameter_fails_early_naming_it(tmp_path: Path, notebook, name, value, needles):
+@pytest.mark.slow
+@pytest.mark.parametrize("notebook, params, needles", CASES)
+def test_bad_parameter_fails_early_naming_it(tmp_path: Path, notebook, params, needles):
     with pytest.raises(PapermillExecutionError) as info:
-        pm.execute_notebook(
-            str(NOTEBOOKS_DIR / f"{notebook}.ipynb"),
-            str(tmp_path / "out.ipynb"),
-            parameters={name: value},
-            kernel_name="python3",
-            cwd=str(ROOT),
-            progress_bar=False,
-        )
+        _run(notebook, tmp_path, parameters=params)
     err = info.value
     assert err.ename == "ParameterError", f"expected ParameterError, got {err.ename}: {err.evalue}"
     for needle in needles:
         assert needle in err.evalue, f"{needle!r} not in the error message {err.evalue!r}"
     # parameters cell (1), papermill's injected cell (2), validation cell (3): nothing heavier ran
     assert err.exec_count <= 3, f"the error came from cell In [{err.exec_count}], not from the validation cell"
+
+
+@pytest.mark.slow
+def test_papermill_parameter_file_is_validated(tmp_path: Path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("base: paper\ncone_sides: 2\n")
+    with pytest.raises(PapermillExecutionError) as info:
+        _run("fig1_human_hand", tmp_path, parameters={"scenario": str(bad)})
+    assert "'cone_sides'" in info.value.evalue and "bad.yaml" in info.value.evalue
+
+
+def test_every_file_key_is_a_parameter_and_every_value_valid():
+    for path in sorted(PARAMS_DIR.glob("*.yaml")):
+        scen = config.load(path)
+        assert set(scen) == set(config.SPEC)
+        raw = yaml.safe_load(path.read_text())
+        assert set(raw) <= set(config.SPEC) | set(config.FILE_KEYS), path
+
+
+def test_paper_file_sets_every_parameter_once():
+    raw = yaml.safe_load((PARAMS_DIR / "paper.yaml").read_text())
+    assert set(raw) - set(config.FILE_KEYS) == set(config.SPEC)
+
+
+def test_a_bad_file_names_the_file_the_key_and_the_range(tmp_path: Path):
+    f = tmp_path / "mine.yaml"
+    f.write_text("mu: 7\n")
+    with pytest.raises(ParameterError, match=r"mine\.yaml.*'mu' = 7.*\[0\.0, 5\.0\]"):
+        config.load(f)
+    f.write_text("cone_side: 8\n")
+    with pytest.raises(ParameterError, match=r"mine\.yaml: unknown parameter 'cone_side' \(did you mean cone_sides"):
+        config.load(f)
+    f.write_text("base: mine\n")
+    with pytest.raises(ParameterError, match="loops back"):
+        config.load(f)
+    f.write_text("- 1\n- 2\n")
+    with pytest.raises(ParameterError, match="mapping"):
+        config.load(f)
+
+
+def test_overrides_and_files_agree(tmp_path: Path):
+    f = tmp_path / "mine.yaml"
+    f.write_text("base: quick\nmu: 0.6\n")
+    a = config.load(f)
+    b = config.load("quick", mu=0.6)
+    assert dict(a) == dict(b) and a["n_per_class"] == config.load("quick")["n_per_class"]
+    assert config.load("paper").name == "paper" and config.load("paper", mu=0.6).name.startswith("paper-")
+    assert config.load("paper", mu=0.5).name == "paper"  # an override equal to the file changes nothing
+
+
+def test_the_api_uses_the_same_rules():
+    from handgrasp import friction, human
+
+    with pytest.raises(ParameterError, match=r"'cone_sides' = 5000 .*\[3, 512\]"):
+        friction.friction_pyramid(0.5, 5000)
+    with pytest.raises(ParameterError, match=r"'mu'"):
+        human.human_hand_numbers(mu=-1.0)
+    for bad in (1 + 0j, "0.5", True, float("nan")):
+        with pytest.raises(ParameterError):
+            config.check("mu", bad)
+
+
+def test_notebook_validation_sees_injected_names():
+    ns = {"scenario": "paper", "load_maintained": 12.0}
+    assert config.notebook("fig1_human_hand", ns)["load_maintained"] == 12.0
+    with pytest.raises(ParameterError, match="unknown parameter 'load_maintaned'.*did you mean load_maintained"):
+        config.notebook("fig1_human_hand", {"scenario": "paper", "load_maintaned": 12.0})
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "handgrasp", *args], capture_output=True, text=True, cwd=ROOT,
+                          timeout=300)
+
+
+def test_build_refuses_a_bad_file_before_any_work(tmp_path: Path):
+    f = tmp_path / "mine.yaml"
+    f.write_text("base: paper\nn_per_class: 0\n")
+    proc = _cli("build", "-f", str(f), "--no-html")
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith("error: ") and "'n_per_class' = 0" in proc.stderr and "mine.yaml" in proc.stderr
+    assert "running" not in proc.stdout and "study" not in proc.stdout  # nothing ran
+    proc = _cli("build", "-p", "mu_typo", "0.5", "--no-html")
+    assert proc.returncode == 2 and "unknown parameter 'mu_typo'" in proc.stderr, proc.stderr

@@ -7,16 +7,16 @@ import math
 
 import numpy as np
 import pytest
+from forcesets import human_bases, random_forceset
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from scipy.spatial import ConvexHull
 
-from forcesets import human_bases, random_forceset
 from handgrasp.forceset import ForceSet
 from handgrasp.friction import friction_pyramid
-from handgrasp.grasp import grasp_map, pinch_contacts
-from handgrasp.quality import GraspQuality, finger_contact_vertices, grasp_quality
-from scipy.spatial import ConvexHull
+from handgrasp.grasp import finger_contact_vertices, grasp_map, pinch_contacts
+from handgrasp.quality import GraspQuality, grasp_quality
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def rot_x(theta):
 
 # ------------------------------------------------------------------ human numbers
 
-# Expected values: method.md section 3.3 / fast-metrics section 5 (an independent implementation,
+# Expected values: an independent implementation of the same definitions (the 6-D Qhull path,
 # also matching the naive 6-D hull): 4 decimals at K = 8, the 3-decimal table value at K = 32.
 @pytest.mark.parametrize("K,cone,cl,tol", [(8, "inscribed", 18.5612, 5e-5),
                                            (8, "circumscribed", 19.1542, 5e-5),
@@ -48,7 +48,7 @@ def test_human_grasp_quality(human, K, cone, cl, tol):
 
 
 def test_human_torsion_readings(human):
-    """method.md 2.6: other readings of 'ratio 7' (scaled coefficient 0.00238 / 0.0238 / 0.0417)."""
+    """Other readings of 'ratio 7' (scaled coefficient 0.00238 / 0.0238 / 0.0417)."""
     mu7 = 0.5 / 7
     for lam_gamma, rb, cl in [(mu7, 4.486, 18.561), (mu7 * 1e-3 / 0.03, 0.150, 10.53),
                               (mu7 * 1e-2 / 0.03, 1.500, 15.46), (2.5e-3 * 0.5 / 0.03, 2.622, 16.97)]:
@@ -58,7 +58,7 @@ def test_human_torsion_readings(human):
 
 
 def test_human_weakest_direction_is_torsion(human):
-    """The weakest wrench is (nearly) pure torsion about the grasp axis (method.md 3.3)."""
+    """The weakest wrench is (nearly) pure torsion about the grasp axis."""
     q = grasp_quality(*human)
     u = q.weakest_direction
     assert u.shape == (6,) and np.linalg.norm(u) == pytest.approx(1.0)
@@ -77,7 +77,7 @@ def test_gws_contains_both_finger_wrench_sets(human):
             assert np.max(W @ q.weakest_direction) <= q.ball_radius * (1 + 1e-12)
 
 
-# ------------------------------------------------------------------ invariances (method.md 2.8)
+# ------------------------------------------------------------------ invariances (book § methods-invariances)
 
 def _cases():
     rng = np.random.default_rng(28)
@@ -94,7 +94,7 @@ def test_invariance_rotation_about_normal_and_ulnar_flip(case, finger):
     """Rotating a finger's force set about its contact normal, or flipping its y axis, keeps GQ.
 
     With antipodal contacts and lambda = 1/r the GWS is mapped by an orthogonal matrix
-    (method.md 2.8), so r_ball and the volume are unchanged, *provided the friction pyramid maps to
+    (book § methods-invariances), so r_ball and the volume are unchanged, *provided the friction pyramid maps to
     itself*. The pyramid is fixed to the finger frame, so the rotation angle must be a multiple of
     2 pi / K (here K = 8: 45 and 135 deg, and with K = 6: 60 deg); the y flip maps the pyramid to
     itself because its edges sit at symmetric angles +-theta_k from the z axis. The slice
@@ -233,7 +233,8 @@ def test_result_is_frozen(human):
     (dict(torsion_ratio=math.nan), "torsion_ratio"), (dict(method="slow"), "method"),
 ])
 def test_bad_settings(human, kw, word):
-    with pytest.raises(ValueError, match=rf"^{word} "):
+    pattern = rf"^{word} " if word == "method" else rf"^parameter '{word}' = .* is not allowed: expected "
+    with pytest.raises(ValueError, match=pattern):
         grasp_quality(*human, **kw)
 
 

@@ -16,8 +16,8 @@ import warnings
 
 import numpy as np
 import pytest
-
 from forcesets import human_bases
+
 from handgrasp.forceset import ForceSet
 from handgrasp.quality import grasp_quality
 

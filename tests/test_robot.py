@@ -12,7 +12,7 @@ FIG3 = np.array([[1, 1, -1, -1, -1], [0, 1, -1, 1, -1], [0, 0, 1, -1, -1], [0, 0
 
 
 def test_intuitive_2n_reference_numbers():
-    """method.md section 7 calibration: 7.36 N (IJRR wording) and 7.09 N (ASB12 naive)."""
+    """An independent implementation of the robot pipeline gives 7.36 N (IJRR wording) and 7.09 N (ASB12 naive)."""
     gq, mi, mt = robot.hand_quality(robot.intuitive_2n("index"), robot.intuitive_2n("thumb"))
     assert gq.value == pytest.approx(7.36, abs=0.01)
     assert gq.ball_radius == pytest.approx(1.35, abs=0.01)
@@ -81,7 +81,7 @@ def test_2n_designs_saturate_at_the_capped_friction_pyramid():
     the same contact set, hence the same GQ, whatever the MIV (which also counts pulling forces).
     """
     from handgrasp.friction import friction_pyramid
-    from handgrasp.quality import finger_contact_vertices
+    from handgrasp.grasp import finger_contact_vertices
 
     pyr = friction_pyramid(0.5, 8)
     designs = {"intuitive": (robot.intuitive_2n("index"), robot.intuitive_2n("thumb")),

@@ -34,7 +34,7 @@ def test_published_3dof_counts(name, published):
 
 def test_3dof_2n_and_svd_counts():
     P = S.sign_patterns(S.class_template(3, "2N"))
-    assert S.is_admissible_batch(P).sum() == 936  # published 872 (unexplained, method.md 5.3)
+    assert S.is_admissible_batch(P).sum() == 936  # published 872 (unexplained)
     counts = {n: int(S.is_admissible_batch(S.sign_patterns(S.class_template(3, n)), null_test="svd").sum())
               for n in S.TERMINATIONS_3DOF}
     # regression pin of the canonical SVD-literal test (its correctness is tested below)
@@ -58,7 +58,7 @@ def test_svd_test_matches_an_exact_sympy_projector():
         P = P[S._rank_ok(P.astype(float))]
         pick = P[rng.choice(len(P), size=min(25, len(P)), replace=False)]
         got = S.is_admissible_batch(pick, null_test="svd")
-        want = [_sympy_svd_literal(R) and S._row_signs_ok(R[None].astype(float))[0] for R in pick]
+        want = [_sympy_svd_literal(R) and S.row_signs_ok(R[None].astype(float))[0] for R in pick]
         assert list(got) == want
 
 
@@ -68,7 +68,7 @@ def test_svd_test_is_the_literal_test_for_a_one_dimensional_null_space():
     for finger, cls in (("index", "N+1"), ("thumb", "N+1"), (3, "N+1")):
         B = S.random_signs(S.class_template(finger, cls), rng, size=300) if finger != 3 else \
             S.sign_patterns(S.class_template(3, cls))
-        B = B[S._rank_ok(B.astype(float)) & S._row_signs_ok(B.astype(float))]
+        B = B[S._rank_ok(B.astype(float)) & S.row_signs_ok(B.astype(float))]
         v = np.linalg.svd(B.astype(float))[2][:, -1, :]  # the (unique up to sign) null vector
         literal = np.all(v > 1e-9, axis=1) | np.all(v < -1e-9, axis=1)
         assert np.array_equal(S.is_admissible_batch(B, null_test="svd"), literal)
@@ -147,9 +147,9 @@ def test_ternary_certificate_is_a_necessary_condition(finger):
     rng = np.random.default_rng(3)
     for cls in S.CLASSES:
         B = S.random_signs(S.class_template(finger, cls), rng, size=1500)
-        pre = S._no_ternary_separator(B)
+        pre = S.no_ternary_separator(B)
         for test in ("lp", "svd"):
             assert not np.any(S.is_admissible_batch(B, null_test=test) & ~pre)
-        assert pre.sum() < S._row_signs_ok(B).sum()  # and it does reject more than the row signs
+        assert pre.sum() < S.row_signs_ok(B).sum()  # and it does reject more than the row signs
     R = S.moment_arm_matrix(B[0], np.full(B.shape[1], 10.0), rng.uniform(-0.9, 0.9, B.shape[1]))
-    assert S._no_ternary_separator(R[None])[0] >= S.is_admissible(R)
+    assert S.no_ternary_separator(R[None])[0] >= S.is_admissible(R)

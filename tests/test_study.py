@@ -1,23 +1,33 @@
-"""The staged study: caching with reasons, corruption detection, interrupt/resume, worker independence.
+"""The staged study: caching with reasons, corruption and shape checks, interrupt/resume at known
+points, one study per folder, operating-system errors, signals, worker independence.
 
-Runs the tiny ``test`` configuration (a few seconds per full study) into temporary folders.
+Runs the tiny ``test`` scenario (``params/test.yaml``, a few seconds per full study) into
+temporary folders.
 """
 
 import json
 import os
+import shutil
+import signal
+import stat
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from handgrasp import cache, faults, study
-from handgrasp.errors import ParameterError
+from handgrasp import cache, config, faults, study
+from handgrasp.errors import HandgraspError, ParameterError, ResultsFileError, StudyBusyError
+from handgrasp.paths import ROOT
+from handgrasp.study.stages import RUNNERS
 
-TEST = dict(study.CONFIGS["test"])
-# long enough that a kill lands inside step 1, with mid-chain checkpoints
-SLOW = {**TEST, "n_iter_centres": 24, "checkpoint_every": 4}
+TEST = config.load("test")
+# long enough that a stop lands inside step 1, with mid-chain checkpoints
+SLOW = TEST.replace(n_iter_centres=24, checkpoint_every=4)
+
+pytestmark = pytest.mark.slow
 
 
 def files(root: Path) -> dict[str, bytes]:
@@ -29,7 +39,7 @@ def files(root: Path) -> dict[str, bytes]:
     out = {}
     for p in sorted(root.rglob("*")):
         rel = p.relative_to(root).as_posix()
-        if not p.is_file() or p.name == "timings.json" or p.name.startswith("manifest.json"):
+        if not p.is_file() or p.name in ("timings.json", ".lock") or p.name.startswith("manifest.json"):
             continue
         if p.name.endswith(".meta.json"):
             meta = json.loads(p.read_text())
@@ -39,19 +49,19 @@ def files(root: Path) -> dict[str, bytes]:
     return out
 
 
-def run(cfg, out, workers=1):
+def run(cfg, out, workers=1, **kw):
     lines = []
-    study.run_study(cfg, out=out, workers=workers, progress=False, log=lines.append)
+    study.run_study(cfg, out=out, workers=workers, progress=False, log=lines.append, **kw)
     return lines
 
 
 @pytest.fixture(scope="module", autouse=True)
 def frozen_sources():
-    """Other engineers edit the package while tests run: pin the source hashes for this module."""
-    snap = cache.source_hashes()
+    """Other engineers edit the package while tests run: pin each stage's code hashes for this module."""
+    snap = {f: cache.code_sources(f) for f in RUNNERS.values()}
     mp = pytest.MonkeyPatch()
-    mp.setattr(cache, "source_hashes", lambda *a, **k: dict(snap))
-    yield snap
+    mp.setattr(cache, "code_sources", lambda fn: dict(snap[fn]))
+    yield {s: snap[f] for s, f in RUNNERS.items()}
     mp.undo()
 
 
@@ -62,36 +72,44 @@ def reference(tmp_path_factory):
     return out, lines
 
 
-def test_configs_validate():
-    for name in study.CONFIGS:
-        study.get_config(name)
-    with pytest.raises(ParameterError, match="config"):
-        study.get_config("huge")
+def test_scenarios_validate():
+    for name in ("paper", "quick", "test"):
+        study.scenario_of(name)
+    with pytest.raises(ParameterError, match="huge"):
+        study.scenario_of("huge")
     with pytest.raises(ParameterError, match="sigma_tensions"):
-        study.get_config({**TEST, "sigma_tensions": -1.0})
-    paper = study.get_config("paper")
+        study.scenario_of(TEST.replace(sigma_tensions=0.9))
+    with pytest.raises(ParameterError, match="n_designs"):
+        study.scenario_of(TEST.replace(n_designs=10))
+    paper = study.scenario_of("paper")
     assert (paper["n_per_class"], paper["n_top"], paper["n_designs"], paper["n_iter_centres"],
             paper["n_iter_tensions"], paper["n_random_starts"]) == (1000, 10, 10, 150, 150, 10)
 
 
-def test_first_run_computes_then_everything_is_cached(reference, tmp_path):
+def test_first_run_computes_then_everything_is_cached(reference):
     out, lines = reference
     assert [l.split(":")[0] for l in lines if "computing" in l] == list(study.STAGES)
     again = run(TEST, out)
     assert all("cached (key" in l for l in again), again
     for s in study.STAGES:
         assert (out / s / "manifest.json").exists() and not (out / s / ".checkpoints").exists()
-    summary = study._read_outputs(out / "summary", "summary")["summary"]
+    summary = study.read_outputs(out / "summary", "summary")["summary"]
     assert summary["claims_total"] == len(summary["table"]) > 20
     mc = study.load_stage("montecarlo", TEST, out=out)
     assert isinstance(mc, pd.DataFrame) and len(mc) == 4 * TEST["n_per_class"]
 
 
+def test_results_files_have_normal_permissions(reference):
+    mode = stat.S_IMODE((reference[0] / "montecarlo" / "designs.csv").stat().st_mode)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert mode == 0o666 & ~umask
+
+
 def test_changed_parameter_recomputes_only_downstream_with_reason(reference, tmp_path):
     out = tmp_path / "r"
-    import shutil
     shutil.copytree(reference[0], out)
-    lines = run({**TEST, "sigma_tensions": 0.03}, out)
+    lines = run(TEST.replace(sigma_tensions=0.03), out)
     by = {l.split(":")[0]: l for l in lines if "done in" not in l}
     for s in ("montecarlo", "crossover", "step1"):
         assert "cached" in by[s]
@@ -115,19 +133,13 @@ def test_source_and_data_change_reasons(reference):
     assert not fresh and why.startswith("seed changed")
 
 
-def test_plotting_changes_do_not_invalidate():
-    assert not any(k.startswith("plotting/") for k in cache.source_hashes())
-    assert "mcmc.py" in cache.source_hashes() and "study.py" in cache.source_hashes()
-
-
 def test_corrupted_results_are_detected_and_recomputed(reference, tmp_path):
     out = tmp_path / "c"
-    import shutil
     shutil.copytree(reference[0], out)
     chains = out / "step1" / "chains.csv"
     chains.write_bytes(chains.read_bytes()[:-40])  # truncated
-    with pytest.raises(study.HandgraspError):
-        study._read_outputs(out / "step1", "step1")
+    with pytest.raises(HandgraspError):
+        study.read_outputs(out / "step1", "step1")
     lines = run(TEST, out)
     by = {l.split(":")[0]: l for l in lines if "done in" not in l}
     assert "recomputing: results file corrupted" in by["step1"] and "truncated or corrupted" in by["step1"]
@@ -140,21 +152,86 @@ def test_corrupted_results_are_detected_and_recomputed(reference, tmp_path):
     assert files(out) == files(reference[0])
 
 
+def test_a_table_of_the_wrong_shape_is_recomputed(reference, tmp_path):
+    """A checksum-valid table with a class missing (what a concurrent writer once produced)."""
+    out = tmp_path / "s"
+    shutil.copytree(reference[0], out)
+    from handgrasp.storage import read_table, write_table
+
+    path = out / "montecarlo" / "designs.csv"
+    df, meta = read_table(path)
+    write_table(path, df[df["class"] != "N+2"], meta["provenance"])  # valid checksum, wrong shape
+    with pytest.raises(ResultsFileError, match="rows; its parameters require"):
+        study.read_outputs(out / "montecarlo", "montecarlo", dict(TEST))
+    by = {l.split(":")[0]: l for l in run(TEST, out) if "done in" not in l}
+    assert "wrong shape" in by["montecarlo"]
+    assert files(out) == files(reference[0])
+
+
+def test_stage_outputs_are_checked_before_the_manifest(reference):
+    outs = study.read_outputs(reference[0] / "crossover", "crossover")
+    study.check_outputs("crossover", outs, dict(TEST))
+    with pytest.raises(ResultsFileError, match="selected.csv"):
+        study.check_outputs("crossover", {**outs, "selected": outs["selected"].iloc[:1]}, dict(TEST))
+    mc = study.read_outputs(reference[0] / "montecarlo", "montecarlo")
+    dup = mc["designs"].copy()
+    dup.loc[dup["class"] == "N+1", "class"] = "N+3"
+    with pytest.raises(ResultsFileError, match="class N\\+1 has 0 designs"):
+        study.check_outputs("montecarlo", {"designs": dup}, dict(TEST))
+
+
+def test_a_checkpoint_that_vanishes_is_an_error(tmp_path):
+    ck = cache.Checkpoints(tmp_path / "step1", "k" * 64)
+    ck.save("a", {"x": 1})
+    assert ck.require("a") == {"x": 1}
+    ck.discard("a")
+    with pytest.raises(ResultsFileError, match="vanished"):
+        ck.require("a")
+    with pytest.raises(ResultsFileError, match="vanished"):
+        ck.require_table("class0")
+
+
 def test_worker_count_does_not_change_results(reference, tmp_path):
     run(TEST, tmp_path / "w2", workers=2)
     assert files(tmp_path / "w2") == files(reference[0])
 
 
+def test_stage_keys_follow_the_code_each_stage_runs(frozen_sources):
+    """Editing the CLI, plotting or the book never reruns a stage; editing mcmc.py reruns the chains only."""
+    for stage, srcs in frozen_sources.items():
+        assert not any(k.startswith(("cli.py", "plotting/", "book/", "assumptions.py")) for k in srcs), stage
+    assert "mcmc.py" not in frozen_sources["montecarlo"] and "mcmc.py" in frozen_sources["step1"]
+    assert "montecarlo.py" in frozen_sources["montecarlo"] and "montecarlo.py" not in frozen_sources["step2"]
+    assert "summary.py" in frozen_sources["summary"] and "summary.py" not in frozen_sources["step1"]
+    text = (ROOT / "handgrasp" / "mcmc.py").read_text()
+    assert cache.source_hash(text) == cache.source_hash(text.replace('"""Greedy', '"""Edited docs. Greedy', 1)
+                                                         + "\n# a comment\n")
+    assert cache.source_hash(text) != cache.source_hash(text.replace("min_gain: float = 1e-9", "min_gain: float = 2e-9"))
+
+
+# ----------------------------------------------------------------------------------------------
+# processes: stops at known points, concurrent studies, OS errors, signals
+
 CHILD = (
-    "import sys, json; from handgrasp import cache, study; "
-    "snap = json.loads(sys.argv[4]); cache.source_hashes = lambda *a, **k: dict(snap); "
-    "study.run_study(json.loads(sys.argv[1]), out=sys.argv[2], workers=int(sys.argv[3]), progress=False)"
+    "import sys, json; from handgrasp import cache, config, study; from handgrasp.study.stages import RUNNERS; "
+    "snap = json.loads(sys.argv[4]); by = {f: snap[s] for s, f in RUNNERS.items()}; "
+    "cache.code_sources = lambda fn: dict(by[fn]); "
+    "study.run_study(config.load(json.loads(sys.argv[1])), out=sys.argv[2], workers=int(sys.argv[3]), progress=False)"
 )
 
 
-def _child(cfg, out, workers, env=None):
-    snap = json.dumps(cache.source_hashes())  # the frozen snapshot (see frozen_sources)
-    return subprocess.Popen([sys.executable, "-c", CHILD, json.dumps(cfg), str(out), str(workers), snap],
+def wait_for(predicate, what: str, timeout: float = 300.0) -> None:
+    """Wait for an event (a file the study writes at a known point); the timeout only guards a hang."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"gave up waiting for {what}")
+        time.sleep(0.01)
+
+
+def _child(cfg, out, workers, frozen, env=None):
+    snap = json.dumps(frozen)
+    return subprocess.Popen([sys.executable, "-c", CHILD, json.dumps(dict(cfg)), str(out), str(workers), snap],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
                             env={**os.environ, **(env or {})})
 
@@ -164,13 +241,13 @@ def _child(cfg, out, workers, env=None):
     ("SIGINT", 2, "convergence", "*.partial"),  # Ctrl-C with worker processes
     ("SIGKILL", 2, "montecarlo", "class0"),     # between Monte Carlo classes
 ])
-def test_interrupted_study_resumes_bit_identically(tmp_path, sig, workers, where, name):
+def test_interrupted_study_resumes_bit_identically(tmp_path, frozen_sources, sig, workers, where, name):
     """The study is stopped right after a known checkpoint (handgrasp.faults), not "after a while"."""
-    cfg = {**SLOW, "n_per_class": 16} if where == "montecarlo" else SLOW
+    cfg = SLOW.replace(n_per_class=16) if where == "montecarlo" else SLOW
     ref = tmp_path / "ref"
     run(cfg, ref, workers=1)
     out = tmp_path / "int"
-    proc = _child(cfg, out, workers, env={faults.SIGNAL_ENV: f"{sig}@{where}/{name}"})
+    proc = _child(cfg, out, workers, frozen_sources, env={faults.SIGNAL_ENV: f"{sig}@{where}/{name}"})
     _, err = proc.communicate(timeout=600)
     assert proc.returncode != 0, err.decode()[-2000:]
     assert any((out / where / ".checkpoints").rglob("*"))  # stopped inside the stage, checkpoints kept
@@ -181,3 +258,142 @@ def test_interrupted_study_resumes_bit_identically(tmp_path, sig, workers, where
         assert "cached" in by["montecarlo"]
     assert "(resuming from checkpoints)" in by[where]
     assert files(out) == files(ref)
+
+
+def test_two_studies_on_one_folder(tmp_path, frozen_sources, reference):
+    """The second study refuses cleanly while the first runs; the first's results equal a single run."""
+    out = tmp_path / "shared"
+    release = tmp_path / "release"
+    first = _child(TEST, out, 1, frozen_sources, env={faults.PAUSE_ENV: f"step1/*@{release}"})
+    try:
+        wait_for(lambda: Path(f"{release}.paused").exists() or first.poll() is not None, "the pause in step 1")
+        assert Path(f"{release}.paused").exists(), first.stderr.read().decode()[-2000:]
+        with pytest.raises(StudyBusyError, match=rf"another study \(pid {first.pid}\) is using {out}"):
+            run(TEST, out)
+        proc = subprocess.run([sys.executable, "-m", "handgrasp", "study", "--config", "test", "--out", str(out),
+                               "--no-progress"], capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
+            f"error: another study (pid {first.pid}) is using {out}; wait for it to finish, or use another --out folder"]
+    finally:
+        release.write_text("go")
+        _, err = first.communicate(timeout=600)
+    assert first.returncode == 0, err.decode()[-2000:]
+    assert files(out) == files(reference[0])
+    run(TEST, out)  # the lock was released
+
+
+def _cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "handgrasp", *args], capture_output=True, text=True, timeout=300,
+                          **kw)
+
+
+def test_out_naming_a_file_is_one_line(tmp_path):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    proc = _cli("study", "--config", "test", "--out", str(f), "--no-progress")
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [f"error: not a folder (it is an existing file): {f}"]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root ignores folder permissions")
+def test_read_only_folder_is_one_line(tmp_path):  # pragma: no cover - CI runs as root
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    proc = _cli("study", "--config", "test", "--out", str(ro / "x"), "--no-progress")
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_unwritable_folder_is_one_line(tmp_path):
+    """Also as root: a folder on a read-only bind is simulated by a path below a regular file."""
+    f = tmp_path / "afile"
+    f.write_text("x")
+    proc = _cli("study", "--config", "test", "--out", str(f / "sub"), "--no-progress")
+    assert proc.returncode == 2 and proc.stderr.startswith("error: ") and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_full_disk_during_the_study_is_one_line(tmp_path):
+    """A file-size limit makes writes fail with EFBIG mid-study, like a full disk does with ENOSPC."""
+    import resource
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
+
+    proc = _cli("study", "--config", "test", "--out", str(tmp_path / "full"), "--no-progress", "--workers", "1",
+                preexec_fn=limit)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: File too large"), proc.stderr
+
+
+def test_output_into_a_closed_pipe_is_quiet():
+    p = subprocess.Popen([sys.executable, "-m", "handgrasp", "params"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    p.stdout.close()  # like `| head -0`
+    err = p.stderr.read().decode()
+    p.wait(timeout=120)
+    assert p.returncode == 141 and err == "", err
+
+
+def test_output_onto_a_full_device_is_one_line():
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "handgrasp", "human"], stdout=full, stderr=subprocess.PIPE,
+                              text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines() == ["error: No space left on device"], proc.stderr
+
+
+def _descendants(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(d.name))
+    return out
+
+
+@pytest.mark.parametrize("sig", ["SIGKILL", "SIGTERM"])
+def test_killing_the_study_leaves_no_worker_running(tmp_path, frozen_sources, sig):
+    out = tmp_path / "k"
+    release = tmp_path / "release"
+    proc = _child(SLOW, out, 2, frozen_sources, env={faults.PAUSE_ENV: f"step1/*.partial@{release}"})
+    wait_for(lambda: Path(f"{release}.paused").exists() or proc.poll() is not None, "the pause in step 1")
+    assert Path(f"{release}.paused").exists(), proc.stderr.read().decode()[-2000:]
+    workers = _descendants(proc.pid)
+    assert workers, "the study should run worker processes"
+    os.kill(proc.pid, getattr(signal, sig))  # the main process only, as `kill` does
+    _, err = proc.communicate(timeout=120)
+
+    def alive():
+        out = []
+        for w in workers:
+            try:
+                state = Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0]
+            except OSError:
+                continue
+            if state != "Z":
+                out.append(w)
+        return out
+
+    release.write_text("go")  # a surviving worker would now go on computing
+    wait_for(lambda: not alive(), f"the workers {workers} to die after the {sig} of their parent", timeout=60)
+    assert proc.returncode != 0
+
+
+def test_sigterm_of_the_cli_prints_one_line(tmp_path, frozen_sources):
+    release = tmp_path / "release"
+    env = {**os.environ, faults.PAUSE_ENV: f"step1/*@{release}"}
+    proc = subprocess.Popen([sys.executable, "-m", "handgrasp", "study", "--config", "test", "--out",
+                             str(tmp_path / "t"), "--no-progress", "--workers", "1"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env, text=True)
+    wait_for(lambda: Path(f"{release}.paused").exists() or proc.poll() is not None, "the pause in step 1")
+    assert Path(f"{release}.paused").exists(), proc.stderr.read() if proc.poll() is not None else ""
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert err.strip().splitlines()[-1] == "terminated (SIGTERM): rerun the same command to resume from the last checkpoints"
+    assert "Traceback" not in err

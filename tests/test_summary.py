@@ -1,11 +1,14 @@
 """Reproduction table: the claims file, the numbers and the holds-rules on synthetic results."""
 
+import shutil
+
 import numpy as np
 import pandas as pd
 import pytest
 
-from handgrasp import summary
+from handgrasp import mcmc, summary
 from handgrasp.errors import DataFileError
+from handgrasp.paths import DATA_DIR
 
 
 def synthetic():
@@ -23,7 +26,7 @@ def synthetic():
     c2 = pd.concat([pd.DataFrame({"run": r, "iteration": it, "gq": 16 + 8 * (1 - np.exp(-it / 10)),
                                   "miv_index": 2.9, "state_0": 100.0 + r, "state_1": 664.0 - r})
                     for r in range(10)])
-    conv = {"stats": summary.convergence_stats(c1, c2, gain_iteration=50)}
+    conv = {"stats": mcmc.convergence_stats(c1, c2, gain_iteration=50)}
     return mc, crossover, step1, step2, conv
 
 
@@ -61,9 +64,8 @@ def test_a_failing_claim_is_reported():
 
 
 def test_bad_claims_file(tmp_path):
-    p = tmp_path / "c.csv"
-    df = summary.claims()
-    df.loc[0, "id"] = "unknown_claim"
-    df.to_csv(p, index=False)
-    with pytest.raises(DataFileError, match="no rule"):
-        summary.claims(p)
+    shutil.copy(DATA_DIR / "paper_claims.provenance.json", tmp_path)
+    text = (DATA_DIR / "paper_claims.csv").read_text()
+    (tmp_path / "paper_claims.csv").write_text(text.replace("\nhuman_gq,", "\nunknown_claim,", 1))
+    with pytest.raises(DataFileError, match="row 2: claim 'unknown_claim' has no rule"):
+        summary.claims(tmp_path)

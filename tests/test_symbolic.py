@@ -13,7 +13,7 @@ from handgrasp.errors import ParameterError
 def test_exact_matches_numeric_on_every_3dof_pattern(name, lp_count):
     """Every sign pattern of the 3-DOF template is decided exactly and agrees with the numeric test.
 
-    Published counts (STAR Fig. 4): 24, 88, 296, 872; the LP reading gives 936 for 2N (method.md 5.3).
+    Published counts (STAR Fig. 4): 24, 88, 296, 872; the LP reading gives 936 for 2N (unexplained).
     """
     P = S.sign_patterns(S.class_template(3, name))
     exact = np.array([Y.verify_admissible(p).admissible for p in P])

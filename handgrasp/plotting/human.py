@@ -14,8 +14,8 @@ matplotlib.use("Agg")  # figures are rendered to PNG by show_figure; no display 
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
-from scipy.spatial import ConvexHull  # noqa: E402
+
+from .common import equal_3d, polytope  # noqa: E402
 
 __all__ = [
     "moment_arms_figure",
@@ -36,31 +36,11 @@ OBJECT_AXES = ("X (N)", "Y (N)", "Z (N)")
 
 # ------------------------------------------------------------------------------ helpers
 
-def _equal_3d(ax, points, pad=0.08):
-    """Equal scaling on all three axes around ``points`` (P, 3)."""
-    P = np.asarray(points, dtype=float).reshape(-1, 3)
-    lo, hi = P.min(axis=0), P.max(axis=0)
-    centre, half = (lo + hi) / 2, (hi - lo).max() / 2 * (1 + pad)
-    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
-        setter(c - half, c + half)
-    ax.set_box_aspect((1, 1, 1))
-
-
 def _labels(ax, names):
     ax.set_xlabel(names[0], labelpad=-2, fontsize=8)
     ax.set_ylabel(names[1], labelpad=-2, fontsize=8)
     ax.set_zlabel(names[2], labelpad=-2, fontsize=8)
     ax.tick_params(labelsize=7, pad=0)
-
-
-def _polytope(ax, vertices, color, alpha=0.18, offset=(0.0, 0.0, 0.0), edge_alpha=0.5):
-    """Draw the convex hull of ``vertices`` (V, 3) as translucent triangles."""
-    V = np.asarray(vertices, dtype=float) + np.asarray(offset, dtype=float)
-    hull = ConvexHull(V)
-    faces = Poly3DCollection(V[hull.simplices], facecolor=color, alpha=alpha,
-                             edgecolor=matplotlib.colors.to_rgba(color, edge_alpha), linewidth=0.25)
-    ax.add_collection3d(faces)
-    return V
 
 
 def _sphere(ax, radius, centre=(0.0, 0.0, 0.0), color="0.3", alpha=0.35, n=24, wire=False):
@@ -148,7 +128,7 @@ def basis_vectors_figure(index_forces, index_names, thumb_forces, thumb_names):
         ax.quiver(o, o, o, F[0], F[1], F[2], color=color, arrow_length_ratio=0.12, linewidth=1.2)
         for j, name in enumerate(names):
             ax.text(*(1.08 * F[:, j]), name, fontsize=7, ha="center")
-        _equal_3d(ax, np.vstack([F.T, -0.1 * F.T, np.zeros((1, 3))]))
+        equal_3d(ax, np.vstack([F.T, -0.1 * F.T, np.zeros((1, 3))]))
         _labels(ax, DIGIT_AXES)
         ax.view_init(elev=20, azim=-60)
         ax.set_title(f"{title}: {F.shape[1]} muscles at maximal tension", fontsize=9)
@@ -177,10 +157,10 @@ def force_sets_figure(index_vertices, index_miv, thumb_vertices, thumb_miv):
             (index_vertices, index_miv, INDEX_COLOR, "index finger FFS (τy = 0 slice)"),
             (thumb_vertices, thumb_miv, THUMB_COLOR, "thumb FFS (zonotope)"))):
         ax = fig.add_subplot(1, 2, k + 1, projection="3d")
-        _polytope(ax, V, color)
+        polytope(ax, V, color)
         _sphere(ax, miv, color="0.15", alpha=0.55)
         ax.scatter(*np.asarray(V).T, s=3, color=color)
-        _equal_3d(ax, V)
+        equal_3d(ax, V)
         _labels(ax, DIGIT_AXES)
         ax.view_init(elev=20, azim=-60)
         ax.set_title(f"{title}\nMIV ball radius {miv:.3f} N (dark)", fontsize=9)
@@ -222,7 +202,7 @@ def object_force_sets_figure(sets: Mapping[str, Mapping[str, np.ndarray]], mu, d
         s = sets[name]
         n = np.asarray(s["normal"], dtype=float)
         at = -display_radius * n  # contact point on the drawn ball (normal points inward)
-        pts.append(_polytope(ax, s["fofs"], color, alpha=0.35, offset=at))
+        pts.append(polytope(ax, s["fofs"], color, alpha=0.35, offset=at))
         # the exact Coulomb cone, drawn out to the largest normal force of the FOFS
         h = float(np.max(s["fofs"] @ n))
         t1 = np.cross(n, [1.0, 0, 0])
@@ -235,7 +215,7 @@ def object_force_sets_figure(sets: Mapping[str, Mapping[str, np.ndarray]], mu, d
             ax.plot(*np.vstack([at, rim[k]]).T, color=color, lw=0.5, ls="--")
         ax.scatter(*at, color="k", s=12)
         ax.text(*(at - 0.25 * display_radius * n), name, fontsize=8, color=color, ha="center")
-    _equal_3d(ax, np.vstack(pts))
+    equal_3d(ax, np.vstack(pts))
     _labels(ax, OBJECT_AXES)
     ax.view_init(elev=12, azim=-60)
     ax.set_title("feasible object force sets: FFS ∩ friction pyramid (solid)\n"
@@ -262,11 +242,11 @@ def wrench_force_part_figure(sum_vertices, sets: Mapping[str, Mapping[str, np.nd
     """
     fig = plt.figure(figsize=(6.4, 6.0))
     ax = fig.add_subplot(1, 1, 1, projection="3d")
-    _polytope(ax, sum_vertices, SUM_COLOR, alpha=0.2)
+    polytope(ax, sum_vertices, SUM_COLOR, alpha=0.2)
     for name, color in (("index", INDEX_COLOR), ("thumb", THUMB_COLOR)):
-        _polytope(ax, sets[name]["fofs"], color, alpha=0.25, edge_alpha=0.3)
+        polytope(ax, sets[name]["fofs"], color, alpha=0.25, edge_alpha=0.3)
     ax.scatter(0, 0, 0, color="k", s=10)
-    _equal_3d(ax, sum_vertices)
+    equal_3d(ax, sum_vertices)
     _labels(ax, OBJECT_AXES)
     ax.view_init(elev=15, azim=-60)
     ax.set_title("net force the pinch can apply to the ball (green) = FOFS index (blue) ⊕ FOFS thumb "

@@ -7,7 +7,7 @@ Drawing only: every number comes in as an argument, read from the study's result
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import matplotlib
 
@@ -17,12 +17,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..params import Choice, Int, Real  # noqa: E402
-from ..study import CONFIGS  # noqa: E402
-from .human import _equal_3d, _polytope, INDEX_COLOR, THUMB_COLOR  # noqa: E402
+from .common import equal_3d, polytope  # noqa: E402
+from .human import INDEX_COLOR, THUMB_COLOR  # noqa: E402
 
 __all__ = [
-    "NOTEBOOK_SPECS",
     "joint_centre_figure",
     "tension_mcmc_figure",
     "grasp_quality_boxes_figure",
@@ -34,25 +32,6 @@ __all__ = [
 ]
 
 CLASS_ORDER = ("N+1", "N+2", "N+3", "2N")
-
-_CONFIG_CHOICE = Choice(*CONFIGS)
-
-#: ``papermill -p`` parameters of each notebook of the optimisation and results chapters.
-NOTEBOOK_SPECS: dict[str, dict[str, Any]] = {
-    "fig4_joint_centre": {"config": _CONFIG_CHOICE, "finger": Choice("index", "thumb"), "joint": Int(0, 3),
-                          "sigma_fraction": Real(0.0, 0.5, open_low=True), "seed": Int(0, 2**63 - 1),
-                          "u_shift": Real(-1.0, 1.0)},
-    "fig5_tension_mcmc": {"config": _CONFIG_CHOICE, "total": Real(0.0, None, open_low=True),
-                          "flexor_arm_mm": Real(0.0, None, open_low=True),
-                          "extensor_arm_mm": Real(0.0, None, open_low=True),
-                          "start_flexor_fraction": Real(0.0, 1.0, open_low=True),
-                          "sigma_fraction": Real(0.0, 0.5, open_low=True), "n_iter": Int(1, 10000),
-                          "seed": Int(0, 2**63 - 1)},
-    "fig6_optimised": {"config": _CONFIG_CHOICE},
-    "fig8_convergence": {"config": _CONFIG_CHOICE, "dim_x": Int(0, 3), "dim_y": Int(0, 3)},
-    "fig9_best_designs": {"config": _CONFIG_CHOICE},
-    "results_table": {"config": _CONFIG_CHOICE},
-}
 
 HUMAN_COLOR = "k"
 INTUITIVE_COLOR = "tab:red"
@@ -372,8 +351,8 @@ def force_sets_figure(sets: Sequence[Mapping[str, np.ndarray]], titles: Sequence
     for j, (s, title) in enumerate(zip(sets, titles)):
         ax = fig.add_subplot(1, len(sets), j + 1, projection="3d")
         for f, col in (("index", INDEX_COLOR), ("thumb", THUMB_COLOR)):
-            _polytope(ax, np.asarray(s[f]), col, alpha=0.22)
-        _equal_3d(ax, allv)
+            polytope(ax, np.asarray(s[f]), col, alpha=0.22)
+        equal_3d(ax, allv)
         ax.set_xlabel("palmar (N)", fontsize=7)
         ax.set_ylabel("ulnar (N)", fontsize=7)
         ax.set_zlabel("proximal (N)", fontsize=7)

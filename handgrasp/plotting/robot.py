@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Patch
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from scipy.spatial import ConvexHull
 
 __all__ = ["plot_posture", "plot_procedure", "plot_gq_boxes", "plot_routing", "plot_routings"]
 
@@ -24,8 +28,6 @@ def plot_posture(placements, ball_radius=0.03, joint_names=None):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
-
     fig = plt.figure(figsize=(9, 4.2))
     views = [(20, -60, "perspective"), (0, -90, "side view (flexion plane)")]
     u, v = np.mgrid[0:2 * np.pi:40j, 0:np.pi:20j]
@@ -87,10 +89,6 @@ def plot_procedure(template, trace, forceset=None, *, max_rejected=4, finger="in
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-    from scipy.spatial import ConvexHull
-
     rejected = [t for t in trace if not t["admissible"]]
     shown = rejected[:max_rejected]
     ncol = 2 + len(shown) + (1 if forceset is not None else 0)
@@ -143,8 +141,6 @@ def plot_gq_boxes(gq_by_class, *, human_gq=None, intuitive_gq=None, paper=None):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
-
     classes = list(gq_by_class)
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     pos = np.arange(len(classes)) * 1.0
@@ -170,7 +166,6 @@ def plot_gq_boxes(gq_by_class, *, human_gq=None, intuitive_gq=None, paper=None):
     ax.set_ylabel("grasp quality (N)")
     ax.set_ylim(0, None)
     handles, labels = ax.get_legend_handles_labels()
-    from matplotlib.patches import Patch
 
     handles += [Patch(facecolor="tab:blue", alpha=0.5), Patch(facecolor="0.75")]
     labels += ["this reproduction (whiskers = min-max)", "paper Fig. 6 (digitised)"]
@@ -219,8 +214,6 @@ def plot_routing(ax, signs, joint_kinds, joint_names, title=""):
 
 def plot_routings(items, joint_kinds, joint_names):
     """Several routings stacked: ``items`` = list of (signs, title)."""
-    import matplotlib.pyplot as plt
-
     fig, axes = plt.subplots(len(items), 1, figsize=(6.5, 2.4 * len(items)))
     for ax, (signs, title) in zip(np.atleast_1d(axes), items):
         plot_routing(ax, signs, joint_kinds, joint_names, title)

@@ -1,0 +1,613 @@
+"""The scenario home: every parameter of the package, its rule and meaning, and the parameter files.
+
+A **scenario** is one complete set of parameter values: the grasp model, the human and robot
+fingers, the study and the settings of the book's pages. Its values live in YAML parameter files
+(``params/paper.yaml`` is the paper's scenario; ``params/quick.yaml`` and ``params/test.yaml``
+shrink its sizes). A file may hold any subset of the parameters plus ``base: <name or path>``;
+the rest come from the base (default ``paper``). Every value goes through one validation path,
+:func:`handgrasp.params.validate` with the rules of :data:`SPEC`, whether it comes from a file,
+the command line (``-p NAME VALUE``), papermill (``-p``/``-f``) or a function call.
+
+The library takes its defaults from the paper's scenario, :data:`PAPER`: change
+``params/paper.yaml`` and every default follows. Modules read them through the helpers below
+(:func:`grasp_defaults`, :data:`MIV_FLOOR`, :data:`TENSION_SUM`, :func:`posture`,
+:func:`terminations`) rather than typing numbers.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import numbers
+import types
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+
+from .errors import ParameterError
+from .params import Bool, Choice, Int, Real, Rule, Str, describe_value, validate
+from .paths import PARAMS_DIR
+
+__all__ = [
+    "Param",
+    "SPEC",
+    "FINGERS",
+    "N_JOINTS",
+    "JOINT_LIMITS",
+    "CLASSES",
+    "GRASP_KEYS",
+    "POSTURE_KEYS",
+    "ROBOT_KEYS",
+    "STUDY_KEYS",
+    "MODEL_KEYS",
+    "NOTEBOOKS",
+    "TERMINATION_PRESETS",
+    "Scenario",
+    "load",
+    "read_file",
+    "notebook",
+    "PAPER",
+    "grasp_defaults",
+    "grasp_settings",
+    "grasp_of",
+    "postures_of",
+    "floors_of",
+    "check",
+    "MIV_FLOOR",
+    "TENSION_SUM",
+    "posture",
+    "terminations",
+    "check_termination",
+]
+
+#: The two digits of the pinch, and their numbers of joints (IJRR section 2.2).
+FINGERS = ("index", "thumb")
+N_JOINTS = {"index": 4, "thumb": 5}
+#: Tendon classes of the study (IJRR section 2.3.1), N = number of joints.
+CLASSES = ("N+1", "N+2", "N+3", "2N")
+
+
+# --------------------------------------------------------------------------------------------
+# termination vectors: the rule that makes a template (used by the scenario and by structure)
+
+def check_termination(t: Any, n_joints: int | None = None) -> tuple[int, ...]:
+    """Validate a termination vector and return it as a tuple of int.
+
+    A termination vector ``t`` (length m) gives, for each tendon, the last joint (1-based) it
+    crosses: tendon j crosses joints 1..t_j. Rules: non-decreasing, values in 1..N, at least two
+    tendons ending at the last joint N (one flexor, one extensor), and m >= N + 1 tendons
+    (Lee & Tsai 1991).
+
+    Raises
+    ------
+    ParameterError
+        Naming the broken rule.
+    """
+    if isinstance(t, (str, bytes)) or not hasattr(t, "__len__"):
+        raise ParameterError(f"termination vector must be a sequence of integers, got {t!r}")
+    vals = list(t)
+    if not vals or any(isinstance(v, bool) or not isinstance(v, numbers.Integral) for v in vals):
+        raise ParameterError(f"termination vector must be a non-empty sequence of integers, got {t!r}")
+    vals = [int(v) for v in vals]
+    n = max(vals) if n_joints is None else int(n_joints)
+    if min(vals) < 1 or max(vals) > n:
+        raise ParameterError(f"termination vector entries must lie in 1..{n} (joints), got {tuple(vals)}")
+    if any(b < a for a, b in zip(vals, vals[1:])):
+        raise ParameterError(f"termination vector must be non-decreasing (tendons ordered by last joint), "
+                             f"got {tuple(vals)}")
+    if vals.count(n) < 2:
+        raise ParameterError(f"termination vector {tuple(vals)}: at least two tendons must end at the last "
+                             f"joint {n} (one flexor and one extensor)")
+    if len(vals) < n + 1:
+        raise ParameterError(f"termination vector {tuple(vals)}: m = {len(vals)} tendons < N + 1 = {n + 1}; "
+                             "N joints need at least N + 1 tendons (Lee & Tsai 1991)")
+    return tuple(vals)
+
+
+#: Named template tables ``{finger: {class: termination vector}}``.
+#:
+#: ``rule``: the printed index N+1 (IJRR Fig. 3) and 2N (ASB 2012) templates, and for the other
+#: classes the assumed rule "spread the extra tendons from proximal to distal".
+TERMINATION_PRESETS: dict[str, dict[str, dict[str, tuple[int, ...]]]] = {
+    "rule": {
+        "index": {"N+1": (1, 2, 3, 4, 4), "N+2": (1, 2, 2, 3, 4, 4), "N+3": (1, 2, 2, 3, 3, 4, 4),
+                  "2N": (1, 1, 2, 2, 3, 3, 4, 4)},
+        "thumb": {"N+1": (1, 2, 3, 4, 5, 5), "N+2": (1, 2, 2, 3, 4, 5, 5), "N+3": (1, 2, 2, 3, 3, 4, 5, 5),
+                  "2N": (1, 1, 2, 2, 3, 3, 4, 4, 5, 5)},
+    },
+}
+_CLASS_SIZE = {"N+1": 1, "N+2": 2, "N+3": 3}
+
+
+def _resolve_terminations(value: Any) -> dict[str, dict[str, tuple[int, ...]]]:
+    """A preset name or a ``{finger: {class: t}}`` table (partial tables complete the paper's default)."""
+    if isinstance(value, str):
+        if value not in TERMINATION_PRESETS:
+            raise ValueError
+        return {f: dict(tab) for f, tab in TERMINATION_PRESETS[value].items()}
+    if not isinstance(value, Mapping) or not set(value) <= set(FINGERS):
+        raise ValueError
+    base = TERMINATION_PRESETS["rule"]
+    out = {f: dict(base[f]) for f in FINGERS}
+    for finger, table in value.items():
+        if not isinstance(table, Mapping) or not set(table) <= set(CLASSES):
+            raise ValueError
+        for cls, t in table.items():
+            tt = check_termination(t, N_JOINTS[finger])
+            n = N_JOINTS[finger]
+            want = 2 * n if cls == "2N" else n + _CLASS_SIZE[cls]
+            if len(tt) != want:
+                raise ParameterError(f"terminations: {finger} {cls} needs {want} tendons, got {tt}")
+            out[finger][cls] = tt
+    return out
+
+
+class Terminations(Rule):
+    """A template preset name, or a table ``{finger: {class: termination vector}}``."""
+
+    def describe(self) -> str:
+        return ("one of " + ", ".join(repr(k) for k in TERMINATION_PRESETS)
+                + ", or a mapping {index|thumb: {N+1|N+2|N+3|2N: [last joint of each tendon, ...]}}")
+
+    def check(self, value: Any) -> Any:
+        _resolve_terminations(value)  # raises ValueError / ParameterError
+        if isinstance(value, str):
+            return value
+        return {f: {c: list(check_termination(t)) for c, t in tab.items()} for f, tab in value.items()}
+
+
+# --------------------------------------------------------------------------------------------
+# the parameters
+
+@dataclass(frozen=True)
+class Param:
+    """One scenario parameter: its validation rule, meaning, unit and group."""
+
+    rule: Rule
+    doc: str
+    unit: str = ""
+    group: str = "page"
+
+
+#: Joint limits (deg) of the Shadow Dexterous Hand, (low, high) per joint proximal to distal:
+#: index FFJ4..FFJ1, thumb THJ5..THJ1 (the robot's posture must stay inside them).
+JOINT_LIMITS = {
+    "index": ((-20.0, 20.0), (-15.0, 90.0), (0.0, 90.0), (0.0, 90.0)),
+    "thumb": ((-60.0, 60.0), (0.0, 70.0), (-12.0, 12.0), (-40.0, 40.0), (-15.0, 90.0)),
+}
+#: Parameter names of each finger's posture angles (deg), proximal to distal.
+POSTURE_KEYS = {
+    "index": ("index_ab", "index_mcp", "index_pip", "index_dip"),
+    "thumb": ("thumb_cmc_ab", "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip"),
+}
+_POSTURE_DOC = {
+    "index_ab": "index MCP ab-adduction angle", "index_mcp": "index MCP flexion angle",
+    "index_pip": "index PIP flexion angle", "index_dip": "index DIP flexion angle",
+    "thumb_cmc_ab": "thumb CMC ab-adduction angle", "thumb_cmc_flex": "thumb CMC flexion angle",
+    "thumb_mp_ab": "thumb MP ab-adduction angle", "thumb_mp_flex": "thumb MP flexion angle",
+    "thumb_ip": "thumb IP flexion angle",
+}
+
+_SEED = Int(0, 2**63 - 1)
+
+SPEC: dict[str, Param] = {
+    # grasp model
+    "mu": Param(Real(0.0, 5.0), "Coulomb friction coefficient of both fingertips (0: no friction, degenerate)",
+                "", "grasp"),
+    "torsion_ratio": Param(Real(0.0, 1e12, open_low=True, allow_inf=True),
+                           "ratio of linear to rotational friction, mu_rot = mu / ratio in the lambda-scaled "
+                           "wrench space (inf: no torsion, degenerate)", "", "grasp"),
+    "cone_sides": Param(Int(3, 512), "facets of the linearised friction cone", "", "grasp"),
+    "cone": Param(Choice("inscribed", "circumscribed"), "friction pyramid inside or around the Coulomb cone",
+                  "", "grasp"),
+    "ball_radius": Param(Real(0.001, 1.0), "object (ball) radius, also the torque scale length lambda = 1/r",
+                         "m", "grasp"),
+    # human
+    "human_thumb_posture": Param(Choice("opposition"), "thumb posture of the human moment arms (VC03)",
+                                 "", "human"),
+    # robot
+    "tension_sum_index": Param(Real(0.0, 1e5, open_low=True), "sum of the index's maximal tendon tensions",
+                               "N", "robot"),
+    "tension_sum_thumb": Param(Real(0.0, 1e5, open_low=True), "sum of the thumb's maximal tendon tensions",
+                               "N", "robot"),
+    "miv_floor_index": Param(Real(0.0, 1e5), "smallest index MIV an optimised design may have", "N", "robot"),
+    "miv_floor_thumb": Param(Real(0.0, 1e5), "smallest thumb MIV an optimised design may have", "N", "robot"),
+    **{k: Param(Real(*lim), _POSTURE_DOC[k], "deg", "robot")
+       for f in FINGERS for k, lim in zip(POSTURE_KEYS[f], JOINT_LIMITS[f])},
+    "terminations": Param(Terminations(), "templates of the tendon classes (termination vectors)", "", "robot"),
+    "null_test": Param(Choice("lp", "linprog", "svd"), "test of 'a strictly positive null vector exists' "
+                       "(admissibility)", "", "robot"),
+    # study
+    "seed": Param(_SEED, "root seed of every random stream of the study", "", "study"),
+    "n_per_class": Param(Int(1, 100000), "random (index, thumb) designs per tendon class", "", "study"),
+    "n_top": Param(Int(1, 1000), "structure matrices of highest MIV per finger that are crossed over", "", "study"),
+    "n_designs": Param(Int(1, 10**6), "crossed designs of highest grasp quality that are optimised", "", "study"),
+    "unique_structures": Param(Bool(), "a structure matrix drawn twice counts once in the crossover", "", "study"),
+    "require_floors": Param(Bool(), "rank crossed designs meeting both MIV floors first", "", "study"),
+    "n_iter_centres": Param(Int(0, 100000), "step 1 (joint centres): iterations per finger", "", "study"),
+    "n_iter_tensions": Param(Int(0, 100000), "step 2 (maximal tensions): iterations per finger", "", "study"),
+    "sigma_centres": Param(Real(0.0, 0.5, open_low=True), "step 1 proposal SD, fraction of the joint diameter",
+                           "", "study"),
+    "sigma_tensions": Param(Real(0.0, 0.5, open_low=True), "step 2 proposal SD, fraction of the tension sum",
+                            "", "study"),
+    "nonnegativity": Param(Choice("iterate", "reject"), "step 2: handling of a tension pushed below 0", "",
+                           "study"),
+    "max_rounds": Param(Int(1, 10000), "step 2: reflection/projection rounds of 'iterate'", "", "study"),
+    "min_relative_gain": Param(Real(0.0, 1e-3), "smallest relative GQ rise a greedy step accepts", "", "study"),
+    "finger_order": Param(Choice("index,thumb", "thumb,index"), "order in which the fingers are optimised", "",
+                          "study"),
+    "convergence_design": Param(Int(0, 10**6), "Fig. 8: the optimised design whose index finger is studied", "",
+                                "study"),
+    "n_random_starts": Param(Int(0, 1000), "Fig. 8a: random starts of the step-1 chain", "", "study"),
+    "n_tension_seeds": Param(Int(1, 1000), "Fig. 8: seeds of the step-2 chain", "", "study"),
+    "gain_iteration": Param(Int(0, 10**6), "iteration at which the share of the gain is measured", "", "study"),
+    "max_redraws": Param(Int(1, 10**7), "Fig. 8a: redraws of a start that violates an MIV floor", "", "study"),
+    "checkpoint_every": Param(Int(0, 10**6), "iterations between mid-chain checkpoints (0: none); no effect "
+                              "on results", "", "study"),
+    # pages
+    "load_maintained": Param(Real(0.0, 1e6, open_low=True), "Fig. 1e: test load the grasp holds", "N"),
+    "load_failed": Param(Real(0.0, 1e6, open_low=True), "Fig. 1e: test load it does not hold", "N"),
+    "sensitivity_max_cone_sides": Param(Int(4, 512), "largest pyramid of the human cone study"),
+    "rounding_draws": Param(Int(0, 100000), "perturbed data sets of the rounding study"),
+    "rounding_seed": Param(_SEED, "seed of the rounding study"),
+    "sensitivity_n_per_class": Param(Int(1, 10000), "designs per class of the assumptions page's Monte Carlo runs"),
+    "sensitivity_seed": Param(_SEED, "root seed of those runs"),
+    "posture_step_deg": Param(Real(0.0, 45.0, open_low=True), "flexion-angle change of the G1 postures", "deg"),
+    "example_signs": Param(Str(), "admissibility page: a sign matrix, rows of +/-/0 joined by '/'"),
+    "u_example": Param(Real(-1.0, 1.0), "admissibility page: a centre shift to try"),
+    "procedure_finger": Param(Choice(*FINGERS), "Fig. 3: finger whose random fill is traced"),
+    "procedure_class": Param(Choice(*CLASSES), "Fig. 3: its tendon class"),
+    "procedure_seed": Param(_SEED, "Fig. 3: seed of the traced draws"),
+    "joint_centre_finger": Param(Choice(*FINGERS), "Fig. 4: finger of the drawn joint"),
+    "joint_centre_joint": Param(Int(0, 4), "Fig. 4: joint row (0 = proximal)"),
+    "joint_centre_seed": Param(_SEED, "Fig. 4: seed of the drawn proposal"),
+    "joint_centre_shift": Param(Real(-1.0, 1.0), "Fig. 4: a larger centre shift, for legibility"),
+    "tension_demo_total": Param(Real(0.0, 1e5, open_low=True), "Fig. 5: tension sum of the example", "N"),
+    "tension_demo_flexor_arm_mm": Param(Real(0.0, 100.0, open_low=True), "Fig. 5: flexor moment arm", "mm"),
+    "tension_demo_extensor_arm_mm": Param(Real(0.0, 100.0, open_low=True), "Fig. 5: extensor moment arm", "mm"),
+    "tension_demo_start": Param(Real(0.0, 1.0, open_low=True), "Fig. 5: starting flexor share of the sum"),
+    "tension_demo_sigma": Param(Real(0.0, 0.5, open_low=True), "Fig. 5: proposal SD / sum"),
+    "tension_demo_iterations": Param(Int(1, 10000), "Fig. 5: iterations"),
+    "tension_demo_seed": Param(_SEED, "Fig. 5: seed"),
+    "convergence_dim_x": Param(Int(0, 3), "Fig. 8a: joint centre on the horizontal axis"),
+    "convergence_dim_y": Param(Int(0, 3), "Fig. 8a: joint centre on the vertical axis"),
+    "timing_digits": Param(Int(0, 3), "environment page: decimals of the build-time table"),
+    "show_all_locked": Param(Bool(), "environment page: list every locked package"),
+}
+
+GRASP_KEYS = tuple(k for k, p in SPEC.items() if p.group == "grasp")
+ROBOT_KEYS = tuple(k for k, p in SPEC.items() if p.group == "robot")
+STUDY_KEYS = tuple(k for k, p in SPEC.items() if p.group == "study")
+#: Everything the study's results depend on (grasp model, robot fingers, study settings).
+MODEL_KEYS = GRASP_KEYS + ROBOT_KEYS + STUDY_KEYS
+
+#: The parameters each notebook uses (shown on its page, hashed into its figures' provenance).
+NOTEBOOKS: dict[str, tuple[str, ...]] = {
+    "table1_joint_diameters": ("human_thumb_posture",),
+    "fig1_human_hand": GRASP_KEYS + ("load_maintained", "load_failed"),
+    "human_sensitivity": GRASP_KEYS + ("sensitivity_max_cone_sides", "rounding_draws", "rounding_seed"),
+    "fig2_posture": GRASP_KEYS + ROBOT_KEYS,
+    "fig3_procedure": ("procedure_finger", "procedure_class", "procedure_seed", "null_test", "terminations"),
+    "admissibility": ("example_signs", "u_example"),
+    "fig6a_monte_carlo": MODEL_KEYS,
+    "fig7_routings": MODEL_KEYS,
+    "fig4_joint_centre": ("joint_centre_finger", "joint_centre_joint", "joint_centre_seed", "joint_centre_shift",
+                          "sigma_centres"),
+    "fig5_tension_mcmc": ("tension_demo_total", "tension_demo_flexor_arm_mm", "tension_demo_extensor_arm_mm",
+                          "tension_demo_start", "tension_demo_sigma", "tension_demo_iterations",
+                          "tension_demo_seed"),
+    "fig8_convergence": MODEL_KEYS + ("convergence_dim_x", "convergence_dim_y"),
+    "fig6_optimised": MODEL_KEYS,
+    "fig9_best_designs": MODEL_KEYS,
+    "results_table": MODEL_KEYS,
+    "assumptions": MODEL_KEYS + ("sensitivity_n_per_class", "sensitivity_seed", "posture_step_deg",
+                                 "rounding_draws", "rounding_seed"),
+    "environment": ("timing_digits", "show_all_locked"),
+}
+
+#: Keys a parameter file may hold besides the parameters.
+FILE_KEYS = ("name", "base")
+
+
+# --------------------------------------------------------------------------------------------
+# scenarios
+
+def _unknown(key: str, where: str) -> ParameterError:
+    close = difflib.get_close_matches(key, list(SPEC) + list(FILE_KEYS), n=3)
+    hint = f" (did you mean {', '.join(close)}?)" if close else ""
+    return ParameterError(f"{where}: unknown parameter {key!r}{hint}; allowed: {', '.join(list(FILE_KEYS) + list(SPEC))}")
+
+
+def _resolve_path(source: str | Path, relative_to: Path | None = None) -> Path:
+    """A parameter file: a path as given, or a scenario name (``<name>.yaml`` next to the file
+    that names it as its base, else in ``params/``).
+    """
+    p = Path(source)
+    if p.suffix in (".yaml", ".yml") or p.exists() or "/" in str(source):
+        return p if p.is_absolute() or relative_to is None else relative_to / p
+    if relative_to is not None and (relative_to / f"{source}.yaml").exists():
+        return relative_to / f"{source}.yaml"
+    return PARAMS_DIR / f"{source}.yaml"
+
+
+def read_file(source: str | Path, _seen: tuple[Path, ...] = (), _relative_to: Path | None = None
+              ) -> tuple[dict[str, Any], str]:
+    """The raw values of a parameter file with its ``base`` chain resolved, and the scenario name.
+
+    Parameters
+    ----------
+    source : str or Path
+        A scenario name (``paper``, ``quick``, ``test``: ``params/<name>.yaml``) or a file path.
+
+    Returns
+    -------
+    values : dict
+        Unvalidated values (the base's, overridden by the file's).
+    name : str
+        The file's ``name``, else its stem.
+
+    Raises
+    ------
+    ParameterError
+        Missing or unreadable file, not a mapping, an unknown key (naming the file), a base cycle.
+    """
+    path = _resolve_path(source, _relative_to)
+    if path.resolve() in _seen:
+        raise ParameterError(f"{path}: 'base' chain loops back to itself ({' -> '.join(map(str, _seen))})")
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        known = ", ".join(sorted(p.stem for p in PARAMS_DIR.glob("*.yaml")))
+        raise ParameterError(f"parameter file {path} does not exist (named scenarios: {known})") from None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ParameterError(f"parameter file {path} is not readable YAML: {exc}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ParameterError(f"{path}: a parameter file must be a mapping of name: value, got {type(raw).__name__}")
+    for key in raw:
+        if not isinstance(key, str) or (key not in SPEC and key not in FILE_KEYS):
+            raise _unknown(str(key), str(path))
+    name = str(raw.get("name") or path.stem)
+    base = raw.get("base")
+    if base is None:
+        if path.resolve() != (PARAMS_DIR / "paper.yaml").resolve():
+            base = "paper"
+    values: dict[str, Any] = {}
+    if base is not None:
+        values, _ = read_file(str(base), _seen + (path.resolve(),), path.parent)
+    values.update({k: v for k, v in raw.items() if k not in FILE_KEYS})
+    return values, name
+
+
+class Scenario(Mapping[str, Any]):
+    """One validated, complete set of parameter values (an immutable mapping name -> value).
+
+    Attributes
+    ----------
+    name : str
+        ``paper``, ``quick``, a file's name or stem; ``<base>-<hash>`` when overridden.
+    source : str
+        Where the values came from (file path, plus overrides).
+    """
+
+    def __init__(self, values: Mapping[str, Any], name: str, source: str):
+        self._values = dict(values)
+        self.name = name
+        self.source = source
+
+    def __getitem__(self, key: str) -> Any:
+        try:
+            return self._values[key]
+        except KeyError:
+            raise _unknown(key, "scenario") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, {len(self)} parameters, from {self.source})"
+
+    def subset(self, keys: tuple[str, ...] | list[str]) -> dict[str, Any]:
+        """``{key: value}`` for ``keys`` (JSON-ready values)."""
+        return {k: self._values[k] for k in keys}
+
+    def replace(self, **overrides: Any) -> Scenario:
+        """A copy with some values changed (validated; the name gets a hash suffix)."""
+        return _make(self._values, overrides, self.name, self.source)
+
+    @property
+    def grasp(self) -> dict[str, Any]:
+        """The grasp-model settings (keyword arguments of :func:`handgrasp.grasp_quality`)."""
+        return self.subset(GRASP_KEYS)
+
+    def posture(self, finger: str) -> tuple[float, ...]:
+        """A finger's posture angles (deg), proximal to distal."""
+        return tuple(float(self._values[k]) for k in POSTURE_KEYS[finger])
+
+    def terminations(self) -> dict[str, dict[str, tuple[int, ...]]]:
+        """The template table ``{finger: {class: termination vector}}``."""
+        return _resolve_terminations(self._values["terminations"])
+
+    def parameters_table(self, keys: tuple[str, ...] | list[str]):
+        """The parameters ``keys`` as a table (name, value, unit, meaning) for a book page."""
+        rows = [{"parameter": k, "value": describe_value(self._values[k]), "unit": SPEC[k].unit,
+                 "meaning": SPEC[k].doc} for k in keys]
+        return pd.DataFrame(rows).set_index("parameter")
+
+
+def _make(base: Mapping[str, Any], overrides: Mapping[str, Any], name: str, source: str) -> Scenario:
+    for key in overrides:
+        if key not in SPEC:
+            raise _unknown(key, "overrides")
+    values = {**base, **overrides}
+    missing = sorted(set(SPEC) - set(values))
+    if missing:
+        raise ParameterError(f"{source}: missing parameter(s) {', '.join(missing)}")
+    try:
+        checked = validate(values, {k: p.rule for k, p in SPEC.items()})
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+    changed = {k: checked[k] for k in overrides if canonical(checked[k]) != canonical(base.get(k))}
+    if changed:
+        digest = hashlib.sha256(json.dumps({k: canonical(v) for k, v in sorted(changed.items())},
+                                           sort_keys=True).encode()).hexdigest()[:8]
+        name = f"{name}-{digest}"
+        source = f"{source} + " + ", ".join(f"{k}={v!r}" for k, v in sorted(changed.items()))
+    return Scenario(checked, name, source)
+
+
+def canonical(value: Any) -> Any:
+    """JSON-comparable form of a parameter value (tuples as lists, floats exact)."""
+    if isinstance(value, Mapping):
+        return {str(k): canonical(v) for k, v in sorted(value.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(value, (list, tuple)):
+        return [canonical(v) for v in value]
+    return value
+
+
+def load(source: str | Path | Mapping[str, Any] | Scenario = "paper", **overrides: Any) -> Scenario:
+    """The validated scenario of a parameter file (or name), with optional overrides.
+
+    Parameters
+    ----------
+    source : str, Path, mapping or Scenario
+        ``"paper"``, ``"quick"``, ``"test"`` (``params/<name>.yaml``), a path to a YAML file, a
+        mapping of values (completed from the paper's scenario; may hold ``name``/``base``), or a
+        Scenario.
+    **overrides
+        Parameter values replacing the file's (e.g. from ``-p NAME VALUE``).
+
+    Raises
+    ------
+    ParameterError
+        Unknown file or key, or a value outside its allowed range (the message names the file,
+        the key, the value and what is allowed).
+    """
+    if isinstance(source, Scenario):
+        return source.replace(**overrides) if overrides else source
+    if isinstance(source, Mapping):
+        raw = dict(source)
+        for key in raw:
+            if key not in SPEC and key not in FILE_KEYS:
+                raise _unknown(str(key), "scenario mapping")
+        base_name = str(raw.pop("base", "paper"))
+        name = str(raw.pop("name", "custom"))
+        base_values, _ = read_file(base_name)
+        scen = _make(base_values, {}, base_name, f"params {base_name}")
+        merged = {**raw, **overrides}
+        out = _make(scen._values, merged, name, "mapping")
+        out.name = name if not overrides else out.name
+        return out
+    values, name = read_file(source)
+    path = _resolve_path(source)
+    return _make(values, overrides, name, str(path))
+
+
+def notebook(name: str, namespace: Mapping[str, Any]) -> Scenario:
+    """The scenario of a notebook run: its ``parameters`` cell plus whatever papermill injected.
+
+    Called in a notebook's validation cell as ``P = handgrasp.config.notebook("<name>", globals())``.
+    Every user-defined name in ``namespace`` (not a module, not private, not IPython's own) must be
+    ``scenario`` (a scenario name or parameter-file path, default ``paper``), a parameter file's
+    ``base``/``name``, or a parameter of :data:`SPEC`; anything else (a misspelt ``-p``) raises
+    :class:`ParameterError` naming it and listing the notebook's parameters.
+    """
+    if name not in NOTEBOOKS:
+        raise ParameterError(f"notebook {name!r} is not registered in handgrasp.config.NOTEBOOKS")
+    hidden: set[str] = set()
+    try:
+        ip = namespace["get_ipython"]()
+        hidden = set(getattr(ip, "user_ns_hidden", {}) or {})
+    except (KeyError, TypeError):
+        pass
+    user = {k: v for k, v in namespace.items()
+            if not k.startswith("_") and k not in hidden and not isinstance(v, types.ModuleType)
+            and not callable(v)}
+    source = user.pop("scenario", None)
+    base = user.pop("base", None)
+    user.pop("name", None)
+    for key in user:
+        if key not in SPEC:
+            close = difflib.get_close_matches(key, list(SPEC), n=3)
+            hint = f" (did you mean {', '.join(close)}?)" if close else ""
+            raise ParameterError(f"notebook {name}: unknown parameter {key!r}{hint}; this notebook's parameters: "
+                                 f"scenario, {', '.join(NOTEBOOKS[name])} (all parameters: params/paper.yaml)")
+    return load(source or base or "paper", **user)
+
+
+#: The paper's scenario (``params/paper.yaml``): the library's defaults.
+PAPER = load("paper")
+
+
+def grasp_defaults() -> dict[str, Any]:
+    """The paper's grasp settings: ``mu``, ``torsion_ratio``, ``cone_sides``, ``cone``, ``ball_radius``."""
+    return PAPER.grasp
+
+
+def grasp_settings(**kwargs: Any) -> dict[str, Any]:
+    """Validated grasp settings: the given ones (by the rules of :data:`SPEC`), the paper's for the rest.
+
+    Raises
+    ------
+    ParameterError
+        An unknown name, or a value outside its allowed range.
+    """
+    for key in kwargs:
+        if key not in GRASP_KEYS:
+            raise ParameterError(f"unknown grasp setting {key!r}; allowed: {', '.join(GRASP_KEYS)}")
+    values = {**PAPER.grasp, **kwargs}
+    return validate(values, {k: SPEC[k].rule for k in GRASP_KEYS})
+
+
+def grasp_of(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The grasp settings of a scenario's values (keyword arguments of :func:`handgrasp.grasp_quality`)."""
+    return {k: values[k] for k in GRASP_KEYS}
+
+
+def postures_of(values: Mapping[str, Any]) -> dict[str, tuple[float, ...]]:
+    """``{"index_posture": (deg, ...), "thumb_posture": (...)}`` of a scenario's values."""
+    return {f"{f}_posture": tuple(float(values[k]) for k in keys) for f, keys in POSTURE_KEYS.items()}
+
+
+def floors_of(values: Mapping[str, Any]) -> tuple[float, float]:
+    """The MIV floors ``(index, thumb)`` (N) of a scenario's values."""
+    return (float(values["miv_floor_index"]), float(values["miv_floor_thumb"]))
+
+
+def check(name: str, value: Any) -> Any:
+    """One parameter value validated by its rule in :data:`SPEC` (the same messages everywhere)."""
+    if name not in SPEC:
+        raise _unknown(name, "parameter")
+    return validate({name: value}, {name: SPEC[name].rule})[name]
+
+
+#: Human MIVs (N), IJRR section 2.2: the floors every optimised design must meet.
+MIV_FLOOR = {"index": PAPER["miv_floor_index"], "thumb": PAPER["miv_floor_thumb"]}
+#: Sums of the maximal tendon tensions (N), IJRR section 2.2.
+TENSION_SUM = {"index": PAPER["tension_sum_index"], "thumb": PAPER["tension_sum_thumb"]}
+
+
+def posture(finger: str) -> tuple[float, ...]:
+    """The paper scenario's grasp posture of ``finger`` (deg)."""
+    return PAPER.posture(finger)
+
+
+def terminations() -> dict[str, dict[str, tuple[int, ...]]]:
+    """The paper scenario's template table."""
+    return PAPER.terminations()
+
+
+def describe(keys: tuple[str, ...] | list[str] | None = None) -> list[dict[str, Any]]:
+    """Name, default, allowed values, unit and meaning of parameters (for ``handgrasp params``)."""
+    return [{"parameter": k, "default": describe_value(PAPER[k]), "allowed": SPEC[k].rule.describe(),
+             "unit": SPEC[k].unit, "group": SPEC[k].group, "meaning": SPEC[k].doc}
+            for k in (keys or SPEC)]

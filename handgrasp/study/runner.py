@@ -1,0 +1,272 @@
+"""Running the study: cache status, one study per folder, stages in order, atomic outputs.
+
+:func:`run_study` takes a scenario (``"paper"``, ``"quick"``, a parameter file, a mapping or a
+:class:`handgrasp.config.Scenario`), checks every stage's cache, recomputes what is stale (from its
+checkpoints when interrupted), checks each stage's outputs against its parameters
+(:func:`handgrasp.study.schema.check_outputs`) and writes them atomically with a manifest. Results
+live in ``results/<scenario name>/<stage>/`` (``HANDGRASP_RESULTS`` or ``out=`` move the root).
+
+One study per folder: the results folder is locked (``<folder>/.lock``, an ``flock``) while a study
+runs in it; a second study on the same folder refuses at once with ``another study (pid N) is using
+DIR`` (:class:`StudyBusyError`), or waits for it with ``wait=True``.
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .. import cache, config
+from ..errors import ParameterError, ResultsFileError, StudyBusyError
+from ..executor import default_workers
+from ..paths import RESULTS_DIR
+from ..provenance import record
+from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, read_table, write_json, write_table
+from .schema import OUTPUTS, STAGES, UPSTREAM, check_outputs, stage_params
+from .stages import RUNNERS, StageContext
+
+__all__ = ["run_study", "load_stage", "stage_dir", "timings", "stage_provenance", "results_root", "scenario_of",
+           "read_outputs", "StudyLock"]
+
+
+def scenario_of(source: Any) -> config.Scenario:
+    """The validated scenario of a study argument (name, path, mapping or Scenario)."""
+    scen = config.load(source)
+    if scen["n_designs"] > scen["n_top"] ** 2:
+        raise ParameterError(f"n_designs={scen['n_designs']} exceeds the n_top² = {scen['n_top'] ** 2} crossed designs")
+    if scen["convergence_design"] >= scen["n_designs"]:
+        raise ParameterError(f"convergence_design={scen['convergence_design']} must be < n_designs={scen['n_designs']}")
+    return scen
+
+
+def results_root(source: Any = "paper", out: Path | str | None = None) -> Path:
+    """The results folder of a scenario: ``out``, else ``results/<scenario name>``."""
+    return Path(out) if out is not None else RESULTS_DIR / scenario_of(source).name
+
+
+def stage_dir(stage: str, source: Any = "paper", out: Path | str | None = None) -> Path:
+    """The folder of one stage's results."""
+    return results_root(source, out) / stage
+
+
+class StudyLock:
+    """Exclusive lock of a results folder while a study runs in it (``<folder>/.lock``).
+
+    Parameters
+    ----------
+    root : Path
+        The results folder (created if needed).
+    wait : bool
+        Block until the other study has finished instead of refusing.
+    """
+
+    def __init__(self, root: Path, wait: bool = False):
+        self.root = Path(root)
+        self.wait = wait
+        self.fd: int | None = None
+
+    def __enter__(self) -> StudyLock:
+        path = self.root / ".lock"
+        self.fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | (0 if self.wait else fcntl.LOCK_NB))
+        except OSError as exc:
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise
+            try:
+                pid = os.read(self.fd, 32).decode().strip() or "unknown"
+            finally:
+                os.close(self.fd)
+                self.fd = None
+            raise StudyBusyError(f"another study (pid {pid}) is using {self.root}; wait for it to finish, "
+                                 "or use another --out folder") from None
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, str(os.getpid()).encode())
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.fd is not None:
+            os.ftruncate(self.fd, 0)
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            os.close(self.fd)
+            self.fd = None
+
+
+def _write_outputs(sdir: Path, stage: str, outputs: Mapping[str, Any], prov: Mapping[str, Any]) -> list[str]:
+    files = []
+    for name, fname in OUTPUTS[stage].items():
+        obj = outputs[name]
+        if fname.endswith(".csv"):
+            write_table(sdir / fname, obj, prov)
+        else:
+            write_json(sdir / fname, obj, prov)
+        files.append(fname)
+    return files
+
+
+def read_outputs(sdir: Path, stage: str, cfg: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """A stage's outputs (DataFrames for ``.csv``, objects for ``.json``), checked for shape when
+    ``cfg`` is given (:func:`handgrasp.study.schema.check_outputs`).
+    """
+    out = {}
+    for name, fname in OUTPUTS[stage].items():
+        out[name] = read_table(sdir / fname)[0] if fname.endswith(".csv") else read_json(sdir / fname)[0]
+    if cfg is not None:
+        check_outputs(stage, out, cfg)
+    return out
+
+
+def _closure(stages: Iterable[str]) -> set[str]:
+    need: set[str] = set()
+    todo = list(stages)
+    while todo:
+        s = todo.pop()
+        if s not in STAGES:
+            raise ParameterError(f"stage {s!r} is not allowed: expected one of {', '.join(STAGES)}")
+        if s not in need:
+            need.add(s)
+            todo.extend(UPSTREAM[s])
+    return need
+
+
+def _stage_inputs(stage: str, cfg: Mapping[str, Any], keys: Mapping[str, str], data: Mapping[str, str]) -> dict:
+    # the claims table only feeds the summary: editing it must not rerun the MCMC
+    sdata = {k: h for k, h in data.items() if stage == "summary" or not k.startswith("paper_claims")}
+    return cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
+                        cache.code_sources(RUNNERS[stage]), sdata)
+
+
+def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: int | None = None,
+              progress: bool | None = None, stages: Sequence[str] | None = None, force: bool | Sequence[str] = False,
+              log: Callable[[str], None] | None = print, wait: bool = False) -> Path:
+    """Run the (cached, resumable) study and return its results folder.
+
+    Parameters
+    ----------
+    scenario : str, path, mapping or Scenario
+        ``"paper"`` (default), ``"quick"``, ``"test"``, a parameter file, a mapping of parameter
+        values (completed from the paper's scenario) or a :class:`handgrasp.config.Scenario`.
+    out : path, optional
+        Results folder (default ``results/<scenario name>/``).
+    workers : int, optional
+        Worker processes for independent designs and chains (default: all cores). Results do
+        not depend on it.
+    progress : bool, optional
+        Progress bars (default: only when stderr is a terminal).
+    stages : sequence of str, optional
+        Run only these stages (and what they need); default all.
+    force : bool or sequence of str
+        Recompute every (or the named) stage even if cached.
+    log : callable or None
+        Receives one line per stage: ``"step1: cached (key 3f2a…)"``, ``"step2: recomputing:
+        parameters changed (sigma_tensions 0.02 → 0.03)"``.
+    wait : bool
+        If another study is using the folder, wait for it instead of raising :class:`StudyBusyError`.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        A bad scenario, stage name or worker count (before any work).
+    StudyBusyError
+        Another study is using the results folder.
+    OSError
+        The results folder cannot be created or written (checked before any work).
+    """
+    cfg = dict(scenario_of(scenario))
+    root = results_root(scenario, out)
+    workers = default_workers() if workers is None else int(workers)
+    if workers < 1:
+        raise ParameterError(f"workers={workers} is not allowed: expected an integer ≥ 1")
+    progress = sys.stderr.isatty() if progress is None else bool(progress)
+    say = log or (lambda s: None)
+    wanted = _closure(stages if stages is not None else STAGES)
+    forced = set(STAGES) if force is True else set(force or ())
+    ensure_writable_dir(root)
+    data = cache.data_hashes()
+    with StudyLock(root, wait=wait):
+        keys: dict[str, str] = {}
+        results: dict[str, Any] = {}
+        tpath = root / "timings.json"
+        try:
+            timing = json.loads(tpath.read_text())
+        except (OSError, ValueError):
+            timing = {}
+        for stage in STAGES:
+            if stage not in wanted:
+                continue
+            inp = _stage_inputs(stage, cfg, keys, data)
+            key = keys[stage] = cache.stage_key(inp)
+            sdir = root / stage
+            fresh, why = cache.status(sdir, inp)
+            if fresh and stage not in forced:
+                try:
+                    results[stage] = read_outputs(sdir, stage, cfg)
+                except ResultsFileError as exc:
+                    fresh, why = False, f"results file of the wrong shape: {exc}"
+                else:
+                    say(f"{stage}: {why}")
+                    continue
+            why = "forced (--force)" if fresh else why
+            ckpt = cache.Checkpoints(sdir, key, log=say)
+            resumed = ckpt.dir.exists() and any(ckpt.dir.iterdir())
+            say(f"{stage}: {'computing' if why == 'no results yet' else 'recomputing: ' + why}"
+                f"{' (resuming from checkpoints)' if resumed else ''}")
+            # a kill during an atomic write can leave its temporary file behind: never part of the results
+            for tmp in sdir.glob(".*.tmp") if sdir.is_dir() else ():
+                tmp.unlink(missing_ok=True)
+            up = {u: results[u] if u in results else read_outputs(root / u, u, cfg) for u in UPSTREAM[stage]}
+            t0 = time.perf_counter()
+            outputs = RUNNERS[stage](StageContext(cfg, up, ckpt, workers, progress, say))
+            seconds = time.perf_counter() - t0
+            check_outputs(stage, outputs, cfg)
+            prov = record(stage_params(cfg, stage), cfg["seed"], stage=stage, key=key)
+            files = _write_outputs(sdir, stage, outputs, prov)
+            cache.write_manifest(sdir, inp, files)
+            ckpt.clear()
+            results[stage] = read_outputs(sdir, stage, cfg)
+            timing[stage] = {"seconds": round(seconds, 3), "workers": workers, "key": key[:16], "resumed": resumed}
+            atomic_write_bytes(tpath, (json.dumps(timing, indent=1, sort_keys=True) + "\n").encode())
+            say(f"{stage}: done in {seconds:.1f} s (key {key[:8]}…)")
+    return root
+
+
+def load_stage(stage: str, scenario: Any = "paper", out: Path | str | None = None, **run_kwargs: Any) -> Any:
+    """A stage's results, running it (and its upstream stages) first if not cached.
+
+    Returns
+    -------
+    DataFrame for ``"montecarlo"`` (one row per design); otherwise a dict of the stage's
+    outputs (DataFrames for ``.csv`` files, plain objects for ``.json`` files).
+    """
+    if stage not in STAGES:
+        raise ParameterError(f"stage {stage!r} is not allowed: expected one of {', '.join(STAGES)}")
+    run_kwargs.setdefault("log", None)
+    root = run_study(scenario, out=out, stages=[stage], **run_kwargs)
+    res = read_outputs(root / stage, stage, dict(scenario_of(scenario)))
+    return res["designs"] if stage == "montecarlo" else res
+
+
+def timings(scenario: Any = "paper", out: Path | str | None = None) -> dict[str, Any]:
+    """Per-stage wall times of the last computation of each stage (``timings.json``)."""
+    try:
+        return json.loads((results_root(scenario, out) / "timings.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def stage_provenance(stage: str, scenario: Any = "paper", out: Path | str | None = None) -> dict[str, Any]:
+    """Provenance of a stage's results (params hash, seed, key), for figure stamps."""
+    man, meta = read_json(stage_dir(stage, scenario, out) / cache.MANIFEST)
+    return {"stage": stage, "stage_key": man["key"][:16], "results_params_hash": meta["provenance"]["params_hash"],
+            "seed": man["inputs"]["seed"]}

@@ -1,0 +1,149 @@
+"""The six stages of the study (IJRR §2.3), each a function of one :class:`StageContext`.
+
+``montecarlo``
+    1000 random admissible (index, thumb) designs per tendon class, centred joints, equal
+    tensions (:func:`handgrasp.montecarlo.run_monte_carlo`); checkpointed per class.
+``crossover``
+    The 10 index and 10 thumb structure matrices of highest MIV (all classes pooled) crossed
+    into 100 hands; the 10 of highest grasp quality go on (:mod:`handgrasp.crossover`).
+``step1``
+    Greedy MCMC of the joint centres, 150 iterations per finger, index first then thumb with
+    the optimised index (:mod:`handgrasp.mcmc`); checkpointed per chain and mid-chain.
+``step2``
+    Greedy MCMC of the maximal-tension distribution from equal tensions, same scheme.
+``convergence``
+    Figure 8: one index finger from the centre and 10 random starts (step 1), and the step-2
+    tension chain of the same finger with 10 seeds.
+``summary``
+    Every headline number of the reproduction table (:mod:`handgrasp.summary`).
+
+A stage reads only its upstream stages' outputs (``ctx.upstream``) and returns its own, as the
+objects of :data:`handgrasp.study.schema.OUTPUTS`. The cache key of a stage follows the code its
+function actually uses (:func:`handgrasp.cache.code_sources`), so editing plotting, the book or the
+command line never reruns it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import partial
+from typing import Any
+
+import pandas as pd
+
+from .. import cache, config, crossover, mcmc, montecarlo, summary
+from ..executor import map_ordered
+from . import chains
+
+__all__ = ["StageContext", "RUNNERS"]
+
+
+@dataclass
+class StageContext:
+    """Everything a stage function may use.
+
+    Attributes
+    ----------
+    cfg : dict
+        The scenario's values (validated).
+    upstream : dict
+        ``{stage: outputs}`` of the upstream stages.
+    ckpt : handgrasp.cache.Checkpoints
+        This stage's checkpoints (scoped by its key).
+    workers : int
+        Worker processes for independent jobs.
+    progress : bool
+        Progress bars on stderr.
+    log : callable
+        One line per event.
+    """
+
+    cfg: dict[str, Any]
+    upstream: dict[str, Any]
+    ckpt: cache.Checkpoints
+    workers: int
+    progress: bool
+    log: Callable[[str], None]
+
+
+def _montecarlo(ctx: StageContext) -> dict[str, Any]:
+    cfg = ctx.cfg
+    model = {**config.grasp_of(cfg), **config.postures_of(cfg), "null_test": cfg["null_test"],
+             "terminations": cfg["terminations"], "tension_sum_index": cfg["tension_sum_index"],
+             "tension_sum_thumb": cfg["tension_sum_thumb"], "miv_floor_index": cfg["miv_floor_index"],
+             "miv_floor_thumb": cfg["miv_floor_thumb"]}
+    frames = []
+    for ci, cls in enumerate(config.CLASSES):
+        name = f"class{ci}"
+        if ctx.ckpt.load_table(name) is None:
+            # design k of class c is streamed from SeedSequence(seed, spawn_key=(c, k)), so one class
+            # at a time (the checkpoint unit) equals the same class of a full run
+            df = montecarlo.run_monte_carlo(n_per_class=cfg["n_per_class"], classes=(cls,), seed=cfg["seed"],
+                                            workers=ctx.workers, progress=ctx.progress, **model)
+            ctx.ckpt.save_table(name, df)
+        frames.append(ctx.ckpt.require_table(name))
+    return {"designs": pd.concat(frames, ignore_index=True)}
+
+
+def _crossover(ctx: StageContext) -> dict[str, Any]:
+    cfg = ctx.cfg
+    designs = ctx.upstream["montecarlo"]["designs"]
+    ti = crossover.top_structures(designs, "index", cfg["n_top"], unique=cfg["unique_structures"])
+    tt = crossover.top_structures(designs, "thumb", cfg["n_top"], unique=cfg["unique_structures"])
+    crossed = crossover.cross(ti, tt, partial(chains.crossover_evaluate, cfg), floors=config.floors_of(cfg))
+    chosen = crossover.select(crossed, cfg["n_designs"], require_floors=cfg["require_floors"])
+    return {"top_index": ti, "top_thumb": tt, "crossed": crossed, "selected": chosen}
+
+
+def _optimise(ctx: StageContext, stage: str, field: str, hands: list[Mapping[str, Any]]) -> dict[str, Any]:
+    jobs = [{"cfg": ctx.cfg, "hand": {k: h[k] for k in ("index", "thumb")}, "field": field, "design": h["design"],
+             "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key} for h in hands]
+    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc=stage)
+    frames = pd.concat([f for r in res for f in r["chains"]], ignore_index=True)
+    out = []
+    for h, r in zip(hands, res):
+        out.append({"design": h["design"], "index": r["hand"]["index"], "thumb": r["hand"]["thumb"],
+                    "start_gq": h["gq"], "gq": r["hand"]["gq"], "miv_index": r["hand"]["miv_index"],
+                    "miv_thumb": r["hand"]["miv_thumb"]})
+    return {"chains": frames, "designs": out}
+
+
+def _step1(ctx: StageContext) -> dict[str, Any]:
+    return _optimise(ctx, "step1", "centres", chains.hand_from_selected(ctx.upstream["crossover"]["selected"], ctx.cfg))
+
+
+def _step2(ctx: StageContext) -> dict[str, Any]:
+    return _optimise(ctx, "step2", "tensions", list(ctx.upstream["step1"]["designs"]))
+
+
+def _convergence(ctx: StageContext) -> dict[str, Any]:
+    cfg = ctx.cfg
+    d = cfg["convergence_design"]
+    # step 1: the crossover design as selected (both fingers centred, equal tensions)
+    start_hand = chains.hand_from_selected(ctx.upstream["crossover"]["selected"], cfg)[d]
+    # step 2: the same design after step 1 (optimised centres, equal tensions)
+    s1 = ctx.upstream["step1"]["designs"][d]
+    jobs = [{"cfg": cfg, "hand": {"index": start_hand["index"], "thumb": start_hand["thumb"]}, "field": "centres",
+             "run": n} for n in range(cfg["n_random_starts"] + 1)]
+    jobs += [{"cfg": cfg, "hand": {"index": s1["index"], "thumb": s1["thumb"]}, "field": "tensions", "run": n}
+             for n in range(cfg["n_tension_seeds"])]
+    for j in jobs:
+        j.update(stage_dir=str(ctx.ckpt.stage_dir), key=ctx.ckpt.key)
+    res = map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="convergence")
+    c1 = pd.concat([r["chain"] for r in res if r["field"] == "centres"], ignore_index=True)
+    c2 = pd.concat([r["chain"] for r in res if r["field"] == "tensions"], ignore_index=True)
+    stats = mcmc.convergence_stats(c1, c2, gain_iteration=cfg["gain_iteration"])
+    stats["design"] = d
+    return {"step1_chains": c1, "step2_chains": c2, "stats": stats}
+
+
+def _summary(ctx: StageContext) -> dict[str, Any]:
+    return summary.build(ctx.upstream, ctx.cfg)
+
+
+#: Stage name -> its function.
+RUNNERS: dict[str, Callable[[StageContext], dict[str, Any]]] = {
+    "montecarlo": _montecarlo, "crossover": _crossover, "step1": _step1, "step2": _step2,
+    "convergence": _convergence, "summary": _summary,
+}

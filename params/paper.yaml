@@ -1,0 +1,91 @@
+# The paper's scenario: every parameter of the package, with the value the book uses.
+#
+# This is the one place where the paper's numbers live. The library takes its defaults from here
+# (handgrasp.config), the study and every notebook read it, and `handgrasp build` validates it
+# before doing any work. The meaning, unit and allowed range of each name: `handgrasp params`,
+# the book's "Run it with your own parameters" page, or handgrasp/config.py (SPEC).
+#
+# Your own scenario: copy the lines you want to change into a new file, add `base: paper`, and run
+#   handgrasp build -f my.yaml          (the whole book, study included)
+#   papermill notebooks/X.ipynb out.ipynb -f my.yaml
+name: paper
+
+# --- grasp model (IJRR section 2.1) --------------------------------------------------------------
+mu: 0.5                  # Coulomb friction coefficient (after Kinoshita et al. 1997)
+torsion_ratio: 7.0       # linear / rotational friction, read in the lambda-scaled wrench space
+cone_sides: 8            # facets of the linearised friction cone (T-RO 2012: 8 vectors)
+cone: inscribed          # edges on the Coulomb cone (T-RO: vectors on the cone's perimeter)
+ball_radius: 0.03        # m: the 6 cm ball; also the torque scale length (lambda = 1/r)
+
+# --- human hand (IJRR section 2.1, Table 1) ------------------------------------------------------
+human_thumb_posture: opposition   # VC03 moment arms of the opposition pinch (Table 1 reproduces)
+
+# --- robot fingers (IJRR section 2.2) ------------------------------------------------------------
+tension_sum_index: 764.0   # N, sum of the maximal tendon tensions (the human index muscles)
+tension_sum_thumb: 478.0   # N (the human thumb muscles, 477.9 N from P04)
+miv_floor_index: 2.89      # N, the human index MIV: floor of every optimised design
+miv_floor_thumb: 5.37      # N, the human thumb MIV
+# grasp posture (deg), proximal to distal; the paper does not publish it: the human cadaver postures
+index_ab: 0.0
+index_mcp: 45.0
+index_pip: 45.0
+index_dip: 10.0
+thumb_cmc_ab: 45.0
+thumb_cmc_flex: 0.0
+thumb_mp_ab: 0.0
+thumb_mp_flex: 10.0
+thumb_ip: 45.0
+terminations: rule         # templates of the design classes: a preset name or {finger: {class: [t...]}}
+null_test: lp              # positive-null-vector test of admissibility: lp, linprog or svd
+
+# --- the study (IJRR section 2.3) ----------------------------------------------------------------
+seed: 20130923             # root seed of every random stream of the study
+n_per_class: 1000          # random (index, thumb) designs per tendon class
+n_top: 10                  # structure matrices of highest MIV per finger, crossed over
+n_designs: 10              # crossed designs of highest grasp quality that are optimised
+unique_structures: true    # a structure matrix drawn twice (or with its tendons renumbered) counts once
+require_floors: true       # rank crossed designs meeting both MIV floors first
+n_iter_centres: 150        # step 1: iterations per finger (joint centres)
+n_iter_tensions: 150       # step 2: iterations per finger (maximal tensions)
+sigma_centres: 0.02        # step 1 proposal SD, fraction of the joint diameter
+sigma_tensions: 0.02       # step 2 proposal SD, fraction of the tension sum
+nonnegativity: iterate     # step 2: how a tension pushed below 0 by the projection is handled
+max_rounds: 50             # step 2: reflection/projection rounds of "iterate"
+min_relative_gain: 1.0e-9  # a greedy step must raise GQ by more than this (relative)
+finger_order: index,thumb  # order in which each design's fingers are optimised
+convergence_design: 0      # Fig. 8: which optimised design (0 = the best crossover design)
+n_random_starts: 10        # Fig. 8a: random starts of the step-1 chain (plus the centre start)
+n_tension_seeds: 10        # Fig. 8: seeds of the step-2 chain
+gain_iteration: 50         # share of the gain reached by this iteration (IJRR: 50)
+max_redraws: 10000         # Fig. 8a: redraws of a random start that violates an MIV floor
+checkpoint_every: 25       # resumability only: iterations between mid-chain checkpoints
+
+# --- notebooks: illustration settings of single pages ----------------------------------------------
+load_maintained: 15.0      # N, Fig. 1e: a test load the grasp holds
+load_failed: 25.0          # N, Fig. 1e: a test load it does not
+sensitivity_max_cone_sides: 64   # largest pyramid of the human cone-sensitivity study
+rounding_draws: 200        # perturbed data sets of the rounding study (human page, assumptions)
+rounding_seed: 20130924    # seed of the rounding study
+sensitivity_n_per_class: 100     # designs per class of the small Monte Carlo runs of the assumptions page
+sensitivity_seed: 2013     # root seed of those runs
+posture_step_deg: 10.0     # flexion-angle change of the alternative postures (assumptions, G1)
+example_signs: "++---/0+-+-/00+--/000+-"   # admissibility page: an admissible N+1 index pattern
+u_example: 0.5             # admissibility page: a centre shift to try
+procedure_finger: index    # Fig. 3: the finger whose random fill is traced
+procedure_class: N+1       # Fig. 3: its design class
+procedure_seed: 3          # Fig. 3: seed of the traced draws
+joint_centre_finger: index # Fig. 4: the finger of the drawn joint
+joint_centre_joint: 1      # Fig. 4: the joint row (0 = proximal): index MCP flexion
+joint_centre_seed: 4       # Fig. 4: seed of the drawn proposal
+joint_centre_shift: 0.35   # Fig. 4: a larger centre shift, for legibility
+tension_demo_total: 100.0  # N, Fig. 5: tension sum of the two-tendon example
+tension_demo_flexor_arm_mm: 13.2     # Fig. 5: flexor moment arm (the human MCP extreme)
+tension_demo_extensor_arm_mm: 7.77   # Fig. 5: extensor moment arm
+tension_demo_start: 0.9    # Fig. 5: starting flexor share of the tension sum
+tension_demo_sigma: 0.1    # Fig. 5: proposal SD / sum (larger than the paper's 0.02, to see the steps)
+tension_demo_iterations: 30
+tension_demo_seed: 5
+convergence_dim_x: 1       # Fig. 8a: joint centre on the horizontal axis (0 = MCP ab-ad)
+convergence_dim_y: 2       # Fig. 8a: joint centre on the vertical axis
+timing_digits: 1           # environment page: decimals of the build-time table
+show_all_locked: false     # environment page: list every locked package, not only those imported

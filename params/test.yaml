@@ -1,0 +1,16 @@
+# The tiny study of the test suite (a few seconds): the paper's model, minimal sizes.
+name: test
+base: paper
+
+n_per_class: 6
+n_top: 3
+n_designs: 2
+n_iter_centres: 6
+n_iter_tensions: 6
+n_random_starts: 2
+n_tension_seeds: 2
+gain_iteration: 2
+checkpoint_every: 2
+sensitivity_n_per_class: 6
+sensitivity_max_cone_sides: 8
+rounding_draws: 4

@@ -100,7 +100,8 @@ def main():
         if first is None:
             first = (df, wall)
         else:
-            same = f", speed-up {first[1] / wall:.2f}x over workers={workers[0]}, table identical: {df.equals(first[0])}"
+            same = (f", speed-up {first[1] / wall:.2f}x over workers={workers[0]}, "
+                    f"table identical: {df.equals(first[0])}")
         print(f"workers={w}: {len(df)} designs, wall {wall:.1f} s ({1e3 * wall / len(df):.2f} ms per design), "
               f"cpu: parent {c1 - c0:.1f} s + workers {child:.1f} s = {(c1 - c0 + child) / wall:.2f} cores busy"
               f"{same}  [{l0} before]")

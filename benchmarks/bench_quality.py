@@ -75,6 +75,7 @@ class Stats:
         self.min = {"cpu": [], "wall": []}
 
     def add(self, cpu, wall):
+        """Record one design's repeated timings (s)."""
         for k, v in (("cpu", cpu), ("wall", wall)):
             self.med[k].append(float(np.median(v)))
             self.min[k].append(float(np.min(v)))
@@ -83,6 +84,7 @@ class Stats:
         return len(self.med["cpu"])
 
     def ms(self, what, clock):
+        """Median over designs of their median (``what="med"``) or minimum time, in ms."""
         vals = (self.med if what == "med" else self.min)[clock]
         return 1e3 * statistics.median(vals) if vals else float("nan")
 
@@ -137,11 +139,11 @@ def main(argv=None):
         for _ in range(nd):
             i, t = random_finger(rng, 4, mi, 764.0), random_finger(rng, 5, mt, 478.0)
             q = grasp_quality(i, t)  # warm-up (and the per-geometry cache)
-            cpu, wall, _ = timings(lambda: grasp_quality(i, t), reps)
+            cpu, wall, _ = timings(lambda i=i, t=t: grasp_quality(i, t), reps)
             st.add(cpu, wall)
             fast_all.add(cpu, wall)
             if not args.no_reference:
-                rc, rw, r = timings(lambda: grasp_quality(i, t, method="reference"), 1)
+                rc, rw, r = timings(lambda i=i, t=t: grasp_quality(i, t, method="reference"), 1)
                 ref["cpu"].append(rc[0])
                 ref["wall"].append(rw[0])
                 ratios["cpu"].append(rc[0] / np.median(cpu))
@@ -153,8 +155,10 @@ def main(argv=None):
         if not args.no_reference:
             for k in ref:
                 ref_all[k] += ref[k]
-            line += (f" | {1e3 * statistics.median(ref['cpu']):>8.0f} {1e3 * statistics.median(ref['wall']):>8.0f}"
-                     f" | {statistics.median(ratios['cpu'][-nd:]):>8.0f}x {statistics.median(ratios['wall'][-nd:]):>9.0f}x"
+            rcpu, rwall = statistics.median(ref["cpu"]), statistics.median(ref["wall"])
+            line += (f" | {1e3 * rcpu:>8.0f} {1e3 * rwall:>8.0f}"
+                     f" | {statistics.median(ratios['cpu'][-nd:]):>8.0f}x"
+                     f" {statistics.median(ratios['wall'][-nd:]):>9.0f}x"
                      f" | {max(diffs):>15.1e} {fb:>9}")
         print(line)
     print(f"all {len(fast_all)} designs: fast cpu median {fast_all.ms('med', 'cpu'):.2f} ms "
@@ -186,7 +190,7 @@ def main(argv=None):
         cells = []
         for cone in ("inscribed", "circumscribed"):
             grasp_quality(i, t, cone_sides=K, cone=cone)
-            c, w, _ = timings(lambda: grasp_quality(i, t, cone_sides=K, cone=cone), 2 * reps)
+            c, w, _ = timings(lambda K=K, cone=cone: grasp_quality(i, t, cone_sides=K, cone=cone), 2 * reps)
             cells.append(f"{1e3 * np.median(c):6.2f} /{1e3 * c.min():6.2f} /{1e3 * np.median(w):6.2f}")
         print(f"{K:>4} {cells[0]:>22} {cells[1]:>22} "
               f"{grasp_quality(i, t, cone_sides=K).value:>8.3f} "
@@ -199,7 +203,7 @@ def main(argv=None):
         for _ in range(nd):
             i, t = random_finger(rng, 4, mi, 764.0), random_finger(rng, 5, mt, 478.0)
             grasp_quality(i, t)
-            st.add(*timings(lambda: grasp_quality(i, t), reps)[:2])
+            st.add(*timings(lambda i=i, t=t: grasp_quality(i, t), reps)[:2])
         print(f"{mi:>5} {mt:>4} {st.ms('med', 'cpu'):>8.2f} {st.ms('min', 'cpu'):>8.2f} "
               f"{st.ms('med', 'wall'):>8.2f} {st.ms('min', 'wall'):>8.2f}")
     print(f"\n# end: {load()}")

@@ -58,7 +58,8 @@ def compare_json(a: Any, b: Any, rtol: float, path: str, problems: list[str], st
         for i, (x, y) in enumerate(zip(a, b)):
             compare_json(x, y, rtol, f"{path}[{i}]", problems, stats)
     elif isinstance(a, float) or isinstance(b, float):
-        if isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, (int, float)) or not isinstance(b, (int, float)):
+        numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (a, b))
+        if not numeric:
             problems.append(f"{path}: {a!r} != {b!r}")
             return
         stats["numbers"] += 1
@@ -98,7 +99,8 @@ def compare(dir_a: Path, dir_b: Path, rtol: float = 1e-9) -> dict[str, Any]:
     fa, fb = data_files(dir_a), data_files(dir_b)
     problems: list[str] = []
     if fa != fb:
-        problems.append(f"file lists differ: only in A {sorted(set(fa) - set(fb))}, only in B {sorted(set(fb) - set(fa))}")
+        problems.append(f"file lists differ: only in A {sorted(set(fa) - set(fb))}, "
+                        f"only in B {sorted(set(fb) - set(fa))}")
     stats = {"files": 0, "identical_files": 0, "numbers": 0, "discrete": 0, "max_rel": 0.0}
     for rel in sorted(set(fa) & set(fb)):
         da, db = (dir_a / rel).read_bytes(), (dir_b / rel).read_bytes()

@@ -1,3 +1,5 @@
+"""``python -m handgrasp``: the same command as ``handgrasp``."""
+
 from .cli import main
 
 raise SystemExit(main())

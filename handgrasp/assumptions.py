@@ -7,8 +7,9 @@ by re-running the existing model with the alternative settings:
 * G1 robot posture: intuitive-2N GQ and small seeded Monte Carlo medians at postures with one (or
   every) flexion angle moved by +-step (within the joint limits); ours / paper class medians of the
   cached paper-scale study;
-* G3 templates: Monte Carlo medians of the index N+2 class for the alternative termination vectors
-  of the assumptions chapter;
+* G3 templates: Monte Carlo medians of the index and thumb N+2 and N+3 classes for every termination
+  vector that extends the N+1 template, and the effect of the number of tendons crossing each
+  joint (:func:`crossing_effect`);
 * G4 positive-null test: the 3-DOF admissible counts (LP, SVD, published) and the Monte Carlo median
   with the SVD test;
 * G5 intuitive 2N: the IJRR and ASB12 variants;
@@ -26,14 +27,16 @@ them qualitatively. Nothing here draws; :mod:`handgrasp.plotting.assumptions` dr
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from . import config, human, kinematics, montecarlo, robot, structure
+from . import config, human, kinematics, montecarlo, published, robot, structure
+from .errors import ParameterError
 from .forceset import ForceSet
-from .params import Int, check_value
+from .params import Choice, Int, check_value
 from .quality import grasp_quality
 
 __all__ = [
@@ -42,8 +45,13 @@ __all__ = [
     "sensitivity_table",
     "torsion_sensitivity",
     "rounding_study",
+    "sd_study",
+    "interval",
     "GAPS",
-    "N2_TERMINATIONS",
+    "TEMPLATE_CLASSES",
+    "template_alternatives",
+    "crossings",
+    "crossing_effect",
     "grasp_settings",
     "posture_variants",
     "posture_effect",
@@ -65,13 +73,32 @@ _SEED = config.PAPER["sensitivity_seed"]
 #: Cone side counts of the human cone-sensitivity study (those above a page's maximum are skipped).
 SENSITIVITY_CONE_SIDES = (4, 6, 8, 12, 16, 32, 64)
 
-#: Index N+2 termination vectors: the default first, then the alternative single-extra-tendon placements.
-N2_TERMINATIONS = (
-    config.TERMINATION_PRESETS["rule"]["index"]["N+2"],
-    (1, 1, 2, 3, 4, 4),
-    (1, 2, 3, 3, 4, 4),
-    (1, 2, 3, 4, 4, 4),
-)
+#: The classes whose templates the G3 study varies (N+1 and 2N are printed by the paper).
+TEMPLATE_CLASSES = (("index", "N+2"), ("index", "N+3"), ("thumb", "N+2"), ("thumb", "N+3"))
+
+
+def template_alternatives(finger: str, design_class: str) -> list[tuple[int, ...]]:
+    """Every termination vector of a class that extends the N+1 template, the default first.
+
+    The N+1 template ``(1, 2, …, N, N)`` plus ``k - 1`` extra tendons (class N+k), each ending at any
+    joint: every multiset of ``k - 1`` joints (index N+2: 4, N+3: 10; thumb N+2: 5, N+3: 15).
+    """
+    from itertools import combinations_with_replacement
+
+    n = config.N_JOINTS[finger]
+    k = {"N+1": 1, "N+2": 2, "N+3": 3}.get(design_class)
+    if k is None:
+        raise ParameterError(f"design_class must be N+1, N+2 or N+3 (2N has one template), got {design_class!r}")
+    base = tuple(range(1, n + 1)) + (n,)
+    default = tuple(config.PAPER.terminations()[finger][design_class])
+    alts = [tuple(sorted(base + extra)) for extra in combinations_with_replacement(range(1, n + 1), k - 1)]
+    return [default] + [t for t in dict.fromkeys(alts) if t != default]
+
+
+def crossings(termination: Sequence[int], n_joints: int) -> tuple[int, ...]:
+    """How many tendons cross each joint (proximal to distal) under a termination vector."""
+    return tuple(sum(1 for t in termination if t >= j) for j in range(1, n_joints + 1))
+
 
 def grasp_settings(scenario: str | Mapping[str, Any] = "paper") -> dict[str, Any]:
     """The grasp-model settings (mu, torsion_ratio, cone_sides, cone, ball_radius) of a scenario."""
@@ -207,6 +234,66 @@ def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = co
                                        "characteristic_length_N", "grasp_quality_N"])
 
 
+def sd_study(n_draws: int, seed: int, *, kind: str = "specimen", data_dir=None, **grasp_kwargs) -> pd.DataFrame:
+    """The human grasp quality when the cadaveric basis vectors vary as their published SDs say.
+
+    Index (VC00 Fig. 3): every component fx, fy, fz, tau_y of every muscle is drawn independently
+    from N(mean, SD) at 25 % of maximal tension and scaled by 4. Thumb (P04 Table 1): only the SD of
+    each vector's magnitude is published, so each muscle's vector is scaled by
+    ``max(0, 1 + z SD/||F||)``, z ~ N(0, 1), its direction kept.
+
+    Parameters
+    ----------
+    n_draws : int
+        Number of perturbed hands (>= 0).
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    kind : {"specimen", "mean"}
+        ``"specimen"``: the printed between-specimen SDs (how much one cadaveric hand may differ
+        from the mean); ``"mean"``: SD / sqrt(specimens) (the uncertainty of the published means:
+        11 index and 13 thumb specimens).
+    **grasp_kwargs
+        Grasp settings (the paper's by default).
+
+    Returns
+    -------
+    DataFrame
+        One row per draw: ``index_miv``, ``thumb_miv``, ``ball_radius_N``, ``characteristic_length_N``,
+        ``grasp_quality_N``.
+    """
+    n_draws = check_value("n_draws", n_draws, Int(0, None))
+    kind = check_value("kind", kind, Choice("specimen", "mean"))
+    rng = np.random.default_rng(seed)
+    mean_i = human.index_basis(data_dir) / human.INDEX_SCALE
+    sd_i = human.index_basis_sd(data_dir)
+    norms, sd_t = human.thumb_norms(data_dir)
+    mean_t = human.thumb_basis(data_dir)
+    if kind == "mean":
+        sd_i = sd_i / np.sqrt(human.INDEX_SPECIMENS)
+        sd_t = sd_t / np.sqrt(human.THUMB_SPECIMENS)
+    rows = []
+    for _ in range(n_draws):
+        Pi = human.INDEX_SCALE * (mean_i + rng.standard_normal(mean_i.shape) * sd_i)
+        scale = np.maximum(0.0, 1.0 + rng.standard_normal(norms.shape) * sd_t / norms)
+        Pt = mean_t * scale[None, :]
+        ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
+        q = grasp_quality(ifs, tfs, **grasp_kwargs)
+        rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv), "ball_radius_N": float(q.ball_radius),
+                     "characteristic_length_N": float(q.characteristic_length), "grasp_quality_N": float(q.value)})
+    return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N", "characteristic_length_N",
+                                       "grasp_quality_N"])
+
+
+def interval(values: pd.Series | np.ndarray, level: float = 0.95) -> dict[str, float | None]:
+    """Central ``level`` interval, median and SD of a sample (all ``None`` when it is empty)."""
+    v = np.asarray(values, float)
+    if not v.size:
+        return {"lo": None, "hi": None, "median": None, "sd": None, "n": 0.0}
+    a = 100 * (1 - level) / 2
+    return {"lo": float(np.percentile(v, a)), "hi": float(np.percentile(v, 100 - a)),
+            "median": float(np.median(v)), "sd": float(v.std(ddof=1)) if v.size > 1 else 0.0, "n": float(v.size)}
+
+
 def _fmt_posture(p) -> str:
     return "(" + ", ".join(f"{a:g}" for a in p) + ")"
 
@@ -313,7 +400,7 @@ def paper_ratio(mc: pd.DataFrame) -> pd.DataFrame:
     DataFrame
         ``class``, ``ours_median_N``, ``paper_median_N`` (IJRR Fig. 6, digitised), ``ratio``.
     """
-    paper = montecarlo.paper_fig6()
+    paper = published.fig6()
     paper = paper[paper["quantity"] == "original Monte Carlo box"].set_index("class")["median_N"]
     rows = []
     for c in structure.CLASSES:
@@ -324,24 +411,62 @@ def paper_ratio(mc: pd.DataFrame) -> pd.DataFrame:
 
 
 def template_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int = 1,
-                    terminations=N2_TERMINATIONS, **grasp_kwargs) -> pd.DataFrame:
-    """G3: GQ of random N+2 hand designs for each index N+2 termination vector.
+                    classes: Sequence[tuple[str, str]] = TEMPLATE_CLASSES, **grasp_kwargs: Any) -> pd.DataFrame:
+    """G3: GQ of random designs of a class for every termination vector of one finger.
+
+    For each ``(finger, class)``, every :func:`template_alternatives` vector replaces the default
+    template of that finger (the other finger keeps its default), and ``n_per_class`` random
+    designs are drawn with the same seed (paired draws).
 
     Returns
     -------
     DataFrame
-        ``termination`` (string, default first), ``median_N``, ``q1_N``, ``q3_N``, ``floors_met``
-        (fraction).
+        ``finger``, ``class``, ``termination`` (string; the default first within each class),
+        ``default`` (bool), ``crossings`` (tendons across each joint, proximal to distal, as a
+        string), ``cross_j1`` … ``cross_j5`` (the same as numbers; NaN past the finger's joints),
+        ``median_N``, ``q1_N``, ``q3_N``, ``floors_met`` (fraction).
     """
     rows = []
-    for t in terminations:
-        mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, classes=("N+2",), seed=seed, workers=workers,
-                                        progress=False, terminations={"index": {"N+2": tuple(t)}},
-                                        **grasp_kwargs)
-        g = mc["gq"].astype(float)
-        rows.append({"termination": ",".join(map(str, t)), "median_N": float(g.median()),
-                     "q1_N": float(g.quantile(0.25)), "q3_N": float(g.quantile(0.75)),
-                     "floors_met": float(mc["floors_met"].astype(bool).mean())})
+    for finger, cls in classes:
+        n = config.N_JOINTS[finger]
+        alts = template_alternatives(finger, cls)
+        for i, t in enumerate(alts):
+            mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, classes=(cls,), seed=seed, workers=workers,
+                                            progress=False, terminations={finger: {cls: tuple(t)}}, **grasp_kwargs)
+            g = mc["gq"].astype(float)
+            c = crossings(t, n)
+            rows.append({"finger": finger, "class": cls, "termination": ",".join(map(str, t)), "default": i == 0,
+                         "crossings": "/".join(map(str, c)),
+                         **{f"cross_j{j + 1}": (float(c[j]) if j < n else float("nan")) for j in range(5)},
+                         "median_N": float(g.median()), "q1_N": float(g.quantile(0.25)),
+                         "q3_N": float(g.quantile(0.75)), "floors_met": float(mc["floors_met"].astype(bool).mean())})
+    return pd.DataFrame(rows)
+
+
+def crossing_effect(templates: pd.DataFrame) -> pd.DataFrame:
+    """G3 by joint: the median GQ against the number of tendons crossing each joint.
+
+    For every ``(finger, class, joint)``, the least-squares slope of ``median_N`` on the number of
+    tendons crossing that joint over the class's termination vectors (N per extra tendon), and the
+    medians of the vectors with the fewest and the most crossings there.
+
+    Returns
+    -------
+    DataFrame
+        ``finger``, ``class``, ``joint`` (1 = proximal), ``crossings_min``, ``crossings_max``,
+        ``median_at_min_N``, ``median_at_max_N`` (mean over the vectors with that count),
+        ``slope_N_per_tendon`` (NaN when the count never changes).
+    """
+    rows = []
+    for (finger, cls), g in templates.groupby(["finger", "class"], sort=False):
+        for j in range(1, config.N_JOINTS[finger] + 1):
+            x = g[f"cross_j{j}"].to_numpy(float)
+            y = g["median_N"].to_numpy(float)
+            lo, hi = float(x.min()), float(x.max())
+            slope = float(np.polyfit(x, y, 1)[0]) if hi > lo else float("nan")
+            rows.append({"finger": finger, "class": cls, "joint": j, "crossings_min": lo, "crossings_max": hi,
+                         "median_at_min_N": float(y[x == lo].mean()), "median_at_max_N": float(y[x == hi].mean()),
+                         "slope_N_per_tendon": slope})
     return pd.DataFrame(rows)
 
 
@@ -416,8 +541,9 @@ def rounding_effect(n_draws: int = config.PAPER["rounding_draws"], seed: int = c
 
 
 def floor_effect(mc: pd.DataFrame) -> pd.DataFrame:
-    """G11: per class (and ``"all"``), the fraction meeting both MIV floors and the medians with and
-    without keeping only those designs.
+    """G11: per class (and ``"all"``), the fraction meeting both MIV floors, and the medians.
+
+    The medians are given for all designs and for only those meeting both floors.
 
     Returns
     -------
@@ -455,7 +581,8 @@ def effect_ranges(*, posture: pd.DataFrame, templates: pd.DataFrame, null_tests:
 
     add("G1", "intuitive 2N GQ, postures", posture["intuitive_2n_gq"].iloc[0], posture["intuitive_2n_gq"].iloc[1:])
     add("G1", "random-design median GQ, postures", posture["median_all"].iloc[0], posture["median_all"].iloc[1:])
-    add("G3", "N+2 median GQ, index N+2 templates", templates["median_N"].iloc[0], templates["median_N"].iloc[1:])
+    for (finger, cls), g in templates.groupby(["finger", "class"], sort=False):
+        add("G3", f"{cls} median GQ, {finger} {cls} templates", g["median_N"].iloc[0], g["median_N"].iloc[1:])
     add("G4", "random-design median GQ, LP vs SVD test", null_tests["median_all"].iloc[0],
         null_tests["median_all"].iloc[1:])
     add("G5", "intuitive 2N GQ, IJRR vs ASB12", intuitive["ijrr"], [intuitive["asb12"]])
@@ -500,7 +627,9 @@ GAPS = (
                 "MP ab-ad, MP flex, IP)",
      "effect": "Fixes the meaning of the templates; a convention with no free number"},
     {"gap": "G3", "open": "The N+2 and N+3 templates (index) and all thumb templates",
-     "default": "Built with the termination rule of the printed N+1 and 2N templates"},
+     "default": "Read from the drawn designs (IJRR Figs. 3, 6, 7, 9): every extra tendon ends just proximal of "
+                "the last joint, the next a joint further proximal (preset 'figures'; the earlier reading "
+                "'spread' is kept)"},
     {"gap": "G4", "open": "How 'a strictly positive null-space vector exists' is tested",
      "default": "A linear program; the SVD basis-vector test the text describes is an option"},
     {"gap": "G5", "open": "The 'intuitive' 2N design",
@@ -570,8 +699,9 @@ def gap_table(*, settings: Mapping[str, Any], posture: pd.DataFrame, ratio: pd.D
                f"{ratio['ratio'].min():.0%}–{ratio['ratio'].max():.0%} of the paper's. Over {n} postures with "
                f"flexion angles moved: random-design median {_lo_hi(pm)} (default {pm.iloc[0]:.2f} N), intuitive "
                f"2N GQ {_lo_hi(pi)} (default {pi.iloc[0]:.2f} N)"),
-        "G3": (f"Index N+2 median GQ {_lo_hi(templates['median_N'])} over {len(templates)} termination vectors "
-               f"(default {templates['median_N'].iloc[0]:.2f} N)"),
+        "G3": "; ".join(f"{finger} {cls} median GQ {_lo_hi(g['median_N'])} over {len(g)} termination vectors "
+                        f"(default {g['median_N'].iloc[0]:.2f} N)"
+                        for (finger, cls), g in templates.groupby(["finger", "class"], sort=False)),
         "G4": ("3-DOF admissible counts LP " + "/".join(str(int(x)) for x in counts["lp"]) + ", SVD "
                + "/".join(str(int(x)) for x in counts["svd"]) + ", published "
                + "/".join(str(int(x)) for x in counts["published"])

@@ -89,8 +89,9 @@ class _StripDocstrings(ast.NodeTransformer):
 
 
 def source_hash(text: str) -> str:
-    """SHA-256 of Python source by meaning: its syntax tree without docstrings (comments and
-    layout never enter a syntax tree), so documentation edits do not change it.
+    """SHA-256 of Python source by meaning: its syntax tree without docstrings.
+
+    Comments and layout never enter a syntax tree, so documentation edits do not change it.
     """
     tree = _StripDocstrings().visit(ast.parse(textwrap.dedent(text)))
     return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
@@ -195,8 +196,8 @@ def code_sources(fn: Callable) -> dict[str, str]:
                     todo.append(obj)
                 else:
                     modules.add(obj.__module__)
-    for m in sorted({c for m in modules for c in module_closure(m)}):
-        path = _module_file(m)
+    for name in sorted({c for m in modules for c in module_closure(m)}):
+        path = _module_file(name)
         if path is not None:
             out[_rel(path)] = source_hash(path.read_text(encoding="utf-8"))
     return dict(sorted(out.items()))
@@ -310,9 +311,11 @@ class Checkpoints:
         self.log = log
 
     def path(self, name: str) -> Path:
+        """File of the JSON checkpoint ``name``."""
         return self.dir / f"{name}.json"
 
     def save(self, name: str, obj: Any) -> None:
+        """Save a JSON checkpoint (atomically, checksummed)."""
         write_json(self.path(name), obj, {"stage_key": self.key, "checkpoint": name})
         faults.after_checkpoint(self.stage, name)
 
@@ -330,8 +333,10 @@ class Checkpoints:
         return obj
 
     def require(self, name: str) -> Any:
-        """The checkpoint ``name``, which must exist: one that vanished after it was saved means that
-        another process is using the folder (or a disk failure), never a silent ``None``.
+        """The checkpoint ``name``, which must exist.
+
+        One that vanished after it was saved means that another process is using the folder (or a
+        disk failure): an error, never a silent ``None``.
         """
         obj = self.load(name)
         if obj is None:
@@ -365,6 +370,7 @@ class Checkpoints:
         return df
 
     def discard(self, name: str) -> None:
+        """Delete a checkpoint and its sidecar (absent ones are fine)."""
         for p in (self.path(name), self.path(name).with_name(self.path(name).name + ".meta.json")):
             p.unlink(missing_ok=True)
 

@@ -123,7 +123,9 @@ def _add_pin(sub: Any) -> None:
 # --------------------------------------------------------------------------------------------- study
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    scen = config.load(_scenario_source(args, args.config), **dict(args.param))
+    if args.file and args.config is not None:
+        raise ParameterError("give either --config NAME or -f FILE, not both")
+    scen = config.load(args.file or args.config or "paper", **dict(args.param))
     stages = None if args.stages is None else [s.strip() for s in args.stages.split(",") if s.strip()]
     root = study.run_study(scen, out=args.out, workers=args.workers, force=args.force, stages=stages,
                            progress=False if args.no_progress else None, wait=args.wait)
@@ -135,7 +137,7 @@ def _add_study(sub: Any) -> None:
     p = sub.add_parser("study", help="robot design study: Monte Carlo, crossover, MCMC (cached, resumable)",
                        description="Run the cached, resumable design study (Monte Carlo → crossover → step 1 → "
                        "step 2 → convergence → summary).")
-    p.add_argument("--config", default="paper", help="named scenario: paper (default), quick, test")
+    p.add_argument("--config", default=None, help="named scenario: paper (default), quick, test")
     _add_param_options(p)
     p.add_argument("--out", default=None, help="results folder (default: results/<scenario>/)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")

@@ -47,6 +47,7 @@ __all__ = [
     "MODEL_KEYS",
     "NOTEBOOKS",
     "TERMINATION_PRESETS",
+    "DEFAULT_TERMINATIONS",
     "Scenario",
     "load",
     "read_file",
@@ -57,6 +58,7 @@ __all__ = [
     "grasp_of",
     "postures_of",
     "floors_of",
+    "CONTACT_KEYS",
     "check",
     "MIV_FLOOR",
     "TENSION_SUM",
@@ -111,28 +113,46 @@ def check_termination(t: Any, n_joints: int | None = None) -> tuple[int, ...]:
 
 #: Named template tables ``{finger: {class: termination vector}}``.
 #:
-#: ``rule``: the printed index N+1 (IJRR Fig. 3) and 2N (ASB 2012) templates, and for the other
-#: classes the assumed rule "spread the extra tendons from proximal to distal".
+#: ``figures`` (the default): every extra tendon ends just proximal of the last joint, the next
+#: one a joint further proximal, and so on: N+1 ends (…, N, N), N+2 (…, N−1, N−1, N, N),
+#: N+3 (…, N−2, N−2, N−1, N−1, N, N). It reproduces every template the papers draw or print: the
+#: index N+1 of IJRR Fig. 3 and Fig. 7b, the index N+3 of Fig. 7a and of both Fig. 9 results, the
+#: thumb N+3 of both Fig. 9 results (two tendons across the IP, four across the MP flexion, six
+#: across the MP ab-ad, seven across the CMC flexion: ``data/paper_routings.csv``) and the 2N of
+#: the intuitive design (IJRR Fig. 6); the N+2 templates follow from the same rule (no N+2 design
+#: is drawn).
+#:
+#: ``spread``: the earlier reading, the printed index N+1 and 2N and, for the other classes, "spread
+#: the extra tendons from proximal to distal". Its thumb N+3 ``(1,2,2,3,3,4,5,5)`` contradicts
+#: Fig. 9 (one tendon ends at joint 4, two at joint 2).
 TERMINATION_PRESETS: dict[str, dict[str, dict[str, tuple[int, ...]]]] = {
-    "rule": {
+    "figures": {
+        "index": {"N+1": (1, 2, 3, 4, 4), "N+2": (1, 2, 3, 3, 4, 4), "N+3": (1, 2, 2, 3, 3, 4, 4),
+                  "2N": (1, 1, 2, 2, 3, 3, 4, 4)},
+        "thumb": {"N+1": (1, 2, 3, 4, 5, 5), "N+2": (1, 2, 3, 4, 4, 5, 5), "N+3": (1, 2, 3, 3, 4, 4, 5, 5),
+                  "2N": (1, 1, 2, 2, 3, 3, 4, 4, 5, 5)},
+    },
+    "spread": {
         "index": {"N+1": (1, 2, 3, 4, 4), "N+2": (1, 2, 2, 3, 4, 4), "N+3": (1, 2, 2, 3, 3, 4, 4),
                   "2N": (1, 1, 2, 2, 3, 3, 4, 4)},
         "thumb": {"N+1": (1, 2, 3, 4, 5, 5), "N+2": (1, 2, 2, 3, 4, 5, 5), "N+3": (1, 2, 2, 3, 3, 4, 5, 5),
                   "2N": (1, 1, 2, 2, 3, 3, 4, 4, 5, 5)},
     },
 }
+#: The preset a partial ``terminations`` table is completed from.
+DEFAULT_TERMINATIONS = "figures"
 _CLASS_SIZE = {"N+1": 1, "N+2": 2, "N+3": 3}
 
 
 def _resolve_terminations(value: Any) -> dict[str, dict[str, tuple[int, ...]]]:
-    """A preset name or a ``{finger: {class: t}}`` table (partial tables complete the paper's default)."""
+    """A preset name or a ``{finger: {class: t}}`` table (partial tables complete :data:`DEFAULT_TERMINATIONS`)."""
     if isinstance(value, str):
         if value not in TERMINATION_PRESETS:
             raise ValueError
         return {f: dict(tab) for f, tab in TERMINATION_PRESETS[value].items()}
     if not isinstance(value, Mapping) or not set(value) <= set(FINGERS):
         raise ValueError
-    base = TERMINATION_PRESETS["rule"]
+    base = TERMINATION_PRESETS[DEFAULT_TERMINATIONS]
     out = {f: dict(base[f]) for f in FINGERS}
     for finger, table in value.items():
         if not isinstance(table, Mapping) or not set(table) <= set(CLASSES):
@@ -151,10 +171,12 @@ class Terminations(Rule):
     """A template preset name, or a table ``{finger: {class: termination vector}}``."""
 
     def describe(self) -> str:
+        """What is allowed, in words."""
         return ("one of " + ", ".join(repr(k) for k in TERMINATION_PRESETS)
                 + ", or a mapping {index|thumb: {N+1|N+2|N+3|2N: [last joint of each tendon, ...]}}")
 
     def check(self, value: Any) -> Any:
+        """The preset name as given, or the table with every termination vector as a list."""
         _resolve_terminations(value)  # raises ValueError / ParameterError
         if isinstance(value, str):
             return value
@@ -219,6 +241,10 @@ SPEC: dict[str, Param] = {
     "miv_floor_thumb": Param(Real(0.0, 1e5), "smallest thumb MIV an optimised design may have", "N", "robot"),
     **{k: Param(Real(*lim), _POSTURE_DOC[k], "deg", "robot")
        for f in FINGERS for k, lim in zip(POSTURE_KEYS[f], JOINT_LIMITS[f])},
+    "contact_position": Param(Real(0.0, 1.0, open_low=True), "robot contact point along the distal link, "
+                              "fraction of its length from the last joint (1 = its end)", "", "robot"),
+    "contact_tilt_deg": Param(Real(-60.0, 60.0), "robot contact normal turned toward the fingertip about the "
+                              "distal lateral axis", "deg", "robot"),
     "terminations": Param(Terminations(), "templates of the tendon classes (termination vectors)", "", "robot"),
     "null_test": Param(Choice("lp", "linprog", "svd"), "test of 'a strictly positive null vector exists' "
                        "(admissibility)", "", "robot"),
@@ -249,6 +275,15 @@ SPEC: dict[str, Param] = {
     "max_redraws": Param(Int(1, 10**7), "Fig. 8a: redraws of a start that violates an MIV floor", "", "study"),
     "checkpoint_every": Param(Int(0, 10**6), "iterations between mid-chain checkpoints (0: none); no effect "
                               "on results", "", "study"),
+    "band_seeds": Param(Int(1, 1000), "root seeds of the seed band: the study is rerun with seed, seed + 1, …, "
+                        "seed + band_seeds − 1 (1: no band)", "", "study"),
+    "human_sd_draws": Param(Int(0, 10**6), "draws of the human basis vectors within their published SDs, per "
+                            "reading of the SD (specimen spread, standard error of the mean)", "", "study"),
+    "human_sd_seed": Param(_SEED, "seed of the human SD draws", "", "study"),
+    "diagnostic_iterations": Param(Int(0, 100000), "step-2 diagnostics: iterations per finger of the long "
+                                   "chains", "", "study"),
+    "diagnostic_sigma_tensions": Param(Real(0.0, 0.5, open_low=True), "step-2 diagnostics: proposal SD of the "
+                                       "small-step variant, fraction of the tension sum", "", "study"),
     # pages
     "load_maintained": Param(Real(0.0, 1e6, open_low=True), "Fig. 1e: test load the grasp holds", "N"),
     "load_failed": Param(Real(0.0, 1e6, open_low=True), "Fig. 1e: test load it does not hold", "N"),
@@ -320,12 +355,14 @@ FILE_KEYS = ("name", "base")
 def _unknown(key: str, where: str) -> ParameterError:
     close = difflib.get_close_matches(key, list(SPEC) + list(FILE_KEYS), n=3)
     hint = f" (did you mean {', '.join(close)}?)" if close else ""
-    return ParameterError(f"{where}: unknown parameter {key!r}{hint}; allowed: {', '.join(list(FILE_KEYS) + list(SPEC))}")
+    allowed = ", ".join(list(FILE_KEYS) + list(SPEC))
+    return ParameterError(f"{where}: unknown parameter {key!r}{hint}; allowed: {allowed}")
 
 
 def _resolve_path(source: str | Path, relative_to: Path | None = None) -> Path:
-    """A parameter file: a path as given, or a scenario name (``<name>.yaml`` next to the file
-    that names it as its base, else in ``params/``).
+    """A parameter file: a path as given, or a scenario name.
+
+    A name is ``<name>.yaml`` next to the file that names it as its base, else in ``params/``.
     """
     p = Path(source)
     if p.suffix in (".yaml", ".yml") or p.exists() or "/" in str(source):
@@ -396,7 +433,7 @@ class Scenario(Mapping[str, Any]):
         Where the values came from (file path, plus overrides).
     """
 
-    def __init__(self, values: Mapping[str, Any], name: str, source: str):
+    def __init__(self, values: Mapping[str, Any], name: str, source: str) -> None:
         self._values = dict(values)
         self.name = name
         self.source = source
@@ -437,7 +474,7 @@ class Scenario(Mapping[str, Any]):
         """The template table ``{finger: {class: termination vector}}``."""
         return _resolve_terminations(self._values["terminations"])
 
-    def parameters_table(self, keys: tuple[str, ...] | list[str]):
+    def parameters_table(self, keys: tuple[str, ...] | list[str]) -> pd.DataFrame:
         """The parameters ``keys`` as a table (name, value, unit, meaning) for a book page."""
         rows = [{"parameter": k, "value": describe_value(self._values[k]), "unit": SPEC[k].unit,
                  "meaning": SPEC[k].doc} for k in keys]
@@ -573,9 +610,18 @@ def grasp_of(values: Mapping[str, Any]) -> dict[str, Any]:
     return {k: values[k] for k in GRASP_KEYS}
 
 
-def postures_of(values: Mapping[str, Any]) -> dict[str, tuple[float, ...]]:
-    """``{"index_posture": (deg, ...), "thumb_posture": (...)}`` of a scenario's values."""
-    return {f"{f}_posture": tuple(float(values[k]) for k in keys) for f, keys in POSTURE_KEYS.items()}
+#: The robot contact geometry (both fingers).
+CONTACT_KEYS = ("contact_position", "contact_tilt_deg")
+
+
+def postures_of(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The robot grasp geometry of a scenario's values, as keywords of :func:`handgrasp.robot.hand_quality`.
+
+    ``{"index_posture": (deg, ...), "thumb_posture": (...), "contact_position": s, "contact_tilt_deg": t}``.
+    """
+    out: dict[str, Any] = {f"{f}_posture": tuple(float(values[k]) for k in keys) for f, keys in POSTURE_KEYS.items()}
+    out.update({k: float(values[k]) for k in CONTACT_KEYS})
+    return out
 
 
 def floors_of(values: Mapping[str, Any]) -> tuple[float, float]:

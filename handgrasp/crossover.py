@@ -19,9 +19,10 @@ so the selection is deterministic and does not depend on round-off.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
 from . import config
@@ -32,15 +33,17 @@ __all__ = ["canonical_signs", "top_structures", "cross", "select"]
 
 
 def canonical_signs(signs: str) -> str:
-    """The sign string with its columns in sorted order: equal for matrices that differ only in the
-    numbering of their tendons (the same structure matrix, hence the same finger).
+    """The sign string with its columns in sorted order.
+
+    Equal for matrices that differ only in the numbering of their tendons (the same structure
+    matrix, hence the same finger).
     """
     rows = signs.split("/")
     cols = sorted(zip(*rows))
     return "/".join("".join(c[i] for c in cols) for i in range(len(rows)))
 
 
-def _need(df: pd.DataFrame, cols, what: str) -> None:
+def _need(df: pd.DataFrame, cols: Sequence[str], what: str) -> None:
     missing = [c for c in cols if c not in df.columns]
     if missing:
         raise ParameterError(f"{what} needs column(s) {missing}; the table has {list(df.columns)}")
@@ -52,7 +55,7 @@ def _need(df: pd.DataFrame, cols, what: str) -> None:
 RANK_DIGITS = 9
 
 
-def _rank_key(values) -> np.ndarray:
+def _rank_key(values: npt.ArrayLike) -> np.ndarray:
     """``values`` rounded to :data:`RANK_DIGITS` significant digits (the sort key)."""
     v = np.asarray(values, dtype=float)
     return np.array([float(f"{x:.{RANK_DIGITS}g}") for x in v])

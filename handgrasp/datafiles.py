@@ -81,11 +81,11 @@ class Schema:
     provenance: dict[str, Any] = field(default_factory=dict)
 
 
-def _num(name, empty=False, low=None, high=None):
+def _num(name: str, empty: bool = False, low: float | None = None, high: float | None = None) -> Column:
     return Column(name, "number", empty, low, high)
 
 
-def _text(name, empty=False, choices=None):
+def _text(name: str, empty: bool = False, choices: tuple[str, ...] | None = None) -> Column:
     return Column(name, "text", empty, choices=choices)
 
 
@@ -119,11 +119,28 @@ SCHEMAS: dict[str, Schema] = {s.file: s for s in (
             _num("value_N", True, 0), _text("type", choices=("V", "D", "V/D")), _text("note", empty=True)),
            rows=11, key="target",
            keys=("T11", "T12", "T13", "T14", "T9", "T10", "T7", "T15", "T16", "T21a", "T21b")),
+    Schema("paper_routings.csv",
+           (_text("figure", choices=("IJRR Fig. 7a", "IJRR Fig. 7b", "IJRR Fig. 9")),
+            _text("design", choices=("fig9_result1", "fig9_result2", "fig7a", "fig7b")),
+            _text("finger", choices=("index", "thumb")), Column("tendon", "integer", low=1, high=12),
+            Column("last_joint", "integer", low=1, high=5),
+            *(_text(f"j{i}", empty=i == 5, choices=("+", "-", "0", "?")) for i in range(1, 6)),
+            _text("confidence", choices=("high", "medium", "low")), _text("note", empty=True)), rows=42),
+    Schema("paper_fig9_tensions.csv",
+           (_text("design", choices=("fig9_result1", "fig9_result2", "human")),
+            _text("finger", choices=("index", "thumb")), Column("tendon", "integer", low=1, high=12),
+            _text("label", empty=True), _num("tension_N", low=0, high=1000), _num("nominal_N", low=0, high=1000),
+            _text("note", empty=True)), rows=47),
+    Schema("jmd2014_fig3_base_matrices.csv",
+           (_text("matrix", choices=("N+1", "N+2", "2N", "naive_2N")), _text("source"),
+            Column("joint", "integer", low=1, high=3),
+            *(_text(f"tendon{i}", empty=True, choices=("#", "0", "1", "-1")) for i in range(1, 7)),
+            _text("termination_vector"), _text("note", empty=True)), rows=12),
     Schema("paper_claims.csv",
-           (_text("id"), _text("target"), _text("quantity"), _text("unit", choices=("N", "%", "count")),
-            _num("paper_value", True), _num("paper_low", True), _num("paper_high", True),
-            _text("kind", choices=("V", "D", "V/D")), _text("where"), _text("key", True), _text("key_low", True),
-            _text("key_high", True), _text("claim")), key="id"),
+           (_text("id"), _text("target"), _text("quantity"), _text("unit", choices=("N", "%", "count", "ratio")),
+            _num("paper_value", True), _num("paper_low", True), _num("paper_high", True), _text("tolerance"),
+            _text("kind", choices=("V", "D", "V/D", "Q")), _text("where"), _text("key", True), _text("key_low", True),
+            _text("key_high", True), _text("claim"), _text("rule")), rows=30, key="id"),
 )}
 
 

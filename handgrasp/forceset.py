@@ -24,8 +24,10 @@ from __future__ import annotations
 import functools
 import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
@@ -39,8 +41,8 @@ HPSM_ABS_TOL = 1e-10
 RANK_RTOL = 1e-10
 
 
-def numerical_rank(M, rtol=RANK_RTOL):
-    """Numerical rank of ``M`` (singular values above ``rtol * max singular value``).
+def numerical_rank(M: npt.ArrayLike, rtol: float = RANK_RTOL) -> int:
+    r"""Numerical rank of ``M`` (singular values above ``rtol * max singular value``).
 
     Parameters
     ----------
@@ -50,6 +52,16 @@ def numerical_rank(M, rtol=RANK_RTOL):
     Returns
     -------
     int
+
+    Notes
+    -----
+    With the singular values :math:`\sigma_1 \ge \sigma_2 \ge \dots \ge 0` of ``M``,
+
+    .. math::
+
+        \operatorname{rank}_{\mathrm{rtol}} M = \#\{ i : \sigma_i > \mathrm{rtol}\, \sigma_1 \},
+
+    and 0 for an empty or all-zero ``M``.
     """
     M = np.asarray(M, dtype=float)
     if M.size == 0:
@@ -60,8 +72,8 @@ def numerical_rank(M, rtol=RANK_RTOL):
     return int(np.count_nonzero(s > rtol * s[0]))
 
 
-def hpsm(G, abs_tol=HPSM_ABS_TOL):
-    """H-representation of the zonotope ``Z = sum_j [0, g_j]`` by vectorised hyperplane shifting.
+def hpsm(G: npt.ArrayLike, abs_tol: float = HPSM_ABS_TOL) -> tuple[np.ndarray, np.ndarray]:
+    r"""H-representation of the zonotope ``Z = sum_j [0, g_j]`` by vectorised hyperplane shifting.
 
     Every facet normal of an n-D zonotope is orthogonal to n-1 linearly independent generators, so
     the generalised cross products of all (n-1)-subsets of generators contain every facet normal.
@@ -82,6 +94,36 @@ def hpsm(G, abs_tol=HPSM_ABS_TOL):
         Unit outward normals, both signs of every candidate (many rows are redundant).
     offsets : (K,) array
         ``h(normals[i])`` >= 0, so ``Z = {z : normals @ z <= offsets}``.
+
+    Notes
+    -----
+    The zonotope of the generators :math:`g_1, \dots, g_m \in \mathbb{R}^n` (the columns of
+    :math:`G`) is
+
+    .. math::
+
+        Z = \sum_{j=1}^{m} [0, g_j] = \{ G a : a \in [0, 1]^m \}.
+
+    For every (n-1)-subset :math:`S = \{s_1 < \dots < s_{n-1}\}` of the generators, the candidate
+    normal is their generalised cross product, whose k-th component is a signed minor of
+    :math:`G_S` (the columns in :math:`S`) with row k deleted:
+
+    .. math::
+
+        c_S = \times(g_{s_1}, \dots, g_{s_{n-1}}), \qquad
+        (c_S)_k = (-1)^{k+1} \det G_S^{(\hat k)}, \quad k = 1, \dots, n,
+
+    kept when :math:`\lVert c_S \rVert > \mathrm{abs\_tol}\, (\max_j \lVert g_j \rVert)^{n-1}` (the
+    generators rescaled by a power of two first). Each kept :math:`\hat c = \pm c_S / \lVert c_S
+    \rVert` gets the offset of the support function
+
+    .. math::
+
+        h(c) = \max_{z \in Z} c \cdot z = \sum_{j=1}^{m} \max(0,\, c \cdot g_j),
+        \qquad
+        Z = \{ z : \hat c \cdot z \le h(\hat c) \ \text{for every kept } \hat c \}
+
+    (book § fast-hpsm).
     """
     G = np.asarray(G, dtype=float)
     n, m = G.shape
@@ -108,7 +150,7 @@ def hpsm(G, abs_tol=HPSM_ABS_TOL):
 
 
 @functools.lru_cache(maxsize=64)
-def _hpsm_indices(n, m):
+def _hpsm_indices(n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(n-1)-subsets of range(m) (S, n-1), rows-without-k (n, n-1) and (-1)^k (n,), read-only."""
     subsets = np.array(list(itertools.combinations(range(m), n - 1)), dtype=int).reshape(-1, n - 1)
     rows = np.array([[i for i in range(n) if i != k] for k in range(n)], dtype=int).reshape(n, n - 1)
@@ -118,8 +160,8 @@ def _hpsm_indices(n, m):
     return subsets, rows, signs
 
 
-def slice_vertices(A, C=None):
-    """Candidate vertices of ``{A a : C a = 0, 0 <= a <= 1}`` by exact slice enumeration.
+def slice_vertices(A: npt.ArrayLike, C: npt.ArrayLike | None = None) -> np.ndarray:
+    r"""Candidate vertices of ``{A a : C a = 0, 0 <= a <= 1}`` by exact slice enumeration.
 
     A vertex of ``{a in [0,1]^m : C a = 0}`` (rank C = k) has at most k fractional coordinates, so
     all vertices are found by choosing k free coordinates, setting the others to 0/1 and solving
@@ -136,6 +178,25 @@ def slice_vertices(A, C=None):
     -------
     (P, 3) array
         Images ``A a`` of all slice vertices (a superset of the FFS vertices; duplicates possible).
+
+    Notes
+    -----
+    The slice of the activation cube and its image are
+
+    .. math::
+
+        P = \{ a \in [0, 1]^m : C a = 0 \}, \qquad \mathrm{FFS} = A P = \{ A a : a \in P \}.
+
+    With :math:`k = \operatorname{rank} C` (and :math:`C` replaced by an orthonormal basis of its
+    row space), the candidates are, for every k-subset :math:`F` of the tendons with
+    :math:`C_F` invertible and every :math:`a_{\bar F} \in \{0, 1\}^{m-k}` on the others,
+
+    .. math::
+
+        a_F = -C_F^{-1} C_{\bar F}\, a_{\bar F}, \qquad \text{kept if } 0 \le a_F \le 1,
+
+    plus :math:`a = 0`; the result is :math:`\{ A a \}` over the kept candidates. For
+    :math:`k = 0` it is the image of all :math:`2^m` corners of :math:`[0, 1]^m`.
     """
     A = np.asarray(A, dtype=float)
     m = A.shape[1]
@@ -150,8 +211,8 @@ def slice_vertices(A, C=None):
     # a = 0 always satisfies C a = 0: keeping it guarantees a non-empty candidate set.
     pts = [np.zeros((1, 3))]
     scale = 1.0
-    for free in itertools.combinations(range(m), k):
-        free = list(free)
+    for subset in itertools.combinations(range(m), k):
+        free = list(subset)
         fixed = [j for j in range(m) if j not in free]
         Cf = Ceff[:, free]
         if numerical_rank(Cf, 1e-12) < k:
@@ -167,7 +228,7 @@ def slice_vertices(A, C=None):
     return np.vstack(pts)
 
 
-def _independent_rows(C, m):
+def _independent_rows(C: npt.ArrayLike | None, m: int) -> np.ndarray:
     """Rows spanning the row space of C, scaled by its singular values ((r, m) array)."""
     if C is None:
         return np.zeros((0, m))
@@ -181,7 +242,7 @@ def _independent_rows(C, m):
     return s[:r, None] * Vt[:r]
 
 
-def _check_matrix(name, M, rows=None, cols=None):
+def _check_matrix(name: str, M: Any, rows: int | None = None, cols: int | None = None) -> np.ndarray:
     try:
         arr = np.array(M, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -197,13 +258,13 @@ def _check_matrix(name, M, rows=None, cols=None):
     return arr
 
 
-def _readonly(x):
+def _readonly(x: npt.ArrayLike) -> np.ndarray:
     x = np.array(x, dtype=float, copy=True)
     x.setflags(write=False)
     return x
 
 
-def _affine_extreme_points(P, tol):
+def _affine_extreme_points(P: np.ndarray, tol: float) -> tuple[np.ndarray, int, np.ndarray]:
     """Extreme points of a possibly lower-dimensional point cloud.
 
     Parameters
@@ -240,7 +301,7 @@ def _affine_extreme_points(P, tol):
 
 @dataclass(frozen=True, eq=False)
 class ForceSet:
-    """A finger force set ``FFS = {A a : C a = 0, 0 <= a <= 1}`` (forces in N, contact frame).
+    r"""A finger force set ``FFS = {A a : C a = 0, 0 <= a <= 1}`` (forces in N, contact frame).
 
     Construct with :meth:`from_basis`. Immutable; arrays are read-only.
 
@@ -264,6 +325,25 @@ class ForceSet:
         interior, or the origin lies on its boundary.
     interior_point : (3,) array or None
         A strictly interior point (the origin when ``miv > 0``), ``None`` for an empty interior.
+
+    Notes
+    -----
+    With :math:`A \in \mathbb{R}^{3 \times m}` and the optional :math:`C \in \mathbb{R}^{k \times m}`,
+
+    .. math::
+
+        \mathrm{FFS} = \{ A a : C a = 0,\ 0 \le a \le 1 \}
+                     = \{ f \in \mathbb{R}^3 : n_k \cdot f \le b_k \ \forall k \},
+
+    with the unit ``normals`` :math:`n_k` and the ``offsets`` :math:`b_k \ge 0`. The MIV is the
+    distance from the origin to the nearest facet plane,
+
+    .. math::
+
+        \mathrm{MIV} = \min_k b_k
+        = \max \{ r \ge 0 : \lVert f \rVert \le r \Rightarrow f \in \mathrm{FFS} \},
+
+    reported as 0 when the origin is not interior (book § fast-hpsm).
     """
 
     A: np.ndarray
@@ -276,8 +356,8 @@ class ForceSet:
     _constraints: np.ndarray  # independent rows spanning the row space of C, (r, m)
 
     @classmethod
-    def from_basis(cls, A, C=None):
-        """Build the FFS from force basis vectors and optional slice constraints.
+    def from_basis(cls, A: npt.ArrayLike, C: npt.ArrayLike | None = None) -> ForceSet:
+        r"""Build the FFS from force basis vectors and optional slice constraints.
 
         Parameters
         ----------
@@ -295,6 +375,22 @@ class ForceSet:
         ------
         ParameterError (a ValueError)
             Wrong shapes, NaN or inf entries.
+
+        Notes
+        -----
+        The FFS is the :math:`f`-slice at zero of the (3+k)-D zonotope of :math:`[A; C]`,
+
+        .. math::
+
+            \mathrm{FFS} = \{ f : (f, 0) \in Z' \}, \qquad
+            Z' = \Big\{ \begin{pmatrix} A \\ C \end{pmatrix} a : a \in [0, 1]^m \Big\},
+
+        so restricting the :func:`hpsm` H-representation :math:`c \cdot z \le h(c)` of :math:`Z'`
+        to :math:`z = (f, 0)` gives :math:`c_f \cdot f \le h(c)` (:math:`c_f` the force part of
+        :math:`c`), normalised to :math:`n = c_f / \lVert c_f \rVert`,
+        :math:`b = h(c) / \lVert c_f \rVert`. Only the null space of :math:`C` matters, so
+        :math:`C` is replaced by an orthonormal basis of its row space scaled to the largest force
+        column (book § fast-hpsm).
         """
         A = _check_matrix("A", A, rows=3)
         m = A.shape[1]
@@ -344,12 +440,14 @@ class ForceSet:
                          f"(largest inscribed ball radius {abs(t):.3g} N)", fscale)
 
     @classmethod
-    def _flat(cls, A, C, Ceff, reason, fscale):
+    def _flat(cls, A: np.ndarray, C: np.ndarray | None, Ceff: np.ndarray, reason: str,
+              fscale: float) -> ForceSet:
         """FFS with empty interior: H-representation from its (exact) slice vertices."""
         tol = 1e-9 * max(fscale, 1e-300)
         V, d, Vt = _affine_extreme_points(slice_vertices(A, Ceff), tol)
         c0 = V.mean(axis=0)
-        rows, offs = [], []
+        rows: list[np.ndarray] = []
+        offs: list[float] = []
         for w in Vt[d:]:  # equalities w . f = w . c0 as two inequalities
             rows += [w, -w]
             offs += [w @ c0, -(w @ c0)]
@@ -387,7 +485,7 @@ class ForceSet:
         return obj
 
     @functools.cached_property
-    def vertices(self):
+    def vertices(self) -> np.ndarray:
         """(V, 3) array: the FFS vertices (N), deduplicated."""
         if self.interior_point is None:
             return self.__dict__["_flat_vertices"]
@@ -399,18 +497,18 @@ class ForceSet:
         return _readonly(V)
 
     @functools.cached_property
-    def volume(self):
+    def volume(self) -> float:
         """float: FFS volume (N^3); 0 for an empty interior."""
         if self.interior_point is None:
             return 0.0
         return float(ConvexHull(self.vertices).volume)
 
     @property
-    def constraints(self):
+    def constraints(self) -> np.ndarray:
         """(r, m) array: independent rows spanning the row space of ``C`` (r = rank C)."""
         return self._constraints
 
-    def contains(self, points, tol=1e-9):
+    def contains(self, points: npt.ArrayLike, tol: float = 1e-9) -> bool | np.ndarray:
         """Membership test.
 
         Parameters
@@ -433,7 +531,7 @@ class ForceSet:
         return bool(ok[0]) if single else ok
 
 
-def _chebyshev_center(normals, offsets):
+def _chebyshev_center(normals: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, float]:
     """Centre and radius of the largest ball in ``{f : normals @ f <= offsets}`` (unit rows)."""
     # variables (f, t): maximise t subject to normals @ f + t <= offsets, 0 <= t.
     nrow = len(offsets)

@@ -9,7 +9,8 @@ Convention (fixed here, in one place). Contact frame: x = inward contact normal 
 measured from +z towards +y, so one edge lies along the proximal axis; facet normals sit at
 ``theta_k + pi / K``. ``"inscribed"``: edges on the circle of radius mu (facets at mu cos(pi/K));
 ``"circumscribed"``: facets tangent to that circle (edges at radius mu / cos(pi/K)). For K
-divisible by 4 this is also the phase of a generator along normalize(n x e_x) in the object frame (book § methods-friction).
+divisible by 4 this is also the phase of a generator along normalize(n x e_x) in the object frame
+(book § methods-friction).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ _T2 = np.array([0.0, 1.0, 0.0])  # ulnar axis y
 
 @dataclass(frozen=True, eq=False)
 class FrictionPyramid:
-    """A K-sided friction pyramid ``{f : normals @ f <= 0}`` in the contact frame.
+    r"""A K-sided friction pyramid ``{f : normals @ f <= 0}`` in the contact frame.
 
     Attributes
     ----------
@@ -46,6 +47,18 @@ class FrictionPyramid:
         Unit outward facet normals (facet k between edges k and k+1).
     generators : (K, 3) array
         Edge directions, scaled to unit normal component (``generators[:, 0] == 1``).
+
+    Notes
+    -----
+    The pyramid is the cone over its K edge generators :math:`e_k`, or equally the intersection of
+    its K facet halfspaces (unit outward normals :math:`\nu_k`):
+
+    .. math::
+
+        P_K = \Big\{ \sum_{k=0}^{K-1} \lambda_k e_k : \lambda_k \ge 0 \Big\}
+            = \{ f : \nu_k \cdot f \le 0,\ k = 0, \dots, K-1 \}.
+
+    See :func:`friction_pyramid` for :math:`e_k` and :math:`\nu_k`.
     """
 
     mu: float
@@ -56,7 +69,7 @@ class FrictionPyramid:
 
 
 def friction_pyramid(mu: float = _G["mu"], sides: int = _G["cone_sides"], kind: str = _G["cone"]) -> FrictionPyramid:
-    """Linearised friction cone around the contact normal (contact-frame x axis).
+    r"""Linearised friction cone around the contact normal (contact-frame x axis).
 
     Parameters
     ----------
@@ -69,6 +82,29 @@ def friction_pyramid(mu: float = _G["mu"], sides: int = _G["cone_sides"], kind: 
     Returns
     -------
     FrictionPyramid
+
+    Notes
+    -----
+    The Coulomb cone :math:`\{ f : \sqrt{f_y^2 + f_z^2} \le \mu f_x \}` is replaced by the K-sided
+    pyramid with edges at the angles :math:`\theta_k = 2\pi k / K` (from +z towards +y) and facet
+    normals at :math:`\theta_k + \pi / K`. With :math:`n = e_x` and
+    :math:`t(\theta) = \cos\theta\, e_z + \sin\theta\, e_y`,
+
+    .. math::
+
+        e_k = n + \rho\, t(\theta_k), \qquad
+        \nu_k \propto t(\theta_k + \pi/K) - \mu_e\, n, \qquad
+        P_K = \{ f : \nu_k \cdot f \le 0 \ \forall k \},
+
+    where the edge radius :math:`\rho` and the facet radius :math:`\mu_e` (the distance from the
+    axis to a facet at unit normal force) are
+
+    .. math::
+
+        \text{inscribed:} \quad \rho = \mu, \ \mu_e = \mu \cos(\pi/K); \qquad
+        \text{circumscribed:} \quad \rho = \mu / \cos(\pi/K), \ \mu_e = \mu
+
+    (book § methods-friction).
     """
     mu, K, kind = config.check("mu", mu), config.check("cone_sides", sides), config.check("cone", kind)
     half = np.pi / K

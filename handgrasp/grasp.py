@@ -18,10 +18,12 @@ invariances of book § methods-invariances only "x = inward normal" matters.)
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
@@ -59,7 +61,7 @@ class Contact:
     rotation: np.ndarray
 
 
-def pinch_contacts(ball_radius=0.03):
+def pinch_contacts(ball_radius: float = 0.03) -> tuple[Contact, Contact]:
     """Index and thumb contacts of the antipodal pinch.
 
     Parameters
@@ -79,8 +81,8 @@ def pinch_contacts(ball_radius=0.03):
     return index, thumb
 
 
-def grasp_map(contact, ball_radius):
-    """6 x 4 map from soft-contact coordinates (f, m) to the scaled object wrench.
+def grasp_map(contact: Contact, ball_radius: float) -> np.ndarray:
+    r"""6 x 4 map from soft-contact coordinates (f, m) to the scaled object wrench.
 
     ``G (f, m) = (Q f, lambda d x (Q f) + m n)`` with ``lambda = 1 / ball_radius``.
 
@@ -93,6 +95,22 @@ def grasp_map(contact, ball_radius):
     Returns
     -------
     (6, 4) array
+
+    Notes
+    -----
+    With the contact rotation :math:`Q` (contact -> object frame), the contact point :math:`d`, the
+    inward normal :math:`n` (object frame) and :math:`\lambda = 1 / r`,
+
+    .. math::
+
+        G \begin{pmatrix} f \\ m \end{pmatrix}
+        = \begin{pmatrix} Q f \\ \lambda\, d \times (Q f) + m\, n \end{pmatrix},
+        \qquad
+        G = \begin{pmatrix} Q & 0 \\ \lambda [d]_\times Q & n \end{pmatrix}
+        \in \mathbb{R}^{6 \times 4},
+
+    where :math:`[d]_\times` is the cross-product matrix, :math:`[d]_\times x = d \times x`
+    (book § methods-torsion).
     """
     Q, d, n = contact.rotation, contact.position, contact.normal
     skew = np.array([[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]])
@@ -103,8 +121,9 @@ def grasp_map(contact, ball_radius):
     return G
 
 
-def contact_force_set(ffs_normals, ffs_offsets, interior_point, pyramid: FrictionPyramid):
-    """Vertices of ``S3 = FFS ∩ pyramid`` (the FOFS) in the contact frame.
+def contact_force_set(ffs_normals: npt.ArrayLike, ffs_offsets: npt.ArrayLike, interior_point: npt.ArrayLike,
+                      pyramid: FrictionPyramid) -> np.ndarray:
+    r"""Vertices of ``S3 = FFS ∩ pyramid`` (the FOFS) in the contact frame.
 
     Parameters
     ----------
@@ -120,12 +139,26 @@ def contact_force_set(ffs_normals, ffs_offsets, interior_point, pyramid: Frictio
     -------
     (V, 3) array
         Deduplicated vertices (N); the apex (origin) is among them.
+
+    Notes
+    -----
+    With the FFS rows :math:`n_k \cdot f \le b_k` and the pyramid facets :math:`\nu_l \cdot f \le 0`
+    (:func:`handgrasp.friction.friction_pyramid`),
+
+    .. math::
+
+        S_3 = \mathrm{FFS} \cap P_K
+            = \{ f \in \mathbb{R}^3 : n_k \cdot f \le b_k \ \forall k,\
+                 \nu_l \cdot f \le 0 \ \forall l \},
+
+    whose vertices come from one 3-D halfspace intersection (book § fast-contact-set).
     """
     pyr_hs = np.hstack([pyramid.normals, np.zeros((len(pyramid.normals), 1))])
     return contact_hull(ffs_normals, ffs_offsets, interior_point, pyr_hs)[0]
 
 
-def contact_hull(ffs_normals, ffs_offsets, interior_point, pyramid_halfspaces):
+def contact_hull(ffs_normals: npt.ArrayLike, ffs_offsets: npt.ArrayLike, interior_point: npt.ArrayLike,
+                 pyramid_halfspaces: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """S3 = FFS ∩ pyramid: vertices and the boundary triangulation of their 3-D hull.
 
     Parameters
@@ -157,8 +190,8 @@ def contact_hull(ffs_normals, ffs_offsets, interior_point, pyramid_halfspaces):
     return pts[keep], idx[hull.simplices], hull.equations[:, :3], float(hull.volume)
 
 
-def soft_contact_vertices(s3_vertices, mu_rot):
-    """Vertices of the soft-finger contact set S4 in contact coordinates (f, m).
+def soft_contact_vertices(s3_vertices: npt.ArrayLike, mu_rot: float) -> np.ndarray:
+    r"""Vertices of the soft-finger contact set S4 in contact coordinates (f, m).
 
     For fixed f the torsion fibre is ``[-mu_rot n.f, +mu_rot n.f]``, linear in f, so the vertices
     of S4 lie over vertices of S3: ``(v, +mu_rot n.v)`` and ``(v, -mu_rot n.v)``; the apex
@@ -174,6 +207,18 @@ def soft_contact_vertices(s3_vertices, mu_rot):
     Returns
     -------
     (V', 4) array
+
+    Notes
+    -----
+    With the inward normal :math:`n = e_x` of the contact frame,
+
+    .. math::
+
+        S_4 = \{ (f, m) \in \mathbb{R}^4 : f \in S_3,\ |m| \le \mu_{\mathrm{rot}}\, n \cdot f \},
+        \qquad \mu_{\mathrm{rot}} = \mu / \text{torsion\_ratio},
+
+    and its vertices are among :math:`(v, \pm \mu_{\mathrm{rot}}\, n \cdot v)` for the vertices
+    :math:`v` of :math:`S_3` (book § methods-torsion).
     """
     v = np.asarray(s3_vertices, dtype=float)
     fn = v @ NORMAL
@@ -185,10 +230,20 @@ def soft_contact_vertices(s3_vertices, mu_rot):
 
 
 def finger_contact_vertices(fs: ForceSet, pyramid: FrictionPyramid, mu_rot: float) -> tuple[np.ndarray, np.ndarray]:
-    """S3 vertices (V, 3) and S4 vertices (V', 4) of one finger (from the FFS H-representation).
+    r"""S3 vertices (V, 3) and S4 vertices (V', 4) of one finger (from the FFS H-representation).
 
     The interior point of the halfspace intersection is ``MIV/2`` along the normal
     ({ref}`fast-contact-set`).
+
+    Notes
+    -----
+    .. math::
+
+        S_3 = \mathrm{FFS} \cap P_K, \qquad
+        S_4 = \{ (f, m) : f \in S_3,\ |m| \le \mu_{\mathrm{rot}}\, n \cdot f \},
+
+    the halfspace intersection started from :math:`\tfrac12 \mathrm{MIV}\, n`, which lies strictly
+    inside both the FFS and the pyramid.
     """
     s3 = contact_force_set(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, pyramid)
     return s3, soft_contact_vertices(s3, mu_rot)
@@ -198,7 +253,7 @@ def finger_contact_vertices(fs: ForceSet, pyramid: FrictionPyramid, mu_rot: floa
 # two-finger wrench tests (IJRR Fig. 1c-e)
 
 def contact_sets(index: ForceSet, thumb: ForceSet, **grasp_kwargs: Any) -> dict[str, dict[str, np.ndarray]]:
-    """Per-finger contact sets of the pinch of two force sets, in the object frame.
+    r"""Per-finger contact sets of the pinch of two force sets, in the object frame.
 
     Object frame: ball centre at the origin, index contact at (0, 0, +r), thumb at (0, 0, -r);
     index x (palmar) -> -Z, thumb x -> +Z, both z (proximal) -> +X, y -> +Y
@@ -219,11 +274,20 @@ def contact_sets(index: ForceSet, thumb: ForceSet, **grasp_kwargs: Any) -> dict[
         (V', 3) vertices of FFS ∩ friction pyramid, both as object-frame forces (N);
         ``wrenches`` (V'', 6) vertices of the finger's object wrench set (forces N, torques
         scaled by 1/r, N); ``position`` (3,) contact point (m); ``normal`` (3,) inward normal.
+
+    Notes
+    -----
+    For each finger :math:`i` with contact rotation :math:`Q_i` and grasp map :math:`G_i`
+    (:func:`grasp_map`), the returned vertices are those of
+
+    .. math::
+
+        Q_i\, \mathrm{FFS}_i, \qquad Q_i\, S_{3,i}, \qquad W_i = G_i\, S_{4,i} \subset \mathbb{R}^6.
     """
     P = config.grasp_settings(**grasp_kwargs)
     pyramid = friction_pyramid(P["mu"], P["cone_sides"], P["cone"])
     mu_rot = P["mu"] / P["torsion_ratio"]
-    out = {}
+    out: dict[str, dict[str, np.ndarray]] = {}
     for fs, contact in zip((index, thumb), pinch_contacts(P["ball_radius"])):
         s3, s4 = finger_contact_vertices(fs, pyramid, mu_rot)
         Q = contact.rotation
@@ -234,7 +298,7 @@ def contact_sets(index: ForceSet, thumb: ForceSet, **grasp_kwargs: Any) -> dict[
 
 
 def fofs_sum(sets: Mapping[str, Mapping[str, np.ndarray]]) -> np.ndarray:
-    """Vertices of the Minkowski sum of the two FOFS: the force part of the GWS (IJRR Fig. 1d).
+    r"""Vertices of the Minkowski sum of the two FOFS: the force part of the GWS (IJRR Fig. 1d).
 
     Parameters
     ----------
@@ -245,13 +309,22 @@ def fofs_sum(sets: Mapping[str, Mapping[str, np.ndarray]]) -> np.ndarray:
     -------
     (V, 3) array
         Object-frame forces (N): the extreme points of all pairwise vertex sums.
+
+    Notes
+    -----
+    .. math::
+
+        Q_1 S_{3,1} \oplus Q_2 S_{3,2}
+        = \operatorname{conv} \{ a + b : a \in \operatorname{vert} Q_1 S_{3,1},\
+                                          b \in \operatorname{vert} Q_2 S_{3,2} \}.
     """
     a, b = sets["index"]["fofs"], sets["thumb"]["fofs"]
     pts = (a[:, None, :] + b[None, :, :]).reshape(-1, 3)
     return pts[ConvexHull(pts).vertices]
 
 
-def _wrench_lp(U, V, rhs_dir=None, rhs=None, cost=None):
+def _wrench_lp(U: np.ndarray, V: np.ndarray, rhs_dir: npt.ArrayLike | None = None, rhs: np.ndarray | None = None,
+               cost: npt.ArrayLike | None = None) -> tuple[Any, int, int]:
     """Solve ``U^T l + V^T m (+ t d) = rhs`` over convex weights l, m.
 
     Maximises t if ``rhs_dir`` is given, else minimises ``cost . (l, m)`` (zero cost: feasibility).
@@ -271,8 +344,8 @@ def _wrench_lp(U, V, rhs_dir=None, rhs=None, cost=None):
     return res, n1, n2
 
 
-def resists_wrench(external, sets: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any]:
-    """Can the pinch hold the ball against an external wrench? (IJRR Fig. 1e).
+def resists_wrench(external: npt.ArrayLike, sets: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any]:
+    r"""Can the pinch hold the ball against an external wrench? (IJRR Fig. 1e).
 
     The grasp is maintained iff ``-external`` lies in the GWS = W_index ⊕ W_thumb, i.e. iff convex
     weights over each finger's wrench-set vertices exist whose two wrenches sum to ``-external``.
@@ -292,6 +365,26 @@ def resists_wrench(external, sets: Mapping[str, Mapping[str, np.ndarray]]) -> di
     dict
         ``maintained`` (bool); ``external`` (6,); ``index_wrench``, ``thumb_wrench`` (6,) the
         finger wrenches of the lightest squeeze that holds the load (zeros when not maintained).
+
+    Notes
+    -----
+    With the finger wrench-set vertices :math:`u_i` (index) and :math:`v_j` (thumb),
+
+    .. math::
+
+        \mathrm{GWS} = W_{\mathrm{index}} \oplus W_{\mathrm{thumb}}, \qquad
+        \text{maintained} \iff -w_{\mathrm{ext}} \in \mathrm{GWS},
+
+    decided by the LP
+
+    .. math::
+
+        \min_{\lambda, \kappa \ge 0} \sum_i \lambda_i\, n_1 \cdot u_i^f + \sum_j \kappa_j\, n_2 \cdot v_j^f
+        \quad \text{s.t.} \quad
+        \sum_i \lambda_i u_i + \sum_j \kappa_j v_j = -w_{\mathrm{ext}},\
+        \sum_i \lambda_i = \sum_j \kappa_j = 1,
+
+    with :math:`u^f, v^f` the force parts and :math:`n_1, n_2` the inward normals.
     """
     w = np.asarray(external, dtype=float).reshape(-1)
     if w.shape != (6,) or not np.all(np.isfinite(w)):
@@ -306,8 +399,8 @@ def resists_wrench(external, sets: Mapping[str, Mapping[str, np.ndarray]]) -> di
             "index_wrench": lam[:n1] @ U, "thumb_wrench": lam[n1:] @ V}
 
 
-def external_wrench_test(direction, sets: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any]:
-    """Largest external load along ``direction`` that the pinch resists.
+def external_wrench_test(direction: npt.ArrayLike, sets: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any]:
+    r"""Largest external load along ``direction`` that the pinch resists.
 
     Solves ``max t`` such that ``-t d`` is in the GWS (an exact LP over the finger wrench vertices).
 
@@ -321,6 +414,13 @@ def external_wrench_test(direction, sets: Mapping[str, Mapping[str, np.ndarray]]
     dict
         ``max_load`` t* (N, along the unit d), ``direction`` (6,) unit d, ``index_wrench`` and
         ``thumb_wrench`` (6,) the finger wrenches at t*.
+
+    Notes
+    -----
+    .. math::
+
+        t^* = \max \{ t : -t\, \hat d \in W_{\mathrm{index}} \oplus W_{\mathrm{thumb}} \},
+        \qquad \hat d = d / \lVert d \rVert.
     """
     d = np.asarray(direction, dtype=float).reshape(-1)
     if d.shape != (6,) or not np.all(np.isfinite(d)) or not np.linalg.norm(d) > 0:

@@ -27,8 +27,9 @@ of Fig. 1e in :mod:`handgrasp.grasp`, its command line in :mod:`handgrasp.cli`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -44,6 +45,8 @@ __all__ = [
     "INDEX_SCALE",
     "THUMB_SCALE",
     "INDEX_TENSION_SUM",
+    "INDEX_SPECIMENS",
+    "THUMB_SPECIMENS",
     "THUMB_TENSION_SUM",
     "INDEX_JOINTS",
     "THUMB_JOINTS",
@@ -85,6 +88,9 @@ INDEX_SCALE = 4.0
 THUMB_SCALE = 3.0
 #: Sum of maximal tensions (N): IJRR section 2.2 (764 N; 478 N, i.e. 477.9 N from P04).
 INDEX_TENSION_SUM = 764.0
+#: Cadaveric specimens behind the published means (VC00: 11 forefingers; P04: 13 thumbs).
+INDEX_SPECIMENS = 11
+THUMB_SPECIMENS = 13
 THUMB_TENSION_SUM = 477.9
 
 
@@ -118,7 +124,7 @@ THUMB_NORM_TOL = 0.1
 # --------------------------------------------------------------------------------------------
 # Reading and validating files.
 
-def _load(name: str, data_dir) -> tuple[pd.DataFrame, dict[str, Any]]:
+def _load(name: str, data_dir: str | Path | None) -> tuple[pd.DataFrame, dict[str, Any]]:
     return datafiles.load_table(name, data_dir)
 
 
@@ -139,7 +145,7 @@ def _check_scale(path: Path, rec: Mapping[str, Any], expected: float) -> None:
                             f"applies {expected}")
 
 
-def _index_table(data_dir=None) -> pd.DataFrame:
+def _index_table(data_dir: str | Path | None = None) -> pd.DataFrame:
     df, rec = _load("human_index_basis.csv", data_dir)
     path = datafiles.data_dir(data_dir) / "human_index_basis.csv"
     if tuple(df["alias"]) != INDEX_ALIASES:
@@ -149,7 +155,7 @@ def _index_table(data_dir=None) -> pd.DataFrame:
     return df
 
 
-def _thumb_table(data_dir=None) -> pd.DataFrame:
+def _thumb_table(data_dir: str | Path | None = None) -> pd.DataFrame:
     df, rec = _load("human_thumb_basis.csv", data_dir)
     path = datafiles.data_dir(data_dir) / "human_thumb_basis.csv"
     _check_sum(path, rec, THUMB_SCALE * df["F_max_test_N"].to_numpy(), THUMB_TENSION_SUM)
@@ -167,7 +173,7 @@ def _thumb_table(data_dir=None) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------
 # Basis vectors and tensions.
 
-def index_basis(data_dir=None) -> np.ndarray:
+def index_basis(data_dir: str | Path | None = None) -> np.ndarray:
     """Index-finger basis vectors at maximal tension (VC00 Fig. 3 means x 4).
 
     Parameters
@@ -190,7 +196,7 @@ def index_basis(data_dir=None) -> np.ndarray:
     return INDEX_SCALE * df[["fx_N", "fy_N", "fz_N", "tau_y_Nm"]].to_numpy().T
 
 
-def index_basis_sd(data_dir=None) -> np.ndarray:
+def index_basis_sd(data_dir: str | Path | None = None) -> np.ndarray:
     """Published SDs of the index basis vectors, at 25 % of maximal tension (unscaled).
 
     Returns
@@ -202,7 +208,7 @@ def index_basis_sd(data_dir=None) -> np.ndarray:
     return df[["fx_sd_N", "fy_sd_N", "fz_sd_N", "tau_y_sd_Nm"]].to_numpy().T
 
 
-def thumb_basis(data_dir=None) -> np.ndarray:
+def thumb_basis(data_dir: str | Path | None = None) -> np.ndarray:
     """Thumb basis vectors at maximal tension (P04 Table 1 opposition-pinch components x 3).
 
     Parameters
@@ -220,33 +226,33 @@ def thumb_basis(data_dir=None) -> np.ndarray:
     return THUMB_SCALE * df[["plm_N", "uln_N", "prx_N"]].to_numpy().T
 
 
-def thumb_norms(data_dir=None) -> tuple[np.ndarray, np.ndarray]:
+def thumb_norms(data_dir: str | Path | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Printed thumb-tip force magnitudes ||F|| and their SDs at F_MAX (N), each (10,)."""
     df = _thumb_table(data_dir)
     return df["norm_N"].to_numpy(), df["norm_sd_N"].to_numpy()
 
 
-def index_muscles(data_dir=None) -> list[str]:
+def index_muscles(data_dir: str | Path | None = None) -> list[str]:
     """Index muscle names in column order (VC00 names, as labelled in IJRR Fig. 1a)."""
     return list(_index_table(data_dir)["muscle"])
 
 
-def index_aliases(data_dir=None) -> list[str]:
+def index_aliases(data_dir: str | Path | None = None) -> list[str]:
     """Full names of the index muscles (FDP, FDS, EIP, EDC, LUM, FDI, FPI), column order."""
     return list(_index_table(data_dir)["alias"])
 
 
-def thumb_muscles(data_dir=None) -> list[str]:
+def thumb_muscles(data_dir: str | Path | None = None) -> list[str]:
     """Thumb muscle names in column order (P04 names)."""
     return list(_thumb_table(data_dir)["muscle"])
 
 
-def index_max_tensions(data_dir=None) -> np.ndarray:
+def index_max_tensions(data_dir: str | Path | None = None) -> np.ndarray:
     """(7,) maximal muscle forces of the index (N), VC00 Table 1; they sum to 764 N."""
     return _index_table(data_dir)["F_max_N"].to_numpy()
 
 
-def thumb_max_tensions(data_dir=None) -> np.ndarray:
+def thumb_max_tensions(data_dir: str | Path | None = None) -> np.ndarray:
     """(10,) maximal muscle forces of the thumb (N) = 3 x P04 F_MAX; they sum to 477.9 N."""
     return THUMB_SCALE * _thumb_table(data_dir)["F_max_test_N"].to_numpy()
 
@@ -254,7 +260,7 @@ def thumb_max_tensions(data_dir=None) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 # Moment arms and joint diameters.
 
-def _check_rows(df: pd.DataFrame, path: Path, expected) -> None:
+def _check_rows(df: pd.DataFrame, path: Path, expected: Sequence[tuple[str, Sequence[str]]]) -> None:
     want = [(j, m) for j, muscles in expected for m in muscles]
     got = list(zip(df["joint"], df["muscle"]))
     if got != want:
@@ -265,7 +271,7 @@ def _check_rows(df: pd.DataFrame, path: Path, expected) -> None:
                             f"({len(got)} rows, expected {len(want)})")
 
 
-def index_moment_arms(data_dir=None) -> pd.DataFrame:
+def index_moment_arms(data_dir: str | Path | None = None) -> pd.DataFrame:
     """Index-finger nominal moment arms (VC98 Table 1, with the Table 2 dependent values).
 
     Parameters
@@ -307,7 +313,7 @@ def index_moment_arms(data_dir=None) -> pd.DataFrame:
     return df.reset_index(drop=True)
 
 
-def thumb_moment_arms(data_dir=None) -> pd.DataFrame:
+def thumb_moment_arms(data_dir: str | Path | None = None) -> pd.DataFrame:
     """Thumb moment arms, opposition pinch (VC03 Table 1 means).
 
     Returns
@@ -324,17 +330,26 @@ def thumb_moment_arms(data_dir=None) -> pd.DataFrame:
     return df.reset_index(drop=True)
 
 
-def _extreme(group: pd.DataFrame, pick) -> tuple[float, str]:
+def _extreme(group: pd.DataFrame, pick: Callable[[pd.Series], Any]) -> tuple[float, str]:
     value = float(pick(group["moment_arm_mm"]))
     names = group.loc[group["moment_arm_mm"] == value, "muscle"]
     return value, "/".join(names)  # ties (EIP = EDC at the MCP) are reported together
 
 
-def joint_diameters(data_dir=None) -> pd.DataFrame:
-    """Joint diameters implied by the human moment arms (IJRR section 2.2, Table 1).
+def joint_diameters(data_dir: str | Path | None = None) -> pd.DataFrame:
+    r"""Joint diameters implied by the human moment arms (IJRR section 2.2, Table 1).
 
     Diameter = largest positive moment arm - smallest (most negative) moment arm at the joint
     (book § methods-moment-arms).
+
+    Notes
+    -----
+    With the signed moment arms :math:`r_{ij}` (mm) of the elements j crossing joint i,
+
+    .. math::
+
+        D_i = \max_j r_{ij} - \min_j r_{ij}, \qquad \text{defined when }
+        \max_j r_{ij} > 0 > \min_j r_{ij}.
 
     Returns
     -------
@@ -363,7 +378,7 @@ def joint_diameters(data_dir=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def paper_table1(data_dir=None) -> pd.DataFrame:
+def paper_table1(data_dir: str | Path | None = None) -> pd.DataFrame:
     """IJRR Table 1 as printed: ``finger``, ``joint``, ``label``, ``diameter_mm``, ``decimals``."""
     df, rec = _load("paper_table1.csv", data_dir)
     path = datafiles.data_dir(data_dir) / "paper_table1.csv"
@@ -375,7 +390,7 @@ def paper_table1(data_dir=None) -> pd.DataFrame:
     return df
 
 
-def table1_diameters(data_dir=None) -> dict[str, np.ndarray]:
+def table1_diameters(data_dir: str | Path | None = None) -> dict[str, np.ndarray]:
     """The paper's printed joint diameters (IJRR Table 1), used as the robot's joint diameters.
 
     Returns
@@ -388,7 +403,7 @@ def table1_diameters(data_dir=None) -> dict[str, np.ndarray]:
     return {f: df.loc[df["finger"] == f, "diameter_mm"].to_numpy() for f in ("index", "thumb")}
 
 
-def table1_comparison(data_dir=None) -> pd.DataFrame:
+def table1_comparison(data_dir: str | Path | None = None) -> pd.DataFrame:
     """Computed joint diameters beside IJRR Table 1.
 
     Returns
@@ -413,30 +428,50 @@ def table1_comparison(data_dir=None) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------
 # Force sets and the grasp.
 
-def index_forceset(data_dir=None) -> ForceSet:
-    """Human index FFS: the tau_y = 0 slice ``{A a : t a = 0, a in [0,1]^7}`` (forces in N).
+def index_forceset(data_dir: str | Path | None = None) -> ForceSet:
+    r"""Human index FFS: the tau_y = 0 slice ``{A a : t a = 0, a in [0,1]^7}`` (forces in N).
 
     ``A`` = the force rows of :func:`index_basis`, ``t`` = its torque row (N m).
 
     Returns
     -------
     handgrasp.ForceSet
+
+    Notes
+    -----
+    With the 4 x 7 basis :math:`B = \begin{pmatrix} A \\ t \end{pmatrix}` (rows
+    :math:`f_x, f_y, f_z, \tau_y`),
+
+    .. math::
+
+        \mathrm{FFS}_{\mathrm{index}}
+        = \{ f : (f, 0) \in B\,[0, 1]^7 \}
+        = \{ A a : t \cdot a = 0,\ a \in [0, 1]^7 \},
+
+    the zero-fingertip-torque (:math:`\tau_y = 0`) slice of the 4-D zonotope (book § methods-ffs).
     """
     B = index_basis(data_dir)
     return ForceSet.from_basis(B[:3], B[3:4])
 
 
-def thumb_forceset(data_dir=None) -> ForceSet:
-    """Human thumb FFS: the zonotope ``{B a : a in [0,1]^10}`` of :func:`thumb_basis` (N).
+def thumb_forceset(data_dir: str | Path | None = None) -> ForceSet:
+    r"""Human thumb FFS: the zonotope ``{B a : a in [0,1]^10}`` of :func:`thumb_basis` (N).
 
     Returns
     -------
     handgrasp.ForceSet
+
+    Notes
+    -----
+    .. math::
+
+        \mathrm{FFS}_{\mathrm{thumb}} = \{ B a : a \in [0, 1]^{10} \}
+        = \sum_{j=1}^{10} [0, b_j] \subset \mathbb{R}^3.
     """
     return ForceSet.from_basis(thumb_basis(data_dir))
 
 
-def human_grasp_quality(*, data_dir=None, **grasp_kwargs) -> GraspQuality:
+def human_grasp_quality(*, data_dir: str | Path | None = None, **grasp_kwargs: Any) -> GraspQuality:
     """The grasp quality of the human pinch (``handgrasp.grasp_quality`` on the two human FFS).
 
     Parameters
@@ -453,8 +488,8 @@ def human_grasp_quality(*, data_dir=None, **grasp_kwargs) -> GraspQuality:
     return grasp_quality(index_forceset(data_dir), thumb_forceset(data_dir), **grasp_kwargs)
 
 
-def human_hand_numbers(*, data_dir=None, **grasp_kwargs) -> dict[str, Any]:
-    """Headline numbers of the human hand.
+def human_hand_numbers(*, data_dir: str | Path | None = None, **grasp_kwargs: Any) -> dict[str, Any]:
+    r"""Headline numbers of the human hand.
 
     Parameters
     ----------
@@ -469,6 +504,21 @@ def human_hand_numbers(*, data_dir=None, **grasp_kwargs) -> dict[str, Any]:
         ``index_miv``, ``thumb_miv`` (N), ``ball_radius`` (radius of the largest GWS ball, N),
         ``characteristic_length`` (N), ``grasp_quality`` (N), ``weakest_direction`` (list of 6
         floats, unit wrench direction, scaled object frame) -- plain Python types.
+
+    Notes
+    -----
+    For the human force sets (:func:`index_forceset`, :func:`thumb_forceset`),
+
+    .. math::
+
+        \mathrm{MIV}_i = \min_k b_{i,k}, \qquad
+        \mathrm{GWS} = W_{\mathrm{index}} \oplus W_{\mathrm{thumb}}, \qquad
+        r_{\mathrm{ball}} = \min_k \beta_k, \qquad
+        \mathrm{CL} = \Big( \frac{6 V}{\pi^3} \Big)^{1/6}, \qquad
+        \mathrm{GQ} = r_{\mathrm{ball}} + \mathrm{CL},
+
+    with the FFS offsets :math:`b_{i,k}`, the GWS facet offsets :math:`\beta_k` (unit normals) and
+    :math:`V = \operatorname{vol}_6(\mathrm{GWS})` (:func:`handgrasp.grasp_quality`).
     """
     ifs, tfs = index_forceset(data_dir), thumb_forceset(data_dir)
     q = grasp_quality(ifs, tfs, **grasp_kwargs)
@@ -490,7 +540,7 @@ def _half_unit(text: str) -> float:
     return 0.5 * 10.0 ** (-decimals)
 
 
-def rounding_half_units(data_dir=None) -> tuple[np.ndarray, np.ndarray]:
+def rounding_half_units(data_dir: str | Path | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Half a unit of the last printed digit of every published basis-vector mean.
 
     The unrounded means lie within these bounds of the printed ones (assuming correct rounding).

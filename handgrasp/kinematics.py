@@ -16,14 +16,16 @@ Model (book § methods-frames; gaps G1/G2 of the assumptions chapter):
   its pad. Angles are in **degrees** everywhere in the public API.
 * Contact frame (the frame of every finger force set): ``x`` = palmar normal of the distal phalanx
   (the inward contact normal), ``z`` = proximal along the distal phalanx, ``y = z x x`` (right-handed;
-  equals the distal phalanx's lateral axis). The contact point is the end of the distal link (the pad
-  thickness is neglected).
+  equals the distal phalanx's lateral axis). By default the contact point is the end of the distal
+  link and the normal is perpendicular to it (the pad thickness is neglected); ``contact_position``
+  (fraction of the distal link from its joint) and ``contact_tilt_deg`` (normal turned toward the
+  tip about the lateral axis) move both (gap G1 of the assumptions chapter).
 * The grasp posture is **not published**. The default is the human cadaver posture (VC00, P04):
   index ab 0, MCP 45, PIP 45, DIP 10 deg; thumb CMC ab 45, CMC flex 0, MP ab 0, MP flex 10, IP 45 deg.
   Note that the first joint's angle never changes ``J_v`` expressed in the contact frame (the whole
   chain rotates about that joint's own axis).
-* Joint limits from the Shadow Dexterous Hand description (``sr_description`` hand xacro), mapped index (FFJ4, FFJ3, FFJ2, FFJ1) and
-  thumb (THJ5, THJ4, THJ3, THJ2, THJ1).
+* Joint limits from the Shadow Dexterous Hand description (``sr_description`` hand xacro), mapped
+  index (FFJ4, FFJ3, FFJ2, FFJ1) and thumb (THJ5, THJ4, THJ3, THJ2, THJ1).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+import numpy.typing as npt
 
 from . import config
 from .errors import ParameterError, PostureError
@@ -46,6 +49,9 @@ __all__ = [
     "MAX_CONDITION",
     "Chain",
     "check_posture",
+    "check_contact",
+    "check_links",
+    "CONTACT_DEFAULT",
     "forward_kinematics",
     "contact_jacobian",
     "left_null_space",
@@ -75,18 +81,20 @@ JOINT_LIMITS = config.JOINT_LIMITS
 #: Default grasp posture (deg): the paper scenario's (``params/paper.yaml``; the human cadaver
 #: postures, since the paper does not publish the robot's).
 DEFAULT_POSTURE = {f: config.posture(f) for f in FINGERS}
+#: Default contact geometry: the end of the distal link, normal perpendicular to it.
+CONTACT_DEFAULT = {"contact_position": 1.0, "contact_tilt_deg": 0.0}
 #: Largest accepted condition number sigma_max / sigma_min of J_v. Beyond it the finger force set
 #: becomes needle-like (forces of order 1e3 x the weakest direction) and the posture is called singular.
 MAX_CONDITION = 1.0e3
 
 
-def _finger(finger):
+def _finger(finger: str) -> str:
     if finger not in FINGERS:
         raise ParameterError(f"finger must be one of {FINGERS}, got {finger!r}")
     return finger
 
 
-def check_posture(finger, posture=None):
+def check_posture(finger: str, posture: npt.ArrayLike | None = None) -> np.ndarray:
     """Validate a posture and return it as a float array (deg).
 
     Parameters
@@ -125,7 +133,53 @@ def check_posture(finger, posture=None):
     return q
 
 
-def _rot(axis, angle):
+def check_contact(contact_position: float = 1.0, contact_tilt_deg: float = 0.0) -> tuple[float, float]:
+    """Validate a contact geometry: position in (0, 1] of the distal link, tilt in [-60, 60] deg.
+
+    Raises
+    ------
+    ParameterError
+        A value outside its range, or not a finite number.
+    """
+    try:
+        s, t = float(contact_position), float(contact_tilt_deg)
+    except (TypeError, ValueError):
+        raise ParameterError(f"contact_position and contact_tilt_deg must be numbers, got {contact_position!r}, "
+                             f"{contact_tilt_deg!r}") from None
+    if not (np.isfinite(s) and 0.0 < s <= 1.0):
+        raise ParameterError(f"contact_position={contact_position!r} is not allowed: expected a fraction of the "
+                             "distal link in (0, 1] (1 = its end)")
+    if not (np.isfinite(t) and -60.0 <= t <= 60.0):
+        raise ParameterError(f"contact_tilt_deg={contact_tilt_deg!r} is not allowed: expected an angle in "
+                             "[-60, 60] deg")
+    return s, t
+
+
+def check_links(finger: str, links: npt.ArrayLike | None = None) -> tuple[float, ...]:
+    """Validate link lengths (m, one per joint, 0 where the next axis passes through the same point).
+
+    ``None`` gives :data:`LINK_AFTER_JOINT`. The distal link (the last) must be longer than 0.
+
+    Raises
+    ------
+    ParameterError
+        Wrong count, a negative or non-finite length, or a zero distal link.
+    """
+    finger = _finger(finger)
+    if links is None:
+        return LINK_AFTER_JOINT[finger]
+    n = len(JOINT_NAMES[finger])
+    try:
+        L = np.array(links, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{finger} links must be {n} lengths (m), got {links!r}") from None
+    if L.shape != (n,) or not np.all(np.isfinite(L)) or np.any(L < 0) or not L[-1] > 0:
+        raise ParameterError(f"{finger} links must be {n} finite lengths >= 0 (m), one after each joint "
+                             f"{JOINT_NAMES[finger]}, the distal one > 0; got {links!r}")
+    return tuple(float(x) for x in L)
+
+
+def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation matrix about unit ``axis`` by ``angle`` (rad), Rodrigues."""
     x, y, z = axis
     K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
@@ -165,24 +219,42 @@ class Chain:
     contact_frame: np.ndarray
 
 
-def forward_kinematics(finger, posture=None):
-    """Joint positions, axes, tip and contact frame of a finger.
+def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
+                       contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None) -> Chain:
+    r"""Joint positions, axes, contact point and contact frame of a finger.
 
     Parameters
     ----------
     finger : {"index", "thumb"}
     posture : (N,) array_like or None
         Joint angles (deg), proximal -> distal; ``None`` = the default (cadaver) posture.
+    contact_position : float
+        Where the contact lies along the distal link, as a fraction of its length from its joint
+        (1 = the end of the link).
+    contact_tilt_deg : float
+        The contact normal turned about the distal lateral axis, toward the tip for positive angles.
+    links : (N,) array_like or None
+        Link lengths (m); default :data:`LINK_AFTER_JOINT`.
 
     Returns
     -------
     Chain
+
+    Notes
+    -----
+    With the distal link's palmar, lateral and distal unit vectors :math:`(n, l, d)`, the contact
+    point is :math:`p = p_{\mathrm{end}} - (1 - s) L_N d` and the contact frame, for the tilt
+    :math:`\theta`, is :math:`x = \cos\theta\, n + \sin\theta\, d`, :math:`y = l`,
+    :math:`z = \sin\theta\, n - \cos\theta\, d` (right-handed; :math:`\theta = 0` gives
+    :math:`z` proximal).
     """
     q = np.deg2rad(check_posture(finger, posture))
+    s, tilt = check_contact(contact_position, contact_tilt_deg)
+    L = check_links(finger, links)
     Rm = np.eye(3)
     p = np.zeros(3)
     origins, axes, points = [], [], [p.copy()]
-    for kind, angle, length in zip(JOINT_TYPES[finger], q, LINK_AFTER_JOINT[finger]):
+    for kind, angle, length in zip(JOINT_TYPES[finger], q, L):
         axis = Rm @ _LOCAL_AXIS[kind]
         origins.append(p.copy())
         axes.append(axis)
@@ -190,57 +262,85 @@ def forward_kinematics(finger, posture=None):
         if length > 0.0:
             p = p + length * (Rm @ np.array([1.0, 0.0, 0.0]))
             points.append(p.copy())
-    frame = np.column_stack([Rm[:, 2], Rm[:, 1], -Rm[:, 0]])  # x = palmar, y = lateral, z = proximal
-    return Chain(finger, np.rad2deg(q), np.array(origins), np.array(axes), np.array(points), p, frame)
+    normal, lateral, distal = Rm[:, 2], Rm[:, 1], Rm[:, 0]
+    tip = p - (1.0 - s) * L[-1] * distal
+    th = np.deg2rad(tilt)
+    frame = np.column_stack([np.cos(th) * normal + np.sin(th) * distal, lateral,
+                             np.sin(th) * normal - np.cos(th) * distal])  # x = normal, y = lateral, z ~ proximal
+    return Chain(finger, np.rad2deg(q), np.array(origins), np.array(axes), np.array(points), tip, frame)
 
 
-@lru_cache(maxsize=64)
-def _jacobian_cached(finger, posture_key, max_condition):
-    chain = forward_kinematics(finger, np.array(posture_key))
+@lru_cache(maxsize=256)
+def _jacobian_cached(finger: str, posture_key: tuple[float, ...], max_condition: float,
+                     contact: tuple[float, float], links: tuple[float, ...]) -> np.ndarray:
+    chain = forward_kinematics(finger, np.array(posture_key), contact_position=contact[0],
+                               contact_tilt_deg=contact[1], links=links)
     Jb = np.cross(chain.joint_axes, chain.tip - chain.joint_origins).T  # (3, N), base frame
     J = chain.contact_frame.T @ Jb
     s = np.linalg.svd(J, compute_uv=False)
+    what = f"{finger} posture {tuple(float(a) for a in posture_key)} deg"
+    if contact != (1.0, 0.0):
+        what += f" (contact at {contact[0]:g} of the distal link, normal tilted {contact[1]:g} deg)"
     if s[-1] <= 1e-12 * max(s[0], 1e-300):
         raise PostureError(
-            f"{finger} posture {tuple(float(a) for a in posture_key)} deg is singular: J_v has rank < 3 "
-            f"(singular values {np.array2string(s, precision=4)} m)")
+            f"{what} is singular: J_v has rank < 3 (singular values {np.array2string(s, precision=4)} m)")
     cond = s[0] / s[-1]
     if cond > max_condition:
-        raise PostureError(
-            f"{finger} posture {tuple(float(a) for a in posture_key)} deg is nearly singular: "
-            f"cond(J_v) = {cond:.3g} > {max_condition:g}")
+        raise PostureError(f"{what} is nearly singular: cond(J_v) = {cond:.3g} > {max_condition:g}")
     J.setflags(write=False)
     return J
 
 
-def contact_jacobian(finger, posture=None, *, max_condition=MAX_CONDITION):
-    """Translational fingertip Jacobian ``J_v`` in the finger's contact frame.
+def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
+                     contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None,
+                     max_condition: float = MAX_CONDITION) -> np.ndarray:
+    r"""Translational fingertip Jacobian ``J_v`` in the finger's contact frame.
 
     Parameters
     ----------
     finger : {"index", "thumb"}
     posture : (N,) array_like or None
         Joint angles (deg); ``None`` = :data:`DEFAULT_POSTURE`.
+    contact_position, contact_tilt_deg, links
+        The contact geometry and link lengths of :func:`forward_kinematics`.
     max_condition : float
         Largest accepted condition number (default :data:`MAX_CONDITION`).
 
     Returns
     -------
     (3, N) read-only array (m)
-        Column i = fingertip velocity (contact frame) per unit angular velocity of joint i (rad/s).
-        Cached per (finger, posture).
+        Column i = contact-point velocity (contact frame) per unit angular velocity of joint i
+        (rad/s). Cached per (finger, posture, contact, links).
 
     Raises
     ------
     PostureError
         Posture outside the joint limits, rank J_v < 3, or cond(J_v) > ``max_condition``.
+    ParameterError
+        A contact geometry or link length out of range.
+
+    Notes
+    -----
+    With the joint axes :math:`\omega_i` and points :math:`o_i` on them, the contact point
+    :math:`p` (all in the finger base frame) and the contact frame :math:`F = [x\ y\ z]` (columns,
+    base frame),
+
+    .. math::
+
+        J_v = F^{\mathsf T} \big[ \omega_1 \times (p - o_1)\ \cdots\ \omega_N \times (p - o_N) \big]
+        \in \mathbb{R}^{3 \times N},
+        \qquad \dot p_{\mathrm{contact}} = J_v \dot q, \qquad \tau = J_v^{\mathsf T} f,
+
+    accepted only if :math:`\sigma_3 > 10^{-12} \sigma_1` and
+    :math:`\sigma_1 / \sigma_3 \le` ``max_condition`` (book § methods-frames).
     """
     q = check_posture(finger, posture)
-    return _jacobian_cached(finger, tuple(float(a) for a in q), float(max_condition))
+    return _jacobian_cached(finger, tuple(float(a) for a in q), float(max_condition),
+                            check_contact(contact_position, contact_tilt_deg), check_links(finger, links))
 
 
-def left_null_space(J):
-    """Orthonormal basis ``N_l`` (N x (N-3)) of the left null space of ``J^T`` (i.e. ``J N_l = 0``).
+def left_null_space(J: npt.ArrayLike) -> np.ndarray:
+    r"""Orthonormal basis ``N_l`` (N x (N-3)) of the left null space of ``J^T`` (i.e. ``J N_l = 0``).
 
     Parameters
     ----------
@@ -251,6 +351,15 @@ def left_null_space(J):
     (N, N-3) array
         Joint-torque directions that no fingertip force can balance: the static-equilibrium
         compatibility conditions are ``N_l^T tau = 0``.
+
+    Notes
+    -----
+    .. math::
+
+        \operatorname{range} N_l = \ker J = \{ x \in \mathbb{R}^N : J x = 0 \}
+        = (\operatorname{range} J^{\mathsf T})^{\perp}, \qquad N_l^{\mathsf T} N_l = I_{N-3},
+
+    taken from the last :math:`N - 3` right singular vectors of :math:`J` (assumed rank 3).
     """
     J = np.asarray(J, dtype=float)
     _, _, Vt = np.linalg.svd(J)
@@ -265,7 +374,9 @@ PINCH_ROTATION = {
 }
 
 
-def grasp_placement(finger, posture=None, ball_radius=0.03):
+def grasp_placement(finger: str, posture: npt.ArrayLike | None = None, ball_radius: float = 0.03, *,
+                    contact_position: float = 1.0, contact_tilt_deg: float = 0.0,
+                    links: npt.ArrayLike | None = None) -> np.ndarray:
     """A finger's chain placed on the ball, for drawing (object frame, m).
 
     The contact frame is put at the pinch contact (index ``(0, 0, +r)``, thumb ``(0, 0, -r)``) with its
@@ -277,7 +388,8 @@ def grasp_placement(finger, posture=None, ball_radius=0.03):
     (P, 3) array
         Base -> tip polyline through the joint centres (m).
     """
-    chain = forward_kinematics(finger, posture)
+    chain = forward_kinematics(finger, posture, contact_position=contact_position,
+                               contact_tilt_deg=contact_tilt_deg, links=links)
     Q = PINCH_ROTATION[finger]
     contact = np.array([0.0, 0.0, ball_radius if finger == "index" else -ball_radius])
     local = (chain.points - chain.tip) @ chain.contact_frame  # rows in contact coordinates

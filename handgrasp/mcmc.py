@@ -25,10 +25,12 @@ cheap synthetic objectives and the study plugs in the hand model.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
 from . import config
@@ -48,6 +50,7 @@ __all__ = [
     "NONNEGATIVITY",
     "CENTRE_BOUNDS",
     "convergence_stats",
+    "step_statistics",
     "two_tendon_demo",
     "two_tendon_optimum",
 ]
@@ -89,8 +92,8 @@ def tension_sigma(total: float, sigma_fraction: float = 0.02) -> float:
     return float(sigma_fraction) * float(total)
 
 
-def reflect(x, low, high):
-    """Reflect ``x`` back into ``[low, high]``, repeating until it lies inside.
+def reflect(x: npt.ArrayLike, low: npt.ArrayLike, high: npt.ArrayLike) -> np.ndarray:
+    r"""Reflect ``x`` back into ``[low, high]``, repeating until it lies inside.
 
     Each reflection maps ``x > high`` to ``2·high − x`` and ``x < low`` to ``2·low − x``.
     Repeating that is a triangle wave of period ``2 (high − low)``, evaluated here in closed
@@ -108,6 +111,20 @@ def reflect(x, low, high):
     -------
     ndarray, same shape as ``x``
         The reflected points, each in ``[low, high]``.
+
+    Notes
+    -----
+    With :math:`w = h - \ell` (:math:`\ell` = ``low``, :math:`h` = ``high``), elementwise,
+
+    .. math::
+
+        \operatorname{reflect}(x) = \begin{cases}
+            x & \ell \le x \le h, \\
+            \ell + \min(y,\ 2w - y), \quad y = (x - \ell) \bmod 2w & \text{otherwise},
+        \end{cases}
+
+    clipped to :math:`[\ell, h]` against round-off: the closed form of repeating
+    :math:`x \mapsto 2h - x` (:math:`x > h`) and :math:`x \mapsto 2\ell - x` (:math:`x < \ell`).
     """
     x = np.asarray(x, dtype=float)
     low = np.broadcast_to(np.asarray(low, dtype=float), x.shape)
@@ -125,8 +142,8 @@ def reflect(x, low, high):
     return np.where(inside, x, folded)
 
 
-def project_sum(F, total: float):
-    """Orthogonal projection onto the hyperplane ``Σ F = total``.
+def project_sum(F: npt.ArrayLike, total: float) -> np.ndarray:
+    r"""Orthogonal projection onto the hyperplane ``Σ F = total``.
 
     ``F ← F − ((Σ F − total) / n) · 1`` (the paper's Fig. 5: the step from the reflected
     point to the sum line is perpendicular to it).
@@ -143,13 +160,23 @@ def project_sum(F, total: float):
     ndarray, shape (n,)
         Projected tensions; they may be negative if ``F`` had a small component (see
         :func:`propose_tensions`).
+
+    Notes
+    -----
+    The projection onto :math:`H_S = \{ F \in \mathbb{R}^n : \mathbf 1 \cdot F = S \}` is
+
+    .. math::
+
+        \Pi_{H_S}(F) = \operatorname*{arg\,min}_{G \in H_S} \lVert G - F \rVert
+        = F - \frac{\mathbf 1 \cdot F - S}{n}\, \mathbf 1.
     """
     F = np.asarray(F, dtype=float)
     return F - (F.sum() - float(total)) / F.size
 
 
-def propose_centres(u, rng: np.random.Generator, *, sigma: float = 0.04, bounds=CENTRE_BOUNDS):
-    """Step-1 proposal: all joint centres at once, ``u' = reflect(u + N(0, σ²))``.
+def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float = 0.04,
+                    bounds: tuple[float, float] = CENTRE_BOUNDS) -> tuple[np.ndarray, bool]:
+    r"""Step-1 proposal: all joint centres at once, ``u' = reflect(u + N(0, σ²))``.
 
     Parameters
     ----------
@@ -167,6 +194,15 @@ def propose_centres(u, rng: np.random.Generator, *, sigma: float = 0.04, bounds=
     proposal : ndarray, shape (N,)
     valid : bool
         Always ``True`` (reflection always lands inside).
+
+    Notes
+    -----
+    .. math::
+
+        u' = \operatorname{reflect}_{[-1, 1]}(u + \xi), \qquad
+        \xi \sim \mathcal N(0, \sigma^2 I_N), \qquad \sigma = 2 \cdot 0.02 = 0.04
+
+    (:func:`reflect`; book § methods-mcmc).
     """
     u = np.asarray(u, dtype=float)
     step = rng.normal(0.0, sigma, size=u.shape)
@@ -174,15 +210,15 @@ def propose_centres(u, rng: np.random.Generator, *, sigma: float = 0.04, bounds=
 
 
 def propose_tensions(
-    F,
+    F: npt.ArrayLike,
     rng: np.random.Generator,
     *,
     total: float,
     sigma: float,
     nonnegativity: str = "iterate",
     max_rounds: int = 50,
-):
-    """Step-2 proposal: normal step, reflection into ``[0, S]^n``, projection onto ``Σ F = S``.
+) -> tuple[np.ndarray, bool]:
+    r"""Step-2 proposal: normal step, reflection into ``[0, S]^n``, projection onto ``Σ F = S``.
 
     The projection can push a small tension below zero (a tendon cannot push). What then
     happens is left open by the paper (book § methods-mcmc); ``nonnegativity`` names the choice.
@@ -216,6 +252,20 @@ def propose_tensions(
     proposal : ndarray, shape (n,)
         Tensions summing to ``total`` (to rounding); all > 0 when ``valid``.
     valid : bool
+
+    Notes
+    -----
+    With :func:`reflect` into :math:`[0, S]^n` and :func:`project_sum` :math:`\Pi` onto
+    :math:`\mathbf 1 \cdot F = S`,
+
+    .. math::
+
+        F' = \Pi\big(\operatorname{reflect}_{[0, S]^n}(F + \xi)\big), \qquad
+        \xi \sim \mathcal N(0, \sigma^2 I_n),
+
+    valid iff :math:`F' > 0` componentwise. ``"iterate"`` repeats
+    :math:`F' \leftarrow \Pi(\operatorname{reflect}_{[0, S]^n}(F'))` up to ``max_rounds`` times
+    until it is (book § methods-mcmc).
     """
     if nonnegativity not in NONNEGATIVITY:
         raise ParameterError(f"nonnegativity={nonnegativity!r} is not allowed: expected one of {NONNEGATIVITY}")
@@ -237,7 +287,7 @@ def propose_tensions(
 def accepts(
     candidate: Evaluation, current: Evaluation, floors: tuple[float, float], min_gain: float = 1e-9
 ) -> bool:
-    """Greedy acceptance: GQ higher by more than ``min_gain`` (relative) and both MIV floors met.
+    r"""Greedy acceptance: GQ higher by more than ``min_gain`` (relative) and both MIV floors met.
 
     ``min_gain`` exists because the GQ landscape has exact plateaus (e.g. when the
     MIV face of one finger limits the friction-cone cut): with a bare ``>`` a
@@ -245,6 +295,19 @@ def accepts(
     the whole chain would depend on floating-point details of the engine.  A
     relative threshold of 1e-9 is far above round-off (1e-15) and far below any
     physically meaningful gain.
+
+    Notes
+    -----
+    With the candidate :math:`c`, the current state :math:`s`, the floors
+    :math:`(\underline m_{\mathrm{index}}, \underline m_{\mathrm{thumb}})` and
+    :math:`\epsilon` = ``min_gain``,
+
+    .. math::
+
+        \operatorname{accepts}(c, s) \iff
+        \mathrm{GQ}_c > \mathrm{GQ}_s + \epsilon\, |\mathrm{GQ}_s|
+        \ \wedge\ \mathrm{MIV}_{\mathrm{index}, c} \ge \underline m_{\mathrm{index}}
+        \ \wedge\ \mathrm{MIV}_{\mathrm{thumb}, c} \ge \underline m_{\mathrm{thumb}}.
     """
     return bool(
         candidate.value > current.value + min_gain * abs(current.value)
@@ -286,14 +349,17 @@ class Chain:
 
     @property
     def n_iter(self) -> int:
+        """Number of iterations (rows minus the start)."""
         return len(self.value) - 1
 
     @property
     def final_state(self) -> np.ndarray:
+        """The state after the last iteration (a copy)."""
         return self.state[-1].copy()
 
     @property
     def final(self) -> Evaluation:
+        """GQ and MIVs of the final state."""
         return Evaluation(float(self.value[-1]), float(self.miv_index[-1]), float(self.miv_thumb[-1]))
 
     def to_frame(self, **labels: Any) -> pd.DataFrame:
@@ -347,7 +413,7 @@ _ROW = ("proposal", "state", "value_proposal", "miv_index_proposal", "miv_thumb_
 
 
 def run_chain(
-    x0,
+    x0: npt.ArrayLike,
     objective: Callable[[np.ndarray], Evaluation],
     propose: Callable[[np.ndarray, np.random.Generator], tuple[np.ndarray, bool]],
     n_iter: int,
@@ -396,7 +462,7 @@ def run_chain(
     n_iter = int(n_iter)
     if resume is not None:
         saved = resume["rows"]
-        rows = {k: [(float("nan") if v is None else v) for v in saved[k]] for k in _ROW}
+        rows: dict[str, list[Any]] = {k: [(float("nan") if v is None else v) for v in saved[k]] for k in _ROW}
         rows["proposal"] = [np.asarray(v, dtype=float) for v in saved["proposal"]]
         rows["state"] = [np.asarray(v, dtype=float) for v in saved["state"]]
         rng.bit_generator.state = resume["rng_state"]
@@ -438,7 +504,8 @@ def run_chain(
     )
 
 
-def _append(rows, prop, x, cand, current, ok, valid):
+def _append(rows: dict[str, list[Any]], prop: npt.ArrayLike, x: npt.ArrayLike, cand: Evaluation,
+            current: Evaluation, ok: bool, valid: bool) -> None:
     rows["proposal"].append(np.array(prop, dtype=float))
     rows["state"].append(np.array(x, dtype=float))
     rows["value_proposal"].append(cand.value)
@@ -451,8 +518,8 @@ def _append(rows, prop, x, cand, current, ok, valid):
     rows["valid"].append(bool(valid))
 
 
-def _checkpoint(rows, it, rng) -> dict[str, Any]:
-    def plain(v):
+def _checkpoint(rows: Mapping[str, list[Any]], it: int, rng: np.random.Generator) -> dict[str, Any]:
+    def plain(v: Any) -> Any:
         if isinstance(v, np.ndarray):
             return [float(a) for a in v]
         if isinstance(v, (bool, np.bool_)):
@@ -476,9 +543,10 @@ def _gain_fraction(trace: pd.DataFrame, iteration: int) -> float:
 
 
 def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *,
-                      gain_iteration: int = config.PAPER["gain_iteration"]) -> dict:
-    """Figure-8 statistics of the convergence chains (IJRR §3.2): final-GQ range, share of the gain
-    by ``gain_iteration``, where the chains end.
+                      gain_iteration: int = config.PAPER["gain_iteration"]) -> dict[str, Any]:
+    """Figure-8 statistics of the convergence chains (IJRR §3.2).
+
+    The final-GQ range, the share of the gain reached by ``gain_iteration``, and where the chains end.
 
     Parameters
     ----------
@@ -514,11 +582,99 @@ def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *,
     return out
 
 
+def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_gain: float = 1e-9,
+                    by: tuple[str, ...] = ("design", "finger")) -> dict[str, Any]:
+    r"""What the proposals of greedy chains met: acceptance, floor-only rejections, plateaus.
+
+    Every iteration ``k >= 1`` of every chain is one proposal, classified against the state it
+    was proposed from (the chain's GQ at ``k - 1``):
+
+    ``invalid``
+        the proposal could not be made valid (step 2: a tension stayed negative) and was not
+        evaluated;
+    ``accepted``
+        :func:`accepts` said yes;
+    ``floor_only``
+        its GQ was high enough to be accepted, but an MIV floor failed: rejected *only* by a floor;
+    ``no_gain``
+        valid, its GQ not higher than the current one by more than ``min_gain`` (relative).
+
+    Parameters
+    ----------
+    chains : DataFrame
+        Traces of :meth:`Chain.to_frame` (columns ``iteration``, ``accepted``, ``valid``,
+        ``gq``, ``gq_proposal``, ``miv_index_proposal``, ``miv_thumb_proposal``), one chain per
+        value of ``by``.
+    floors : (float, float)
+        The MIV floors (N) the chains were run with.
+    min_gain : float
+        The chains' ``min_relative_gain``.
+    by : tuple of str
+        Columns that identify one chain.
+
+    Returns
+    -------
+    dict
+        ``proposals`` and the share (0..1) of each class over all chains (``accepted_rate``,
+        ``floor_only_rate``, ``no_gain_rate``, ``invalid_rate``), the same per finger when
+        ``finger`` is in ``by`` (``per_finger``), and ``last_accepted``: the median, min and max
+        over chains of the last iteration at which a proposal was accepted (0: never).
+
+    Raises
+    ------
+    ParameterError
+        A column is missing or a chain's accepted flags disagree with its GQ trace.
+    """
+    need = {"iteration", "accepted", "valid", "gq", "gq_proposal", "miv_index_proposal", "miv_thumb_proposal", *by}
+    missing = sorted(need - set(chains.columns))
+    if missing:
+        raise ParameterError(f"chain table lacks column(s) {missing}; expected the columns of Chain.to_frame")
+    counts: dict[str, dict[str, int]] = {}
+    last: list[int] = []
+    for key, g in chains.groupby(list(by), sort=True):
+        g = g.sort_values("iteration")
+        prev = g["gq"].to_numpy(float)[:-1]
+        rows = g.iloc[1:]
+        acc = rows["accepted"].to_numpy(bool)
+        valid = rows["valid"].to_numpy(bool)
+        cand = rows["gq_proposal"].to_numpy(float)
+        gain = valid & (cand > prev + min_gain * np.abs(prev))
+        floors_ok = ((rows["miv_index_proposal"].to_numpy(float) >= floors[0])
+                     & (rows["miv_thumb_proposal"].to_numpy(float) >= floors[1]))
+        if np.any(acc != (gain & floors_ok)):
+            raise ParameterError(f"chain {key}: its accepted flags disagree with its GQ trace and the floors "
+                                 f"{floors}; were they run with other floors or min_gain?")
+        finger = str(g["finger"].iloc[0]) if "finger" in by else "all"
+        c = counts.setdefault(finger, {"proposals": 0, "accepted": 0, "floor_only": 0, "no_gain": 0, "invalid": 0})
+        c["proposals"] += len(rows)
+        c["accepted"] += int(acc.sum())
+        c["floor_only"] += int((gain & ~floors_ok).sum())
+        c["no_gain"] += int((valid & ~gain).sum())
+        c["invalid"] += int((~valid).sum())
+        its = rows["iteration"].to_numpy(int)[acc]
+        last.append(int(its.max()) if its.size else 0)
+
+    def rates(c: Mapping[str, int]) -> dict[str, Any]:
+        n = max(c["proposals"], 1)
+        return {"proposals": int(c["proposals"]), **{f"{k}_rate": c[k] / n
+                                                     for k in ("accepted", "floor_only", "no_gain", "invalid")}}
+
+    total = {k: sum(c[k] for c in counts.values()) for k in ("proposals", "accepted", "floor_only", "no_gain",
+                                                             "invalid")}
+    out = rates(total)
+    if "finger" in by:
+        out["per_finger"] = {f: rates(c) for f, c in sorted(counts.items())}
+    out["chains"] = len(last)
+    out["last_accepted"] = ({"median": float(np.median(last)), "min": int(min(last)), "max": int(max(last))}
+                            if last else None)
+    return out
+
+
 def two_tendon_demo(
     *,
     total: float = 100.0,
-    arms_mm=(13.2, 7.77),
-    start=(0.9, 0.1),
+    arms_mm: tuple[float, float] = (13.2, 7.77),
+    start: tuple[float, float] = (0.9, 0.1),
     sigma_fraction: float = 0.1,
     n_iter: int = 30,
     seed: int = 5,
@@ -554,10 +710,10 @@ def two_tendon_demo(
     r = np.asarray(arms_mm, dtype=float) * 1e-3
     recorded: list[np.ndarray] = []
 
-    def objective(F):
+    def objective(F: np.ndarray) -> Evaluation:
         return Evaluation(float(min(F[0] * r[0], F[1] * r[1])), float("inf"), float("inf"))
 
-    def propose(F, rng):
+    def propose(F: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, bool]:
         raw = F + rng.normal(0.0, sigma_fraction * total, size=2)
         refl = reflect(raw, 0.0, total)
         proj = project_sum(refl, total)
@@ -569,7 +725,17 @@ def two_tendon_demo(
     return chain, np.array(recorded).reshape(n_iter, 3, 2)
 
 
-def two_tendon_optimum(total: float = 100.0, arms_mm=(13.2, 7.77)) -> float:
-    """F_1 (N) maximising ``min(F_1 r^+, F_2 r^-)`` on ``F_1 + F_2 = S`` (see :func:`two_tendon_demo`)."""
+def two_tendon_optimum(total: float = 100.0, arms_mm: tuple[float, float] = (13.2, 7.77)) -> float:
+    r"""F_1 (N) maximising ``min(F_1 r^+, F_2 r^-)`` on ``F_1 + F_2 = S`` (see :func:`two_tendon_demo`).
+
+    Notes
+    -----
+    The minimum of an increasing and a decreasing function of :math:`F_1` peaks where they cross:
+
+    .. math::
+
+        F_1^* = \operatorname*{arg\,max}_{0 \le F_1 \le S} \min\big(F_1 r^+,\ (S - F_1) r^-\big)
+              = \frac{S\, r^-}{r^+ + r^-}.
+    """
     rp, rm = (float(a) for a in arms_mm)
     return float(total) * rm / (rp + rm)

@@ -16,12 +16,15 @@ designs, on ``n_per_class``, on the classes requested, on their order or on the 
 from __future__ import annotations
 
 import sys
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
-from . import config, datafiles, robot, structure
-from .errors import DataFileError, ParameterError
+from . import config, robot, structure
+from .errors import ParameterError
 from .executor import default_workers, map_ordered
 from .kinematics import check_posture
 from .params import Int, check_value
@@ -33,14 +36,13 @@ __all__ = [
     "design_streams",
     "run_monte_carlo",
     "signs_from_string",
-    "paper_fig6",
     "admissibility_trace",
 ]
 
 signs_from_string = structure.signs_from_string
 
 #: Keyword arguments of :func:`run_monte_carlo` beyond the sampling ones (defaults: the paper scenario).
-MODEL_KEYS = config.GRASP_KEYS + ("null_test", "index_posture", "thumb_posture", "terminations",
+MODEL_KEYS = config.GRASP_KEYS + config.CONTACT_KEYS + ("null_test", "index_posture", "thumb_posture", "terminations",
                                   "tension_sum_index", "tension_sum_thumb", "miv_floor_index", "miv_floor_thumb",
                                   "max_draws")
 
@@ -56,8 +58,9 @@ _BLOCK = 64
 _SUB = 2
 
 
-def draw_admissible(template, rng, *, null_test="lp", max_draws=1_000_000):
-    """Fill a template with random +-1 until the result is admissible.
+def draw_admissible(template: np.ndarray, rng: np.random.Generator, *, null_test: str = "lp",
+                    max_draws: int = 1_000_000) -> tuple[np.ndarray, int]:
+    r"""Fill a template with random +-1 until the result is admissible.
 
     Parameters
     ----------
@@ -74,6 +77,18 @@ def draw_admissible(template, rng, *, null_test="lp", max_draws=1_000_000):
         vectorised; the result is the first admissible one in draw order).
     draws : int
         Its 1-based position in the sequence: the number of draws needed until admissible.
+
+    Notes
+    -----
+    With the template :math:`T` and i.i.d. uniform signs :math:`\epsilon^{(d)}_{ij} \in \{-1, +1\}`,
+    draw :math:`d` is :math:`S^{(d)} = \epsilon^{(d)} \circ T` (entrywise), and the result is
+
+    .. math::
+
+        (S^{(d^*)}, d^*), \qquad d^* = \min \{ d \ge 1 : S^{(d)} \text{ admissible} \}
+
+    (:func:`handgrasp.structure.is_admissible`), a rejection sampler of the uniform distribution on
+    the admissible fills of :math:`T`.
     """
     T = structure.check_template(template)
     if not isinstance(rng, np.random.Generator):
@@ -98,15 +113,15 @@ def draw_admissible(template, rng, *, null_test="lp", max_draws=1_000_000):
     raise ParameterError(f"no admissible fill of template {template.tolist()} in {max_draws} draws")
 
 
-def design_streams(seed, class_index, k):
+def design_streams(seed: int, class_index: int, k: int) -> tuple[np.random.SeedSequence, ...]:
     """``(index_ss, thumb_ss)``: the two SeedSequences of design ``k`` of class ``class_index``."""
     return tuple(np.random.SeedSequence(seed, spawn_key=(int(class_index), int(k))).spawn(2))
 
 
-def _one_design(seed, ci, k, model):
+def _one_design(seed: int, ci: int, k: int, model: Mapping[str, Any]) -> dict[str, Any]:
     cls = structure.CLASSES[ci]
-    row = {"class": cls, "design": k}
-    designs = {}
+    row: dict[str, Any] = {"class": cls, "design": k}
+    designs: dict[str, robot.FingerDesign] = {}
     for finger, ss in zip(("index", "thumb"), design_streams(seed, ci, k)):
         T = structure.template_from_termination(model["terminations"][finger][cls], robot.N_JOINTS[finger])
         signs, draws = draw_admissible(T, np.random.default_rng(ss), null_test=model["null_test"],
@@ -120,7 +135,7 @@ def _one_design(seed, ci, k, model):
     gq, miv_i, miv_t = robot.hand_quality(designs["index"], designs["thumb"],
                                           index_posture=model["index_posture"],
                                           thumb_posture=model["thumb_posture"],
-                                          **{key: model[key] for key in config.GRASP_KEYS})
+                                          **{key: model[key] for key in config.GRASP_KEYS + config.CONTACT_KEYS})
     row.update(index_miv=float(miv_i), thumb_miv=float(miv_t),
                index_meets_floor=bool(miv_i >= model["miv_floor_index"]),
                thumb_meets_floor=bool(miv_t >= model["miv_floor_thumb"]))
@@ -130,30 +145,32 @@ def _one_design(seed, ci, k, model):
     return row
 
 
-def _run_chunk(args):
+def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -> list[dict[str, Any]]:
     seed, tasks, model = args
     return [_one_design(seed, ci, k, model) for ci, k in tasks]
 
 
-def _model(kwargs):
+def _model(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """The validated model settings: the given ones, the paper scenario's for the rest."""
     unknown = sorted(set(kwargs) - set(MODEL_KEYS))
     if unknown:
         raise ParameterError(f"unknown Monte Carlo parameter(s) {unknown}; allowed: {', '.join(MODEL_KEYS)}")
-    keys = config.GRASP_KEYS + ("null_test", "terminations", "tension_sum_index", "tension_sum_thumb",
-                                "miv_floor_index", "miv_floor_thumb")
+    keys = config.GRASP_KEYS + config.CONTACT_KEYS + ("null_test", "terminations", "tension_sum_index",
+                                                      "tension_sum_thumb", "miv_floor_index", "miv_floor_thumb")
     model = {k: config.check(k, kwargs[k]) if k in kwargs else config.PAPER[k] for k in keys}
     model["terminations"] = config.PAPER.replace(terminations=model["terminations"]).terminations()
     for finger in ("index", "thumb"):
         p = kwargs.get(f"{finger}_posture")
         model[f"{finger}_posture"] = None if p is None else tuple(float(a) for a in check_posture(finger, p))
-        robot.finger_jacobian(finger, model[f"{finger}_posture"])  # fail early on a singular posture
+        # fail early on a singular posture
+        robot.finger_jacobian(finger, model[f"{finger}_posture"], **{k: model[k] for k in config.CONTACT_KEYS})
     model["max_draws"] = check_value("max_draws", kwargs.get("max_draws", 1_000_000), Int(1, None))
     return model
 
 
-def run_monte_carlo(*, n_per_class=config.PAPER["n_per_class"], classes=structure.CLASSES, seed=config.PAPER["seed"],
-                    workers=None, progress=None, chunk_size=25, **model_kwargs):
+def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
+                    seed: int = config.PAPER["seed"], workers: int | None = None, progress: bool | None = None,
+                    chunk_size: int = 25, **model_kwargs: Any) -> pd.DataFrame:
     """Random admissible hand designs per class and their MIVs and grasp quality.
 
     Parameters
@@ -211,33 +228,8 @@ def run_monte_carlo(*, n_per_class=config.PAPER["n_per_class"], classes=structur
     return df
 
 
-def paper_fig6(data_dir=None) -> pd.DataFrame:
-    """The paper's digitised Fig. 6 statistics (``data/paper_fig6.csv``).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``target``, ``quantity``, ``class``, ``whisker_low_N``, ``q1_N``, ``median_N``,
-        ``q3_N``, ``whisker_high_N``, ``value_N``, ``type``, ``note``; numbers in N (NaN where not
-        readable).
-
-    Raises
-    ------
-    DataFileError
-        Missing file or provenance record, wrong columns or rows, a bad cell, or box statistics
-        out of order.
-    """
-    df, _ = datafiles.load_table("paper_fig6.csv", data_dir)
-    box = df[["whisker_low_N", "q1_N", "median_N", "q3_N", "whisker_high_N"]].to_numpy(float)
-    for i, (row, vals) in enumerate(zip(df["target"], box)):
-        v = vals[~np.isnan(vals)]
-        if np.any(np.diff(v) < 0):
-            raise DataFileError(f"paper_fig6.csv: row {i + 2} ({row}): box statistics must be non-decreasing, "
-                                f"got {vals}")
-    return df
-
-
-def admissibility_trace(template, rng, *, null_test="lp", max_draws=100_000):
+def admissibility_trace(template: npt.ArrayLike, rng: np.random.Generator, *, null_test: str = "lp",
+                        max_draws: int = 100_000) -> list[dict[str, Any]]:
     """Every draw of :func:`draw_admissible`'s sequence up to the first admissible one, with verdicts.
 
     Parameters
@@ -253,7 +245,7 @@ def admissibility_trace(template, rng, *, null_test="lp", max_draws=100_000):
         ``draw`` (1-based), ``signs`` ((N, m) array), ``admissible`` (bool), ``failed`` (names of the
         failed conditions), ``detail`` (their messages).
     """
-    out = []
+    out: list[dict[str, Any]] = []
     while len(out) < max_draws:
         block = structure.random_signs(template, rng, size=_BLOCK)
         for s in block:

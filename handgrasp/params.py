@@ -17,8 +17,9 @@ from __future__ import annotations
 import json
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from .errors import ParameterError
 
@@ -26,14 +27,18 @@ __all__ = ["Rule", "Real", "Int", "Choice", "Bool", "Str", "validate", "check_va
 
 
 class Rule:
-    """What a parameter may be: ``check(value)`` returns the normalised value or raises
-    ``TypeError``/``ValueError``; ``describe()`` says in words what is allowed.
+    """What a parameter may be.
+
+    ``check(value)`` returns the normalised value or raises ``TypeError``/``ValueError``;
+    ``describe()`` says in words what is allowed.
     """
 
     def describe(self) -> str:  # pragma: no cover - every rule overrides it
+        """What is allowed, in words (used in every error message)."""
         raise NotImplementedError
 
     def check(self, value: Any) -> Any:  # pragma: no cover
+        """The normalised value; ``TypeError``/``ValueError`` if it is not allowed."""
         raise NotImplementedError
 
 
@@ -51,12 +56,14 @@ class Real(Rule):
     allow_inf: bool = False
 
     def describe(self) -> str:
+        """What is allowed, in words."""
         lo = "-inf" if self.low is None else repr(self.low)
         hi = "inf" if self.high is None else repr(self.high)
         extra = " or inf" if self.allow_inf else ""
         return f"a real number in {'(' if self.open_low else '['}{lo}, {hi}]{extra}"
 
     def check(self, value: Any) -> float:
+        """The normalised value, or ``TypeError``/``ValueError``."""
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise TypeError
         v = float(value)
@@ -79,11 +86,13 @@ class Int(Rule):
     high: int | None = None
 
     def describe(self) -> str:
+        """What is allowed, in words."""
         lo = "-inf" if self.low is None else str(self.low)
         hi = "inf" if self.high is None else str(self.high)
         return f"an integer in [{lo}, {hi}]"
 
     def check(self, value: Any) -> int:
+        """The normalised value, or ``TypeError``/``ValueError``."""
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             raise TypeError
         v = int(value)
@@ -95,13 +104,15 @@ class Int(Rule):
 class Choice(Rule):
     """One of a fixed set of values."""
 
-    def __init__(self, *options: Any):
+    def __init__(self, *options: Any) -> None:
         self.options = tuple(options)
 
     def describe(self) -> str:
+        """What is allowed, in words."""
         return "one of " + ", ".join(repr(o) for o in self.options)
 
     def check(self, value: Any) -> Any:
+        """The normalised value, or ``TypeError``/``ValueError``."""
         if isinstance(value, bool) or value not in self.options:
             raise ValueError
         return value
@@ -112,9 +123,11 @@ class Bool(Rule):
     """``True`` or ``False``."""
 
     def describe(self) -> str:
+        """What is allowed, in words."""
         return "True or False"
 
     def check(self, value: Any) -> bool:
+        """The normalised value, or ``TypeError``/``ValueError``."""
         if not isinstance(value, bool):
             raise TypeError
         return value
@@ -125,9 +138,11 @@ class Str(Rule):
     """Any non-empty string."""
 
     def describe(self) -> str:
+        """What is allowed, in words."""
         return "a non-empty string"
 
     def check(self, value: Any) -> str:
+        """The normalised value, or ``TypeError``/``ValueError``."""
         if not isinstance(value, str) or not value:
             raise TypeError
         return value

@@ -90,8 +90,9 @@ def characteristic_length(volume):
 
 
 def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_radius, method):
-    """Check the arguments of :func:`grasp_quality` (the rules of :data:`handgrasp.config.SPEC`);
-    raise :class:`ParameterError` naming the bad one.
+    """Check the arguments of :func:`grasp_quality` by the rules of :data:`handgrasp.config.SPEC`.
+
+    Raises :class:`ParameterError` naming the bad one.
     """
     for name, fs in (("index", index), ("thumb", thumb)):
         if not isinstance(fs, ForceSet):

@@ -25,8 +25,8 @@ import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from .forceset import ForceSet, numerical_rank, slice_vertices
-from .friction import friction_pyramid
-from .grasp import NORMAL, grasp_map, pinch_contacts, soft_contact_vertices
+from .friction import FrictionPyramid, friction_pyramid
+from .grasp import NORMAL, Contact, grasp_map, pinch_contacts, soft_contact_vertices
 
 __all__ = ["reference_metrics", "reference_contact_force_set", "reference_wrenches",
            "QHULL_OPTION_CHAIN"]
@@ -35,8 +35,8 @@ __all__ = ["reference_metrics", "reference_contact_force_set", "reference_wrench
 QHULL_OPTION_CHAIN = ("Qx Qt", "Qx Qt Q12", "QJ")
 
 
-def reference_contact_force_set(fs: ForceSet, pyramid):
-    """S3 vertices (V, 3) from slice enumeration + 3-D hull, independent of HPSM.
+def reference_contact_force_set(fs: ForceSet, pyramid: FrictionPyramid) -> np.ndarray:
+    r"""S3 vertices (V, 3) from slice enumeration + 3-D hull, independent of HPSM.
 
     Parameters
     ----------
@@ -47,6 +47,15 @@ def reference_contact_force_set(fs: ForceSet, pyramid):
     Returns
     -------
     (V, 3) array
+
+    Notes
+    -----
+    .. math::
+
+        \mathrm{FFS} = \operatorname{conv}(\text{slice vertices}), \qquad
+        S_3 = \mathrm{FFS} \cap P_K,
+
+    the FFS facets taken from the 3-D hull of :func:`handgrasp.forceset.slice_vertices`.
     """
     pts = slice_vertices(fs.A, fs.constraints)
     hull = ConvexHull(pts)
@@ -57,16 +66,50 @@ def reference_contact_force_set(fs: ForceSet, pyramid):
     return inter[ConvexHull(inter).vertices]
 
 
-def reference_wrenches(fs, pyramid, contact, mu_rot, ball_radius):
-    """Object wrenches (V, 6) of one finger: every S4 vertex mapped by the grasp map."""
+def reference_wrenches(fs: ForceSet, pyramid: FrictionPyramid, contact: Contact, mu_rot: float,
+                       ball_radius: float) -> np.ndarray:
+    r"""Object wrenches (V, 6) of one finger: every S4 vertex mapped by the grasp map.
+
+    Notes
+    -----
+    .. math::
+
+        W = G\, S_4 = \operatorname{conv} \{ G s : s \in \operatorname{vert} S_4 \}, \qquad
+        G (f, m) = (f', \lambda\, d \times f' + m\, n), \ f' = Q f.
+    """
     s4 = soft_contact_vertices(reference_contact_force_set(fs, pyramid), mu_rot)
     return s4 @ grasp_map(contact, ball_radius).T
 
 
-def reference_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_radius):
-    """r_ball (N), volume (N^6), weakest direction, Qhull options used and degeneracy reason.
+def reference_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: float, cone_sides: int,
+                      cone: str, object_radius: float
+                      ) -> tuple[float, float, np.ndarray | None, str | None, str | None]:
+    r"""r_ball (N), volume (N^6), weakest direction, Qhull options used and degeneracy reason.
 
     Parameters are those of :func:`handgrasp.grasp_quality` (already validated, nondegenerate).
+
+    Notes
+    -----
+    With the finger wrench sets :math:`W_{\mathrm{index}}, W_{\mathrm{thumb}}`
+    (:func:`reference_wrenches`),
+
+    .. math::
+
+        \mathrm{GWS} = \operatorname{conv}(W_{\mathrm{index}} \oplus W_{\mathrm{thumb}})
+        = \operatorname{conv} \{ u + v : u \in \operatorname{vert} W_{\mathrm{index}},\
+                                          v \in \operatorname{vert} W_{\mathrm{thumb}} \}
+        = \{ w \in \mathbb{R}^6 : n_k \cdot w \le b_k \ \forall k \},
+
+    one 6-D hull with unit facet normals :math:`n_k`. The metrics are
+
+    .. math::
+
+        r_{\mathrm{ball}} = \min_k b_k, \qquad V = \operatorname{vol}_6(\mathrm{GWS}), \qquad
+        \mathrm{CL} = \Big( \frac{6 V}{\pi^3} \Big)^{1/6}
+
+    (``r_ball`` reported as 0 when the origin is not interior; CL, the radius of the 6-ball of
+    volume V, is formed from the returned V by :func:`handgrasp.quality.characteristic_length`;
+    book § numerics-reference).
     """
     pyr = friction_pyramid(mu, cone_sides, cone)
     mu_rot = mu / torsion_ratio

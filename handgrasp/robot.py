@@ -18,8 +18,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from . import config, human, kinematics, structure
 from .errors import ParameterError
@@ -55,7 +57,7 @@ INTUITIVE_VARIANTS = ("ijrr", "asb12")
 moment_arm_matrix = structure.moment_arm_matrix
 
 
-def joint_diameters(finger):
+def joint_diameters(finger: str) -> np.ndarray:
     """IJRR Table 1 joint diameters (mm) of a finger, (N,) read-only array (from :mod:`handgrasp.human`)."""
     if finger not in FINGERS:
         raise ParameterError(f"finger must be one of {FINGERS}, got {finger!r}")
@@ -63,9 +65,9 @@ def joint_diameters(finger):
 
 
 @lru_cache(maxsize=1)
-def _table1():
+def _table1() -> dict[str, np.ndarray]:
     # handgrasp.human reads and checks data/paper_table1.csv; read it once per process.
-    out = {}
+    out: dict[str, np.ndarray] = {}
     for f, d in human.table1_diameters().items():
         a = np.array(d, dtype=float)
         a.setflags(write=False)
@@ -74,7 +76,7 @@ def _table1():
 
 
 @lru_cache(maxsize=4096)
-def _sign_admissible(finger, shape, raw):
+def _sign_admissible(finger: str, shape: tuple[int, ...], raw: bytes) -> bool:
     if (shape, raw) in _KNOWN_ADMISSIBLE:
         return True
     S = np.frombuffer(raw, dtype=np.int64).reshape(shape)
@@ -84,11 +86,11 @@ def _sign_admissible(finger, shape, raw):
 #: Sign patterns already found admissible by ``structure.is_admissible_batch`` (default "lp" test)
 #: elsewhere in this process, e.g. by the Monte Carlo's rejection sampler, so that constructing their
 #: FingerDesign does not repeat the same (deterministic) test. Bounded; cleared when full.
-_KNOWN_ADMISSIBLE = set()
+_KNOWN_ADMISSIBLE: set[tuple[tuple[int, ...], bytes]] = set()
 _KNOWN_ADMISSIBLE_MAX = 200_000
 
 
-def note_admissible(signs):
+def note_admissible(signs: npt.ArrayLike) -> None:
     """Record a sign matrix that ``structure.is_admissible_batch(..., null_test="lp")`` accepted."""
     S = np.ascontiguousarray(signs, dtype=np.int64)
     if len(_KNOWN_ADMISSIBLE) >= _KNOWN_ADMISSIBLE_MAX:
@@ -124,7 +126,7 @@ class FingerDesign:
     centres: np.ndarray
     tensions: np.ndarray
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.finger not in FINGERS:
             raise ParameterError(f"finger must be one of {FINGERS}, got {self.finger!r}")
         n = N_JOINTS[self.finger]
@@ -150,12 +152,13 @@ class FingerDesign:
             object.__setattr__(self, name, arr)
 
     @property
-    def n_tendons(self):
+    def n_tendons(self) -> int:
         """int: number of tendons m."""
         return self.signs.shape[1]
 
     @classmethod
-    def equal_tensions(cls, finger, signs, centres=None, total=None):
+    def equal_tensions(cls, finger: str, signs: npt.ArrayLike, centres: npt.ArrayLike | None = None,
+                       total: float | None = None) -> FingerDesign:
         """Design with equal maximal tensions ``total / m`` (default :data:`TENSION_SUM`) and u = 0."""
         if finger not in FINGERS:
             raise ParameterError(f"finger must be one of {FINGERS}, got {finger!r}")
@@ -163,23 +166,27 @@ class FingerDesign:
         total = TENSION_SUM[finger] if total is None else float(total)
         if centres is None:
             centres = np.zeros(N_JOINTS[finger])
-        return cls(finger, signs, centres, np.full(m, total / max(m, 1)))
+        # cast: typing only. The fields are typed as what __post_init__ stores (read-only arrays);
+        # the generated __init__ accepts any array_like, which __post_init__ converts and checks.
+        return cls(finger, cast(np.ndarray, signs), cast(np.ndarray, centres), np.full(m, total / max(m, 1)))
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> FingerDesign:
         """A copy with some fields changed (validated again)."""
-        kw = dict(finger=self.finger, signs=self.signs, centres=self.centres, tensions=self.tensions)
+        kw: dict[str, Any] = dict(finger=self.finger, signs=self.signs, centres=self.centres, tensions=self.tensions)
         kw.update(changes)
         return FingerDesign(**kw)
 
-    def moment_arms(self, diameters_mm=None):
+    def moment_arms(self, diameters_mm: npt.ArrayLike | None = None) -> np.ndarray:
         """R (N, m) in m for this design (Table 1 diameters unless given)."""
         D = joint_diameters(self.finger) if diameters_mm is None else diameters_mm
         return moment_arm_matrix(self.signs, D, self.centres)
 
 
-@lru_cache(maxsize=64)
-def _jacobian_parts(finger, posture_key):
-    J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key))
+@lru_cache(maxsize=256)
+def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
+                    contact: tuple[float, float] = (1.0, 0.0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key),
+                                    contact_position=contact[0], contact_tilt_deg=contact[1])
     P = np.linalg.pinv(J.T)  # (3, N): (J_v^T)^+
     Nl = kinematics.left_null_space(J)  # (N, N-3)
     for a in (P, Nl):
@@ -187,14 +194,17 @@ def _jacobian_parts(finger, posture_key):
     return J, P, Nl
 
 
-def finger_jacobian(finger, posture=None):
-    """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg), cached per posture."""
+def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
+                    contact_tilt_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg) and contact geometry, cached."""
     key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
-    return _jacobian_parts(finger, key)
+    return _jacobian_parts(finger, key, kinematics.check_contact(contact_position, contact_tilt_deg))
 
 
-def finger_forceset(design, *, posture=None, diameters_mm=None):
-    """Finger force set of a robotic finger design.
+def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = None,
+                    diameters_mm: npt.ArrayLike | None = None, contact_position: float = 1.0,
+                    contact_tilt_deg: float = 0.0) -> ForceSet:
+    r"""Finger force set of a robotic finger design.
 
     Parameters
     ----------
@@ -203,6 +213,9 @@ def finger_forceset(design, *, posture=None, diameters_mm=None):
         Joint angles (deg); default :data:`handgrasp.kinematics.DEFAULT_POSTURE`.
     diameters_mm : (N,) array_like or None
         Joint diameters (mm); default IJRR Table 1.
+    contact_position, contact_tilt_deg : float
+        Contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); default the end of the
+        distal link, normal perpendicular to it.
 
     Returns
     -------
@@ -213,16 +226,34 @@ def finger_forceset(design, *, posture=None, diameters_mm=None):
     ------
     PostureError
         Posture outside the joint limits or singular.
+
+    Notes
+    -----
+    With the contact Jacobian :math:`J_v` (3 x N), an orthonormal basis :math:`N_l` of
+    :math:`\ker J_v` (:func:`handgrasp.kinematics.left_null_space`), the moment-arm matrix
+    :math:`R` (N x m, m) and :math:`F_0 = \operatorname{diag}(\text{tensions})` (N),
+
+    .. math::
+
+        \mathrm{FFS} = \{ (J_v^{\mathsf T})^{+} R F_0 a :\ N_l^{\mathsf T} R F_0 a = 0,\
+                          0 \le a \le 1 \},
+
+    i.e. :meth:`handgrasp.forceset.ForceSet.from_basis` with :math:`A = (J_v^{\mathsf T})^{+} R F_0`
+    and :math:`C = N_l^{\mathsf T} R F_0`: the joint torques :math:`\tau = R F_0 a` must be
+    balanced by a fingertip force alone, :math:`\tau = J_v^{\mathsf T} f` (book § methods-ffs).
     """
     if not isinstance(design, FingerDesign):
         raise ParameterError(f"design must be a FingerDesign, got {type(design).__name__}")
-    _, P, Nl = finger_jacobian(design.finger, posture)
+    _, P, Nl = finger_jacobian(design.finger, posture, contact_position=contact_position,
+                               contact_tilt_deg=contact_tilt_deg)
     RF = design.moment_arms(diameters_mm) * design.tensions[None, :]  # (N, m), N m per unit activation
     return ForceSet.from_basis(P @ RF, Nl.T @ RF)
 
 
-def hand_quality(index_design, thumb_design, *, index_posture=None, thumb_posture=None,
-                 **grasp_kwargs) -> tuple[GraspQuality, float, float]:
+def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
+                 index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
+                 contact_position: float = 1.0, contact_tilt_deg: float = 0.0,
+                 **grasp_kwargs: Any) -> tuple[GraspQuality, float, float]:
     """Grasp quality of the index-thumb pinch of two robotic finger designs.
 
     Parameters
@@ -230,6 +261,8 @@ def hand_quality(index_design, thumb_design, *, index_posture=None, thumb_postur
     index_design, thumb_design : FingerDesign
     index_posture, thumb_posture : array_like or None
         Joint angles (deg); defaults are the cadaver postures.
+    contact_position, contact_tilt_deg : float
+        Contact geometry of both fingers (:func:`finger_forceset`).
     **grasp_kwargs
         Passed to :func:`handgrasp.grasp_quality` (mu, torsion_ratio, cone_sides, cone, ball_radius,
         method).
@@ -242,12 +275,13 @@ def hand_quality(index_design, thumb_design, *, index_posture=None, thumb_postur
     for name, d, f in (("index_design", index_design, "index"), ("thumb_design", thumb_design, "thumb")):
         if not isinstance(d, FingerDesign) or d.finger != f:
             raise ParameterError(f"{name} must be a FingerDesign of the {f}, got {d!r}")
-    fi = finger_forceset(index_design, posture=index_posture)
-    ft = finger_forceset(thumb_design, posture=thumb_posture)
+    contact = {"contact_position": contact_position, "contact_tilt_deg": contact_tilt_deg}
+    fi = finger_forceset(index_design, posture=index_posture, **contact)
+    ft = finger_forceset(thumb_design, posture=thumb_posture, **contact)
     return grasp_quality(fi, ft, **grasp_kwargs), fi.miv, ft.miv
 
 
-def intuitive_2n(finger, variant="ijrr", total=None):
+def intuitive_2n(finger: str, variant: str = "ijrr", total: float | None = None) -> FingerDesign:
     """The intuitive 2N design of a finger (IJRR section 3; book § methods-templates).
 
     Tendon pair k (columns 2k, 2k+1: +, -) terminates on joint k.

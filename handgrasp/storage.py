@@ -38,6 +38,7 @@ __all__ = [
 
 
 def meta_path(path: Path | str) -> Path:
+    """The metadata sidecar ``X.meta.json`` of a results file ``X``."""
     path = Path(path)
     return path.with_name(path.name + ".meta.json")
 
@@ -158,11 +159,13 @@ def is_valid(path: Path | str) -> bool:
 
 
 def write_json(path: Path | str, obj: Any, provenance: Mapping[str, Any]) -> Path:
+    """Write ``obj`` as indented JSON (no NaN) with a checksummed provenance sidecar."""
     text = json.dumps(obj, indent=1, sort_keys=True, allow_nan=False) + "\n"
     return write_result(path, text.encode(), provenance)
 
 
 def read_json(path: Path | str) -> tuple[Any, dict[str, Any]]:
+    """A JSON results file and its sidecar, verified (:func:`read_result`)."""
     data, meta = read_result(path)
     return json.loads(data), meta
 
@@ -175,5 +178,6 @@ def write_table(path: Path | str, df: pd.DataFrame, provenance: Mapping[str, Any
 
 
 def read_table(path: Path | str) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """A CSV results table and its sidecar, verified (:func:`read_result`)."""
     data, meta = read_result(path)
     return pd.read_csv(io.BytesIO(data)), meta

@@ -30,11 +30,14 @@ Tests of condition 3 (``null_test``):
 from __future__ import annotations
 
 import itertools
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import lru_cache
+from typing import Any, cast
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 from scipy.optimize import linprog
 
@@ -97,13 +100,13 @@ _INTERIOR_RTOL = 1e-9
 # ------------------------------------------------------------------------------------------
 # templates
 
-def _as_termination(t, n_joints=None):
+def _as_termination(t: Any, n_joints: int | None = None) -> tuple[np.ndarray, int]:
     vals = config.check_termination(np.asarray(t).tolist() if isinstance(t, np.ndarray) else t, n_joints)
     return np.array(vals, dtype=int), (max(vals) if n_joints is None else int(n_joints))
 
 
-def template_from_termination(t, n_joints=None):
-    """0/1 template (N, m) of a termination vector.
+def template_from_termination(t: Sequence[int] | np.ndarray, n_joints: int | None = None) -> np.ndarray:
+    r"""0/1 template (N, m) of a termination vector.
 
     Parameters
     ----------
@@ -122,12 +125,20 @@ def template_from_termination(t, n_joints=None):
     ------
     ParameterError
         An invalid termination vector (the message says which rule is broken).
+
+    Notes
+    -----
+    .. math::
+
+        T_{ij} = [\, i \le t_j \,], \qquad i = 1, \dots, N, \ j = 1, \dots, m
+
+    (Iverson bracket: 1 if tendon j crosses joint i, else 0; book § methods-templates).
     """
     arr, n = _as_termination(t, n_joints)
     return (np.arange(1, n + 1)[:, None] <= arr[None, :]).astype(int)
 
 
-def termination_from_template(template):
+def termination_from_template(template: npt.ArrayLike) -> tuple[int, ...]:
     """Inverse of :func:`template_from_termination`; raises ParameterError for non-template patterns."""
     T = np.asarray(template)
     if T.ndim != 2 or not np.all(np.isin(T, (0, 1))):
@@ -138,7 +149,8 @@ def termination_from_template(template):
     return tuple(int(v) for v in t)
 
 
-def class_template(finger, design_class, terminations=None):
+def class_template(finger: str | int, design_class: str,
+                   terminations: Mapping[str, Sequence[int]] | None = None) -> np.ndarray:
     """The 0/1 template of a design class for a finger.
 
     Parameters
@@ -154,23 +166,25 @@ def class_template(finger, design_class, terminations=None):
     -------
     (N, m) int array
     """
-    table = TERMINATIONS_3DOF if finger == 3 else (terminations or TERMINATIONS.get(finger))
+    # cast: typing only; a finger that is neither 3 nor a known name finds no table (ParameterError)
+    table = TERMINATIONS_3DOF if finger == 3 else (terminations or TERMINATIONS.get(cast(str, finger)))
     if table is None:
         raise ParameterError(f"finger must be 'index', 'thumb' or 3, got {finger!r}")
     if design_class not in table:
         raise ParameterError(f"design class must be one of {tuple(table)}, got {design_class!r}")
-    n = 3 if finger == 3 else {"index": 4, "thumb": 5}[finger]
+    n = 3 if finger == 3 else {"index": 4, "thumb": 5}[cast(str, finger)]
     return template_from_termination(table[design_class], n)
 
 
-def check_template(template):
+def check_template(template: npt.ArrayLike) -> np.ndarray:
+    """A template as an (N, m) int array of 0/1; :class:`ParameterError` otherwise."""
     T = np.asarray(template)
     if T.ndim != 2 or T.size == 0 or not all_in(T, (0, 1)):
         raise ParameterError(f"a template must be a non-empty 2-D 0/1 array, got {template!r}")
     return T.astype(int)
 
 
-def all_in(a, values):
+def all_in(a: np.ndarray, values: Sequence[int]) -> bool:
     """``np.all(np.isin(a, values))``, without isin's overhead for numeric arrays."""
     if a.dtype.kind in "biuf":
         ok = np.zeros(a.shape, bool)
@@ -180,7 +194,7 @@ def all_in(a, values):
     return bool(np.all(np.isin(a, values)))
 
 
-def random_signs(template, rng, size=None):
+def random_signs(template: npt.ArrayLike, rng: np.random.Generator, size: int | None = None) -> np.ndarray:
     """Fill every ``#`` (1) of a template with +1 or -1, uniformly and independently.
 
     Parameters
@@ -200,14 +214,14 @@ def random_signs(template, rng, size=None):
     return fill_signs(T, rng, size)
 
 
-def fill_signs(T, rng, size=None):
+def fill_signs(T: np.ndarray, rng: np.random.Generator, size: int | None = None) -> np.ndarray:
     """:func:`random_signs` for an already checked (N, m) int template (same use of ``rng``)."""
     shape = T.shape if size is None else (int(size),) + T.shape
     s = rng.integers(0, 2, size=shape, dtype=np.int8).astype(int) * 2 - 1
     return s * T
 
 
-def sign_patterns(template):
+def sign_patterns(template: npt.ArrayLike) -> np.ndarray:
     """All 2^(number of #) sign fills of a template, (P, N, m) int array (enumeration order fixed)."""
     T = check_template(template)
     idx = np.flatnonzero(T)
@@ -217,13 +231,13 @@ def sign_patterns(template):
     return out.reshape((len(signs),) + T.shape)
 
 
-def signs_to_string(signs):
+def signs_to_string(signs: npt.ArrayLike) -> str:
     """Compact text of a sign matrix: rows of ``+``/``-``/``0`` joined by ``/`` (e.g. ``"+-/0+"``)."""
     S = _check_signs(signs)
     return "/".join("".join({1: "+", -1: "-", 0: "0"}[int(v)] for v in row) for row in S)
 
 
-def signs_from_string(text):
+def signs_from_string(text: str) -> np.ndarray:
     """Inverse of :func:`signs_to_string`: (N, m) int array."""
     if not isinstance(text, str) or not text:
         raise ParameterError(f"sign string must be a non-empty str like '+-+/0+-', got {text!r}")
@@ -233,7 +247,7 @@ def signs_from_string(text):
     return np.array([[{"+": 1, "-": -1, "0": 0}[c] for c in r] for r in rows], dtype=int)
 
 
-def _check_signs(signs):
+def _check_signs(signs: npt.ArrayLike) -> np.ndarray:
     S = np.asarray(signs)
     if S.ndim != 2 or S.size == 0 or not all_in(S, (-1, 0, 1)):
         raise ParameterError(f"a sign matrix must be a non-empty 2-D array of -1/0/+1, got {signs!r}")
@@ -243,8 +257,8 @@ def _check_signs(signs):
 # ------------------------------------------------------------------------------------------
 # moment arms
 
-def moment_arms(diameters_mm, centres):
-    """Positive- and negative-side moment arms of each joint.
+def moment_arms(diameters_mm: npt.ArrayLike, centres: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    r"""Positive- and negative-side moment arms of each joint.
 
     Parameters
     ----------
@@ -258,6 +272,17 @@ def moment_arms(diameters_mm, centres):
     -------
     r_plus, r_minus : (N,) arrays (m)
         ``(D/2)(1 + u)`` and ``(D/2)(1 - u)``; they always sum to D.
+
+    Notes
+    -----
+    For joint i with diameter :math:`D_i` (converted from mm to m) and centre :math:`u_i`,
+
+    .. math::
+
+        r_i^{\pm} = \frac{D_i}{2} (1 \pm u_i), \qquad r_i^+ + r_i^- = D_i, \qquad
+        u_i \in [-1, 1]
+
+    (book § methods-moment-arms).
     """
     D = np.asarray(diameters_mm, dtype=float).reshape(-1)
     u = np.asarray(centres, dtype=float).reshape(-1)
@@ -271,8 +296,8 @@ def moment_arms(diameters_mm, centres):
     return half * (1.0 + u), half * (1.0 - u)
 
 
-def moment_arm_matrix(signs, diameters_mm, centres):
-    """Moment-arm matrix R (N, m) in m from a sign matrix.
+def moment_arm_matrix(signs: npt.ArrayLike, diameters_mm: npt.ArrayLike, centres: npt.ArrayLike) -> np.ndarray:
+    r"""Moment-arm matrix R (N, m) in m from a sign matrix.
 
     Parameters
     ----------
@@ -284,6 +309,15 @@ def moment_arm_matrix(signs, diameters_mm, centres):
     -------
     (N, m) array (m)
         ``R[i, j] = +r_i^+`` where ``signs = +1``, ``-r_i^-`` where ``-1``, 0 where not crossed.
+
+    Notes
+    -----
+    With the sign matrix :math:`S` and the arms :math:`r_i^{\pm}` of :func:`moment_arms`,
+
+    .. math::
+
+        R_{ij} = \begin{cases} +r_i^+ & S_{ij} = +1, \\ -r_i^- & S_{ij} = -1, \\
+                 0 & S_{ij} = 0. \end{cases}
     """
     S = _check_signs(signs)
     rp, rm = moment_arms(diameters_mm, centres)
@@ -304,7 +338,7 @@ class Condition:
     detail: str
 
 
-def _check_R(R):
+def _check_R(R: Any) -> np.ndarray:
     try:
         A = np.array(R, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -318,20 +352,21 @@ def _check_R(R):
     return A
 
 
-def row_signs_ok(A):
+def row_signs_ok(A: np.ndarray) -> np.ndarray:
+    """Lee & Tsai condition 2 for a stack (B, N, m): every row has a positive and a negative entry."""
     return np.all((A > 0).any(axis=2) & (A < 0).any(axis=2), axis=1)
 
 
 @lru_cache(maxsize=16)
-def _ternary_directions(n):
+def _ternary_directions(n: int) -> np.ndarray:
     """All nonzero c in {-1, 0, 1}^n, (3^n - 1, n) float array (read-only)."""
     D = np.array([d for d in itertools.product((-1.0, 0.0, 1.0), repeat=n) if any(d)])
     D.setflags(write=False)
     return D
 
 
-def no_ternary_separator(A):
-    """Cheap exact necessary condition for positive spanning, for each R of a stack (B, N, m).
+def no_ternary_separator(A: npt.ArrayLike) -> np.ndarray:
+    r"""Cheap exact necessary condition for positive spanning, for each R of a stack (B, N, m).
 
     If some direction c makes ``c . r_j <= 0`` for every column r_j, the columns cannot positively
     span R^N (no tendon pulls towards c), so R is not admissible under any null test. Checked for
@@ -344,6 +379,14 @@ def no_ternary_separator(A):
     -------
     (B,) bool array
         False where such a separating direction exists.
+
+    Notes
+    -----
+    With the columns :math:`r_1, \dots, r_m` of :math:`R`, the result is
+
+    .. math::
+
+        \neg\, \exists\, c \in \{-1, 0, 1\}^N \setminus \{0\} :\ c \cdot r_j \le 0 \ \ \forall j.
     """
     A = np.asarray(A, dtype=float)
     if A.shape[0] == 0:
@@ -352,7 +395,7 @@ def no_ternary_separator(A):
     return ~np.any(np.all(proj <= 0.0, axis=2), axis=1)
 
 
-def _rank_ok(A):
+def _rank_ok(A: np.ndarray) -> np.ndarray:
     n = A.shape[1]
     if A.shape[2] < n:
         return np.zeros(len(A), bool)
@@ -361,12 +404,12 @@ def _rank_ok(A):
 
 
 @lru_cache(maxsize=32)
-def _subsets(m, k):
+def _subsets(m: int, k: int) -> np.ndarray:
     return np.array(list(itertools.combinations(range(m), k)), dtype=int).reshape(-1, k)
 
 
 @lru_cache(maxsize=32)
-def _other_rows(n):
+def _other_rows(n: int) -> np.ndarray:
     """(n, n-1) int array: row k lists 0..n-1 without k (read-only)."""
     r = np.array([[i for i in range(n) if i != k] for k in range(n)], dtype=int).reshape(n, n - 1)
     r.setflags(write=False)
@@ -374,18 +417,36 @@ def _other_rows(n):
 
 
 @lru_cache(maxsize=32)
-def _alt_signs(n):
+def _alt_signs(n: int) -> np.ndarray:
     """(n,) array of (-1)^k (read-only)."""
     s = np.array([(-1.0) ** k for k in range(n)])
     s.setflags(write=False)
     return s
 
 
-def positive_span_ok(A):
-    """Origin interior to R [0,1]^m for each R of a stack (assumes rank N): HPSM offsets all > 0."""
+def positive_span_ok(A: np.ndarray) -> np.ndarray:
+    r"""Origin interior to R [0,1]^m for each R of a stack (assumes rank N): HPSM offsets all > 0.
+
+    Notes
+    -----
+    For a rank-N matrix :math:`R` with columns :math:`r_j`,
+
+    .. math::
+
+        \exists\, x \ge 1 : R x = 0
+        \iff \operatorname{cone}\{r_1, \dots, r_m\} = \mathbb{R}^N
+        \iff 0 \in \operatorname{int} R\,[0, 1]^m
+        \iff \min_{S} \min\big(h(\hat c_S), h(-\hat c_S)\big) > 0,
+
+    with the unit HPSM normals :math:`\hat c_S` and the support function
+    :math:`h(c) = \sum_j \max(0, c \cdot r_j)` of :func:`handgrasp.forceset.hpsm`; the test uses
+    the margin ``_INTERIOR_RTOL * max_i sum_j |R_ij|`` and needs at least N surviving normals
+    (book § methods-admissibility).
+    """
     B, n, m = A.shape
     if n == 1:
-        return (A > 0).any(axis=2)[:, 0] & (A < 0).any(axis=2)[:, 0]
+        # cast: ndarray.any(axis=...) of a 3-D array is a 2-D array (the stubs also allow a scalar)
+        return cast(np.ndarray, (A > 0).any(axis=2))[:, 0] & cast(np.ndarray, (A < 0).any(axis=2))[:, 0]
     sub = _subsets(m, n - 1)
     # (c_S)_k = (-1)^k det(R[rows != k][:, S]): the minors of R[:, S] without row k, all k in one
     # stacked determinant call (the same matrices as deleting row k, hence the same values).
@@ -405,23 +466,25 @@ def positive_span_ok(A):
     return enough & (h > _INTERIOR_RTOL * scale)
 
 
-def _linprog_ok(R):
+def _linprog_ok(R: np.ndarray) -> bool:
     n, m = R.shape
     res = linprog(np.ones(m), A_eq=R, b_eq=np.zeros(n), bounds=[(1, None)] * m, method="highs")
     return res.status == 0
 
 
-def _exact_matrix(R):
+def _exact_matrix(R: np.ndarray) -> list[list[Fraction]]:
     """R as a list of rows of exact ``Fraction`` (floats converted exactly, by their binary value)."""
     return [[Fraction(float(v)) if not float(v).is_integer() else Fraction(int(v)) for v in row] for row in R]
 
 
-def _fraction_null_projector(R):
+def _fraction_null_projector(R: list[list[Fraction]]) -> list[list[Fraction]] | None:
     """Exact ``P = I - R^T (R R^T)^-1 R`` (m x m, Fractions) of a full-row-rank R, or None if rank R < N."""
     n, m = len(R), len(R[0])
-    G = [[sum(R[i][k] * R[j][k] for k in range(m)) for j in range(n)] for i in range(n)]
+    # entries are Fractions at run time (sums of m >= 1 Fraction products); typed Any because the
+    # stubs type sum() as Fraction | Literal[0] and 1 / Fraction via int.__truediv__
+    G: list[list[Any]] = [[sum(R[i][k] * R[j][k] for k in range(m)) for j in range(n)] for i in range(n)]
     # Gauss-Jordan on [G | R]: X = G^-1 R, exactly.
-    A = [G[i][:] + R[i][:] for i in range(n)]
+    A: list[list[Any]] = [G[i][:] + R[i][:] for i in range(n)]
     for c in range(n):
         piv = next((r for r in range(c, n) if A[r][c] != 0), None)
         if piv is None:
@@ -438,7 +501,7 @@ def _fraction_null_projector(R):
             for i in range(m)]
 
 
-def _integer_null_projectors(A):
+def _integer_null_projectors(A: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """``det(G) (I - R^T G^-1 R)`` with ``G = R R^T`` for a stack of integer matrices, exactly.
 
     Returns the (B, m, m) int64 numerators and a (B,) bool array saying which were verified exact
@@ -462,13 +525,13 @@ def _integer_null_projectors(A):
     return num, ok
 
 
-def _one_signed_column(P):
-    """Does some column of the (m, m) matrix ``P`` have all entries strictly of one sign?"""
+def _one_signed_column(P: npt.ArrayLike) -> bool:
+    """Whether some column of the (m, m) matrix ``P`` has all entries strictly of one sign."""
     P = np.asarray(P)
     return bool(np.any(np.all(P > 0, axis=0) | np.all(P < 0, axis=0)))
 
 
-def _svd_ok_batch(A):
+def _svd_ok_batch(A: npt.ArrayLike) -> np.ndarray:
     """The paper-literal null-vector test, made canonical and exact, for a stack (B, N, m).
 
     IJRR: "tested if a null-space basis vector found via singular value decomposition existed whose
@@ -496,16 +559,19 @@ def _svd_ok_batch(A):
                 rest.append(i)
     for i in rest:
         P = _fraction_null_projector(_exact_matrix(A[i]))
-        out[i] = P is not None and _one_signed_column(np.array([[float(np.sign(v)) for v in row] for row in P]))
+        # numpy's stubs omit object (here Fraction) arguments of ufuncs; np.sign handles them
+        # through the object dtype (returns -1, 0 or 1)
+        out[i] = P is not None and _one_signed_column(
+            np.array([[float(np.sign(v)) for v in row] for row in P]))  # type: ignore[call-overload]
     return out
 
 
-def _svd_ok(R):
+def _svd_ok(R: npt.ArrayLike) -> bool:
     """:func:`_svd_ok_batch` of one (N, m) matrix."""
     return bool(_svd_ok_batch(np.asarray(R, dtype=float)[None])[0])
 
 
-def is_admissible_batch(R, *, null_test="lp"):
+def is_admissible_batch(R: npt.ArrayLike, *, null_test: str = "lp") -> np.ndarray:
     """Vectorised :func:`is_admissible` over a stack of matrices.
 
     Parameters
@@ -535,8 +601,8 @@ def is_admissible_batch(R, *, null_test="lp"):
     return ok
 
 
-def is_admissible(R, *, null_test="lp"):
-    """Lee & Tsai admissibility of a structure (sign or moment-arm) matrix, numerically.
+def is_admissible(R: npt.ArrayLike, *, null_test: str = "lp") -> bool:
+    r"""Lee & Tsai admissibility of a structure (sign or moment-arm) matrix, numerically.
 
     Parameters
     ----------
@@ -551,6 +617,20 @@ def is_admissible(R, *, null_test="lp"):
     -------
     bool
         rank R = N, every row has a positive and a negative entry, and the null test passes.
+
+    Notes
+    -----
+    :math:`R \in \mathbb{R}^{N \times m}` is admissible (Lee & Tsai 1991) iff
+
+    .. math::
+
+        \text{(1)}\ \operatorname{rank} R = N, \qquad
+        \text{(2)}\ \forall i\ \exists j, j' : R_{ij} > 0 > R_{ij'}, \qquad
+        \text{(3)}\ \exists\, x \in \mathbb{R}^m,\ x > 0 : R x = 0.
+
+    Condition (3) is scale-free, so it is the feasibility of :math:`\{x \ge 1 : R x = 0\}`; given
+    (1) it holds iff the columns of :math:`R` positively span :math:`\mathbb{R}^N`
+    (:func:`positive_span_ok`; book § methods-admissibility).
     """
     A = _check_R(R)
     if A.shape[0] != 1:
@@ -558,7 +638,7 @@ def is_admissible(R, *, null_test="lp"):
     return bool(is_admissible_batch(A, null_test=null_test)[0])
 
 
-def admissibility_conditions(R, *, null_test="lp"):
+def admissibility_conditions(R: npt.ArrayLike, *, null_test: str = "lp") -> list[Condition]:
     """The three Lee & Tsai conditions, each evaluated (numerically) with a detail message.
 
     Parameters
@@ -576,7 +656,7 @@ def admissibility_conditions(R, *, null_test="lp"):
         raise ParameterError("admissibility_conditions takes one (N, m) matrix")
     M = A[0]
     n, m = M.shape
-    rank = int(np.linalg.matrix_rank(M, tol=_RANK_RTOL * max(np.linalg.norm(M, 2), 1e-300)))
+    rank = int(np.linalg.matrix_rank(M, tol=_RANK_RTOL * max(float(np.linalg.norm(M, 2)), 1e-300)))
     bad_rows = [i + 1 for i in range(n) if not ((M[i] > 0).any() and (M[i] < 0).any())]
     if null_test == "lp":
         pos = bool(positive_span_ok(A)[0]) if rank == n else _linprog_ok(M)
@@ -598,7 +678,7 @@ def admissibility_conditions(R, *, null_test="lp"):
     ]
 
 
-def check_admissible(R, *, null_test="lp", what="structure matrix"):
+def check_admissible(R: npt.ArrayLike, *, null_test: str = "lp", what: str = "structure matrix") -> None:
     """Raise :class:`InadmissibleError` naming the failed condition(s) unless R is admissible.
 
     Returns
@@ -614,7 +694,7 @@ def check_admissible(R, *, null_test="lp", what="structure matrix"):
         f"{what} is not admissible (Lee & Tsai 1991): " + "; ".join(f"{c.name}: {c.detail}" for c in failed))
 
 
-def admissible_counts_3dof():
+def admissible_counts_3dof() -> pd.DataFrame:
     """Admissible sign patterns of the 3-DOF STAR templates by full enumeration.
 
     Returns

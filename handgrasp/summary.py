@@ -1,11 +1,17 @@
-"""The reproduction table: every headline number of the paper next to ours.
+"""The reproduction table and its verdict: every claim of the paper next to ours.
 
-:func:`numbers` turns the study's stage results into a flat dict of named numbers (all in N
-or %; the keys are the ``key`` columns of ``data/paper_claims.csv``). :func:`reproduction_table`
-puts each published claim beside the reproduced value, their ratio and whether the paper's
-*qualitative* statement holds for the reproduction, decided by an explicit rule in
-:data:`CLAIM_RULES`. The study's ``summary`` stage (:func:`build`) writes both to
-``results/<config>/summary/`` (``summary.json`` and ``reproduction_table.csv``).
+:func:`numbers` turns one study's stage results into a flat dict of named numbers (N, %, counts or
+ratios; the keys are the ``key`` columns of ``data/paper_claims.csv``). :func:`verdict` puts each
+published claim beside the reproduced value and gives it two verdicts, both decided by rules fixed
+in ``data/paper_claims.csv`` before any number of ours is looked at:
+
+* **within tolerance** — the paper's value lies within the claim's tolerance (``rel 0.10`` for forces,
+  ``abs 5`` percentage points for percentages, ``exact`` for counts; a range needs both ends) of our
+  *band*, the range of our value over the study's root seeds (:data:`handgrasp.config.SPEC`
+  ``band_seeds``). Claims with tolerance ``none`` are qualitative only;
+* **holds** — the paper's qualitative statement, made explicit as a rule (column ``rule``,
+  implemented in :data:`CLAIM_RULES`), is true for our main-seed numbers. Percentages must lie
+  within a factor of two of the paper's figures; "every design above the human" means every one.
 
 Definitions (the paper's wording, made explicit):
 
@@ -17,75 +23,124 @@ Definitions (the paper's wording, made explicit):
 * "up to 435 % above the intuitive 2N" = ``max GQ_2 / GQ_2N − 1``;
 * convergence: final-GQ range ``max − min`` over the chains, divided by their mean; the share of
   the improvement reached by iteration 50 is ``(GQ_50 − GQ_0) / (GQ_end − GQ_0)`` per chain,
-  averaged over the chains that improved.
+  averaged over the chains that improved;
+* force-set sizes: FFS volumes (N³); "much larger" = more than twice.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from . import config, datafiles, human, robot
+from . import config, crossover, published, robot, structure
 from .errors import DataFileError
 
-__all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "claims", "numbers",
-           "reproduction_table", "build"]
+__all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "Tolerance", "claims", "numbers",
+           "jmd_counts", "verdict", "build"]
 
 CLASS_ORDER = config.CLASSES
 
 
-#: Claim id → rule on the reproduced numbers deciding whether the paper's qualitative claim holds.
+def _between(x: float, lo: float, hi: float) -> bool:
+    return lo <= x <= hi
+
+
+#: Claim id -> rule on the reproduced numbers deciding whether the paper's qualitative claim holds
+#: (the wording of each rule is the ``rule`` column of ``data/paper_claims.csv``).
 CLAIM_RULES: dict[str, Callable[[Mapping[str, float]], bool]] = {
-    "human_gq": lambda v: abs(v["human_gq"] / 24.0 - 1.0) <= 0.05,
+    "human_gq": lambda v: _between(v["human_gq"], 12.0, 48.0),
     "intuitive_2n_gq": lambda v: v["intuitive_2n_gq"] < 0.5 * v["human_gq"],
-    "random_weaker_pct": lambda v: v["mc_weaker_than_human_mean_pct"] > 50.0,
+    "random_weaker_pct": lambda v: _between(v["mc_weaker_than_human_mean_pct"], 36.5, 100.0),
     "mc_median_n1": lambda v: v["mc_median_N+1"] < 0.5 * v["human_gq"],
     "mc_median_n2": lambda v: v["mc_median_N+2"] < 0.5 * v["human_gq"],
     "mc_median_n3": lambda v: v["mc_median_N+3"] < 0.5 * v["human_gq"],
     "mc_median_2n": lambda v: v["mc_median_2N"] < 0.5 * v["human_gq"],
-    "mc_best": lambda v: v["mc_best_gq"] < v["human_gq"],
+    "mc_best": lambda v: _between(v["mc_best_below_human_pct"], 22.5, 90.0),
     "step1_range": lambda v: v["step1_max"] < v["human_gq"],
-    "step1_below_human": lambda v: v["step1_below_human_min_pct"] > 0.0,
-    "step1_below_human_mean": lambda v: v["step1_below_human_mean_pct"] > 0.0,
-    "step2_over_step1": lambda v: v["step2_over_step1_mean_pct"] > 0.0,
+    "step1_below_human": lambda v: (_between(v["step1_below_human_min_pct"], 6.5, 40.0)
+                                    and _between(v["step1_below_human_max_pct"], 6.5, 40.0)),
+    "step1_below_human_mean": lambda v: _between(v["step1_below_human_mean_pct"], 8.5, 34.0),
+    "step2_over_step1": lambda v: _between(v["step2_over_step1_mean_pct"], 27.5, 110.0),
     "step2_range": lambda v: v["step2_min"] > v["human_gq"],
     "step2_median": lambda v: v["step2_median"] > v["human_gq"],
-    "step2_above_human": lambda v: v["step2_above_human_min_pct"] > 0.0,
-    "over_intuitive": lambda v: v["step2_over_intuitive_max_pct"] > 100.0,
+    "step2_above_human": lambda v: (_between(v["step2_above_human_min_pct"], 6.5, 90.0)
+                                    and _between(v["step2_above_human_max_pct"], 6.5, 90.0)),
+    "over_intuitive": lambda v: _between(v["step2_over_intuitive_max_pct"], 217.5, 870.0),
     "best_design_1": lambda v: v["best_design_1_gq"] > v["human_gq"],
     "best_design_2": lambda v: v["best_design_2_gq"] > v["human_gq"],
-    "conv1_final": lambda v: v["conv1_range_pct_of_mean"] < 5.0,
-    "conv1_range_pct": lambda v: v["conv1_range_pct_of_mean"] < 5.0,
-    "conv1_gain_50": lambda v: v["conv1_gain_at_50_mean_pct"] > 50.0,
-    "conv2_range_pct": lambda v: v["conv2_range_pct_of_mean"] < 10.0,
-    "conv2_gain_50": lambda v: v["conv2_gain_at_50_mean_pct"] > 50.0,
+    "conv1_final": lambda v: v["conv1_range_pct_of_mean"] < 1.4 and v["conv1_joints_spread_over_0.2"] <= 1,
+    "conv1_range_pct": lambda v: v["conv1_range_pct_of_mean"] < 1.4,
+    "conv1_gain_50": lambda v: v["conv1_gain_at_50_mean_pct"] > 42.5,
+    "conv2_range_pct": lambda v: v["conv2_range_pct_of_mean"] < 11.0,
+    "conv2_gain_50": lambda v: v["conv2_gain_at_50_mean_pct"] > 48.0,
     "naive_2n_asb12": lambda v: v["intuitive_2n_asb12_gq"] < 0.5 * v["human_gq"],
+    "human_index_vs_thumb_ffs": lambda v: v["human_index_over_thumb_volume"] > 2.0,
+    "optimised_thumb_vs_index_ffs": lambda v: v["best_thumb_over_index_volume_min"] > 1.0,
+    "optimised_thumb_vs_human_thumb": lambda v: v["best_thumb_over_human_thumb_volume_min"] > 2.0,
+    "jmd_count_n1": lambda v: abs(v["jmd_unique_lp_N+1"] / 12.0 - 1.0) <= 0.10,
+    "jmd_count_n2": lambda v: abs(v["jmd_unique_lp_N+2"] / 80.0 - 1.0) <= 0.10,
+    "jmd_count_2n": lambda v: abs(v["jmd_unique_lp_2N"] / 160.0 - 1.0) <= 0.10,
 }
 
 
-def claims(data_dir=None) -> pd.DataFrame:
-    """The paper's headline claims (``data/paper_claims.csv``), validated.
+@dataclass(frozen=True)
+class Tolerance:
+    """How far our value may be from the paper's: ``rel`` (fraction), ``abs`` (same unit), ``exact``, ``none``."""
+
+    kind: str
+    value: float = 0.0
+
+    @classmethod
+    def parse(cls, text: str) -> Tolerance:
+        """``"rel 0.10"``, ``"abs 5"``, ``"exact"`` or ``"none"``; :class:`DataFileError` otherwise."""
+        parts = str(text).split()
+        if parts in (["exact"], ["none"]):
+            return cls(parts[0])
+        if len(parts) == 2 and parts[0] in ("rel", "abs"):
+            try:
+                value = float(parts[1])
+            except ValueError:
+                value = -1.0
+            if value >= 0 and math.isfinite(value):
+                return cls(parts[0], value)
+        raise DataFileError(f"tolerance {text!r} is not allowed: expected 'rel X', 'abs X', 'exact' or 'none'")
+
+    def interval(self, paper: float) -> tuple[float, float] | None:
+        """The values within tolerance of a published value (None for ``none``)."""
+        if self.kind == "none":
+            return None
+        if self.kind == "exact":
+            return (paper, paper)
+        t = self.value * abs(paper) if self.kind == "rel" else self.value
+        return (paper - t, paper + t)
+
+    def __str__(self) -> str:
+        return self.kind if self.kind in ("exact", "none") else f"{self.kind} {self.value:g}"
+
+
+def claims(data_dir: str | Path | None = None) -> pd.DataFrame:
+    """The paper's claims (``data/paper_claims.csv``), validated, with every rule and tolerance known.
 
     Raises
     ------
     DataFileError
-        A malformed file (see :func:`handgrasp.datafiles.load_table`), a claim with neither a single
-        value nor a range, or a claim without a rule in :data:`CLAIM_RULES`.
+        A malformed file, a claim without a rule in :data:`CLAIM_RULES`, or a bad tolerance.
     """
-    df, _ = datafiles.load_table("paper_claims.csv", data_dir)
-    df = df.replace({"key": {"": None}, "key_low": {"": None}, "key_high": {"": None}})
+    df = published.claims(data_dir)
     for i, r in df.iterrows():
-        single = not pd.isna(r["paper_value"]) and isinstance(r["key"], str)
-        ranged = not pd.isna(r["paper_low"]) and isinstance(r["key_low"], str) and isinstance(r["key_high"], str)
-        if single == ranged:
-            raise DataFileError(f"paper_claims.csv: row {i + 2}: claim {r['id']!r} needs either paper_value+key "
-                                "or paper_low/high+key_low/high")
         if r["id"] not in CLAIM_RULES:
             raise DataFileError(f"paper_claims.csv: row {i + 2}: claim {r['id']!r} has no rule in "
                                 "handgrasp.summary.CLAIM_RULES")
+        tol = Tolerance.parse(r["tolerance"])
+        if (tol.kind == "none") != (r["kind"] == "Q"):
+            raise DataFileError(f"paper_claims.csv: row {i + 2}: claim {r['id']!r}: only qualitative claims "
+                                "(kind Q) have tolerance 'none'")
     return df
 
 
@@ -99,8 +154,11 @@ def _pct_above(x, ref):
 
 def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, Any], step2: Mapping[str, Any],
             convergence: Mapping[str, Any], *, human_gq: float, intuitive_2n_gq: float,
-            intuitive_2n_asb12_gq: float) -> dict[str, float]:
-    """Every reproduced headline number, as plain floats (N or %)."""
+            intuitive_2n_asb12_gq: float, extra: Mapping[str, float] | None = None) -> dict[str, float]:
+    """Every reproduced headline number of one study, as plain floats (N, %, counts, ratios).
+
+    ``extra`` adds numbers computed elsewhere (force-set volumes, admissibility counts).
+    """
     v: dict[str, float] = {"human_gq": float(human_gq), "intuitive_2n_gq": float(intuitive_2n_gq),
                            "intuitive_2n_asb12_gq": float(intuitive_2n_asb12_gq)}
     g = mc["gq"].astype(float)
@@ -146,61 +204,186 @@ def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, 
         v[f"{pre}_final_max"] = s["final_max"]
         v[f"{pre}_final_mean"] = s["final_mean"]
         v[f"{pre}_range_pct_of_mean"] = s["range_pct_of_mean"]
-        v[f"{pre}_gain_at_50_mean_pct"] = float("nan") if s["gain_fraction_mean"] is None else 100 * s["gain_fraction_mean"]
+        v[f"{pre}_gain_at_50_mean_pct"] = (float("nan") if s["gain_fraction_mean"] is None
+                                           else 100 * s["gain_fraction_mean"])
         v[f"{pre}_gain_at_50_first_pct"] = (float("nan") if s["gain_fraction_first_run"] is None
                                             else 100 * s["gain_fraction_first_run"])
     v["conv1_start_centre_gq"] = st["step1"]["start_gq"][0]
     v["conv_gain_iteration"] = float(st["gain_iteration"])
+    spread = np.asarray(st["step1"]["final_state_range"], float)
+    v["conv1_joints_spread_over_0.2"] = float(np.count_nonzero(spread > 0.2))
+    v["conv1_final_state_max_spread"] = float(spread.max()) if spread.size else float("nan")
+    spread2 = np.asarray(st["step2"]["final_state_range"], float)
+    v["conv2_final_state_max_spread_N"] = float(spread2.max()) if spread2.size else float("nan")
+    v.update({k: float(x) for k, x in (extra or {}).items()})
     return {k: float(x) for k, x in v.items()}
 
 
-def reproduction_table(values: Mapping[str, float], claims_df: pd.DataFrame | None = None) -> pd.DataFrame:
-    """One row per claim: paper value(s), ours, the ratio ours/paper and whether the claim holds."""
+def jmd_counts() -> dict[str, float]:
+    """Unique admissible routings of the JMD 2014 3-DOF base matrices, LP and canonical SVD tests.
+
+    "Unique" = up to renumbering the tendons that end at the same joint (the same physical finger),
+    as JMD counts them (:func:`handgrasp.crossover.canonical_signs`).
+    """
+    out: dict[str, float] = {}
+    for name, T in published.jmd_templates().items():
+        P = structure.sign_patterns(T)
+        for test in ("lp", "svd"):
+            ok = P[structure.is_admissible_batch(P, null_test=test)]
+            out[f"jmd_all_{test}_{name}"] = float(len(ok))
+            out[f"jmd_unique_{test}_{name}"] = float(len({crossover.canonical_signs(structure.signs_to_string(x))
+                                                           for x in ok}))
+    return out
+
+
+def _finite(x: Any) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(float(x))
+
+
+def _band(key: str, seeds: Sequence[Mapping[str, float]]) -> tuple[float, float]:
+    vals = [float(s[key]) for s in seeds if key in s and _finite(s[key])]
+    return (min(vals), max(vals)) if vals else (float("nan"), float("nan"))
+
+
+def _overlaps(band: tuple[float, float], interval: tuple[float, float]) -> bool:
+    return _finite(band[0]) and band[0] <= interval[1] and interval[0] <= band[1]
+
+
+def _holds(rule: Callable[[Mapping[str, float]], bool], values: Mapping[str, float]) -> bool:
+    try:
+        return bool(rule(values))
+    except (KeyError, ZeroDivisionError, TypeError):
+        return False
+
+
+def verdict(values: Mapping[str, float], seeds: Sequence[Mapping[str, float]] = (),
+            claims_df: pd.DataFrame | None = None) -> tuple[dict[str, Any], pd.DataFrame]:
+    """Both verdicts of every claim: within tolerance (of our seed band) and holds (qualitatively).
+
+    Parameters
+    ----------
+    values : mapping
+        :func:`numbers` of the main study (its seed is the one reported).
+    seeds : sequence of mapping
+        :func:`numbers` of the same study with the other root seeds (the band is over all).
+    claims_df : DataFrame, optional
+        :func:`claims` (default: ``data/paper_claims.csv``).
+
+    Returns
+    -------
+    verdict : dict
+        ``claims_total``, ``with_tolerance`` (claims that have one), ``within_tolerance``,
+        ``qualitative_holds``, ``seeds`` (how many root seeds the band spans) and ``claims``: per claim
+        ``id``, ``quantity``, ``unit``, ``paper``, ``ours``, ``band_lo``, ``band_hi`` (scalars, or
+        ``[low, high]`` lists for ranges), ``tolerance``, ``within_tolerance`` (None when the claim
+        has no tolerance), ``holds``, ``holds_fraction`` (over the seeds), ``rule``, ``claim``.
+    table : DataFrame
+        The same, one row per claim, flat (``*_low``/``*_high`` columns for ranges).
+    """
     claims_df = claims() if claims_df is None else claims_df
-    rows = []
+    every = [values, *seeds]
+    out_claims, rows = [], []
     for _, r in claims_df.iterrows():
-        single = isinstance(r["key"], str)
-        row = {"id": r["id"], "target": r["target"], "quantity": r["quantity"], "unit": r["unit"], "kind": r["kind"],
-               "where": r["where"], "claim": r["claim"]}
-        if single:
-            ours = values.get(r["key"], float("nan"))
-            row.update(paper=float(r["paper_value"]), paper_low=float("nan"), paper_high=float("nan"),
-                       ours=ours, ours_low=float("nan"), ours_high=float("nan"),
-                       ratio=ours / float(r["paper_value"]), ratio_low=float("nan"), ratio_high=float("nan"))
+        tol = Tolerance.parse(r["tolerance"])
+        rule = CLAIM_RULES[r["id"]]
+        ranged = isinstance(r["key_low"], str)
+        base = {"id": r["id"], "target": r["target"], "quantity": r["quantity"], "unit": r["unit"],
+                "kind": r["kind"], "where": r["where"], "claim": r["claim"], "rule": r["rule"], "tolerance": str(tol)}
+        if ranged:
+            keys, paper = [r["key_low"], r["key_high"]], [float(r["paper_low"]), float(r["paper_high"])]
         else:
-            lo, hi = values.get(r["key_low"], float("nan")), values.get(r["key_high"], float("nan"))
-            row.update(paper=float("nan"), paper_low=float(r["paper_low"]), paper_high=float(r["paper_high"]),
-                       ours=float("nan"), ours_low=lo, ours_high=hi, ratio=float("nan"),
-                       ratio_low=lo / float(r["paper_low"]), ratio_high=hi / float(r["paper_high"]))
-        try:
-            row["holds"] = bool(CLAIM_RULES[r["id"]](values))
-        except (KeyError, ZeroDivisionError):
-            row["holds"] = False
-        rows.append(row)
-    return pd.DataFrame(rows)
+            keys, paper = [r["key"]], [float(r["paper_value"])] if _finite(r["paper_value"]) else [float("nan")]
+        ours = [float(values.get(k, float("nan"))) for k in keys]
+        bands = [_band(k, every) for k in keys]
+        if tol.kind == "none":
+            within = None
+        else:
+            within = all(_overlaps(b, tol.interval(p)) for b, p in zip(bands, paper))
+        holds = _holds(rule, values)
+        frac = float(np.mean([_holds(rule, s) for s in every]))
+        one = (lambda x: x) if ranged else (lambda x: x[0])
+        rec = {**base, "paper": one(paper), "ours": one(ours), "band_lo": one([b[0] for b in bands]),
+               "band_hi": one([b[1] for b in bands]), "within_tolerance": within, "holds": holds,
+               "holds_fraction": frac}
+        out_claims.append(rec)
+        flat = dict(base, within_tolerance=within, holds=holds, holds_fraction=frac)
+        for name, vals in (("paper", paper), ("ours", ours), ("band_lo", [b[0] for b in bands]),
+                           ("band_hi", [b[1] for b in bands])):
+            if ranged:
+                flat[f"{name}_low"], flat[f"{name}_high"] = vals
+                flat[name] = float("nan")
+            else:
+                flat[name] = vals[0]
+                flat[f"{name}_low"] = flat[f"{name}_high"] = float("nan")
+        rows.append(flat)
+    with_tol = [c for c in out_claims if c["within_tolerance"] is not None]
+    summary = {"claims_total": len(out_claims), "with_tolerance": len(with_tol),
+               "within_tolerance": sum(bool(c["within_tolerance"]) for c in with_tol),
+               "qualitative_holds": sum(bool(c["holds"]) for c in out_claims), "seeds": len(every),
+               "claims": [_json_clean(c) for c in out_claims]}
+    return summary, pd.DataFrame(rows)
 
 
-def build(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, Any]:
-    """The study's summary stage: ``{"summary": {...}, "table": DataFrame}``."""
+def _json_clean(obj: Any) -> Any:
+    if isinstance(obj, Mapping):
+        return {k: _json_clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return obj
+
+
+def design_volumes(design: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, float]:
+    """FFS volumes (N³) of both fingers of a stored hand-design record."""
+    post = config.postures_of(cfg)
+    out = {}
+    for f in config.FINGERS:
+        r = design[f]
+        d = robot.FingerDesign(f, structure.signs_from_string(r["signs"]), np.asarray(r["centres"], float),
+                               np.asarray(r["tensions"], float))
+        out[f] = float(robot.finger_forceset(d, posture=post[f"{f}_posture"],
+                                             **{k: post[k] for k in config.CONTACT_KEYS}).volume)
+    return out
+
+
+def study_numbers(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, float]:
+    """:func:`numbers` of one study's stage outputs (``up``), with the volumes and counts."""
     grasp = config.grasp_of(cfg)
     post = config.postures_of(cfg)
     sums = {f: cfg[f"tension_sum_{f}"] for f in config.FINGERS}
-    hum = human.human_hand_numbers(**grasp)
-    i2n, i2n_mi, i2n_mt = robot.hand_quality(robot.intuitive_2n("index", total=sums["index"]),
-                                             robot.intuitive_2n("thumb", total=sums["thumb"]), **post, **grasp)
+    hum = up["human"]["human"]
+    i2n, _, _ = robot.hand_quality(robot.intuitive_2n("index", total=sums["index"]),
+                                   robot.intuitive_2n("thumb", total=sums["thumb"]), **post, **grasp)
     a2n, _, _ = robot.hand_quality(robot.intuitive_2n("index", "asb12", total=sums["index"]),
                                    robot.intuitive_2n("thumb", "asb12", total=sums["thumb"]), **post, **grasp)
-    vals = numbers(up["montecarlo"]["designs"], up["crossover"], up["step1"], up["step2"], up["convergence"],
-                   human_gq=hum["grasp_quality"], intuitive_2n_gq=i2n.value, intuitive_2n_asb12_gq=a2n.value)
-    table = reproduction_table(vals)
-    clean = {k: (None if not math.isfinite(x) else x) for k, x in vals.items()}
-    summary = {"numbers": clean, "claims_holding": int(table["holds"].sum()), "claims_total": int(len(table)),
-               "human": {k: hum[k] for k in ("index_miv", "thumb_miv", "ball_radius", "characteristic_length",
-                                             "grasp_quality")},
-               "intuitive_2n": {"gq": float(i2n.value), "miv_index": float(i2n_mi), "miv_thumb": float(i2n_mt)},
-               "table": [{k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in row.items()}
-                         for row in table.to_dict("records")]}
-    return {"summary": summary, "table": table}
+    best = best_designs(up["step2"]["designs"], 2)
+    vols = [design_volumes(d, cfg) for d in best]
+    extra = {"human_index_volume": hum["index_volume"], "human_thumb_volume": hum["thumb_volume"],
+             "human_index_over_thumb_volume": hum["index_volume"] / hum["thumb_volume"],
+             "best_thumb_over_index_volume_min": min(v["thumb"] / v["index"] for v in vols),
+             "best_thumb_over_human_thumb_volume_min": min(v["thumb"] / hum["thumb_volume"] for v in vols),
+             **{f"best_design_{i + 1}_{f}_volume": v[f] for i, v in enumerate(vols) for f in config.FINGERS},
+             **jmd_counts()}
+    return numbers(up["montecarlo"]["designs"], up["crossover"], up["step1"], up["step2"], up["convergence"],
+                   human_gq=hum["grasp_quality"], intuitive_2n_gq=float(i2n.value),
+                   intuitive_2n_asb12_gq=float(a2n.value), extra=extra)
+
+
+def build(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The study's summary stage: ``{"summary": {...}, "table": DataFrame}``.
+
+    ``summary`` holds this study's ``numbers``, the ``human`` and ``intuitive_2n`` results and the
+    ``verdict`` (with the seed band of ``up["bands"]``, when the study has one).
+    """
+    vals = study_numbers(up, cfg)
+    band = up["bands"]["bands"]["seeds"] if "bands" in up else []
+    verd, table = verdict(vals, [s["numbers"] for s in band])
+    summary = {"numbers": _json_clean(vals), "human": up["human"]["human"], "verdict": verd,
+               "seed": cfg["seed"], "band_seeds": [cfg["seed"], *[s["seed"] for s in band]]}
+    return {"summary": _json_clean(summary), "table": table}
 
 
 def paper_boxes(claims_df: pd.DataFrame | None = None) -> dict[str, dict[str, float]]:
@@ -218,21 +401,49 @@ def _fmt(x, unit):
     return f"{x:.1f}" if unit == "%" else f"{x:.4g}"
 
 
-def format_table(table: pd.DataFrame) -> pd.DataFrame:
-    """The reproduction table as display strings: quantity, paper, ours, ratio, claim, holds."""
+def _span(lo: Any, hi: Any, unit: str) -> str:
+    a, b = _fmt(lo, unit), _fmt(hi, unit)
+    return a if a == b else f"{a}–{b}"
+
+
+def format_table(table: pd.DataFrame, n_seeds: int | None = None) -> pd.DataFrame:
+    """The reproduction table as display strings, one row per claim.
+
+    Columns: quantity, paper, ours (this seed), seed band (min–max over the root seeds; for a range,
+    the band of each end), tolerance, within tolerance, qualitative rule, holds (with the share of
+    seeds where it holds, when not all), where printed.
+    """
     rows = []
     for _, r in table.iterrows():
-        single = not (isinstance(r["paper"], float) and math.isnan(r["paper"]))
-        if single:
-            paper, ours, ratio = _fmt(r["paper"], r["unit"]), _fmt(r["ours"], r["unit"]), f"{r['ratio']:.2f}"
+        u = r["unit"]
+        ranged = not _finite(r["paper"]) and _finite(r["paper_low"])
+        if ranged:
+            paper = f"{_fmt(r['paper_low'], u)}–{_fmt(r['paper_high'], u)}"
+            ours = f"{_fmt(r['ours_low'], u)}–{_fmt(r['ours_high'], u)}"
+            band = (f"low end {_span(r['band_lo_low'], r['band_hi_low'], u)}; "
+                    f"high end {_span(r['band_lo_high'], r['band_hi_high'], u)}")
         else:
-            paper = f"{_fmt(r['paper_low'], r['unit'])}–{_fmt(r['paper_high'], r['unit'])}"
-            ours = f"{_fmt(r['ours_low'], r['unit'])}–{_fmt(r['ours_high'], r['unit'])}"
-            ratio = f"{r['ratio_low']:.2f} / {r['ratio_high']:.2f}"
-        rows.append({"target": r["target"], "quantity": f"{r['quantity']} ({r['unit']})", "paper": paper,
-                     "ours": ours, "ours / paper": ratio, "qualitative claim": r["claim"],
-                     "holds": "yes" if r["holds"] else "no", "where printed": r["where"]})
+            paper, ours, band = _fmt(r["paper"], u), _fmt(r["ours"], u), _span(r["band_lo"], r["band_hi"], u)
+        within = r["within_tolerance"]
+        within_text = "–" if within is None or (isinstance(within, float) and math.isnan(within)) else (
+            "yes" if bool(within) else "no")
+        frac = float(r["holds_fraction"])
+        holds = "yes" if bool(r["holds"]) else "no"
+        if n_seeds and 0.0 < frac < 1.0:
+            holds += f" ({round(frac * n_seeds)}/{n_seeds} seeds)"
+        rows.append({"quantity": f"{r['quantity']} ({u})", "paper": paper, "ours": ours, "seed band": band,
+                     "tolerance": _tolerance_text(r["tolerance"], u), "within tolerance": within_text,
+                     "holds": holds, "qualitative rule": r["rule"], "where printed": r["where"]})
     return pd.DataFrame(rows)
+
+
+def _tolerance_text(tol: str, unit: str) -> str:
+    t = Tolerance.parse(tol)
+    if t.kind == "rel":
+        return f"±{100 * t.value:g} %"
+    if t.kind == "abs":
+        return f"±{t.value:g} {'points' if unit == '%' else unit}"
+    return {"exact": "exact", "none": "none (qualitative)"}[t.kind]
 
 
 def best_designs(designs: list[Mapping[str, Any]], k: int = 2) -> list[Mapping[str, Any]]:

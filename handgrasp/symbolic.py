@@ -19,10 +19,13 @@ verifies, sympy's exact rational simplex (``sympy.solvers.simplex.linprog``) dec
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import sympy as sp
 from scipy.optimize import linprog
 from sympy.polys.domains import QQ
@@ -64,17 +67,18 @@ class AdmissibilityReport:
     """
 
     admissible: bool
-    conditions: tuple
-    certificate: dict = field(repr=False)
+    conditions: tuple[Condition, ...]
+    certificate: dict[str, Any] = field(repr=False)
     matrix: sp.Matrix = field(repr=False)
 
-    def failed(self):
+    def failed(self) -> list[str]:
         """Names of the conditions that fail."""
         return [c.name for c in self.conditions if not c.holds]
 
 
-def symbolic_structure_matrix(signs, diameters=None):
-    """Structure matrix in symbols: moment arms as functions of the centres u.
+def symbolic_structure_matrix(signs: npt.ArrayLike, diameters: Sequence[float] | None = None
+                              ) -> tuple[sp.Matrix, tuple[sp.Symbol, ...], tuple[Any, ...]]:
+    r"""Structure matrix in symbols: moment arms as functions of the centres u.
 
     Parameters
     ----------
@@ -91,6 +95,15 @@ def symbolic_structure_matrix(signs, diameters=None):
         ``u_1 .. u_N`` (real, in [-1, 1]).
     D : tuple
         The symbols or exact Rationals used for the diameters.
+
+    Notes
+    -----
+    .. math::
+
+        R_{ij}(u) = \begin{cases} \tfrac{D_i}{2} (1 + u_i) & S_{ij} = +1, \\
+                    -\tfrac{D_i}{2} (1 - u_i) & S_{ij} = -1, \\ 0 & S_{ij} = 0, \end{cases}
+
+    the exact counterpart of :func:`handgrasp.structure.moment_arm_matrix` (in mm).
     """
     S = np.asarray(signs)
     if S.ndim != 2 or not np.all(np.isin(S, (-1, 0, 1))):
@@ -111,7 +124,7 @@ def symbolic_structure_matrix(signs, diameters=None):
     return sp.Matrix(rows), u, D
 
 
-def to_rational_matrix(R):
+def to_rational_matrix(R: Any) -> sp.Matrix:
     """Exact rational sympy Matrix of ``R``.
 
     Integers and sympy Rationals are kept; Python/numpy floats are converted *exactly* (their binary
@@ -132,7 +145,7 @@ def to_rational_matrix(R):
     return M
 
 
-def _exact(v):
+def _exact(v: Any) -> Any:
     if isinstance(v, (bool, np.bool_)):
         raise ParameterError("R entries must be numbers, got a bool")
     if isinstance(v, (int, np.integer)):
@@ -147,11 +160,11 @@ def _exact(v):
     return e
 
 
-def _dm(M):
+def _dm(M: sp.Matrix) -> DomainMatrix:
     return DomainMatrix.from_Matrix(M).convert_to(QQ)
 
 
-def _nullspace(M):
+def _nullspace(M: sp.Matrix) -> list[list[Any]]:
     """Exact rational basis (m x k) of {x : M x = 0} as a list of lists of QQ elements."""
     if M.rows == 0:
         return [[QQ(int(i == j)) for j in range(M.cols)] for i in range(M.cols)]
@@ -159,7 +172,7 @@ def _nullspace(M):
     return [list(ns.row(i)) for i in range(ns.rows)]
 
 
-def _round_combination(basis, target):
+def _round_combination(basis: list[list[Any]], target: np.ndarray) -> list[Any]:
     """Rational coefficients d (rounded LS fit) with sum_k d_k basis_k ~ target; returns exact vector."""
     B = np.array([[float(v) for v in b] for b in basis]).T  # (m, k)
     d, *_ = np.linalg.lstsq(B, target, rcond=None)
@@ -168,7 +181,7 @@ def _round_combination(basis, target):
     return [sum((dq[k] * sp.Rational(basis[k][j]) for k in range(len(basis))), sp.Integer(0)) for j in range(m)]
 
 
-def _positive_null_candidate(M, Rf):
+def _positive_null_candidate(M: sp.Matrix, Rf: np.ndarray) -> list[Any] | None:
     n, m = Rf.shape
     basis = _nullspace(M)
     if not basis:
@@ -187,7 +200,7 @@ def _positive_null_candidate(M, Rf):
     return None
 
 
-def _separating_candidate(M, Rf):
+def _separating_candidate(M: sp.Matrix, Rf: np.ndarray) -> list[Any] | None:
     n, m = Rf.shape
     # max sum(w) with w = R^T y, 0 <= w <= 1 (y free): w != 0 proves no positive null vector.
     A_ub = np.vstack([-Rf.T, Rf.T])
@@ -210,7 +223,7 @@ def _separating_candidate(M, Rf):
     return None
 
 
-def _exact_simplex(M):
+def _exact_simplex(M: sp.Matrix) -> list[Any] | None:
     n, m = M.shape
     # x = 1 + z with z >= 0 (sympy's default bounds): R z = -R 1. (The ``bounds`` argument and an
     # empty inequality block are avoided: sympy 1.14 mishandles both.)
@@ -224,8 +237,8 @@ def _exact_simplex(M):
     return [1 + v for v in z]
 
 
-def verify_admissible(R):
-    """Exact Lee & Tsai admissibility of a structure matrix, with certificates.
+def verify_admissible(R: Any) -> AdmissibilityReport:
+    r"""Exact Lee & Tsai admissibility of a structure matrix, with certificates.
 
     Parameters
     ----------
@@ -236,6 +249,25 @@ def verify_admissible(R):
     Returns
     -------
     AdmissibilityReport
+
+    Notes
+    -----
+    The three conditions, decided in exact rational arithmetic:
+
+    .. math::
+
+        \text{(1)}\ \operatorname{rank} R = N, \qquad
+        \text{(2)}\ \forall i\ \exists j, j' : R_{ij} > 0 > R_{ij'}, \qquad
+        \text{(3)}\ \exists\, x \in \mathbb{Q}^m : R x = 0,\ x \ge 1.
+
+    Condition (3) is certified either by such an x, or (Stiemke's theorem of the alternative)
+    by a separating vector
+
+    .. math::
+
+        y \in \mathbb{Q}^N : \quad y^{\mathsf T} R \ge 0, \quad y^{\mathsf T} R \ne 0,
+
+    whose existence rules out every :math:`x > 0` with :math:`R x = 0`.
 
     Examples
     --------
@@ -280,18 +312,18 @@ def verify_admissible(R):
                   "every row has a + and a - entry" if not bad_rows else
                   f"row(s) {bad_rows} lack a positive or a negative entry"),
         Condition("positive_null_vector", pos,
-                  (f"R x = 0 exactly with x = {[str(v) for v in x]} >= 1" if pos else
+                  (f"R x = 0 exactly with x = {[str(v) for v in x]} >= 1" if x is not None else
                    (f"y^T R >= 0, != 0 exactly with y = {[str(v) for v in y]}: no x > 0 with R x = 0"
                     if y is not None else "exact simplex: {x >= 1, R x = 0} is infeasible"))),
     )
     cert = {"rank": rank, "bad_rows": bad_rows,
-            "positive_null_vector": [sp.Rational(v) for v in x] if pos else None,
+            "positive_null_vector": [sp.Rational(v) for v in x] if x is not None else None,
             "separating_vector": [sp.Rational(v) for v in y] if y is not None else None,
             "method": method}
     return AdmissibilityReport(all(c.holds for c in cond), cond, cert, M)
 
 
-def exact_admissible_count(template):
+def exact_admissible_count(template: npt.ArrayLike) -> int:
     """Number of admissible sign fills of a template, decided exactly by :func:`verify_admissible`.
 
     Row flips ``R -> diag(+-1) R`` preserve rank, the row-sign condition and the positive null vector

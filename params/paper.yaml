@@ -35,7 +35,10 @@ thumb_cmc_flex: 0.0
 thumb_mp_ab: 0.0
 thumb_mp_flex: 10.0
 thumb_ip: 45.0
-terminations: rule         # templates of the design classes: a preset name or {finger: {class: [t...]}}
+contact_position: 1.0      # robot contact at the end of the distal link (pad thickness neglected)
+contact_tilt_deg: 0.0      # robot contact normal perpendicular to the distal link
+terminations: figures      # templates of the design classes: figures (read from IJRR Figs. 3, 6, 7, 9),
+                           # spread (the earlier reading), or {finger: {class: [t...]}}
 null_test: lp              # positive-null-vector test of admissibility: lp, linprog or svd
 
 # --- the study (IJRR section 2.3) ----------------------------------------------------------------
@@ -59,6 +62,11 @@ n_tension_seeds: 10        # Fig. 8: seeds of the step-2 chain
 gain_iteration: 50         # share of the gain reached by this iteration (IJRR: 50)
 max_redraws: 10000         # Fig. 8a: redraws of a random start that violates an MIV floor
 checkpoint_every: 25       # resumability only: iterations between mid-chain checkpoints
+band_seeds: 10             # the seed band: the whole study again with seeds seed+1 .. seed+9
+human_sd_draws: 1000       # human GQ interval: draws within the published SDs (per reading of the SD)
+human_sd_seed: 20130925    # seed of those draws
+diagnostic_iterations: 600 # step-2 diagnostics: the long chains (the paper stops at 150)
+diagnostic_sigma_tensions: 0.01  # step-2 diagnostics: the proposal SD of JMD 2014 (1 % of the sum)
 
 # --- notebooks: illustration settings of single pages ----------------------------------------------
 load_maintained: 15.0      # N, Fig. 1e: a test load the grasp holds

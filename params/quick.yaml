@@ -14,3 +14,6 @@ gain_iteration: 7
 sensitivity_n_per_class: 20
 sensitivity_max_cone_sides: 16
 rounding_draws: 20
+band_seeds: 3
+human_sd_draws: 50
+diagnostic_iterations: 40

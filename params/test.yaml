@@ -14,3 +14,6 @@ checkpoint_every: 2
 sensitivity_n_per_class: 6
 sensitivity_max_cone_sides: 8
 rounding_draws: 4
+band_seeds: 2
+human_sd_draws: 3
+diagnostic_iterations: 10

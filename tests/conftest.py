@@ -15,7 +15,7 @@ settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
 
-from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT
+from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT  # noqa: E402 (after the hypothesis profile)
 
 HTML_DIR = BOOK_DIR / "_build" / "html"
 
@@ -44,3 +44,11 @@ def built_book() -> Path:
     if not index.exists():
         pytest.fail(f"{index} does not exist: run handgrasp build first (.venv/bin/handgrasp build)")
     return HTML_DIR
+
+
+def pytest_collection_modifyitems(config, items):
+    """nbval items (each re-executes a whole notebook) and the built-book checks are slow."""
+    for item in items:
+        path = str(getattr(item, "path", "") or item.fspath)
+        if path.endswith(".ipynb") or item.get_closest_marker("book") is not None:
+            item.add_marker(pytest.mark.slow)

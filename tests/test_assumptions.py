@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from handgrasp import assumptions, kinematics, robot, structure
+from handgrasp import assumptions, config, kinematics, robot, structure
 
 
 def test_g5_variants_equal_direct_intuitive_2n():
@@ -71,5 +71,28 @@ def test_small_monte_carlo_is_paired_across_postures():
     p = assumptions.posture_effect(10.0, n_per_class=2, seed=5, workers=1)
     assert len(p) == len(assumptions.posture_variants(10.0))
     assert np.all(np.isfinite(p["median_all"]))
-    t = assumptions.template_effect(n_per_class=2, seed=5, workers=1)
-    assert list(t["termination"]) == [",".join(map(str, x)) for x in assumptions.N2_TERMINATIONS]
+    t = assumptions.template_effect(n_per_class=2, seed=5, workers=1, classes=(("thumb", "N+3"),))
+    assert list(t["termination"]) == [",".join(map(str, x)) for x in assumptions.template_alternatives("thumb", "N+3")]
+    assert t["default"].tolist() == [True] + [False] * (len(t) - 1)
+    assert np.all(np.isfinite(t["median_N"]))
+
+
+def test_template_alternatives_are_every_extension_of_n_plus_1():
+    from math import comb
+    for finger, n in (("index", 4), ("thumb", 5)):
+        for cls, k in (("N+2", 1), ("N+3", 2)):
+            alts = assumptions.template_alternatives(finger, cls)
+            assert len(alts) == len(set(alts)) == comb(n + k - 1, k)  # multisets of k extra joints
+            assert alts[0] == config.PAPER.terminations()[finger][cls]
+            assert all(len(t) == n + 1 + k and t.count(n) >= 2 for t in alts)
+    assert assumptions.crossings((1, 2, 3, 3, 4, 4, 5, 5), 5) == (8, 7, 6, 4, 2)
+
+
+def test_crossing_effect_recovers_a_linear_dependence():
+    # median = 2 N per tendon across joint 2 (constructed), none on joint 1 (constant count)
+    rows = [{"finger": "index", "class": "N+2", "median_N": 1.0 + 2.0 * c2, "cross_j1": 6.0, "cross_j2": c2,
+             "cross_j3": 3.0, "cross_j4": 2.0} for c2 in (4.0, 5.0, 6.0)]
+    e = assumptions.crossing_effect(pd.DataFrame(rows)).set_index("joint")
+    assert e.loc[2, "slope_N_per_tendon"] == pytest.approx(2.0)
+    assert np.isnan(e.loc[1, "slope_N_per_tendon"])
+    assert e.loc[2, "median_at_max_N"] == pytest.approx(13.0)

@@ -174,7 +174,7 @@ def test_empty_and_garbled_files(data_copy):
 # ---------------------------------------------------------------------------------------------
 # every data file goes through the same validating loader (handgrasp.datafiles)
 
-from handgrasp import datafiles, montecarlo, summary  # noqa: E402
+from handgrasp import datafiles, published, summary  # noqa: E402
 
 
 def test_every_data_file_has_a_schema_and_loads():
@@ -197,7 +197,7 @@ def test_every_data_file_has_a_schema_and_loads():
 def test_paper_tables_are_validated(data_copy, stem, old, new, needle):
     _edit(data_copy / f"{stem}.csv", old, new)
     with pytest.raises(DataFileError) as exc:
-        (montecarlo.paper_fig6 if stem == "paper_fig6" else summary.claims)(data_copy)
+        (published.fig6 if stem == "paper_fig6" else summary.claims)(data_copy)
     assert f"{stem}.csv" in str(exc.value) and needle in str(exc.value), str(exc.value)
 
 
@@ -205,8 +205,8 @@ def test_a_truncated_paper_table_does_not_load(data_copy):
     lines = (data_copy / "paper_fig6.csv").read_text().splitlines()
     (data_copy / "paper_fig6.csv").write_text("\n".join(lines[:2]) + "\n")  # header + one row
     with pytest.raises(DataFileError, match="paper_fig6.csv: 1 data rows; expected 11"):
-        montecarlo.paper_fig6(data_copy)
+        published.fig6(data_copy)
     lines = (data_copy / "paper_claims.csv").read_text().splitlines()
-    (data_copy / "paper_claims.csv").write_text("\n".join(lines[:2] + lines[1:2]) + "\n")  # a repeated claim
+    (data_copy / "paper_claims.csv").write_text("\n".join(lines[:2] + lines[1:2] + lines[3:]) + "\n")  # a repeat
     with pytest.raises(DataFileError, match="repeats human_gq"):
         summary.claims(data_copy)

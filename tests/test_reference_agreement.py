@@ -25,6 +25,9 @@ N_CASES = 50
 MAX_FALLBACKS = 5
 RTOL = 1e-9
 
+pytestmark = pytest.mark.slow  # the 6-D Qhull oracle: tens of seconds
+
+
 
 def random_forceset(rng, m, k):
     """Random Gaussian generators (N) with a random k-row slice, origin interior."""

@@ -63,11 +63,14 @@ def test_hand_quality_unequal_tensions_and_centres():
     t = robot.FingerDesign("thumb", s, np.zeros(5), rng.dirichlet(np.ones(8)) * 478)
     gq, mi, mt = robot.hand_quality(robot.FingerDesign.equal_tensions("index", FIG3), t)
     assert gq.degenerate is None and gq.value > 0 and mi > 0 and mt > 0
-    # Shifted centres change the two sides' arms unequally and can destroy admissibility of R(u):
-    # this one does; the force set then reports the degeneracy instead of a silent zero.
-    u = np.array([-0.49690656, -0.05272412, 0.17776285, 0.12832499, 0.30636896])
-    shifted = t.replace(centres=u)
-    assert not S.is_admissible(shifted.moment_arms())
+    # Shifted centres change the two sides' arms unequally and can destroy admissibility of R(u);
+    # the force set then reports the degeneracy instead of a silent zero.
+    for _ in range(10_000):
+        shifted = t.replace(centres=rng.uniform(-1, 1, 5))
+        if not S.is_admissible(shifted.moment_arms()):
+            break
+    else:
+        pytest.fail("no centre shift destroyed admissibility in 10000 draws")
     gq, _, mt = robot.hand_quality(robot.FingerDesign.equal_tensions("index", FIG3), shifted)
     assert mt == 0.0 and "thumb" in gq.degenerate
 

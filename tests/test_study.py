@@ -21,6 +21,7 @@ import pytest
 from handgrasp import cache, config, faults, study
 from handgrasp.errors import HandgraspError, ParameterError, ResultsFileError, StudyBusyError
 from handgrasp.paths import ROOT
+from handgrasp.storage import read_table
 from handgrasp.study.stages import RUNNERS
 
 TEST = config.load("test")
@@ -310,6 +311,17 @@ def test_unwritable_folder_is_one_line(tmp_path):
     f.write_text("x")
     proc = _cli("study", "--config", "test", "--out", str(f / "sub"), "--no-progress")
     assert proc.returncode == 2 and proc.stderr.startswith("error: ") and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_the_cli_runs_the_named_scenario(tmp_path):
+    """``--config test`` is the test scenario (its sizes), not the paper's."""
+    proc = _cli("study", "--config", "test", "--out", str(tmp_path / "t"), "--no-progress", "--workers", "1",
+                "--stages", "montecarlo")
+    assert proc.returncode == 0, proc.stderr
+    designs, _ = read_table(tmp_path / "t" / "montecarlo" / "designs.csv")
+    assert len(designs) == len(config.CLASSES) * config.load("test")["n_per_class"]
+    both = _cli("study", "--config", "test", "-f", "params/quick.yaml", "--out", str(tmp_path / "u"))
+    assert both.returncode == 2 and "not both" in both.stderr
 
 
 def test_a_full_disk_during_the_study_is_one_line(tmp_path):

@@ -49,18 +49,86 @@ def test_numbers_and_table():
     st = synthetic()[4]["stats"]
     assert st["step1"]["final_state_range"] == pytest.approx([0.1, 0.2])
     assert st["step2"]["final_miv_index_min"] == 2.9
-    t = summary.reproduction_table(v)
-    assert len(t) == len(summary.claims())
-    row = t.set_index("id").loc["best_design_1"]
-    assert row["ratio"] == pytest.approx(1.0) and row["holds"]
-    assert t.set_index("id").loc["step1_range", "ratio_low"] == pytest.approx(1.0)
-    assert t["holds"].all()  # the synthetic numbers were built to satisfy every claim
+
+
+
+def _extra(v):
+    """The numbers the synthetic study lacks (volumes, JMD counts), set to satisfy their claims."""
+    return {**v, "human_index_over_thumb_volume": 4.0, "best_thumb_over_index_volume_min": 1.5,
+            "best_thumb_over_human_thumb_volume_min": 3.0, "jmd_unique_lp_N+1": 12.0, "jmd_unique_lp_N+2": 80.0,
+            "jmd_unique_lp_2N": 160.0, "conv1_joints_spread_over_0.2": 0.0}
+
+
+def test_verdict_counts_are_a_recount_of_the_rows():
+    v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
+    verd, table = summary.verdict(v)
+    assert verd["claims_total"] == len(table) == len(summary.claims()) == len(verd["claims"])
+    assert verd["qualitative_holds"] == int(table["holds"].sum())
+    tol = [c for c in verd["claims"] if c["within_tolerance"] is not None]
+    assert verd["with_tolerance"] == len(tol) == int((table["tolerance"] != "none").sum())
+    assert verd["within_tolerance"] == sum(c["within_tolerance"] for c in tol)
+    for c in verd["claims"]:
+        assert {"paper", "ours", "band_lo", "band_hi", "tolerance", "within_tolerance", "holds"} <= set(c)
+    by = {c["id"]: c for c in verd["claims"]}
+    assert by["best_design_1"]["within_tolerance"] and by["best_design_1"]["holds"]  # 34.8 = 34.8
+    assert by["step1_range"]["paper"] == [19.3, 20.8] and by["step1_range"]["ours"] == [19.3, 20.0]
+
+
+def test_a_flattering_rule_is_not_held():
+    # every step-1 design 47 % below the human: the paper says 13-20 % below; that claim must fail
+    mc, cross, s1, s2, conv = synthetic()
+    s1 = {"designs": [{"gq": 24.0 * 0.53} for _ in range(3)]}
+    v = _extra(summary.numbers(mc, cross, s1, s2, conv, human_gq=24.0, intuitive_2n_gq=6.5,
+                               intuitive_2n_asb12_gq=6.0))
+    assert v["step1_below_human_min_pct"] == pytest.approx(47.0)
+    verd, _ = summary.verdict(v)
+    by = {c["id"]: c for c in verd["claims"]}
+    assert not by["step1_below_human"]["holds"] and not by["step1_below_human"]["within_tolerance"]
+    assert by["step1_range"]["holds"]  # still below the human, which is all that claim says
+
+
+def test_every_optimised_design_must_beat_the_human():
+    mc, cross, s1, s2, conv = synthetic()
+    s2 = {"designs": [{"gq": g} for g in (34.8, 30.0, 23.0)]}  # one below the human's 24
+    v = _extra(summary.numbers(mc, cross, s1, s2, conv, human_gq=24.0, intuitive_2n_gq=6.5,
+                               intuitive_2n_asb12_gq=6.0))
+    by = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}
+    assert not by["step2_above_human"]["holds"] and not by["step2_range"]["holds"]
+    assert by["best_design_1"]["holds"]
+
+
+def test_within_tolerance_uses_the_seed_band():
+    v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
+    far = {**v, "best_design_1_gq": 20.0}
+    # our seed alone is far from 34.8 N; a second seed within 10 % brings the band to the paper
+    alone = {c["id"]: c for c in summary.verdict(far)[0]["claims"]}
+    banded = {c["id"]: c for c in summary.verdict(far, [{**v, "best_design_1_gq": 32.0}])[0]["claims"]}
+    assert not alone["best_design_1"]["within_tolerance"]
+    assert banded["best_design_1"]["within_tolerance"]
+    assert banded["best_design_1"]["band_lo"] == 20.0 and banded["best_design_1"]["band_hi"] == 32.0
+    assert banded["best_design_1"]["holds_fraction"] == 0.5  # 20 N is below the human 24 N, 32 N above
 
 
 def test_a_failing_claim_is_reported():
-    v = summary.numbers(*synthetic(), human_gq=40.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0)
-    t = summary.reproduction_table(v).set_index("id")
-    assert not t.loc["step2_range", "holds"] and not t.loc["human_gq", "holds"]
+    v = _extra(summary.numbers(*synthetic(), human_gq=40.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
+    by = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}
+    assert not by["step2_range"]["holds"] and not by["human_gq"]["within_tolerance"]
+
+
+def test_tolerances_parse_and_reject():
+    assert summary.Tolerance.parse("rel 0.10").interval(20.0) == pytest.approx((18.0, 22.0))
+    assert summary.Tolerance.parse("abs 5").interval(13.0) == (8.0, 18.0)
+    assert summary.Tolerance.parse("exact").interval(80.0) == (80.0, 80.0)
+    assert summary.Tolerance.parse("none").interval(1.0) is None
+    for bad in ("rel", "rel -1", "rel x", "about 10 %"):
+        with pytest.raises(DataFileError, match="tolerance"):
+            summary.Tolerance.parse(bad)
+
+
+def test_every_claim_has_a_tolerance_fixed_by_its_unit():
+    df = summary.claims()
+    want = {"N": "rel 0.10", "%": "abs 5", "count": "exact", "ratio": "none"}
+    assert (df["tolerance"] == df["unit"].map(want)).all(), df[["id", "unit", "tolerance"]]
 
 
 def test_bad_claims_file(tmp_path):

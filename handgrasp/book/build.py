@@ -73,7 +73,8 @@ def build(
     if only:
         unknown = [n for n in only if n not in order]
         if unknown:
-            raise BuildError(f"--only {unknown[0]}: no notebook notebooks/{unknown[0]}.ipynb (known: {', '.join(order)})")
+            raise BuildError(f"--only {unknown[0]}: no notebook notebooks/{unknown[0]}.ipynb "
+                             f"(known: {', '.join(order)})")
         names = [n for n in order if n in set(only)]
         if ENVIRONMENT_NOTEBOOK in order and ENVIRONMENT_NOTEBOOK not in names:
             names.append(ENVIRONMENT_NOTEBOOK)

@@ -124,7 +124,8 @@ def pin(src: str | os.PathLike, executed: str | os.PathLike) -> int:
     return n_pinned
 
 
-def pin_all(figures_dir: str | os.PathLike = FIGURES_DIR, notebooks_dir: str | os.PathLike = NOTEBOOKS_DIR) -> list[str]:
+def pin_all(figures_dir: str | os.PathLike = FIGURES_DIR,
+            notebooks_dir: str | os.PathLike = NOTEBOOKS_DIR) -> list[str]:
     """Re-pin every ``notebooks/<name>.ipynb`` from ``book/figures/<name>.ipynb``.
 
     Use after a paper-scale ``handgrasp build`` (the book then shows exactly what is

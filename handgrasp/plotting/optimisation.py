@@ -201,7 +201,8 @@ def grasp_quality_boxes_figure(mc: pd.DataFrame, step1: Sequence[float], step2: 
 
 # ------------------------------------------------------------------------------ Fig. 8
 
-def convergence_figure(chains: pd.DataFrame, dims: tuple[int, int] = (0, 1), *, joint_names: Sequence[str] | None = None):
+def convergence_figure(chains: pd.DataFrame, dims: tuple[int, int] = (0, 1), *,
+                       joint_names: Sequence[str] | None = None):
     """IJRR Fig. 8: (a) the optimisation paths in two joint-centre dimensions, (b) best GQ vs iteration.
 
     Parameters

@@ -132,10 +132,12 @@ def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
     ckpt = cache.Checkpoints(Path(job["stage_dir"]), job["key"])
     n_iter = cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"]
     frames = []
+    prefix = job.get("prefix", "")
     for finger in cfg["finger_order"].split(","):
-        rng = _rng(cfg["seed"], STREAMS[job["stage"]], job["design"], FINGER_CODE[finger])
+        # the stream is the stage's own, or (diagnostics) the one of the chains being extended or varied
+        rng = _rng(cfg["seed"], STREAMS[job.get("stream", job["stage"])], job["design"], FINGER_CODE[finger])
         x0 = np.asarray(hand[finger][field], float)
-        chain = _checkpointed_chain(ckpt, f"design{job['design']:03d}_{finger}", x0,
+        chain = _checkpointed_chain(ckpt, f"{prefix}design{job['design']:03d}_{finger}", x0,
                                     _objective(hand, finger, field, cfg), _proposal(field, hand, finger, cfg),
                                     n_iter, rng, floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
         hand[finger][field] = [float(v) for v in chain.final_state]

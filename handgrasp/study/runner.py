@@ -25,15 +25,15 @@ from typing import Any
 
 from .. import cache, config
 from ..errors import ParameterError, ResultsFileError, StudyBusyError
-from ..executor import default_workers
+from ..executor import default_workers, map_ordered
 from ..paths import RESULTS_DIR
 from ..provenance import record
 from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, read_table, write_json, write_table
 from .schema import OUTPUTS, STAGES, UPSTREAM, check_outputs, stage_params
-from .stages import RUNNERS, StageContext
+from .stages import RUNNERS, SEED_STAGES, StageContext
 
 __all__ = ["run_study", "load_stage", "stage_dir", "timings", "stage_provenance", "results_root", "scenario_of",
-           "read_outputs", "StudyLock"]
+           "read_outputs", "band_scenario", "StudyLock"]
 
 
 def scenario_of(source: Any) -> config.Scenario:
@@ -112,8 +112,9 @@ def _write_outputs(sdir: Path, stage: str, outputs: Mapping[str, Any], prov: Map
 
 
 def read_outputs(sdir: Path, stage: str, cfg: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """A stage's outputs (DataFrames for ``.csv``, objects for ``.json``), checked for shape when
-    ``cfg`` is given (:func:`handgrasp.study.schema.check_outputs`).
+    """A stage's outputs: DataFrames for ``.csv``, objects for ``.json``.
+
+    Checked for shape when ``cfg`` is given (:func:`handgrasp.study.schema.check_outputs`).
     """
     out = {}
     for name, fname in OUTPUTS[stage].items():
@@ -136,11 +137,47 @@ def _closure(stages: Iterable[str]) -> set[str]:
     return need
 
 
+def _stage_sources(stage: str) -> dict[str, str]:
+    if stage != "bands":
+        return cache.code_sources(RUNNERS[stage])
+    # the band reruns the study's own stages: their code is its code
+    out: dict[str, str] = {}
+    for s in ("bands", *SEED_STAGES):
+        out.update(cache.code_sources(RUNNERS[s]))
+    out.update(cache.code_sources(_band_job))
+    return dict(sorted(out.items()))
+
+
 def _stage_inputs(stage: str, cfg: Mapping[str, Any], keys: Mapping[str, str], data: Mapping[str, str]) -> dict:
     # the claims table only feeds the summary: editing it must not rerun the MCMC
     sdata = {k: h for k, h in data.items() if stage == "summary" or not k.startswith("paper_claims")}
     return cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
-                        cache.code_sources(RUNNERS[stage]), sdata)
+                        _stage_sources(stage), sdata)
+
+
+def band_scenario(cfg: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """The scenario of one seed of the band: the same study with root seed ``seed``.
+
+    It runs neither a band of its own nor the human SD draws (they do not depend on the root seed).
+    """
+    return {**cfg, "seed": int(seed), "band_seeds": 1, "human_sd_draws": 0}
+
+
+def _band_job(job: Mapping[str, Any]) -> dict[str, Any]:
+    """One seed of the band: its own cached study in ``job["out"]``, run up to its summary."""
+    root = run_study(band_scenario(job["cfg"], job["seed"]), out=job["out"], workers=1, progress=False,
+                     stages=["summary"], log=None)
+    summ = read_outputs(root / "summary", "summary")["summary"]
+    return {"seed": int(job["seed"]), "numbers": summ["numbers"]}
+
+
+def _seed_runner(root: Path, cfg: Mapping[str, Any], workers: int, progress: bool
+                 ) -> Callable[[list[int]], list[dict[str, Any]]]:
+    """``run_seeds`` of the bands stage: one study per seed, the seeds in parallel (one worker each)."""
+    def run_seeds(seeds: list[int]) -> list[dict[str, Any]]:
+        jobs = [{"cfg": dict(cfg), "seed": s, "out": str(root / "bands" / "seeds" / f"seed{s}")} for s in seeds]
+        return map_ordered(_band_job, jobs, workers=workers, progress=progress, desc="bands")
+    return run_seeds
 
 
 def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: int | None = None,
@@ -227,7 +264,8 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
                 tmp.unlink(missing_ok=True)
             up = {u: results[u] if u in results else read_outputs(root / u, u, cfg) for u in UPSTREAM[stage]}
             t0 = time.perf_counter()
-            outputs = RUNNERS[stage](StageContext(cfg, up, ckpt, workers, progress, say))
+            outputs = RUNNERS[stage](StageContext(cfg, up, ckpt, workers, progress, say,
+                                                  run_seeds=_seed_runner(root, cfg, workers, progress)))
             seconds = time.perf_counter() - t0
             check_outputs(stage, outputs, cfg)
             prov = record(stage_params(cfg, stage), cfg["seed"], stage=stage, key=key)

@@ -21,14 +21,17 @@ from ..errors import ResultsFileError
 __all__ = ["STAGES", "UPSTREAM", "OUTPUTS", "STREAMS", "FINGER_CODE", "STAGE_PARAMS", "stage_params",
            "check_outputs"]
 
-STAGES = ("montecarlo", "crossover", "step1", "step2", "convergence", "summary")
+STAGES = ("montecarlo", "crossover", "step1", "step2", "convergence", "human", "bands", "summary", "diagnostics")
 UPSTREAM = {
     "montecarlo": (),
     "crossover": ("montecarlo",),
     "step1": ("crossover",),
     "step2": ("step1",),
     "convergence": ("crossover", "step1"),
-    "summary": ("montecarlo", "crossover", "step1", "step2", "convergence"),
+    "human": (),
+    "bands": (),
+    "summary": ("montecarlo", "crossover", "step1", "step2", "convergence", "human", "bands"),
+    "diagnostics": ("crossover", "step1", "step2"),
 }
 #: First element of each random stream's spawn key.
 STREAMS = {"montecarlo": 1, "step1": 2, "step2": 3, "convergence_step1": 4, "convergence_step2": 5,
@@ -43,13 +46,16 @@ OUTPUTS = {
     "step1": {"chains": "chains.csv", "designs": "designs.json"},
     "step2": {"chains": "chains.csv", "designs": "designs.json"},
     "convergence": {"step1_chains": "step1_chains.csv", "step2_chains": "step2_chains.csv", "stats": "stats.json"},
+    "human": {"human": "human.json", "draws": "human_draws.csv"},
+    "bands": {"bands": "bands.json"},
     "summary": {"summary": "summary.json", "table": "reproduction_table.csv"},
+    "diagnostics": {"diagnostics": "diagnostics.json", "chains": "chains.csv"},
 }
 
 _GRASP = config.GRASP_KEYS
 _FLOORS = ("miv_floor_index", "miv_floor_thumb")
 _SUMS = ("tension_sum_index", "tension_sum_thumb")
-_POSTURE = config.POSTURE_KEYS["index"] + config.POSTURE_KEYS["thumb"]
+_POSTURE = config.POSTURE_KEYS["index"] + config.POSTURE_KEYS["thumb"] + config.CONTACT_KEYS
 #: Parameters each stage's results depend on (its cache key uses only these).
 STAGE_PARAMS = {
     "montecarlo": ("n_per_class", "null_test", "terminations") + _GRASP + _FLOORS + _SUMS + _POSTURE,
@@ -60,7 +66,13 @@ STAGE_PARAMS = {
     "convergence": ("convergence_design", "n_random_starts", "n_tension_seeds", "n_iter_centres",
                     "n_iter_tensions", "sigma_centres", "sigma_tensions", "nonnegativity", "max_rounds",
                     "gain_iteration", "max_redraws", "min_relative_gain") + _GRASP + _FLOORS + _POSTURE,
+    "human": ("human_sd_draws", "human_sd_seed") + _GRASP,
+    # the band is the same study with other root seeds: every parameter of the study counts
+    "bands": ("band_seeds",) + tuple(config.MODEL_KEYS),
     "summary": ("gain_iteration",) + _GRASP + _SUMS + _POSTURE,
+    "diagnostics": ("n_iter_tensions", "sigma_tensions", "nonnegativity", "max_rounds", "finger_order",
+                    "min_relative_gain", "diagnostic_iterations", "diagnostic_sigma_tensions") + _GRASP + _FLOORS
+                   + _POSTURE,
 }
 
 
@@ -129,12 +141,25 @@ def check_outputs(stage: str, outputs: Mapping[str, Any], cfg: Mapping[str, Any]
         _records(stage, "designs", outputs["designs"], cfg["n_designs"])
         _rows(stage, "chains", outputs["chains"], cfg["n_designs"] * 2 * (n_iter + 1))
     elif stage == "convergence":
-        _rows(stage, "step1_chains", outputs["step1_chains"], (cfg["n_random_starts"] + 1) * (cfg["n_iter_centres"] + 1))
+        _rows(stage, "step1_chains", outputs["step1_chains"],
+              (cfg["n_random_starts"] + 1) * (cfg["n_iter_centres"] + 1))
         _rows(stage, "step2_chains", outputs["step2_chains"], cfg["n_tension_seeds"] * (cfg["n_iter_tensions"] + 1))
         if not isinstance(outputs["stats"], Mapping) or not {"step1", "step2"} <= set(outputs["stats"]):
             raise ResultsFileError("convergence/stats.json: expected the step1 and step2 statistics")
+    elif stage == "human":
+        _rows(stage, "draws", outputs["draws"], 2 * cfg["human_sd_draws"])
+        if not isinstance(outputs["human"], Mapping) or "grasp_quality" not in outputs["human"]:
+            raise ResultsFileError("human/human.json: expected the human hand's numbers")
+    elif stage == "bands":
+        seeds = outputs["bands"].get("seeds") if isinstance(outputs["bands"], Mapping) else None
+        if not isinstance(seeds, list) or len(seeds) != cfg["band_seeds"] - 1:
+            raise ResultsFileError(f"bands/bands.json: expected {cfg['band_seeds'] - 1} extra seeds")
     elif stage == "summary":
         summ = outputs["summary"]
-        if not isinstance(summ, Mapping) or "numbers" not in summ or "table" not in summ:
-            raise ResultsFileError("summary/summary.json: expected 'numbers' and 'table'")
-        _rows(stage, "table", outputs["table"], len(summ["table"]))
+        if not isinstance(summ, Mapping) or "numbers" not in summ or "verdict" not in summ:
+            raise ResultsFileError("summary/summary.json: expected 'numbers' and 'verdict'")
+        _rows(stage, "table", outputs["table"], summ["verdict"]["claims_total"])
+    elif stage == "diagnostics":
+        n = cfg["n_designs"] * 2
+        want = n * (cfg["diagnostic_iterations"] + 1) + n * (cfg["n_iter_tensions"] + 1)
+        _rows(stage, "chains", outputs["chains"], want)

@@ -30,13 +30,14 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
-from .. import cache, config, crossover, mcmc, montecarlo, summary
+from .. import assumptions, cache, config, crossover, human, mcmc, montecarlo, summary
 from ..executor import map_ordered
 from . import chains
 
-__all__ = ["StageContext", "RUNNERS"]
+__all__ = ["StageContext", "RUNNERS", "SEED_STAGES"]
 
 
 @dataclass
@@ -57,6 +58,9 @@ class StageContext:
         Progress bars on stderr.
     log : callable
         One line per event.
+    run_seeds : callable or None
+        ``run_seeds(seeds) -> [numbers, ...]``: the whole study with other root seeds (given by the
+        runner to the ``bands`` stage, which must not import the runner).
     """
 
     cfg: dict[str, Any]
@@ -65,6 +69,7 @@ class StageContext:
     workers: int
     progress: bool
     log: Callable[[str], None]
+    run_seeds: Callable[[list[int]], list[dict[str, Any]]] | None = None
 
 
 def _montecarlo(ctx: StageContext) -> dict[str, Any]:
@@ -138,12 +143,86 @@ def _convergence(ctx: StageContext) -> dict[str, Any]:
     return {"step1_chains": c1, "step2_chains": c2, "stats": stats}
 
 
+def _human(ctx: StageContext) -> dict[str, Any]:
+    """The human hand's numbers and their spread over the published cadaveric SDs."""
+    cfg = ctx.cfg
+    grasp = config.grasp_of(cfg)
+    rec = human.human_hand_numbers(**grasp)
+    rec["index_volume"] = float(human.index_forceset().volume)
+    rec["thumb_volume"] = float(human.thumb_forceset().volume)
+    frames = []
+    for k, kind in enumerate(("specimen", "mean")):
+        d = assumptions.sd_study(cfg["human_sd_draws"], np.random.SeedSequence(cfg["human_sd_seed"], spawn_key=(k,)),
+                                 kind=kind, **grasp)
+        d.insert(0, "kind", kind)
+        frames.append(d)
+        q = d["grasp_quality_N"].to_numpy(float)
+        ok = q > 0
+        rec[f"sd_{kind}"] = {"n_draws": int(len(q)), "degenerate_fraction": float(1 - ok.mean()) if len(q) else None,
+                             "gq": assumptions.interval(q), "gq_nondegenerate": assumptions.interval(q[ok]),
+                             "index_miv": assumptions.interval(d["index_miv"]),
+                             "thumb_miv": assumptions.interval(d["thumb_miv"])}
+    return {"human": rec, "draws": pd.concat(frames, ignore_index=True)}
+
+
+def _bands(ctx: StageContext) -> dict[str, Any]:
+    """The study's numbers with the other root seeds ``seed + 1 .. seed + band_seeds - 1``."""
+    seeds = [ctx.cfg["seed"] + k for k in range(1, ctx.cfg["band_seeds"])]
+    if not seeds:
+        return {"bands": {"seeds": []}}
+    if ctx.run_seeds is None:
+        raise RuntimeError("the bands stage needs the runner's run_seeds")
+    return {"bands": {"seeds": ctx.run_seeds(seeds)}}
+
+
 def _summary(ctx: StageContext) -> dict[str, Any]:
     return summary.build(ctx.upstream, ctx.cfg)
+
+
+def _diagnostics(ctx: StageContext) -> dict[str, Any]:
+    """Step 2 under the microscope: acceptance, floor-only rejections, longer chains, JMD's smaller steps."""
+    cfg = ctx.cfg
+    hands = list(ctx.upstream["step1"]["designs"])
+    main = ctx.upstream["step2"]["chains"]
+    variants = {"long": {**cfg, "n_iter_tensions": cfg["diagnostic_iterations"]},
+                "small_steps": {**cfg, "sigma_tensions": cfg["diagnostic_sigma_tensions"]}}
+    jobs = [{"cfg": vcfg, "hand": {k: h[k] for k in ("index", "thumb")}, "field": "tensions", "design": h["design"],
+             "stage": "diagnostics", "stream": "step2", "prefix": f"{name}_", "stage_dir": str(ctx.ckpt.stage_dir),
+             "key": ctx.ckpt.key} for name, vcfg in variants.items() for h in hands]
+    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="diagnostics")
+    frames = []
+    for job, r in zip(jobs, res):
+        for f in r["chains"]:
+            frames.append(f.assign(variant=job["prefix"].rstrip("_")))
+    table = pd.concat(frames, ignore_index=True)
+    floors, gain = config.floors_of(cfg), cfg["min_relative_gain"]
+    last = cfg["finger_order"].split(",")[-1]
+
+    def finals(df: pd.DataFrame) -> dict[int, float]:
+        # the hand's GQ after its last finger's chain
+        g = df[df["finger"] == last].sort_values("iteration")
+        return {int(d): float(x["gq"].iloc[-1]) for d, x in g.groupby("design")}
+
+    variant = {name: table[table["variant"] == name] for name in variants}
+    ends = {"paper": finals(main), **{name: finals(v) for name, v in variant.items()}}
+    per = [{"design": d, "gq_start": float(h["gq"]), **{f"gq_{name}": ends[name][d] for name in ends}}
+           for d, h in ((int(h["design"]), h) for h in hands)]
+    out = {"step2": {"paper": mcmc.step_statistics(main, floors=floors, min_gain=gain),
+                     **{name: mcmc.step_statistics(v, floors=floors, min_gain=gain) for name, v in variant.items()}},
+           "designs": per,
+           "gq": {name: assumptions.interval([r[f"gq_{name}"] for r in per], 1.0) for name in ends},
+           "iterations": {"paper": cfg["n_iter_tensions"], "long": cfg["diagnostic_iterations"],
+                          "small_steps": cfg["n_iter_tensions"]},
+           "sigma_tensions": {"paper": cfg["sigma_tensions"], "long": cfg["sigma_tensions"],
+                              "small_steps": cfg["diagnostic_sigma_tensions"]}}
+    return {"diagnostics": out, "chains": table}
 
 
 #: Stage name -> its function.
 RUNNERS: dict[str, Callable[[StageContext], dict[str, Any]]] = {
     "montecarlo": _montecarlo, "crossover": _crossover, "step1": _step1, "step2": _step2,
-    "convergence": _convergence, "summary": _summary,
+    "convergence": _convergence, "human": _human, "bands": _bands, "summary": _summary,
+    "diagnostics": _diagnostics,
 }
+#: The stages a seed of the band runs (its own study up to the summary, without bands or diagnostics).
+SEED_STAGES = ("montecarlo", "crossover", "step1", "step2", "convergence", "human", "summary")

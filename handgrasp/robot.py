@@ -184,9 +184,10 @@ class FingerDesign:
 
 @lru_cache(maxsize=256)
 def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
-                    contact: tuple[float, float] = (1.0, 0.0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    contact: tuple[float, float] = (1.0, 0.0),
+                    links: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key),
-                                    contact_position=contact[0], contact_tilt_deg=contact[1])
+                                    contact_position=contact[0], contact_tilt_deg=contact[1], links=links)
     P = np.linalg.pinv(J.T)  # (3, N): (J_v^T)^+
     Nl = kinematics.left_null_space(J)  # (N, N-3)
     for a in (P, Nl):
@@ -195,15 +196,21 @@ def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
 
 
 def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
-                    contact_tilt_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg) and contact geometry, cached."""
+                    contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg), contact geometry and link lengths (m), cached.
+
+    ``links`` = None keeps the Shadow link lengths (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`).
+    """
     key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
-    return _jacobian_parts(finger, key, kinematics.check_contact(contact_position, contact_tilt_deg))
+    # None stays None in the cache key, so the default path is exactly the one without links
+    links_key = None if links is None else kinematics.check_links(finger, links)
+    return _jacobian_parts(finger, key, kinematics.check_contact(contact_position, contact_tilt_deg), links_key)
 
 
 def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = None,
                     diameters_mm: npt.ArrayLike | None = None, contact_position: float = 1.0,
-                    contact_tilt_deg: float = 0.0) -> ForceSet:
+                    contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None) -> ForceSet:
     r"""Finger force set of a robotic finger design.
 
     Parameters
@@ -216,6 +223,9 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
     contact_position, contact_tilt_deg : float
         Contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); default the end of the
         distal link, normal perpendicular to it.
+    links : (N,) array_like or None
+        Link lengths (m), one after each joint; default the Shadow lengths
+        (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`).
 
     Returns
     -------
@@ -245,7 +255,7 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
     if not isinstance(design, FingerDesign):
         raise ParameterError(f"design must be a FingerDesign, got {type(design).__name__}")
     _, P, Nl = finger_jacobian(design.finger, posture, contact_position=contact_position,
-                               contact_tilt_deg=contact_tilt_deg)
+                               contact_tilt_deg=contact_tilt_deg, links=links)
     RF = design.moment_arms(diameters_mm) * design.tensions[None, :]  # (N, m), N m per unit activation
     return ForceSet.from_basis(P @ RF, Nl.T @ RF)
 
@@ -253,6 +263,7 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
 def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
                  index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
                  contact_position: float = 1.0, contact_tilt_deg: float = 0.0,
+                 index_links: npt.ArrayLike | None = None, thumb_links: npt.ArrayLike | None = None,
                  **grasp_kwargs: Any) -> tuple[GraspQuality, float, float]:
     """Grasp quality of the index-thumb pinch of two robotic finger designs.
 
@@ -263,6 +274,8 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
         Joint angles (deg); defaults are the cadaver postures.
     contact_position, contact_tilt_deg : float
         Contact geometry of both fingers (:func:`finger_forceset`).
+    index_links, thumb_links : array_like or None
+        Link lengths (m) of each finger (:func:`finger_forceset`); defaults are the Shadow lengths.
     **grasp_kwargs
         Passed to :func:`handgrasp.grasp_quality` (mu, torsion_ratio, cone_sides, cone, ball_radius,
         method).
@@ -276,8 +289,8 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
         if not isinstance(d, FingerDesign) or d.finger != f:
             raise ParameterError(f"{name} must be a FingerDesign of the {f}, got {d!r}")
     contact = {"contact_position": contact_position, "contact_tilt_deg": contact_tilt_deg}
-    fi = finger_forceset(index_design, posture=index_posture, **contact)
-    ft = finger_forceset(thumb_design, posture=thumb_posture, **contact)
+    fi = finger_forceset(index_design, posture=index_posture, links=index_links, **contact)
+    ft = finger_forceset(thumb_design, posture=thumb_posture, links=thumb_links, **contact)
     return grasp_quality(fi, ft, **grasp_kwargs), fi.miv, ft.miv
 
 

@@ -13,8 +13,8 @@ Three pure steps on tidy tables:
    ``evaluate(index_signs, thumb_signs) -> Evaluation`` (so tests need no hand model);
 3. :func:`select` — the ``k`` pairs with the highest grasp quality.
 
-Ties (equal to :data:`RANK_DIGITS` significant digits) are broken by table order (stable sorts),
-so the selection is deterministic and does not depend on round-off.
+Ties (values within a relative :data:`RANK_RTOL` of each other, :func:`tie_groups`) are broken by
+table order (stable sorts), so the selection is deterministic and does not depend on round-off.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from . import config
 from .errors import ParameterError
 from .mcmc import Evaluation
 
-__all__ = ["canonical_signs", "top_structures", "cross", "select"]
+__all__ = ["canonical_signs", "tie_groups", "RANK_RTOL", "top_structures", "cross", "select"]
 
 
 def canonical_signs(signs: str) -> str:
@@ -49,16 +49,39 @@ def _need(df: pd.DataFrame, cols: Sequence[str], what: str) -> None:
         raise ParameterError(f"{what} needs column(s) {missing}; the table has {list(df.columns)}")
 
 
-#: Significant digits that count when ranking by MIV or GQ. Values equal to this precision are
-#: ties, broken by table order: many top matrices share an MIV exactly (e.g. the palmar force cap
-#: of the distal joint), and ranking on the last bits would let round-off choose the designs.
-RANK_DIGITS = 9
+#: Relative gap below which two MIVs or GQs are a tie when ranking. Many top matrices share an MIV
+#: exactly (e.g. the palmar force cap of the distal joint), and ranking on the last bits would let
+#: round-off (the CPU's BLAS kernel) choose the designs.
+RANK_RTOL = 1e-9
 
 
-def _rank_key(values: npt.ArrayLike) -> np.ndarray:
-    """``values`` rounded to :data:`RANK_DIGITS` significant digits (the sort key)."""
+def tie_groups(values: npt.ArrayLike, rtol: float = RANK_RTOL) -> np.ndarray:
+    """Rank of each value's tie group, 0 for the highest.
+
+    Sorted from high to low, a value joins the group of the one before it when it is lower by at
+    most ``rtol`` times that value's magnitude. Unlike rounding to a number of digits, equal values
+    perturbed by round-off never fall on two sides of a boundary; only values that genuinely differ
+    by about ``rtol`` could, and those are not the ties of the model.
+
+    Parameters
+    ----------
+    values : (n,) array_like
+    rtol : float
+
+    Returns
+    -------
+    (n,) int array
+    """
     v = np.asarray(values, dtype=float)
-    return np.array([float(f"{x:.{RANK_DIGITS}g}") for x in v])
+    if v.ndim != 1 or not np.all(np.isfinite(v)):
+        raise ParameterError("tie_groups needs a 1-D array of finite values")
+    order = np.argsort(-v, kind="mergesort")
+    sv = v[order]
+    new = np.ones(len(v), dtype=bool)
+    new[1:] = (sv[:-1] - sv[1:]) > rtol * np.abs(sv[:-1])
+    groups = np.empty(len(v), dtype=int)
+    groups[order] = np.cumsum(new) - 1
+    return groups
 
 
 def top_structures(
@@ -108,8 +131,8 @@ def top_structures(
         df = df[~df["signs"].map(canonical_signs).duplicated(keep="first")]
     if len(df) < k:
         raise ParameterError(f"top_structures needs at least k={k} distinct {finger} matrices, got {len(df)}")
-    df = df.assign(_key=_rank_key(df["miv"]))
-    df = df.sort_values("_key", ascending=False, kind="mergesort").head(int(k))
+    df = df.assign(_key=tie_groups(df["miv"]))
+    df = df.sort_values("_key", kind="mergesort").head(int(k))
     df = df.drop(columns="_key").reset_index(drop=True)
     df.insert(0, "rank", np.arange(len(df)))
     return df
@@ -180,8 +203,8 @@ def select(crossed: pd.DataFrame, k: int = 10, *, require_floors: bool = True) -
     if int(k) != k or k < 1 or k > len(crossed):
         raise ParameterError(f"k={k!r} is not allowed: expected an integer in [1, {len(crossed)}]")
     _need(crossed, ["gq", "floors_met"], "select")
-    df = crossed.assign(_key=_rank_key(crossed["gq"]))
-    df = df.sort_values("_key", ascending=False, kind="mergesort").drop(columns="_key")
+    df = crossed.assign(_key=tie_groups(crossed["gq"]))
+    df = df.sort_values("_key", kind="mergesort").drop(columns="_key")
     if require_floors:
         df = df.sort_values("floors_met", ascending=False, kind="mergesort")
     df = df.head(int(k)).reset_index(drop=True)

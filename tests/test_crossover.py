@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from handgrasp import crossover
 from handgrasp.crossover import cross, select, top_structures
 from handgrasp.errors import ParameterError
 from handgrasp.mcmc import Evaluation
@@ -98,3 +99,23 @@ def test_round_off_does_not_change_the_selection():
     # a real difference (1e-6 relative) still decides
     noisy.loc[20, "index_miv"] = 10.788 * (1 + 1e-6)
     assert top_structures(noisy, "index", 10)["source_row"].iloc[0] == 20
+
+
+def test_ties_do_not_split_at_a_rounding_boundary():
+    # 1.2345678950 sits on a 9-significant-digit rounding boundary: rounding would order these three
+    # equal-up-to-round-off values by their last bits; tie groups keep them one group (table order)
+    x = 1.2345678950
+    g = crossover.tie_groups([x - 4e-16, x + 4e-16, x, 0.5, x * (1 - 1e-6)])
+    assert g.tolist() == [0, 0, 0, 2, 1]
+    with pytest.raises(ParameterError):
+        crossover.tie_groups([1.0, float("nan")])
+
+
+def test_tied_mivs_are_ranked_by_table_order_whatever_their_last_bits():
+    rng = np.random.default_rng(1)
+    base = 12.58641
+    designs = pd.DataFrame({"index_signs": [f"+-{'+' * k}/0{'-' * (k + 1)}" for k in range(6)],
+                            "index_miv": base * (1 + rng.uniform(-1e-15, 1e-15, 6))})
+    designs.loc[5, "index_miv"] = 20.0
+    top = crossover.top_structures(designs, "index", 4)
+    assert top["source_row"].tolist() == [5, 0, 1, 2]

@@ -137,6 +137,12 @@ def _closure(stages: Iterable[str]) -> set[str]:
     return need
 
 
+#: Data files only the summary (and the band's summaries) read: the papers' claims and digitised
+#: figures (not Table 1, which the robot fingers use).
+_SUMMARY_ONLY_DATA = ("paper_claims", "paper_fig6", "paper_fig9_tensions", "paper_routings",
+                      "jmd2014_fig3_base_matrices")
+
+
 def _stage_sources(stage: str) -> dict[str, str]:
     if stage != "bands":
         return cache.code_sources(RUNNERS[stage])
@@ -149,8 +155,9 @@ def _stage_sources(stage: str) -> dict[str, str]:
 
 
 def _stage_inputs(stage: str, cfg: Mapping[str, Any], keys: Mapping[str, str], data: Mapping[str, str]) -> dict:
-    # the claims table only feeds the summary: editing it must not rerun the MCMC
-    sdata = {k: h for k, h in data.items() if stage == "summary" or not k.startswith("paper_claims")}
+    # what the papers print (claims, digitised figures) only feeds the summary: editing it must not
+    # rerun the MCMC
+    sdata = {k: h for k, h in data.items() if stage in ("summary", "bands") or not k.startswith(_SUMMARY_ONLY_DATA)}
     return cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
                         _stage_sources(stage), sdata)
 

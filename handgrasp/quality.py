@@ -102,6 +102,16 @@ def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_ra
     for name, fs in (("index", index), ("thumb", thumb)):
         if not isinstance(fs, ForceSet):
             raise ParameterError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
+    return validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, method)
+
+
+def validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, method="fast"):
+    """Check the grasp-model settings of :func:`grasp_quality` (everything but the force sets).
+
+    Returns ``(mu, torsion_ratio, cone_sides, cone, ball_radius, method)`` normalised (floats, int);
+    raises :class:`ParameterError` naming the bad argument. Shared by :func:`validate_settings` and
+    :func:`handgrasp.batch.grasp_quality_batch`.
+    """
     mu = _check_number("mu", mu, "finite and >= 0")
     if not math.isfinite(mu) or mu < 0:
         raise ParameterError(f"mu must be finite and >= 0, got {mu!r}")

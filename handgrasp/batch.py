@@ -1,0 +1,529 @@
+"""Batch evaluation of the grasp quality: :func:`grasp_quality` for many designs at once.
+
+:func:`grasp_quality_batch` evaluates the same exact fast method as :func:`handgrasp.grasp_quality`
+(``fast-metrics.md`` section 4: Fubini + 2-D mixed areas for the volume, a finite candidate set of
+GWS facet normals for r_ball) on a list of ``(index, thumb)`` pairs. The mathematics is unchanged;
+only the bookkeeping differs, so that the per-call Python and numpy overhead (most of the cost of
+one evaluation on these tiny inputs) is paid once per batch instead of once per design:
+
+* **per settings** (shared by every pair): the pinch geometry ``_setup`` (already cached by
+  :mod:`handgrasp.quality`);
+* **per distinct finger** (a ForceSet object, keyed by identity within the call): ``S3 = FFS ∩
+  pyramid`` (one 3-D halfspace intersection and one 3-D hull, as in :func:`grasp.contact_hull`), the
+  facet list of S4, the tetrahedral integrals; then per finger *role* (index or thumb, since the
+  contact maps differ): the 2-D hull of the x-projection (a vectorised monotone chain instead of
+  Qhull), the direction classes of the facets, the lifted facet functionals and the wrench vertices.
+  A finger that appears in several pairs (crossover grids, MCMC chains) is processed once;
+* **per pair**, vectorised over the whole batch with padded arrays: the projection envelopes
+  B_j(nu) (from the S3 triangulation, no hull), the volume, the screened (c)/(d) candidates (the 4 best
+  of every direction class, as in :func:`quality.fast_metrics`) and the direct re-evaluation of all
+  candidates from the vertices.
+
+Every array operation of :func:`quality.fast_metrics` has a padded counterpart here that keeps the
+order of facets, nodes and candidates, so ties are broken the same way.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import ParameterError
+from .forceset import RANK_RTOL, ForceSet
+from .grasp import NORMAL, contact_hull
+from .quality import (GraspQuality, _setup, characteristic_length, degeneracy, fast_metrics,
+                      validate_model_settings)
+
+__all__ = ["grasp_quality_batch"]
+
+#: Screened (c)/(d) candidates per direction class that are re-evaluated from the vertices (as in
+#: :func:`handgrasp.quality.fast_metrics`).
+_BEST_PER_CLASS = 4
+_AXIS_TOL = 1e-9  # rad, as quality._axes
+
+
+def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
+                        ball_radius=0.03):
+    """Grasp quality of many two-finger pinches, identical to :func:`grasp_quality` per pair.
+
+    Parameters
+    ----------
+    pairs : iterable of (ForceSet, ForceSet)
+        ``(index, thumb)`` finger force sets (N, contact frames), B pairs. The same ForceSet object
+        may appear in several pairs (and in both roles): its per-finger work is done once.
+    mu, torsion_ratio, cone_sides, cone, ball_radius :
+        Grasp model shared by every pair, as in :func:`handgrasp.grasp_quality` (validated by the same
+        code, same messages). ``ball_radius`` in m.
+
+    Returns
+    -------
+    list of GraspQuality
+        B results in input order, each equal to ``grasp_quality(index, thumb, **settings)`` (fast
+        method) up to round-off: value, ball_radius, characteristic_length and volume agree to
+        ~1e-12 relative (the test suite demands 1e-9), the ``degenerate`` reasons are the same strings,
+        ``weakest_direction`` is a facet normal attaining r_ball (the same one except for exact ties).
+        ``method`` is "fast" and ``qhull_options`` None.
+
+    Raises
+    ------
+    ParameterError (a ValueError)
+        A bad setting (named, as by :func:`grasp_quality`), ``pairs`` not iterable, or an element that
+        is not an ``(index, thumb)`` tuple/list of two ForceSets (the message names its position,
+        e.g. ``pairs[3]``). Nothing is evaluated then.
+    scipy.spatial.QhullError
+        Only where :func:`grasp_quality` would raise it for that pair (first such pair in input
+        order); the batch is then not returned.
+
+    Notes
+    -----
+    Degenerate pairs (a force set with MIV 0 or an empty interior, ``mu = 0``, ``torsion_ratio =
+    inf``, an empty contact set, or the origin outside the GWS) give the same GraspQuality as
+    :func:`grasp_quality`. Memory is O(B * n^2) for n ~ the number of S3 boundary triangles (tens);
+    batches of a few thousand pairs are fine. Single-threaded (numpy/scipy only).
+    """
+    mu, tr, K, cone, r, _ = validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius)
+    items = _check_pairs(pairs)
+    settings = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
+    out = [None] * len(items)
+
+    def result(k, rb, vol, wd, reason):
+        cl = characteristic_length(vol)
+        out[k] = GraspQuality(rb, cl, rb + cl, vol, wd, reason, "fast", None, **settings)
+
+    todo = []
+    for k, (a, b) in enumerate(items):
+        reason = degeneracy(a, b, mu, tr)
+        if reason is not None:
+            out[k] = GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, "fast", None, **settings)
+        else:
+            todo.append(k)
+    if not todo:
+        return out
+    cst = _setup(mu, tr, K, cone, r)
+    if cst is None:
+        for k in todo:
+            result(k, 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6")
+        return out
+    if not (cst[1]["x_torsion_free"] and cst[2]["x_torsion_free"]):  # not the antipodal pinch
+        for k in todo:
+            result(k, *fast_metrics(items[k][0], items[k][1], **settings))
+        return out
+
+    # ---- per distinct finger: S3 and its triangulation (Qhull), rank test
+    slot, fingers = {}, []
+    for k in todo:
+        for fs in items[k]:
+            if id(fs) not in slot:
+                slot[id(fs)] = len(fingers)
+                fingers.append(fs)
+    hulls, errors = [], {}
+    for n, fs in enumerate(fingers):
+        try:
+            hulls.append(contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, cst["pyr_hs"]))
+        except Exception as exc:  # raised below only where grasp_quality would raise it
+            errors[n] = exc
+            hulls.append(None)
+    fd = _finger_stage(hulls, cst["mu_rot"])
+    ok_pairs, i1, i2 = [], [], []
+    for k in todo:
+        si, st = slot[id(items[k][0])], slot[id(items[k][1])]
+        for name, s in (("index", si), ("thumb", st)):
+            if s in errors:
+                raise errors[s]
+            if not fd["full"][s]:
+                result(k, 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior")
+                break
+        else:
+            ok_pairs.append(k)
+            i1.append(si)
+            i2.append(st)
+    if not ok_pairs:
+        return out
+
+    # ---- per finger role (index = 1, thumb = 2): only the fingers used in that role
+    units, pidx = {}, {}
+    for role, idx in ((1, i1), (2, i2)):
+        uniq, inv = np.unique(np.asarray(idx), return_inverse=True)
+        units[role] = _role_stage(fd, uniq, cst[role], cst["mu_rot"])
+        pidx[role] = inv
+    rb, vol, wd = _pair_stage(units, pidx, cst)
+    for n, k in enumerate(ok_pairs):
+        if wd[n] is None:
+            result(k, 0.0, float(vol[n]), None, "origin not interior to the grasp wrench set (r_ball = 0)")
+        else:
+            result(k, float(rb[n]), float(vol[n]), wd[n], None)
+    return out
+
+
+def _check_pairs(pairs):
+    if isinstance(pairs, (str, bytes, ForceSet)):
+        raise ParameterError(f"pairs must be an iterable of (index, thumb) ForceSet pairs, got "
+                             f"{type(pairs).__name__}")
+    try:
+        items = list(pairs)
+    except TypeError:
+        raise ParameterError(f"pairs must be an iterable of (index, thumb) ForceSet pairs, got "
+                             f"{type(pairs).__name__}") from None
+    for k, p in enumerate(items):
+        if not isinstance(p, (tuple, list)) or len(p) != 2:
+            raise ParameterError(f"pairs[{k}] must be an (index, thumb) pair of handgrasp.ForceSet, "
+                                 f"got {type(p).__name__}"
+                                 + (f" of length {len(p)}" if isinstance(p, (tuple, list)) else ""))
+        for name, fs in zip(("index", "thumb"), p):
+            if not isinstance(fs, ForceSet):
+                raise ParameterError(f"pairs[{k}]: {name} must be a handgrasp.ForceSet, got "
+                                     f"{type(fs).__name__}")
+    return items
+
+
+# --------------------------------------------------------------------------------------------
+# padded helpers
+
+def _pad_rows(arrays, width, fill_first=True):
+    """Stack ragged (n_i, ...) arrays into (B, width, ...): padding repeats row 0 (or zeros)."""
+    a0 = arrays[0]
+    out = np.zeros((len(arrays), width) + a0.shape[1:], dtype=a0.dtype)
+    for b, a in enumerate(arrays):
+        n = len(a)
+        out[b, :n] = a
+        if fill_first and n < width:
+            out[b, n:] = a[0]
+    return out
+
+
+def _cross(u, v):
+    """Cross product over the last axis (np.cross without its generic overhead)."""
+    return np.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1],
+                     u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2],
+                     u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]], axis=-1)
+
+
+# --------------------------------------------------------------------------------------------
+# per finger (role-independent)
+
+def _finger_stage(hulls, mu_rot):
+    """Padded S3 / S4 / facet data of every finger (``quality._finger_facets``, vectorised).
+
+    Fingers whose hull failed get a dummy entry (never used). Layouts: vertices (F, Vmax); S4 rows
+    (F, 2 Vmax): top copies ``(v, +mu_rot n.v)`` then bottom ``(v, -mu_rot n.v)`` (apex once, as
+    :func:`grasp.soft_contact_vertices`); facets (F, Tmax + 2): the boundary triangles' side facets
+    then, at Tmax and Tmax + 1, the two torsion facets (relative order as in quality.py).
+    """
+    dummy = (np.zeros((4, 3)), np.zeros((4, 3), dtype=int), np.zeros((4, 3)), 0.0)
+    hulls = [h if h is not None else dummy for h in hulls]
+    F = len(hulls)
+    nV = np.array([len(h[0]) for h in hulls])
+    nT = np.array([len(h[1]) for h in hulls])
+    Vmax, Tmax = int(nV.max()), int(nT.max())
+    S = _pad_rows([h[0] for h in hulls], Vmax)  # (F, Vmax, 3), padding = vertex 0
+    TRI = _pad_rows([h[1] for h in hulls], Tmax, fill_first=False)  # padding = (0, 0, 0)
+    A3 = _pad_rows([h[2] for h in hulls], Tmax, fill_first=False)  # padding = 0
+    vol3 = np.array([h[3] for h in hulls], dtype=float)
+    vmask = np.arange(Vmax)[None, :] < nV[:, None]
+    tmask = np.arange(Tmax)[None, :] < nT[:, None]
+
+    # numerical_rank(s3 - s3.mean(axis=0)) for every finger at once (zero rows do not change it)
+    p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]  # (F, 3) vertex mean
+    cen = np.where(vmask[..., None], S - p0[:, None, :], 0.0)
+    sv = np.linalg.svd(cen, compute_uv=False)  # (F, 3)
+    rank = np.where(sv[:, 0] == 0.0, 0, np.count_nonzero(sv > RANK_RTOL * sv[:, :1], axis=1))
+    full = rank >= 3
+
+    # S4 vertices (soft_contact_vertices)
+    fn = S[..., 0]  # = s3 @ NORMAL
+    scale = np.maximum(np.where(vmask[..., None], np.abs(S), 0.0).max(axis=(1, 2)), 1e-300)
+    apex = np.abs(fn) <= 1e-12 * scale[:, None]
+    S4 = np.empty((F, 2 * Vmax, 4))
+    S4[:, :Vmax, :3] = S
+    S4[:, :Vmax, 3] = mu_rot * fn
+    S4[:, Vmax:, :3] = S
+    S4[:, Vmax:, 3] = -mu_rot * fn
+    s4mask = np.concatenate([vmask, vmask & ~apex], axis=1)
+    S4 = np.where(s4mask[..., None], S4, S4[:, :1, :])  # padding = first (valid) row
+
+    # facets of S4 (quality._finger_facets)
+    rows = np.arange(F)[:, None]
+    t0, t1, t2 = S[rows, TRI[..., 0]], S[rows, TRI[..., 1]], S[rows, TRI[..., 2]]  # (F, Tmax, 3)
+    area = 0.5 * np.linalg.norm(_cross(t1 - t0, t2 - t0), axis=-1)
+    tsum = t0 + t1 + t2
+    g = tsum / 3.0
+    q0 = p0[:, None, :]
+    tv = np.abs(np.einsum("ftj,ftj->ft", _cross(t1 - q0, t2 - q0), t0 - q0)) / 6
+    tc = (tsum + q0) / 4
+    int_nf = np.where(tmask, tv * tc[..., 0], 0.0).sum(axis=1)
+    vol4 = 2.0 * mu_rot * int_nf
+    side_w = np.where(tmask, 2.0 * mu_rot * area * np.maximum(g[..., 0], 0.0), 0.0)
+    q = math.sqrt(1.0 + mu_rot ** 2)
+    tors_eta = np.array([np.r_[-mu_rot * NORMAL, 1.0], np.r_[-mu_rot * NORMAL, -1.0]]) / q
+    E = Tmax + 2
+    eta = np.zeros((F, E, 4))
+    eta[:, :Tmax, :3] = A3
+    eta[:, Tmax:] = tors_eta
+    vol3c = np.empty((F, E))
+    vol3c[:, :Tmax] = side_w
+    vol3c[:, Tmax:] = (vol3 * q)[:, None]
+    emask = np.concatenate([tmask, np.ones((F, 2), dtype=bool)], axis=1)
+    return dict(S=S, nV=nV, vmask=vmask, TRI=TRI, A3=A3, tmask=tmask, t=(t0, t1, t2), g=g,
+                S4=S4, vol4=vol4, eta=eta, vol3c=vol3c, emask=emask, full=full)
+
+
+# --------------------------------------------------------------------------------------------
+# per finger role
+
+def _hull2d(X, cnt):
+    """Convex polygons of padded 2-D point sets by a vectorised monotone chain.
+
+    X (U, n, 2) with the first cnt[u] rows valid. Returns counter-clockwise vertices (U, 2 n, 2),
+    padded with vertex 0, and their counts (U,); collinear points are dropped. Needs >= 3 non-collinear points (as Qhull).
+    """
+    U, n = X.shape[:2]
+    valid = np.arange(n)[None, :] < cnt[:, None]
+    x = np.where(valid, X[..., 0], np.inf)
+    order = np.lexsort((X[..., 1], x), axis=-1)
+    Q = np.take_along_axis(X, order[..., None], axis=1)
+    rows = np.arange(U)
+
+    def chain(seq):
+        H = np.zeros((U, n + 1), dtype=int)
+        sz = np.zeros(U, dtype=int)
+        for p in seq:
+            act = p < cnt
+            c = Q[:, p]
+            while True:
+                m = act & (sz >= 2)
+                if not m.any():
+                    break
+                a = Q[rows, H[rows, np.maximum(sz - 2, 0)]]
+                b = Q[rows, H[rows, np.maximum(sz - 1, 0)]]
+                cr = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+                pop = m & (cr <= 0)
+                if not pop.any():
+                    break
+                sz = sz - pop
+            H[rows[act], sz[act]] = p
+            sz = sz + act
+        return H, sz
+
+    lo, nlo = chain(range(n))
+    up, nup = chain(range(n - 1, -1, -1))
+    # polygon = lower[:-1] + upper[:-1]; the upper chain runs over the points in reverse, so for a
+    # row with cnt < n its first entries are the padding positions' skips: they never enter (act).
+    m = nlo - 1 + nup - 1
+    pos = np.arange(2 * n)[None, :]
+    idx = np.where(pos < (nlo - 1)[:, None], np.take_along_axis(lo, np.minimum(pos, n), axis=1),
+                   np.take_along_axis(up, np.clip(pos - (nlo - 1)[:, None], 0, n), axis=1))
+    idx = np.where(pos < m[:, None], idx, idx[:, :1])
+    return np.take_along_axis(Q, idx[..., None], axis=1), m
+
+
+def _axes_batch(beta, emask):
+    """``quality._axes`` on padded rows: labels (-1 = none), signs, axes (U, Amax, 2), counts."""
+    U, E = beta.shape[:2]
+    nb = np.linalg.norm(beta, axis=-1)
+    nbmax = np.where(emask, nb, 0.0).max(axis=1)
+    ok = emask & (nb > 1e-12 * np.maximum(nbmax, 1e-300)[:, None])
+    ang = np.where(ok, np.mod(np.arctan2(beta[..., 1], beta[..., 0]), np.pi), np.inf)
+    order = np.argsort(ang, axis=1, kind="stable")
+    sa = np.take_along_axis(ang, order, axis=1)
+    nok = ok.sum(axis=1)
+    rows = np.arange(U)
+    with np.errstate(invalid="ignore"):
+        step = np.diff(sa, axis=1) > _AXIS_TOL
+    cl = np.zeros((U, E), dtype=int)
+    np.cumsum(step, axis=1, out=cl[:, 1:])
+    last = np.maximum(nok - 1, 0)
+    wrap = (nok > 1) & (sa[:, 0] + np.pi - sa[rows, last] <= _AXIS_TOL)
+    cl = np.where(wrap[:, None] & (cl == cl[rows, last][:, None]), 0, cl)
+    labs = np.empty_like(cl)
+    np.put_along_axis(labs, order, cl, axis=1)
+    lab = np.where(ok, labs, -1)
+    A = np.where(nok > 0, lab.max(axis=1) + 1, 0)
+    Amax = max(int(A.max()), 1)
+    hit = lab[:, :, None] == np.arange(Amax)[None, None, :]
+    first = np.where(hit, np.arange(E)[None, :, None], E).min(axis=1)  # (U, Amax)
+    amask = np.arange(Amax)[None, :] < A[:, None]
+    first = np.where(amask, first, 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        axes = np.where(amask[..., None], beta[rows[:, None], first] / nb[rows[:, None], first][..., None],
+                        0.0)
+    ax_of = axes[rows[:, None], np.maximum(lab, 0)]
+    sign = np.where(ok, np.sign(np.einsum("uej,uej->ue", beta, ax_of)), 1.0)
+    sign[sign == 0] = 1.0
+    return lab, sign, axes, amask, nb
+
+
+def _role_stage(fd, fidx, g, mu_rot):
+    """Role-dependent data of the fingers ``fidx`` in the role with constants ``g`` (= cst[role])."""
+    S4 = fd["S4"][fidx]
+    eta, emask = fd["eta"][fidx], fd["emask"][fidx]
+    S, nV = fd["S"][fidx], fd["nV"][fidx]
+    # x-projection pi A (the torsion coordinate is invisible in x: the S3 vertices suffice)
+    X = S4[:, :S.shape[1]] @ g["LxT"]
+    poly, npoly = _hull2d(X, nV)
+    U, n = poly.shape[:2]
+    nxt = np.where(np.arange(n)[None, :] + 1 < npoly[:, None], np.arange(n)[None, :] + 1, 0)
+    Pn = np.take_along_axis(poly, nxt[..., None], axis=1)
+    pmask = np.arange(n)[None, :] < npoly[:, None]
+    cr = np.where(pmask, poly[..., 0] * Pn[..., 1] - Pn[..., 0] * poly[..., 1], 0.0)
+    moment = np.sum((poly + Pn) * cr[..., None], axis=1) / 6.0
+    area = 0.5 * cr.sum(axis=1)
+    d = Pn - poly
+    with np.errstate(invalid="ignore", divide="ignore"):
+        edges = np.stack([d[..., 1], -d[..., 0]], axis=-1) / np.linalg.norm(d, axis=-1, keepdims=True)
+    edges = np.where(pmask[..., None], edges, 0.0)
+    beta = eta @ g["Y"]
+    lab, sign, axes, amask, nb = _axes_batch(beta, emask)
+    fcls = np.where(lab >= 0, 2 * lab + (sign < 0), -1)
+    W = S4 @ g["GT"]  # (U, 2 Vmax, 6)
+    a = eta @ g["PbT"]
+    h = np.max(eta @ np.swapaxes(S4, 1, 2), axis=2)
+    # triangles projected to x (for the envelopes B(nu) of this finger)
+    t0, t1, t2 = (t[fidx] for t in fd["t"])
+    Lx3T = g["Lx"][:, :3].T
+    X0, X1, X2 = t0 @ Lx3T, t1 @ Lx3T, t2 @ Lx3T
+    tax = 0.5 * np.abs((X1[..., 0] - X0[..., 0]) * (X2[..., 1] - X0[..., 1])
+                       - (X2[..., 0] - X0[..., 0]) * (X1[..., 1] - X0[..., 1]))
+    return dict(S4=S4, S4T=np.swapaxes(S4, 1, 2).copy(), W=W, WT=np.swapaxes(W, 1, 2).copy(),
+                wscale=np.max(np.abs(W), axis=(1, 2)), vol4=fd["vol4"][fidx] / g["detM"],
+                area=area, moment=moment, edges=edges, pmask=pmask, emask=emask, nb=nb, fcls=fcls,
+                w=fd["vol3c"][fidx] * nb / g["detM"], axes=axes, amask=amask, a=a,
+                a2=np.sum(a * a, axis=-1), h=h, A3=fd["A3"][fidx], tax=tax, g=fd["g"][fidx],
+                tmask=fd["tmask"][fidx])
+
+
+# --------------------------------------------------------------------------------------------
+# per pair
+
+def _envelopes(nus, gj, uj, mu_rot):
+    """``quality._projections_from_s3`` for every pair and axis at once.
+
+    nus (P, A, 2): the V-directions (axes of the other finger); uj: role data of finger j gathered
+    per pair. Returns H (P, A, 2) (upper for +nu, lower as H(-nu)), nodes xi (P, A, 2, T, 2) and
+    their mask (P, A, 2, T), sk = 0 for +nu, 1 for -nu.
+    """
+    Lx3 = gj["Lx"][:, :3]
+    lc = nus @ gj["Ly"]  # (P, A, 4)
+    tors = mu_rot * np.abs(lc[..., 3])[..., None] * NORMAL
+    heights = np.stack([lc[..., :3] + tors, lc[..., :3] - tors], axis=2)  # (P, A, 2, 3)
+    M = np.empty(heights.shape[:3] + (3, 3))
+    M[..., :2, :] = Lx3
+    M[..., 2, :] = heights
+    det = np.linalg.det(M)
+    hscale = np.linalg.norm(lc[..., :3], axis=-1) + mu_rot * np.abs(lc[..., 3])
+    scale = np.linalg.norm(Lx3, axis=1).prod() * hscale[..., None]
+    flat = np.abs(det) <= 1e-9 * np.maximum(scale, 1e-300)
+    Minv = np.linalg.inv(np.where(flat[..., None, None], np.eye(3), M))
+    e = np.einsum("ptk,pabkl->pabtl", uj["A3"], Minv)  # (P, A, 2, T, 3)
+    tmask = uj["tmask"][:, None, :]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        e3 = e[..., 2] / np.linalg.norm(e, axis=-1)
+        up = (e3[:, :, 0] > 1e-12) & tmask
+        lo = (e3[:, :, 1] < -1e-12) & tmask
+        xi_up = e[:, :, 0, :, :2] / e[:, :, 0, :, 2:3]
+        xi_lo = e[:, :, 1, :, :2] / (-e[:, :, 1, :, 2:3])
+    mh = np.einsum("ptk,pabk->pabt", uj["g"], heights)
+    lam = heights @ gj["Lx3_pinv"]  # (P, A, 2, 2)
+    tax = uj["tax"][:, None, :]
+    mom = uj["moment"][:, None, :]
+    H_up = np.where(flat[..., 0], np.sum(lam[:, :, 0] * mom, axis=-1),
+                    np.sum(np.where(up, tax * mh[:, :, 0], 0.0), axis=-1))
+    H_lo = np.where(flat[..., 1], -np.sum(lam[:, :, 1] * mom, axis=-1),
+                    -np.sum(np.where(lo, tax * mh[:, :, 1], 0.0), axis=-1))
+    T = e.shape[3]
+    first = np.arange(T)[None, None, :] == 0
+    xi = np.stack([np.where(flat[..., 0, None, None], -lam[:, :, 0, None, :], xi_up),
+                   np.where(flat[..., 1, None, None], lam[:, :, 1, None, :], xi_lo)], axis=2)
+    nmask = np.stack([np.where(flat[..., 0, None], first, up), np.where(flat[..., 1, None], first, lo)],
+                     axis=2)
+    return np.stack([H_up, H_lo], axis=-1), xi, nmask
+
+
+def _gather(u, idx):
+    return {k: v[idx] for k, v in u.items()}
+
+
+def _pair_stage(units, pidx, cst):
+    """r_ball, volume and weakest direction (None = origin not interior) of every pair."""
+    mu_rot = cst["mu_rot"]
+    d = {r: _gather(units[r], pidx[r]) for r in (1, 2)}
+    P = len(pidx[1])
+    rows = np.arange(P)
+    env = {}
+    for i, j in ((1, 2), (2, 1)):  # B_j(nu) for the axes nu of finger i
+        env[j] = _envelopes(d[i]["axes"], cst[j], d[j], mu_rot)
+
+    # volume: vol4(A1) area(piA2) + vol4(A2) area(piA1) + sum over classes of finger 2 of w H_1
+    d2 = d[2]
+    C2 = 2 * d2["axes"].shape[1]
+    cls = np.where(d2["fcls"] >= 0, d2["fcls"], C2)
+    wsum = np.zeros((P, C2 + 1))
+    np.add.at(wsum, (np.broadcast_to(rows[:, None], cls.shape), cls), np.where(d2["emask"], d2["w"], 0.0))
+    has = np.zeros((P, C2 + 1), dtype=bool)
+    has[np.broadcast_to(rows[:, None], cls.shape), cls] = True
+    H1 = env[1][0].reshape(P, -1)  # (P, A2 * 2): class 2 ax + sk
+    mixed = np.sum(np.where(has[:, :C2], wsum[:, :C2] * H1, 0.0), axis=1)
+    volQ = d[1]["vol4"] * d[2]["area"] + d[2]["vol4"] * d[1]["area"] + mixed
+    volume = cst["detT"] * volQ
+
+    # candidates, in the order of quality.fast_metrics: (b) and (a) edges, then (c) and (d)
+    blocks, bmasks = [], []
+    for j in (1, 2):
+        blocks.append(d[j]["edges"] @ cst[j]["LxPbT"])
+        bmasks.append(d[j]["pmask"])
+    for i, j in ((1, 2), (2, 1)):
+        di, dj, gj = d[i], d[j], cst[j]
+        _, xi, nmask = env[j]
+        A = di["axes"].shape[1]
+        signs = np.array([1.0, -1.0])
+        nus = signs[None, None, :, None] * di["axes"][:, :, None, :]  # (P, A, 2, 2)
+        psi = xi @ gj["Lx"] + (nus @ gj["Ly"])[:, :, :, None, :]  # (P, A, 2, T, 4)
+        T = psi.shape[3]
+        b_j = psi @ gj["PbT"]  # (P, A, 2, T, 6)
+        h_j = np.max(psi.reshape(P, -1, 4) @ dj["S4T"], axis=2).reshape(P, A, 2, T)
+        b2 = np.sum(b_j * b_j, axis=-1)
+        fcls, emask = di["fcls"], di["emask"]
+        for c in range(2 * A):
+            ax, sk = divmod(c, 2)
+            inc = (fcls == c) & emask
+            nc = inc.sum(axis=1)
+            Fc = int(nc.max())
+            if Fc == 0:
+                continue
+            nm = nmask[:, ax, sk]  # (P, T)
+            # facets of class c in facet order, padded
+            pos = np.cumsum(inc, axis=1) - 1
+            kidx = np.zeros((P, Fc), dtype=int)
+            r_, c_ = np.nonzero(inc)
+            kidx[r_, pos[r_, c_]] = c_
+            kmask = np.arange(Fc)[None, :] < nc[:, None]
+            ak = di["a"][rows[:, None], kidx]  # (P, Fc, 6)
+            sk_ = di["nb"][rows[:, None], kidx]
+            bj = b_j[:, ax, sk]  # (P, T, 6)
+            ab = ak @ np.swapaxes(bj, 1, 2)  # (P, Fc, T)
+            n2 = (di["a2"][rows[:, None], kidx][..., None] + 2 * sk_[..., None] * ab
+                  + sk_[..., None] ** 2 * b2[:, ax, sk][:, None, :])
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ratio = (di["h"][rows[:, None], kidx][..., None] + sk_[..., None] * h_j[:, ax, sk][:, None, :]) / np.sqrt(n2)
+            valid = kmask[:, :, None] & nm[:, None, :]
+            key = np.where(valid, np.where(np.isnan(ratio), np.finfo(float).max, ratio), np.inf)
+            key = key.reshape(P, Fc * T)
+            for _ in range(_BEST_PER_CLASS):  # the best screened pairs, in (ratio, position) order
+                pick = np.argmin(key, axis=1)
+                take = key[rows, pick] < np.inf
+                key[rows, pick] = np.inf
+                kk, jj = np.divmod(pick, T)
+                blocks.append((ak[rows, kk] + sk_[rows, kk][:, None] * bj[rows, jj])[:, None, :])
+                bmasks.append(take[:, None])
+    U = np.concatenate(blocks, axis=1)  # (P, C, 6)
+    cmask = np.concatenate(bmasks, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        U = U / np.linalg.norm(U, axis=-1, keepdims=True)
+    U = np.where(cmask[..., None], U, 0.0)
+    h = np.max(U @ d[1]["WT"], axis=2) + np.max(U @ d[2]["WT"], axis=2)
+    h = np.where(cmask, h, np.inf)
+    k = np.argmin(h, axis=1)
+    rb = h[rows, k]
+    scale = d[1]["wscale"] + d[2]["wscale"]
+    wd = [None if rb[p] <= 1e-12 * scale[p] else U[p, k[p]].copy() for p in range(P)]
+    return rb, volume, wd

@@ -30,7 +30,9 @@ __all__ = [
 
 from .forceset import ForceSet  # noqa: E402
 from .quality import GraspQuality, grasp_quality  # noqa: E402
+from .batch import grasp_quality_batch  # noqa: E402
 from .structure import is_admissible  # noqa: E402
 from .symbolic import verify_admissible  # noqa: E402
 
-__all__ += ["ForceSet", "GraspQuality", "grasp_quality", "is_admissible", "verify_admissible"]
+__all__ += ["ForceSet", "GraspQuality", "grasp_quality", "grasp_quality_batch", "is_admissible",
+            "verify_admissible"]

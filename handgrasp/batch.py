@@ -124,36 +124,79 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
         except Exception as exc:  # raised below only where grasp_quality would raise it
             errors[n] = exc
             hulls.append(None)
-    fd = _finger_stage(hulls, cst["mu_rot"])
-    ok_pairs, i1, i2 = [], [], []
+    full = _full_rank(hulls)
+    ok_pairs = []
     for k in todo:
         si, st = slot[id(items[k][0])], slot[id(items[k][1])]
         for name, s in (("index", si), ("thumb", st)):
             if s in errors:
                 raise errors[s]
-            if not fd["full"][s]:
+            if not full[s]:
                 result(k, 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior")
                 break
         else:
-            ok_pairs.append(k)
-            i1.append(si)
-            i2.append(st)
-    if not ok_pairs:
-        return out
+            ok_pairs.append((k, si, st))
 
-    # ---- per finger role (index = 1, thumb = 2): only the fingers used in that role
-    units, pidx = {}, {}
-    for role, idx in ((1, i1), (2, i2)):
-        uniq, inv = np.unique(np.asarray(idx), return_inverse=True)
-        units[role] = _role_stage(fd, uniq, cst[role], cst["mu_rot"])
-        pidx[role] = inv
-    rb, vol, wd = _pair_stage(units, pidx, cst)
-    for n, k in enumerate(ok_pairs):
-        if wd[n] is None:
-            result(k, 0.0, float(vol[n]), None, "origin not interior to the grasp wrench set (r_ball = 0)")
-        else:
-            result(k, float(rb[n]), float(vol[n]), wd[n], None)
+    # ---- chunks of pairs of similar size (padding to the chunk's largest finger)
+    for chunk in _chunks(ok_pairs, hulls):
+        fidx = np.unique([s for _, si, st in chunk for s in (si, st)])
+        local = {int(f): n for n, f in enumerate(fidx)}
+        fd = _finger_stage([hulls[f] for f in fidx], cst["mu_rot"])
+        units, pidx = {}, {}
+        for role, col in ((1, 1), (2, 2)):
+            idx = np.array([local[c[col]] for c in chunk])
+            uniq, inv = np.unique(idx, return_inverse=True)
+            units[role] = _role_stage(fd, uniq, cst[role], cst["mu_rot"])
+            pidx[role] = inv
+        rb, vol, wd = _pair_stage(units, pidx, cst)
+        for n, (k, _, _) in enumerate(chunk):
+            if wd[n] is None:
+                result(k, 0.0, float(vol[n]), None,
+                       "origin not interior to the grasp wrench set (r_ball = 0)")
+            else:
+                result(k, float(rb[n]), float(vol[n]), wd[n], None)
     return out
+
+
+#: Largest number of pairs evaluated in one padded chunk, and the largest ratio of boundary
+#: triangle counts within a chunk (pairs are sorted by size first, so padding stays small).
+_CHUNK = 512
+_CHUNK_SPREAD = 1.5
+
+
+def _chunks(ok_pairs, hulls):
+    """Split ``(k, index slot, thumb slot)`` triples into chunks of similar S3 size."""
+    if not ok_pairs:
+        return []
+    size = np.array([max(len(hulls[si][1]), len(hulls[st][1])) for _, si, st in ok_pairs])
+    order = np.argsort(size, kind="stable")
+    chunks, cur, first = [], [], None
+    for n in order:
+        if cur and (len(cur) >= _CHUNK or size[n] > _CHUNK_SPREAD * first):
+            chunks.append(cur)
+            cur = []
+        if not cur:
+            first = size[n]
+        cur.append(ok_pairs[n])
+    chunks.append(cur)
+    return chunks
+
+
+def _full_rank(hulls):
+    """``numerical_rank(s3 - s3.mean(axis=0)) >= 3`` for every S3 at once (False where None)."""
+    ok = [n for n, h in enumerate(hulls) if h is not None]
+    full = np.zeros(len(hulls), dtype=bool)
+    if not ok:
+        return full
+    nV = np.array([len(hulls[n][0]) for n in ok])
+    S = _pad_rows([hulls[n][0] for n in ok], int(nV.max()))
+    vmask = np.arange(S.shape[1])[None, :] < nV[:, None]
+    p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]
+    cen = np.where(vmask[..., None], S - p0[:, None, :], 0.0)  # zero rows do not change the rank
+    sv = np.linalg.svd(cen, compute_uv=False)  # (F, 3)
+    rank = np.where(sv[:, 0] == 0.0, 0, np.count_nonzero(sv > RANK_RTOL * sv[:, :1], axis=1))
+    full[ok] = rank >= 3
+    return full
 
 
 def _check_pairs(pairs):
@@ -203,15 +246,13 @@ def _cross(u, v):
 # per finger (role-independent)
 
 def _finger_stage(hulls, mu_rot):
-    """Padded S3 / S4 / facet data of every finger (``quality._finger_facets``, vectorised).
+    """Padded S3 / S4 / facet data of some fingers (``quality._finger_facets``, vectorised).
 
-    Fingers whose hull failed get a dummy entry (never used). Layouts: vertices (F, Vmax); S4 rows
-    (F, 2 Vmax): top copies ``(v, +mu_rot n.v)`` then bottom ``(v, -mu_rot n.v)`` (apex once, as
+    Layouts: vertices (F, Vmax), padded with vertex 0; S4 rows (F, 2 Vmax): top copies
+    ``(v, +mu_rot n.v)`` then bottom ``(v, -mu_rot n.v)`` (apex once, as
     :func:`grasp.soft_contact_vertices`); facets (F, Tmax + 2): the boundary triangles' side facets
-    then, at Tmax and Tmax + 1, the two torsion facets (relative order as in quality.py).
+    then, at Tmax and Tmax + 1, the two torsion facets (the relative order of quality.py).
     """
-    dummy = (np.zeros((4, 3)), np.zeros((4, 3), dtype=int), np.zeros((4, 3)), 0.0)
-    hulls = [h if h is not None else dummy for h in hulls]
     F = len(hulls)
     nV = np.array([len(h[0]) for h in hulls])
     nT = np.array([len(h[1]) for h in hulls])
@@ -222,13 +263,6 @@ def _finger_stage(hulls, mu_rot):
     vol3 = np.array([h[3] for h in hulls], dtype=float)
     vmask = np.arange(Vmax)[None, :] < nV[:, None]
     tmask = np.arange(Tmax)[None, :] < nT[:, None]
-
-    # numerical_rank(s3 - s3.mean(axis=0)) for every finger at once (zero rows do not change it)
-    p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]  # (F, 3) vertex mean
-    cen = np.where(vmask[..., None], S - p0[:, None, :], 0.0)
-    sv = np.linalg.svd(cen, compute_uv=False)  # (F, 3)
-    rank = np.where(sv[:, 0] == 0.0, 0, np.count_nonzero(sv > RANK_RTOL * sv[:, :1], axis=1))
-    full = rank >= 3
 
     # S4 vertices (soft_contact_vertices)
     fn = S[..., 0]  # = s3 @ NORMAL
@@ -245,11 +279,13 @@ def _finger_stage(hulls, mu_rot):
     # facets of S4 (quality._finger_facets)
     rows = np.arange(F)[:, None]
     t0, t1, t2 = S[rows, TRI[..., 0]], S[rows, TRI[..., 1]], S[rows, TRI[..., 2]]  # (F, Tmax, 3)
-    area = 0.5 * np.linalg.norm(_cross(t1 - t0, t2 - t0), axis=-1)
+    c = _cross(t1 - t0, t2 - t0)
+    area = 0.5 * np.sqrt(_dot(c, c))
     tsum = t0 + t1 + t2
     g = tsum / 3.0
+    p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]  # (F, 3) = s3.mean(axis=0)
     q0 = p0[:, None, :]
-    tv = np.abs(np.einsum("ftj,ftj->ft", _cross(t1 - q0, t2 - q0), t0 - q0)) / 6
+    tv = np.abs(_dot(_cross(t1 - q0, t2 - q0), t0 - q0)) / 6
     tc = (tsum + q0) / 4
     int_nf = np.where(tmask, tv * tc[..., 0], 0.0).sum(axis=1)
     vol4 = 2.0 * mu_rot * int_nf
@@ -264,8 +300,25 @@ def _finger_stage(hulls, mu_rot):
     vol3c[:, :Tmax] = side_w
     vol3c[:, Tmax:] = (vol3 * q)[:, None]
     emask = np.concatenate([tmask, np.ones((F, 2), dtype=bool)], axis=1)
-    return dict(S=S, nV=nV, vmask=vmask, TRI=TRI, A3=A3, tmask=tmask, t=(t0, t1, t2), g=g,
-                S4=S4, vol4=vol4, eta=eta, vol3c=vol3c, emask=emask, full=full)
+    return dict(S=S, S3T=np.ascontiguousarray(np.swapaxes(S, 1, 2)), nV=nV, A3=A3, tmask=tmask,
+                t=(t0, t1, t2), g=g, S4=S4, vol4=vol4, eta=eta, vol3c=vol3c, emask=emask)
+
+
+def _dot(u, v):
+    """Row-wise dot product over the last axis."""
+    return np.einsum("...i,...i->...", u, v)
+
+
+def _support_s4(phi, S3T, mu_rot):
+    """h_S4(phi) = max over S4 vertices of phi . (f, m), for functionals phi (B, N, 4).
+
+    The S4 vertices over an S3 vertex v are (v, +-mu_rot n.v) with n.v >= 0, so the maximum over
+    the pair is ``(phi_f + mu_rot |phi_m| n) . v``: a max over the S3 vertices only (S3T: (B, 3, V),
+    padded by repeating a vertex).
+    """
+    f = phi[..., :3].copy()
+    f[..., 0] += mu_rot * np.abs(phi[..., 3])
+    return np.max(f @ S3T, axis=-1)
 
 
 # --------------------------------------------------------------------------------------------
@@ -357,38 +410,39 @@ def _role_stage(fd, fidx, g, mu_rot):
     """Role-dependent data of the fingers ``fidx`` in the role with constants ``g`` (= cst[role])."""
     S4 = fd["S4"][fidx]
     eta, emask = fd["eta"][fidx], fd["emask"][fidx]
-    S, nV = fd["S"][fidx], fd["nV"][fidx]
+    nV, S3T = fd["nV"][fidx], fd["S3T"][fidx]
     # x-projection pi A (the torsion coordinate is invisible in x: the S3 vertices suffice)
-    X = S4[:, :S.shape[1]] @ g["LxT"]
+    X = S4[:, :S3T.shape[2]] @ g["LxT"]
     poly, npoly = _hull2d(X, nV)
-    U, n = poly.shape[:2]
-    nxt = np.where(np.arange(n)[None, :] + 1 < npoly[:, None], np.arange(n)[None, :] + 1, 0)
+    n = int(npoly.max())
+    poly = poly[:, :n]
+    U = len(fidx)
+    ar = np.arange(n)[None, :]
+    nxt = np.where(ar + 1 < npoly[:, None], ar + 1, 0)
     Pn = np.take_along_axis(poly, nxt[..., None], axis=1)
-    pmask = np.arange(n)[None, :] < npoly[:, None]
+    pmask = ar < npoly[:, None]
     cr = np.where(pmask, poly[..., 0] * Pn[..., 1] - Pn[..., 0] * poly[..., 1], 0.0)
     moment = np.sum((poly + Pn) * cr[..., None], axis=1) / 6.0
     area = 0.5 * cr.sum(axis=1)
     d = Pn - poly
     with np.errstate(invalid="ignore", divide="ignore"):
-        edges = np.stack([d[..., 1], -d[..., 0]], axis=-1) / np.linalg.norm(d, axis=-1, keepdims=True)
+        edges = np.stack([d[..., 1], -d[..., 0]], axis=-1) / np.sqrt(_dot(d, d))[..., None]
     edges = np.where(pmask[..., None], edges, 0.0)
     beta = eta @ g["Y"]
     lab, sign, axes, amask, nb = _axes_batch(beta, emask)
     fcls = np.where(lab >= 0, 2 * lab + (sign < 0), -1)
-    W = S4 @ g["GT"]  # (U, 2 Vmax, 6)
+    W = S4 @ g["GT"]  # (U, 2 Vmax, 6) wrench vertices
     a = eta @ g["PbT"]
-    h = np.max(eta @ np.swapaxes(S4, 1, 2), axis=2)
     # triangles projected to x (for the envelopes B(nu) of this finger)
     t0, t1, t2 = (t[fidx] for t in fd["t"])
     Lx3T = g["Lx"][:, :3].T
     X0, X1, X2 = t0 @ Lx3T, t1 @ Lx3T, t2 @ Lx3T
     tax = 0.5 * np.abs((X1[..., 0] - X0[..., 0]) * (X2[..., 1] - X0[..., 1])
                        - (X2[..., 0] - X0[..., 0]) * (X1[..., 1] - X0[..., 1]))
-    return dict(S4=S4, S4T=np.swapaxes(S4, 1, 2).copy(), W=W, WT=np.swapaxes(W, 1, 2).copy(),
-                wscale=np.max(np.abs(W), axis=(1, 2)), vol4=fd["vol4"][fidx] / g["detM"],
+    return dict(S3T=S3T, WT=np.ascontiguousarray(np.swapaxes(W, 1, 2)), wscale=np.max(np.abs(W), axis=(1, 2)), vol4=fd["vol4"][fidx] / g["detM"],
                 area=area, moment=moment, edges=edges, pmask=pmask, emask=emask, nb=nb, fcls=fcls,
-                w=fd["vol3c"][fidx] * nb / g["detM"], axes=axes, amask=amask, a=a,
-                a2=np.sum(a * a, axis=-1), h=h, A3=fd["A3"][fidx], tax=tax, g=fd["g"][fidx],
+                w=fd["vol3c"][fidx] * nb / g["detM"], axes=axes, amask=amask, a=a, a2=_dot(a, a),
+                h=_support_s4(eta, S3T, mu_rot), A3=fd["A3"][fidx], tax=tax, g=fd["g"][fidx],
                 tmask=fd["tmask"][fidx])
 
 
@@ -399,8 +453,8 @@ def _envelopes(nus, gj, uj, mu_rot):
     """``quality._projections_from_s3`` for every pair and axis at once.
 
     nus (P, A, 2): the V-directions (axes of the other finger); uj: role data of finger j gathered
-    per pair. Returns H (P, A, 2) (upper for +nu, lower as H(-nu)), nodes xi (P, A, 2, T, 2) and
-    their mask (P, A, 2, T), sk = 0 for +nu, 1 for -nu.
+    per pair. Returns H (P, A, 2) (upper envelope integral for +nu, and H(-nu)), nodes xi
+    (P, A, 2, T, 2) and their mask (P, A, 2, T); index 0 of axis 2 is +nu, 1 is -nu.
     """
     Lx3 = gj["Lx"][:, :3]
     lc = nus @ gj["Ly"]  # (P, A, 4)
@@ -410,32 +464,31 @@ def _envelopes(nus, gj, uj, mu_rot):
     M[..., :2, :] = Lx3
     M[..., 2, :] = heights
     det = np.linalg.det(M)
-    hscale = np.linalg.norm(lc[..., :3], axis=-1) + mu_rot * np.abs(lc[..., 3])
+    hscale = np.sqrt(_dot(lc[..., :3], lc[..., :3])) + mu_rot * np.abs(lc[..., 3])
     scale = np.linalg.norm(Lx3, axis=1).prod() * hscale[..., None]
     flat = np.abs(det) <= 1e-9 * np.maximum(scale, 1e-300)
     Minv = np.linalg.inv(np.where(flat[..., None, None], np.eye(3), M))
-    e = np.einsum("ptk,pabkl->pabtl", uj["A3"], Minv)  # (P, A, 2, T, 3)
+    e = uj["A3"][:, None, None] @ Minv  # (P, A, 2, T, 3): outward normals of the mapped triangles
     tmask = uj["tmask"][:, None, :]
     with np.errstate(invalid="ignore", divide="ignore"):
-        e3 = e[..., 2] / np.linalg.norm(e, axis=-1)
+        e3 = e[..., 2] / np.sqrt(_dot(e, e))
         up = (e3[:, :, 0] > 1e-12) & tmask
         lo = (e3[:, :, 1] < -1e-12) & tmask
-        xi_up = e[:, :, 0, :, :2] / e[:, :, 0, :, 2:3]
-        xi_lo = e[:, :, 1, :, :2] / (-e[:, :, 1, :, 2:3])
-    mh = np.einsum("ptk,pabk->pabt", uj["g"], heights)
+        xi = e[..., :2] / e[..., 2:3]
+    xi[:, :, 1] = -xi[:, :, 1]
+    mh = heights @ np.swapaxes(uj["g"], 1, 2)[:, None]  # (P, A, 2, T) mean heights
     lam = heights @ gj["Lx3_pinv"]  # (P, A, 2, 2)
     tax = uj["tax"][:, None, :]
     mom = uj["moment"][:, None, :]
-    H_up = np.where(flat[..., 0], np.sum(lam[:, :, 0] * mom, axis=-1),
-                    np.sum(np.where(up, tax * mh[:, :, 0], 0.0), axis=-1))
-    H_lo = np.where(flat[..., 1], -np.sum(lam[:, :, 1] * mom, axis=-1),
-                    -np.sum(np.where(lo, tax * mh[:, :, 1], 0.0), axis=-1))
+    H_up = np.where(flat[..., 0], _dot(lam[:, :, 0], mom), np.sum(np.where(up, tax * mh[:, :, 0], 0.0), axis=-1))
+    H_lo = np.where(flat[..., 1], -_dot(lam[:, :, 1], mom), -np.sum(np.where(lo, tax * mh[:, :, 1], 0.0), axis=-1))
+    # flat envelope: the plane z = lambda . x, one node (-lambda for the upper, +lambda for the lower)
+    lam_node = np.stack([-lam[:, :, 0], lam[:, :, 1]], axis=2)  # (P, A, 2, 2)
+    xi[:, :, :, 0] = np.where(flat[..., None], lam_node, xi[:, :, :, 0])
     T = e.shape[3]
-    first = np.arange(T)[None, None, :] == 0
-    xi = np.stack([np.where(flat[..., 0, None, None], -lam[:, :, 0, None, :], xi_up),
-                   np.where(flat[..., 1, None, None], lam[:, :, 1, None, :], xi_lo)], axis=2)
-    nmask = np.stack([np.where(flat[..., 0, None], first, up), np.where(flat[..., 1, None], first, lo)],
-                     axis=2)
+    first = np.arange(T) == 0
+    nmask = np.where(flat[..., None], first, np.stack([up, lo], axis=2))
+    xi = np.where(nmask[..., None], xi, 0.0)  # no NaN / inf from the unused nodes downstream
     return np.stack([H_up, H_lo], axis=-1), xi, nmask
 
 
@@ -457,12 +510,11 @@ def _pair_stage(units, pidx, cst):
     d2 = d[2]
     C2 = 2 * d2["axes"].shape[1]
     cls = np.where(d2["fcls"] >= 0, d2["fcls"], C2)
-    wsum = np.zeros((P, C2 + 1))
-    np.add.at(wsum, (np.broadcast_to(rows[:, None], cls.shape), cls), np.where(d2["emask"], d2["w"], 0.0))
-    has = np.zeros((P, C2 + 1), dtype=bool)
-    has[np.broadcast_to(rows[:, None], cls.shape), cls] = True
+    onehot = cls[:, :, None] == np.arange(C2)[None, None, :]  # (P, E, C2)
+    wsum = np.einsum("pe,pec->pc", np.where(d2["emask"], d2["w"], 0.0), onehot.astype(float))
+    has = onehot.any(axis=1)
     H1 = env[1][0].reshape(P, -1)  # (P, A2 * 2): class 2 ax + sk
-    mixed = np.sum(np.where(has[:, :C2], wsum[:, :C2] * H1, 0.0), axis=1)
+    mixed = np.sum(np.where(has, wsum * H1, 0.0), axis=1)
     volQ = d[1]["vol4"] * d[2]["area"] + d[2]["vol4"] * d[1]["area"] + mixed
     volume = cst["detT"] * volQ
 
@@ -475,13 +527,12 @@ def _pair_stage(units, pidx, cst):
         di, dj, gj = d[i], d[j], cst[j]
         _, xi, nmask = env[j]
         A = di["axes"].shape[1]
-        signs = np.array([1.0, -1.0])
-        nus = signs[None, None, :, None] * di["axes"][:, :, None, :]  # (P, A, 2, 2)
-        psi = xi @ gj["Lx"] + (nus @ gj["Ly"])[:, :, :, None, :]  # (P, A, 2, T, 4)
-        T = psi.shape[3]
-        b_j = psi @ gj["PbT"]  # (P, A, 2, T, 6)
-        h_j = np.max(psi.reshape(P, -1, 4) @ dj["S4T"], axis=2).reshape(P, A, 2, T)
-        b2 = np.sum(b_j * b_j, axis=-1)
+        nus = np.stack([di["axes"], -di["axes"]], axis=2)  # (P, A, 2, 2)
+        T = xi.shape[3]
+        psi = (xi.reshape(-1, 2) @ gj["Lx"]).reshape(P, A, 2, T, 4) + (nus @ gj["Ly"])[:, :, :, None, :]
+        b_j = (psi.reshape(-1, 4) @ gj["PbT"]).reshape(P, A, 2, T, 6)
+        h_j = _support_s4(psi.reshape(P, -1, 4), dj["S3T"], mu_rot).reshape(P, A, 2, T)
+        b2 = _dot(b_j, b_j)
         fcls, emask = di["fcls"], di["emask"]
         for c in range(2 * A):
             ax, sk = divmod(c, 2)
@@ -498,13 +549,12 @@ def _pair_stage(units, pidx, cst):
             kidx[r_, pos[r_, c_]] = c_
             kmask = np.arange(Fc)[None, :] < nc[:, None]
             ak = di["a"][rows[:, None], kidx]  # (P, Fc, 6)
-            sk_ = di["nb"][rows[:, None], kidx]
+            sk_ = di["nb"][rows[:, None], kidx][..., None]
             bj = b_j[:, ax, sk]  # (P, T, 6)
             ab = ak @ np.swapaxes(bj, 1, 2)  # (P, Fc, T)
-            n2 = (di["a2"][rows[:, None], kidx][..., None] + 2 * sk_[..., None] * ab
-                  + sk_[..., None] ** 2 * b2[:, ax, sk][:, None, :])
+            n2 = di["a2"][rows[:, None], kidx][..., None] + 2 * sk_ * ab + sk_ ** 2 * b2[:, ax, sk][:, None, :]
             with np.errstate(invalid="ignore", divide="ignore"):
-                ratio = (di["h"][rows[:, None], kidx][..., None] + sk_[..., None] * h_j[:, ax, sk][:, None, :]) / np.sqrt(n2)
+                ratio = (di["h"][rows[:, None], kidx][..., None] + sk_ * h_j[:, ax, sk][:, None, :]) / np.sqrt(n2)
             valid = kmask[:, :, None] & nm[:, None, :]
             key = np.where(valid, np.where(np.isnan(ratio), np.finfo(float).max, ratio), np.inf)
             key = key.reshape(P, Fc * T)
@@ -513,13 +563,15 @@ def _pair_stage(units, pidx, cst):
                 take = key[rows, pick] < np.inf
                 key[rows, pick] = np.inf
                 kk, jj = np.divmod(pick, T)
-                blocks.append((ak[rows, kk] + sk_[rows, kk][:, None] * bj[rows, jj])[:, None, :])
+                blocks.append((ak[rows, kk] + sk_[rows, kk] * bj[rows, jj])[:, None, :])
                 bmasks.append(take[:, None])
     U = np.concatenate(blocks, axis=1)  # (P, C, 6)
     cmask = np.concatenate(bmasks, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        U = U / np.linalg.norm(U, axis=-1, keepdims=True)
+        U = U / np.sqrt(_dot(U, U))[..., None]
     U = np.where(cmask[..., None], U, 0.0)
+    # h_GWS(u) from the wrench vertices, with the arithmetic of quality.fast_metrics (U @ W^T), so
+    # that exact ties between symmetric facets are broken the same way
     h = np.max(U @ d[1]["WT"], axis=2) + np.max(U @ d[2]["WT"], axis=2)
     h = np.where(cmask, h, np.inf)
     k = np.argmin(h, axis=1)

@@ -1,0 +1,272 @@
+"""grasp_quality_batch agrees with one grasp_quality call per pair (handgrasp.batch)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import handgrasp
+from forcesets import random_forceset
+from handgrasp import batch as B
+from handgrasp import grasp, human, quality, robot, structure
+from handgrasp import montecarlo as MC
+from handgrasp.errors import ParameterError
+from handgrasp.forceset import ForceSet
+from handgrasp.friction import friction_pyramid
+from handgrasp.quality import GraspQuality, finger_contact_vertices, grasp_quality
+
+REL = 1e-9
+FIELDS = ("value", "ball_radius", "characteristic_length", "volume")
+SETTINGS = ("mu", "torsion_ratio", "cone_sides", "cone", "object_radius")
+
+
+def _designs(n_per_class, seed):
+    """Random admissible robot designs, n per class (N+1, N+2, N+3, 2N), as the Monte Carlo draws them."""
+    out = []
+    for ci, cls in enumerate(structure.CLASSES):
+        for k in range(n_per_class):
+            fs = {}
+            for finger, ss in zip(("index", "thumb"), MC.design_streams(seed, ci, k)):
+                T = structure.class_template(finger, cls)
+                signs, _ = MC.draw_admissible(T, np.random.default_rng(ss))
+                fs[finger] = robot.finger_forceset(robot.FingerDesign.equal_tensions(finger, signs))
+            out.append((fs["index"], fs["thumb"]))
+    return out
+
+
+@pytest.fixture(scope="module")
+def designs():
+    """200 distinct robot pairs (50 per class) plus 20 random Gaussian force-set pairs."""
+    pairs = _designs(50, seed=11)
+    rng = np.random.default_rng(3)
+    pairs += [(random_forceset(rng, 6 + k % 3, k % 2), random_forceset(rng, 7 + k % 4, k % 3))
+              for k in range(20)]
+    return pairs
+
+
+@pytest.fixture(scope="module")
+def human_pair():
+    return human.index_forceset(), human.thumb_forceset()
+
+
+def _wrench_vertices(fs, role, kw):
+    mu, tr = kw.get("mu", 0.5), kw.get("torsion_ratio", 7.0)
+    K, cone, r = kw.get("cone_sides", 8), kw.get("cone", "inscribed"), kw.get("ball_radius", 0.03)
+    cst = quality._setup(float(mu), float(tr), K, cone, float(r))
+    _, s4 = finger_contact_vertices(fs, friction_pyramid(mu, K, cone), mu / tr)
+    return s4 @ cst[role]["GT"]
+
+
+def assert_same(pairs, got, kw=None, check_direction=True):
+    """Every batch result equals grasp_quality on its pair (1e-9 relative; reasons identical)."""
+    kw = kw or {}
+    assert isinstance(got, list) and len(got) == len(pairs)
+    worst = 0.0
+    for n, ((a, b), g) in enumerate(zip(pairs, got)):
+        q = grasp_quality(a, b, **kw)
+        assert isinstance(g, GraspQuality)
+        assert g.degenerate == q.degenerate, n
+        assert g.method == "fast" and g.qhull_options is None
+        for f in SETTINGS:
+            assert getattr(g, f) == getattr(q, f) and type(getattr(g, f)) is type(getattr(q, f))
+        for f in FIELDS:
+            x, y = getattr(q, f), getattr(g, f)
+            assert isinstance(y, float)
+            if x == 0.0:
+                assert y == 0.0, (n, f)
+            else:
+                rel = abs(y - x) / abs(x)
+                worst = max(worst, rel)
+                assert rel <= REL, (n, f, x, y)
+        assert g.value == g.ball_radius + g.characteristic_length
+        if q.weakest_direction is None:
+            assert g.weakest_direction is None
+        elif check_direction:
+            # the same facet normal, or (exact ties between symmetric facets) another one attaining
+            # r_ball: h_GWS(u) = r_ball for the unit vector u
+            u = g.weakest_direction
+            assert u.shape == (6,) and abs(np.linalg.norm(u) - 1.0) <= 1e-12
+            if abs(u @ q.weakest_direction) < 1 - 1e-9:
+                h = sum(np.max(_wrench_vertices(fs, role, kw) @ u) for role, fs in ((1, a), (2, b)))
+                assert abs(h - q.ball_radius) <= REL * q.ball_radius, n
+    return worst
+
+
+# ------------------------------------------------------------------ agreement on random designs
+
+@pytest.mark.parametrize("K", [4, 8, 16])
+@pytest.mark.parametrize("cone", ["inscribed", "circumscribed"])
+def test_random_designs_all_classes(designs, K, cone):
+    kw = dict(cone_sides=K, cone=cone)
+    got = B.grasp_quality_batch(designs, **kw)
+    assert all(g.degenerate is None for g in got)
+    assert_same(designs, got, kw)
+
+
+@pytest.mark.parametrize("kw", [dict(mu=0.3, torsion_ratio=3.0), dict(mu=1.2, torsion_ratio=20.0),
+                                dict(ball_radius=0.05, cone_sides=6), dict(cone_sides=5, cone="circumscribed")])
+def test_other_grasp_models(designs, kw):
+    sub = designs[::4]
+    assert_same(sub, B.grasp_quality_batch(sub, **kw), kw)
+
+
+def test_human_hand(human_pair):
+    got = B.grasp_quality_batch([human_pair])
+    assert_same([human_pair], got)
+    assert got[0].ball_radius == pytest.approx(4.4861, abs=5e-5)
+    assert got[0].characteristic_length == pytest.approx(18.5612, abs=5e-5)
+
+
+def test_mixed_sizes_chunks_and_input_order(designs, human_pair, monkeypatch):
+    """Human and robot pairs mixed and shuffled; tiny chunks: results stay in input order."""
+    rng = np.random.default_rng(0)
+    pairs = list(designs[:40]) + [human_pair, human_pair[::-1]]
+    pairs = [pairs[i] for i in rng.permutation(len(pairs))]
+    ref = B.grasp_quality_batch(pairs)
+    monkeypatch.setattr(B, "_CHUNK", 5)
+    got = B.grasp_quality_batch(pairs)
+    assert_same(pairs, got)
+    for a, b in zip(ref, got):
+        assert a.value == pytest.approx(b.value, rel=1e-12)
+
+
+# ------------------------------------------------------------------ repeated fingers (cache)
+
+def test_crossover_grid(designs):
+    """10 x 10 grid of 10 index and 10 thumb designs: each finger is shared by 10 pairs."""
+    idx = [p[0] for p in designs[0:200:20]]
+    th = [p[1] for p in designs[5:200:20]]
+    pairs = [(a, b) for a in idx for b in th]
+    assert_same(pairs, B.grasp_quality_batch(pairs))
+
+
+def test_one_finger_fixed(designs):
+    """MCMC-like: one fixed index finger with many thumbs, and one thumb with many index fingers."""
+    fixed_i, fixed_t = designs[7]
+    pairs = [(fixed_i, p[1]) for p in designs[:30]] + [(p[0], fixed_t) for p in designs[30:60]]
+    assert_same(pairs, B.grasp_quality_batch(pairs))
+
+
+def test_same_object_in_both_roles_and_duplicate_pairs(designs):
+    a, b = designs[3]
+    c = designs[100][1]
+    pairs = [(a, b), (b, a), (a, a), (b, b), (a, b), (c, a), (a, c), (a, b)]
+    got = B.grasp_quality_batch(pairs)
+    assert_same(pairs, got)
+    assert got[0].value == got[4].value == got[7].value
+    # swapping the fingers is a symmetry (test_quality), also through the role-dependent cache
+    assert got[1].value == pytest.approx(got[0].value, rel=1e-9)
+
+
+# ------------------------------------------------------------------ degenerate cases
+
+def test_degenerate_pairs_mixed_with_regular_ones(human_pair, designs):
+    index, thumb = human_pair
+    flat = ForceSet.from_basis(np.hstack([np.eye(3), -np.eye(3)]), np.ones((1, 6)))
+    corner = ForceSet.from_basis(np.eye(3))
+    pairs = [(flat, thumb), designs[0], (index, flat), (index, corner), (corner, flat), human_pair,
+             (designs[1][0], corner)]
+    got = B.grasp_quality_batch(pairs)
+    assert_same(pairs, got)
+    reasons = [g.degenerate for g in got]
+    assert reasons[0].startswith("index force set has empty interior")
+    assert reasons[2].startswith("thumb force set has empty interior")
+    assert reasons[3].startswith("origin on the boundary of the thumb force set")
+    assert reasons[1] is None and reasons[5] is None
+    for g in got:
+        if g.degenerate is not None:
+            assert g.value == g.ball_radius == g.characteristic_length == g.volume == 0.0
+            assert g.weakest_direction is None
+
+
+@pytest.mark.parametrize("kw,reason", [(dict(mu=0.0), "mu = 0"),
+                                       (dict(torsion_ratio=math.inf), "torsion_ratio = inf"),
+                                       (dict(mu=1e-11), "index contact force set FFS ∩ cone has empty interior")])
+def test_degenerate_settings(human_pair, designs, kw, reason):
+    pairs = [human_pair, designs[2]]
+    got = B.grasp_quality_batch(pairs, **kw)
+    assert_same(pairs, got, kw)
+    assert all(g.degenerate is not None and g.degenerate.startswith(reason) for g in got)
+
+
+def test_thumb_contact_set_without_interior(human_pair, designs, monkeypatch):
+    """A thumb whose S3 is flat (forced here) gives the thumb reason; a flat index takes precedence."""
+    index, thumb = human_pair
+    real = grasp.contact_hull
+
+    def flattened(normals, offsets, interior, pyr):
+        s3, tri, a3, vol = real(normals, offsets, interior, pyr)
+        if normals is thumb.normals:
+            s3 = s3 * np.array([1.0, 1.0, 0.0])  # all vertices in a plane: rank 2
+        return s3, tri, a3, vol
+
+    monkeypatch.setattr(quality, "contact_hull", flattened)
+    monkeypatch.setattr(B, "contact_hull", flattened)
+    pairs = [(index, thumb), designs[0], (thumb, index)]
+    got = B.grasp_quality_batch(pairs)
+    assert_same(pairs, got)
+    assert got[0].degenerate == "thumb contact force set FFS ∩ cone has empty interior"
+    assert got[2].degenerate == "index contact force set FFS ∩ cone has empty interior"
+    assert got[1].degenerate is None
+
+
+def test_qhull_failure_raises_like_grasp_quality(human_pair):
+    """Where grasp_quality raises (Qhull on a hopelessly thin cone), the batch raises the same error."""
+    with pytest.raises(Exception) as ref:
+        grasp_quality(*human_pair, mu=1e-16)
+    with pytest.raises(type(ref.value)):
+        B.grasp_quality_batch([human_pair], mu=1e-16)
+
+
+# ------------------------------------------------------------------ API and bad input
+
+def test_empty_batch_and_export():
+    assert B.grasp_quality_batch([]) == []
+    assert B.grasp_quality_batch(iter([])) == []
+    assert handgrasp.grasp_quality_batch is B.grasp_quality_batch
+    assert "grasp_quality_batch" in handgrasp.__all__
+
+
+def test_accepts_any_iterable_of_tuples_or_lists(human_pair):
+    got = B.grasp_quality_batch(p for p in [list(human_pair), tuple(human_pair)])
+    assert got[0].value == got[1].value == grasp_quality(*human_pair).value
+
+
+@pytest.mark.parametrize("kw", [
+    dict(mu=-0.1), dict(mu=math.nan), dict(mu="0.5"), dict(cone_sides=2), dict(cone_sides=8.0),
+    dict(cone_sides=True), dict(cone="outer"), dict(ball_radius=0.0), dict(ball_radius=math.inf),
+    dict(torsion_ratio=0.0), dict(torsion_ratio=math.nan),
+])
+def test_bad_settings_same_message_as_grasp_quality(human_pair, kw):
+    with pytest.raises(ParameterError) as ref:
+        grasp_quality(*human_pair, **kw)
+    for pairs in ([human_pair], []):  # settings are checked even for an empty batch
+        with pytest.raises(ParameterError) as got:
+            B.grasp_quality_batch(pairs, **kw)
+        assert str(got.value) == str(ref.value)
+
+
+def test_no_method_argument(human_pair):
+    with pytest.raises(TypeError):
+        B.grasp_quality_batch([human_pair], method="reference")
+
+
+def test_bad_elements_name_their_position(human_pair):
+    index, thumb = human_pair
+    cases = [
+        ([human_pair, (index,)], r"^pairs\[1\] must be an \(index, thumb\) pair"),
+        ([human_pair, human_pair, (index, thumb, thumb)], r"^pairs\[2\] must be an \(index, thumb\) pair"),
+        ([index], r"^pairs\[0\] must be an \(index, thumb\) pair.*ForceSet"),
+        ([human_pair, (index.A, thumb)], r"^pairs\[1\]: index must be a handgrasp.ForceSet, got ndarray"),
+        ([(index, None)], r"^pairs\[0\]: thumb must be a handgrasp.ForceSet, got NoneType"),
+        ([human_pair, "ab"], r"^pairs\[1\] must be an \(index, thumb\) pair"),
+        ([human_pair, {index: thumb}], r"^pairs\[1\] must be an \(index, thumb\) pair"),
+    ]
+    for pairs, msg in cases:
+        with pytest.raises(ParameterError, match=msg):
+            B.grasp_quality_batch(pairs)
+    for bad in (5, None, index, human_pair):  # not an iterable of pairs
+        with pytest.raises(ParameterError, match=r"^pairs"):
+            B.grasp_quality_batch(bad)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from .errors import ParameterError
 from .forceset import RANK_RTOL, ForceSet
@@ -300,7 +301,7 @@ def _finger_stage(hulls, mu_rot):
     vol3c[:, :Tmax] = side_w
     vol3c[:, Tmax:] = (vol3 * q)[:, None]
     emask = np.concatenate([tmask, np.ones((F, 2), dtype=bool)], axis=1)
-    return dict(S=S, S3T=np.ascontiguousarray(np.swapaxes(S, 1, 2)), nV=nV, A3=A3, tmask=tmask,
+    return dict(S=S, S3T=np.ascontiguousarray(np.swapaxes(S, 1, 2)), nV=nV, TRI=TRI, A3=A3, tmask=tmask,
                 t=(t0, t1, t2), g=g, S4=S4, vol4=vol4, eta=eta, vol3c=vol3c, emask=emask)
 
 
@@ -324,50 +325,73 @@ def _support_s4(phi, S3T, mu_rot):
 # --------------------------------------------------------------------------------------------
 # per finger role
 
-def _hull2d(X, cnt):
-    """Convex polygons of padded 2-D point sets by a vectorised monotone chain.
+def _shadows(S, TRI, tmask, A3, Lx3):
+    """Area, first moment and outward edge normals of the shadows pi A = Lx3 S3 (no 2-D hull).
 
-    X (U, n, 2) with the first cnt[u] rows valid. Returns counter-clockwise vertices (U, 2 n, 2),
-    padded with vertex 0, and their counts (U,); collinear points are dropped. Needs >= 3 non-collinear points (as Qhull).
+    S3 is given by its closed boundary triangulation (U, T, 3) of the vertices S (U, V, 3). Every
+    line along the projection's kernel k through the shadow crosses the boundary twice, so
+    ``area = 1/2 sum |projected triangle area|`` and likewise the moment. The shadow's edges are
+    the projections of the silhouette: the S3 edges between a triangle facing +k and one that does
+    not (a vertical facet lies over the shadow boundary, so either side of it is fine). Collinear
+    pieces of one shadow edge give repeated normals (harmless candidates). Units whose
+    triangulation is not a closed 2-manifold (never seen) fall back to Qhull.
+
+    Returns area (U,), moment (U, 2), edge normals (U, n, 2), their mask (U, n), and the projected
+    triangle areas (U, T).
     """
-    U, n = X.shape[:2]
-    valid = np.arange(n)[None, :] < cnt[:, None]
-    x = np.where(valid, X[..., 0], np.inf)
-    order = np.lexsort((X[..., 1], x), axis=-1)
-    Q = np.take_along_axis(X, order[..., None], axis=1)
-    rows = np.arange(U)
-
-    def chain(seq):
-        H = np.zeros((U, n + 1), dtype=int)
-        sz = np.zeros(U, dtype=int)
-        for p in seq:
-            act = p < cnt
-            c = Q[:, p]
-            while True:
-                m = act & (sz >= 2)
-                if not m.any():
-                    break
-                a = Q[rows, H[rows, np.maximum(sz - 2, 0)]]
-                b = Q[rows, H[rows, np.maximum(sz - 1, 0)]]
-                cr = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-                pop = m & (cr <= 0)
-                if not pop.any():
-                    break
-                sz = sz - pop
-            H[rows[act], sz[act]] = p
-            sz = sz + act
-        return H, sz
-
-    lo, nlo = chain(range(n))
-    up, nup = chain(range(n - 1, -1, -1))
-    # polygon = lower[:-1] + upper[:-1]; the upper chain runs over the points in reverse, so for a
-    # row with cnt < n its first entries are the padding positions' skips: they never enter (act).
-    m = nlo - 1 + nup - 1
-    pos = np.arange(2 * n)[None, :]
-    idx = np.where(pos < (nlo - 1)[:, None], np.take_along_axis(lo, np.minimum(pos, n), axis=1),
-                   np.take_along_axis(up, np.clip(pos - (nlo - 1)[:, None], 0, n), axis=1))
-    idx = np.where(pos < m[:, None], idx, idx[:, :1])
-    return np.take_along_axis(Q, idx[..., None], axis=1), m
+    U, T = TRI.shape[:2]
+    V = S.shape[1]
+    rows = np.arange(U)[:, None]
+    X = S @ Lx3.T  # (U, V, 2)
+    x0, x1, x2 = (X[rows, TRI[..., c]] for c in range(3))
+    tax = np.where(tmask, 0.5 * np.abs((x1[..., 0] - x0[..., 0]) * (x2[..., 1] - x0[..., 1])
+                                       - (x2[..., 0] - x0[..., 0]) * (x1[..., 1] - x0[..., 1])), 0.0)
+    area = 0.5 * tax.sum(axis=1)
+    moment = 0.5 * np.sum(tax[..., None] * (x0 + x1 + x2), axis=1) / 3.0
+    kdir = np.cross(Lx3[0], Lx3[1])
+    front = (A3 @ kdir) > 0.0  # (U, T)
+    # the 3 T directed edges; twins found by sorting undirected keys (padding: unique large keys)
+    va = TRI[..., [0, 1, 2]].reshape(U, 3 * T)
+    vb = TRI[..., [1, 2, 0]].reshape(U, 3 * T)
+    emask = np.repeat(tmask, 3, axis=1)
+    key = np.where(emask, np.minimum(va, vb) * V + np.maximum(va, vb), V * V + np.arange(3 * T))
+    order = np.argsort(key, axis=1, kind="stable")
+    ks = np.take_along_axis(key, order, axis=1)
+    tri_of = order // 3
+    m = 2 * (np.sum(tmask, axis=1) * 3 // 2)  # directed edges of real triangles
+    pos = np.arange(0, 3 * T - 1, 2)[None, :]
+    live = pos < m[:, None]
+    closed = np.all(np.where(live, ks[:, 0::2][:, :pos.shape[1]] == ks[:, 1::2][:, :pos.shape[1]], True), axis=1)
+    ta, tb = tri_of[:, 0::2][:, :pos.shape[1]], tri_of[:, 1::2][:, :pos.shape[1]]
+    sil = live & (front[rows, ta] != front[rows, tb])
+    e0 = order[:, 0::2][:, :pos.shape[1]]
+    pa, pb = X[rows, va[rows, e0]], X[rows, vb[rows, e0]]
+    d = pb - pa
+    ln = np.sqrt(_dot(d, d))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        nrm = np.stack([d[..., 1], -d[..., 0]], axis=-1) / ln[..., None]
+        cen = moment / area[:, None]
+    out = _dot(nrm, cen[:, None, :] - pa) > 0
+    nrm = np.where(out[..., None], -nrm, nrm)
+    ok = sil & (ln > 0)
+    nrm = np.where(ok[..., None], nrm, 0.0)
+    if not closed.all():  # fall back to Qhull's 2-D hull for these units
+        for u in np.flatnonzero(~closed):
+            nv = int(TRI[u][tmask[u]].max()) + 1
+            hx = ConvexHull(X[u, :nv])
+            eq = hx.equations[:, :2]
+            nrm[u], ok[u] = 0.0, False
+            if len(eq) > nrm.shape[1]:
+                grow = len(eq) - nrm.shape[1]
+                nrm = np.concatenate([nrm, np.zeros((U, grow, 2))], axis=1)
+                ok = np.concatenate([ok, np.zeros((U, grow), dtype=bool)], axis=1)
+            nrm[u, :len(eq)], ok[u, :len(eq)] = eq, True
+    # compact: the used edges first (in edge order), trimmed to the widest unit
+    cnt = ok.sum(axis=1)
+    width = max(int(cnt.max()), 1)
+    sel = np.argsort(~ok, axis=1, kind="stable")[:, :width]
+    return (area, moment, np.take_along_axis(nrm, sel[..., None], axis=1),
+            np.take_along_axis(ok, sel, axis=1), tax)
 
 
 def _axes_batch(beta, emask):
@@ -410,35 +434,16 @@ def _role_stage(fd, fidx, g, mu_rot):
     """Role-dependent data of the fingers ``fidx`` in the role with constants ``g`` (= cst[role])."""
     S4 = fd["S4"][fidx]
     eta, emask = fd["eta"][fidx], fd["emask"][fidx]
-    nV, S3T = fd["nV"][fidx], fd["S3T"][fidx]
+    S3T = fd["S3T"][fidx]
     # x-projection pi A (the torsion coordinate is invisible in x: the S3 vertices suffice)
-    X = S4[:, :S3T.shape[2]] @ g["LxT"]
-    poly, npoly = _hull2d(X, nV)
-    n = int(npoly.max())
-    poly = poly[:, :n]
-    U = len(fidx)
-    ar = np.arange(n)[None, :]
-    nxt = np.where(ar + 1 < npoly[:, None], ar + 1, 0)
-    Pn = np.take_along_axis(poly, nxt[..., None], axis=1)
-    pmask = ar < npoly[:, None]
-    cr = np.where(pmask, poly[..., 0] * Pn[..., 1] - Pn[..., 0] * poly[..., 1], 0.0)
-    moment = np.sum((poly + Pn) * cr[..., None], axis=1) / 6.0
-    area = 0.5 * cr.sum(axis=1)
-    d = Pn - poly
-    with np.errstate(invalid="ignore", divide="ignore"):
-        edges = np.stack([d[..., 1], -d[..., 0]], axis=-1) / np.sqrt(_dot(d, d))[..., None]
-    edges = np.where(pmask[..., None], edges, 0.0)
+    Lx3 = g["Lx"][:, :3]
+    area, moment, edges, pmask, tax = _shadows(fd["S"][fidx], fd["TRI"][fidx], fd["tmask"][fidx],
+                                               fd["A3"][fidx], Lx3)
     beta = eta @ g["Y"]
     lab, sign, axes, amask, nb = _axes_batch(beta, emask)
     fcls = np.where(lab >= 0, 2 * lab + (sign < 0), -1)
     W = S4 @ g["GT"]  # (U, 2 Vmax, 6) wrench vertices
     a = eta @ g["PbT"]
-    # triangles projected to x (for the envelopes B(nu) of this finger)
-    t0, t1, t2 = (t[fidx] for t in fd["t"])
-    Lx3T = g["Lx"][:, :3].T
-    X0, X1, X2 = t0 @ Lx3T, t1 @ Lx3T, t2 @ Lx3T
-    tax = 0.5 * np.abs((X1[..., 0] - X0[..., 0]) * (X2[..., 1] - X0[..., 1])
-                       - (X2[..., 0] - X0[..., 0]) * (X1[..., 1] - X0[..., 1]))
     return dict(S3T=S3T, WT=np.ascontiguousarray(np.swapaxes(W, 1, 2)), wscale=np.max(np.abs(W), axis=(1, 2)), vol4=fd["vol4"][fidx] / g["detM"],
                 area=area, moment=moment, edges=edges, pmask=pmask, emask=emask, nb=nb, fcls=fcls,
                 w=fd["vol3c"][fidx] * nb / g["detM"], axes=axes, amask=amask, a=a, a2=_dot(a, a),

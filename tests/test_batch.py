@@ -105,8 +105,11 @@ def test_random_designs_all_classes(designs, K, cone):
     assert_same(designs, got, kw)
 
 
+# Strong torsion (small torsion_ratio) moves the weakest wrench onto the x-only facets, cases (a)
+# and (b) of fast-metrics 4.3: those settings test the 2-D hull edges (the default ones do not).
 @pytest.mark.parametrize("kw", [dict(mu=0.3, torsion_ratio=3.0), dict(mu=1.2, torsion_ratio=20.0),
-                                dict(ball_radius=0.05, cone_sides=6), dict(cone_sides=5, cone="circumscribed")])
+                                dict(ball_radius=0.05, cone_sides=6), dict(cone_sides=5, cone="circumscribed"),
+                                dict(torsion_ratio=0.5), dict(mu=0.1, torsion_ratio=0.05)])
 def test_other_grasp_models(designs, kw):
     sub = designs[::4]
     assert_same(sub, B.grasp_quality_batch(sub, **kw), kw)

@@ -173,7 +173,8 @@ def stage_breakdown(pairs, reps):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer pairs and repetitions, no human reference")
-    ap.add_argument("--n", type=int, default=None, help="distinct pairs per random workload (default 400; quick 100)")
+    ap.add_argument("--n", type=int, default=None,
+                    help="distinct pairs per random workload (default 400; quick 100)")
     ap.add_argument("--reps", type=int, default=None, help="timed repetitions per workload (default 7; quick 3)")
     ap.add_argument("--seed", type=int, default=2013)
     ap.add_argument("--stages", action="store_true", help="also print the batch path's per-stage breakdown")

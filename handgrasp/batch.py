@@ -33,6 +33,8 @@ from scipy.spatial import ConvexHull
 from .errors import ParameterError
 from .forceset import RANK_RTOL, ForceSet
 from .grasp import NORMAL, contact_hull
+from . import s3batch
+from .friction import friction_pyramid
 from .quality import (GraspQuality, _setup, characteristic_length, degeneracy, fast_metrics,
                       validate_model_settings)
 
@@ -42,6 +44,9 @@ __all__ = ["grasp_quality_batch"]
 #: :func:`handgrasp.quality.fast_metrics`).
 _BEST_PER_CLASS = 4
 _AXIS_TOL = 1e-9  # rad, as quality._axes
+#: S3 by the vectorised construction of :mod:`handgrasp.s3batch` (False: Qhull for every finger,
+#: as grasp_quality does).
+_QHULL_FREE_S3 = True
 
 
 def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
@@ -118,14 +123,22 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
             if id(fs) not in slot:
                 slot[id(fs)] = len(fingers)
                 fingers.append(fs)
-    hulls, errors = [], {}
-    for n, fs in enumerate(fingers):
-        try:
-            hulls.append(contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, cst["pyr_hs"]))
-        except Exception as exc:  # raised below only where grasp_quality would raise it
-            errors[n] = exc
-            hulls.append(None)
+    if _QHULL_FREE_S3:
+        hulls = s3batch.contact_sets(fingers, friction_pyramid(mu, K, cone))
+    else:
+        hulls = [None] * len(fingers)
     full = _full_rank(hulls)
+    errors = {}
+    for n, fs in enumerate(fingers):
+        # Qhull (exactly grasp_quality's S3) where the vectorised S3 was not certified, and where
+        # it has no interior, so that the degenerate reason or the Qhull error is grasp_quality's
+        if hulls[n] is None or not full[n]:
+            try:
+                hulls[n] = contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, cst["pyr_hs"])
+                full[n] = _full_rank([hulls[n]])[0]
+            except Exception as exc:  # raised below only where grasp_quality would raise it
+                errors[n] = exc
+                hulls[n] = None
     ok_pairs = []
     for k in todo:
         si, st = slot[id(items[k][0])], slot[id(items[k][1])]
@@ -444,7 +457,8 @@ def _role_stage(fd, fidx, g, mu_rot):
     fcls = np.where(lab >= 0, 2 * lab + (sign < 0), -1)
     W = S4 @ g["GT"]  # (U, 2 Vmax, 6) wrench vertices
     a = eta @ g["PbT"]
-    return dict(S3T=S3T, WT=np.ascontiguousarray(np.swapaxes(W, 1, 2)), wscale=np.max(np.abs(W), axis=(1, 2)), vol4=fd["vol4"][fidx] / g["detM"],
+    return dict(S3T=S3T, WT=np.ascontiguousarray(np.swapaxes(W, 1, 2)), wscale=np.max(np.abs(W), axis=(1, 2)),
+                vol4=fd["vol4"][fidx] / g["detM"],
                 area=area, moment=moment, edges=edges, pmask=pmask, emask=emask, nb=nb, fcls=fcls,
                 w=fd["vol3c"][fidx] * nb / g["detM"], axes=axes, amask=amask, a=a, a2=_dot(a, a),
                 h=_support_s4(eta, S3T, mu_rot), A3=fd["A3"][fidx], tax=tax, g=fd["g"][fidx],

@@ -10,7 +10,7 @@ import pytest
 import handgrasp
 from forcesets import random_forceset
 from handgrasp import batch as B
-from handgrasp import grasp, human, quality, robot, structure
+from handgrasp import grasp, human, quality, robot, s3batch, structure
 from handgrasp import montecarlo as MC
 from handgrasp.errors import ParameterError
 from handgrasp.forceset import ForceSet
@@ -135,6 +135,44 @@ def test_mixed_sizes_chunks_and_input_order(designs, human_pair, monkeypatch):
         assert a.value == pytest.approx(b.value, rel=1e-12)
 
 
+def test_qhull_s3_path_agrees_too(designs, monkeypatch):
+    """With S3 from Qhull for every finger (contact_hull, as grasp_quality) the batch agrees as well."""
+    monkeypatch.setattr(B, "_QHULL_FREE_S3", False)
+    sub = designs[::3]
+    for kw in (dict(), dict(cone_sides=16, cone="circumscribed")):
+        assert_same(sub, B.grasp_quality_batch(sub, **kw), kw)
+
+
+@pytest.mark.parametrize("K,cone,mu", [(8, "inscribed", 0.5), (3, "circumscribed", 0.5), (16, "inscribed", 1.5)])
+def test_qhull_free_contact_sets_equal_contact_hull(designs, human_pair, K, cone, mu):
+    """s3batch.contact_sets: the same polytope as grasp.contact_hull (vertices, volume, closed surface)."""
+    fingers = [f for p in designs[:60] for f in p] + list(human_pair)
+    pyr = friction_pyramid(mu, K, cone)
+    hs = np.hstack([pyr.normals, np.zeros((K, 1))])
+    got = s3batch.contact_sets(fingers, pyr)
+    assert sum(g is not None for g in got) >= 0.7 * len(fingers)  # the vectorised path is used
+    for fs, g in zip(fingers, got):
+        if g is None:
+            continue
+        s3, tri, a3, vol = g
+        r3, _, _, rvol = grasp.contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * grasp.NORMAL, hs)
+        scale = np.abs(r3).max()
+        d = np.linalg.norm(s3[:, None] - r3[None], axis=2)
+        assert d.min(axis=1).max() <= 1e-9 * scale and d.min(axis=0).max() <= 1e-9 * scale
+        assert vol == pytest.approx(rvol, rel=1e-10)
+        assert np.allclose(np.linalg.norm(a3, axis=1), 1.0)
+        # every triangle lies in the plane of its normal, with S3 on the inner side
+        t0 = s3[tri[:, 0]]
+        off = np.einsum("ij,ij->i", a3, t0)
+        assert np.all(s3 @ a3.T <= off[None, :] + 1e-9 * scale)
+        for c in (1, 2):
+            assert np.allclose(np.einsum("ij,ij->i", a3, s3[tri[:, c]]), off, atol=1e-9 * scale)
+        # closed 2-manifold: every edge in exactly two triangles
+        e = np.sort(np.vstack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+        _, counts = np.unique(e, axis=0, return_counts=True)
+        assert np.all(counts == 2)
+
+
 # ------------------------------------------------------------------ repeated fingers (cache)
 
 def test_crossover_grid(designs):
@@ -207,6 +245,7 @@ def test_thumb_contact_set_without_interior(human_pair, designs, monkeypatch):
 
     monkeypatch.setattr(quality, "contact_hull", flattened)
     monkeypatch.setattr(B, "contact_hull", flattened)
+    monkeypatch.setattr(B, "_QHULL_FREE_S3", False)  # S3 by contact_hull for every finger
     pairs = [(index, thumb), designs[0], (thumb, index)]
     got = B.grasp_quality_batch(pairs)
     assert_same(pairs, got)

@@ -26,22 +26,29 @@ shared, so compare numbers only between runs with similar load.
 
 from __future__ import annotations
 
-import argparse
 import os
-import platform
-import statistics
-import sys
-import time
-import warnings
-from pathlib import Path
 
-import numpy as np
+# One core: single-threaded BLAS (before numpy is imported). OpenBLAS threads only slow the tiny
+# matrix products down, badly so on a machine shared with other work. An explicit setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import handgrasp  # noqa: E402
 from bench_quality import random_finger  # noqa: E402
+
+import handgrasp  # noqa: E402
 from handgrasp import batch as B  # noqa: E402
 from handgrasp import human, robot, structure  # noqa: E402
 from handgrasp import montecarlo as MC  # noqa: E402
@@ -133,12 +140,16 @@ def print_rows(rows):
 
 def stage_breakdown(pairs, reps):
     """CPU time of the batch path's stages (wrapped internals), ms per evaluation (median of reps)."""
-    names = {"contact_hull": "S3 = FFS ∩ pyramid (Qhull)", "_full_rank": "rank test", "_chunks": "chunking",
+    names = {"s3batch.contact_sets": "S3 = FFS ∩ pyramid, vectorised", "contact_hull": "S3 by Qhull (fallback)",
+             "_full_rank": "rank test", "_chunks": "chunking",
              "_finger_stage": "finger stage (S4, facets)", "_shadows": "  of which shadows pi A (no hull)",
              "_role_stage": "role stage (hulls, axes, lifts)", "_envelopes": "  of which envelopes B(nu)",
              "_pair_stage": "pair stage (volume, candidates)"}
     acc = {k: [] for k in names}
-    orig = {k: getattr(B, k) for k in names}
+    def owner(k):
+        return (B.s3batch, k.split(".")[1]) if "." in k else (B, k)
+
+    orig = {k: getattr(*owner(k)) for k in names}
     cur = {}
 
     def wrap(k, f):
@@ -153,7 +164,7 @@ def stage_breakdown(pairs, reps):
     totals = []
     try:
         for k, f in orig.items():
-            setattr(B, k, wrap(k, f))
+            setattr(*owner(k), wrap(k, f))
         for _ in range(reps):
             cur.clear()
             c, _, _ = clocked(lambda: B.grasp_quality_batch(pairs))
@@ -162,12 +173,56 @@ def stage_breakdown(pairs, reps):
                 acc[k].append(cur.get(k, 0.0))
     finally:
         for k, f in orig.items():
-            setattr(B, k, f)
+            setattr(*owner(k), f)
     n = len(pairs)
     print(f"\n# batch path per stage on {n} distinct pairs (CPU ms per evaluation, median of {reps})")
     for k, label in names.items():
         print(f"  {label:<34} {1e3 * statistics.median(acc[k]) / n:7.3f}")
     print(f"  {'total (incl. validation, results)':<34} {1e3 * statistics.median(totals) / n:7.3f}")
+
+
+def stage_breakdown_per_pair(pairs, reps):
+    """CPU time of grasp_quality's stages (its sub-functions wrapped), ms per evaluation."""
+    from handgrasp import quality as Qm
+    names = {"contact_hull": "S3 = FFS ∩ pyramid (Qhull: HSI + 3-D hull)",
+             "_finger_facets": "S4 facets, tetrahedra", "_axes": "direction classes",
+             "_projections_from_s3": "envelopes B(nu)", "ConvexHull": "2-D hull of pi A (Qhull)"}
+    orig = {k: getattr(Qm, k) for k in names}
+    cur = {}
+
+    def wrap(k, f):
+        def g(*a, **kw):
+            c0 = time.process_time()
+            try:
+                return f(*a, **kw)
+            finally:
+                cur[k] = cur.get(k, 0.0) + time.process_time() - c0
+        return g
+
+    acc = {k: [] for k in names}
+    totals = []
+    try:
+        for k, f in orig.items():
+            setattr(Qm, k, wrap(k, f))
+        for _ in range(reps):
+            cur.clear()
+            c, _, _ = clocked(lambda: [grasp_quality(a, b) for a, b in pairs])
+            totals.append(c)
+            for k in names:
+                acc[k].append(cur.get(k, 0.0))
+    finally:
+        for k, f in orig.items():
+            setattr(Qm, k, f)
+    n = len(pairs)
+    print(f"\n# one grasp_quality call per pair, per stage on {n} distinct pairs (CPU ms per evaluation, "
+          f"median of {reps})")
+    rest = statistics.median(totals)
+    for k, label in names.items():
+        v = statistics.median(acc[k])
+        rest -= v
+        print(f"  {label:<42} {1e3 * v / n:7.3f}")
+    print(f"  {'rest (rank test, candidates, numpy glue)':<42} {1e3 * rest / n:7.3f}")
+    print(f"  {'total':<42} {1e3 * statistics.median(totals) / n:7.3f}")
 
 
 def main(argv=None):
@@ -183,7 +238,8 @@ def main(argv=None):
     reps = args.reps or (3 if args.quick else 7)
     n_ref = 2 if args.quick else 5
     warnings.simplefilter("ignore", RuntimeWarning)  # reference fallbacks
-    print(f"# start: {load()} ({os.cpu_count()} CPUs, this process single-threaded; Python "
+    print(f"# start: {load()} ({os.cpu_count()} CPUs, this process single-threaded, "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; Python "
           f"{platform.python_version()}, numpy {np.__version__}; handgrasp from "
           f"{Path(handgrasp.__file__).parent})")
     print(f"# K = 8 inscribed, mu = 0.5, torsion ratio 7; ms per evaluation = median over {reps} "
@@ -206,6 +262,7 @@ def main(argv=None):
     print()
     print_rows(rows)
     if args.stages:
+        stage_breakdown_per_pair(dist, reps)
         stage_breakdown(dist, reps)
     print(f"\n# end: {load()}")
 

@@ -6,21 +6,26 @@ GWS facet normals for r_ball) on a list of ``(index, thumb)`` pairs. The mathema
 only the bookkeeping differs, so that the per-call Python and numpy overhead (most of the cost of
 one evaluation on these tiny inputs) is paid once per batch instead of once per design:
 
-* **per settings** (shared by every pair): the pinch geometry ``_setup`` (already cached by
-  :mod:`handgrasp.quality`);
+* **per settings** (shared by every pair): the pinch geometry ``_setup`` (cached by
+  :mod:`handgrasp.quality`) and the friction pyramid;
 * **per distinct finger** (a ForceSet object, keyed by identity within the call): ``S3 = FFS ∩
-  pyramid`` (one 3-D halfspace intersection and one 3-D hull, as in :func:`grasp.contact_hull`), the
-  facet list of S4, the tetrahedral integrals; then per finger *role* (index or thumb, since the
-  contact maps differ): the 2-D hull of the x-projection (a vectorised monotone chain instead of
-  Qhull), the direction classes of the facets, the lifted facet functionals and the wrench vertices.
-  A finger that appears in several pairs (crossover grids, MCMC chains) is processed once;
-* **per pair**, vectorised over the whole batch with padded arrays: the projection envelopes
-  B_j(nu) (from the S3 triangulation, no hull), the volume, the screened (c)/(d) candidates (the 4 best
-  of every direction class, as in :func:`quality.fast_metrics`) and the direct re-evaluation of all
-  candidates from the vertices.
+  pyramid`` with its boundary triangulation, for all fingers at once without Qhull
+  (:mod:`handgrasp.s3batch`; a finger it cannot certify, or whose S3 has no interior, gets
+  :func:`grasp.contact_hull`, i.e. exactly grasp_quality's S3, reason or Qhull error); then, padded
+  over the fingers, the S4 vertices, the facet list of S4 and the tetrahedral integrals;
+* **per finger role** (index or thumb: the contact maps differ): the shadow pi A of S3 (area, first
+  moment and edge normals from the triangulation and its silhouette, no 2-D hull), the direction
+  classes of the facets (``quality._axes`` on padded rows), the lifted facet functionals and the
+  wrench vertices. A finger that appears in several pairs (crossover grids, MCMC chains) is
+  processed once per chunk;
+* **per pair**, vectorised over a chunk of pairs of similar size: the projection envelopes B_j(nu)
+  (from the S3 triangulation, no hull), the volume, the screened (c)/(d) candidates (the 4 best of
+  every direction class, as in :func:`quality.fast_metrics`) and the direct re-evaluation of all
+  candidates from the wrench vertices.
 
-Every array operation of :func:`quality.fast_metrics` has a padded counterpart here that keeps the
-order of facets, nodes and candidates, so ties are broken the same way.
+The padded operations keep the order of facets, nodes and candidates of quality.py, but the S3
+triangulation and round-off differ, so exact ties between symmetric facets may pick another
+weakest direction attaining the same r_ball.
 """
 
 from __future__ import annotations
@@ -30,13 +35,12 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from . import s3batch
 from .errors import ParameterError
 from .forceset import RANK_RTOL, ForceSet
-from .grasp import NORMAL, contact_hull
-from . import s3batch
 from .friction import friction_pyramid
-from .quality import (GraspQuality, _setup, characteristic_length, degeneracy, fast_metrics,
-                      validate_model_settings)
+from .grasp import NORMAL, contact_hull
+from .quality import GraspQuality, _setup, characteristic_length, degeneracy, fast_metrics, validate_model_settings
 
 __all__ = ["grasp_quality_batch"]
 
@@ -44,6 +48,9 @@ __all__ = ["grasp_quality_batch"]
 #: :func:`handgrasp.quality.fast_metrics`).
 _BEST_PER_CLASS = 4
 _AXIS_TOL = 1e-9  # rad, as quality._axes
+#: Batches with at most this many non-degenerate pairs are evaluated pair by pair (fast_metrics,
+#: exactly grasp_quality): below ~3 pairs that is cheaper than the padded kernel.
+_SMALL_BATCH = 2
 #: S3 by the vectorised construction of :mod:`handgrasp.s3batch` (False: Qhull for every finger,
 #: as grasp_quality does).
 _QHULL_FREE_S3 = True
@@ -85,8 +92,14 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
     -----
     Degenerate pairs (a force set with MIV 0 or an empty interior, ``mu = 0``, ``torsion_ratio =
     inf``, an empty contact set, or the origin outside the GWS) give the same GraspQuality as
-    :func:`grasp_quality`. Memory is O(B * n^2) for n ~ the number of S3 boundary triangles (tens);
-    batches of a few thousand pairs are fine. Single-threaded (numpy/scipy only).
+    :func:`grasp_quality`. Pairs are evaluated in chunks of at most 512 pairs of similar S3 size, so
+    memory stays O(chunk * n^2) for n ~ the number of S3 boundary triangles (tens); any batch size is
+    fine. Per-finger work is shared only within one call (no state is kept between calls; ForceSets
+    are immutable). Single-threaded (numpy/scipy only); the amortised cost is ~0.3-0.8 ms per
+    evaluation against ~2 ms for a grasp_quality call (``benchmarks/bench_batch.py``); batches of
+    one or two non-degenerate pairs are simply evaluated by grasp_quality's own code. On a shared
+    machine, single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``) is markedly faster for these tiny
+    matrix products.
     """
     mu, tr, K, cone, r, _ = validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius)
     items = _check_pairs(pairs)
@@ -111,7 +124,8 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
         for k in todo:
             result(k, 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6")
         return out
-    if not (cst[1]["x_torsion_free"] and cst[2]["x_torsion_free"]):  # not the antipodal pinch
+    if len(todo) <= _SMALL_BATCH or not (cst[1]["x_torsion_free"] and cst[2]["x_torsion_free"]):
+        # a tiny batch (the padded kernel's fixed cost is a few ms), or not the antipodal pinch
         for k in todo:
             result(k, *fast_metrics(items[k][0], items[k][1], **settings))
         return out

@@ -42,9 +42,10 @@ _MERGE_DIGITS = 10
 #: Fingers with more candidate rows than this are left to Qhull.
 _MAX_ROWS = 16
 _CLOSURE_RTOL = 1e-9
-#: Fingers enumerated together: at most this many, candidate-row counts within this ratio.
-_GROUP = 256
-_GROUP_SPREAD = 1.25
+#: Fingers enumerated together: at most this many, candidate-row counts in the same bucket
+#: (the enumeration is padded to the bucket's largest count; few buckets = few numpy calls).
+_GROUP = 1024
+_BUCKETS = (4, 8, _MAX_ROWS)
 
 
 def contact_sets(fingers, pyramid):
@@ -86,18 +87,14 @@ def _samples(gen):
 
 
 def _groups(idx, size):
-    order = np.argsort(size, kind="stable")
-    groups, cur, first = [], [], None
-    for n in order:
-        if cur and (len(cur) >= _GROUP or size[n] > _GROUP_SPREAD * first):
-            groups.append(np.array(cur))
-            cur = []
-        if not cur:
-            first = max(size[n], 1)
-        cur.append(idx[n])
-    if cur:
-        groups.append(np.array(cur))
-    return groups
+    """Fingers in buckets of candidate-row counts (``_BUCKETS``), at most ``_GROUP`` per group."""
+    out = []
+    lo = 0
+    for hi in _BUCKETS:
+        sel = idx[(size > lo) & (size <= hi)]
+        out += [sel[i:i + _GROUP] for i in range(0, len(sel), _GROUP)]
+        lo = hi
+    return out
 
 
 def _candidate_rows(fingers, gen):
@@ -122,7 +119,8 @@ def _candidate_rows(fingers, gen):
     heavy = np.bincount(fid[keep], minlength=F) > 8 * _MAX_ROWS  # certainly left to Qhull
     keep &= ~heavy[fid]
     # duplicates: sort the kept rows of every finger by their rounded coordinates
-    scale = np.maximum.reduceat(np.max(np.abs(c.T), axis=0), start)
+    ac = np.abs(c)
+    scale = np.maximum.reduceat(np.maximum(np.maximum(ac[:, 0], ac[:, 1]), ac[:, 2]), start)
     ki = np.flatnonzero(keep)
     key = np.round(c[ki] / scale[fid[ki], None], 12)
     order = np.lexsort((key[:, 2], key[:, 1], key[:, 0], fid[ki]))

@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from forcesets import random_forceset
 
 import handgrasp
-from forcesets import random_forceset
 from handgrasp import batch as B
 from handgrasp import grasp, human, quality, robot, s3batch, structure
 from handgrasp import montecarlo as MC
@@ -44,6 +44,12 @@ def designs():
     pairs += [(random_forceset(rng, 6 + k % 3, k % 2), random_forceset(rng, 7 + k % 4, k % 3))
               for k in range(20)]
     return pairs
+
+
+@pytest.fixture(autouse=True)
+def kernel_even_for_tiny_batches(monkeypatch):
+    """Every test exercises the padded kernel, also on batches of one or two pairs."""
+    monkeypatch.setattr(B, "_SMALL_BATCH", 0)
 
 
 @pytest.fixture(scope="module")
@@ -115,7 +121,10 @@ def test_other_grasp_models(designs, kw):
     assert_same(sub, B.grasp_quality_batch(sub, **kw), kw)
 
 
-def test_human_hand(human_pair):
+@pytest.mark.parametrize("small", [0, 2])
+def test_human_hand(human_pair, monkeypatch, small):
+    """Through the padded kernel (small = 0) and through the tiny-batch path (pair by pair)."""
+    monkeypatch.setattr(B, "_SMALL_BATCH", small)
     got = B.grasp_quality_batch([human_pair])
     assert_same([human_pair], got)
     assert got[0].ball_radius == pytest.approx(4.4861, abs=5e-5)

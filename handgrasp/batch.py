@@ -130,7 +130,7 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
             result(k, *fast_metrics(items[k][0], items[k][1], **settings))
         return out
 
-    # ---- per distinct finger: S3 and its triangulation (Qhull), rank test
+    # ---- per distinct finger: S3 and its triangulation (vectorised, Qhull where needed), rank test
     slot, fingers = {}, []
     for k in todo:
         for fs in items[k]:

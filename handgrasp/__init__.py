@@ -5,13 +5,15 @@ exceed human grasping capabilities following optimization", IJRR 2013
 (DOI 10.1177/0278364913504247).
 
 The flat API: :class:`ForceSet` (a finger force set and its MIV), :func:`grasp_quality` (the
-paper's metric of a two-finger pinch), :func:`is_admissible` / :func:`verify_admissible`
-(structure matrices), and :mod:`handgrasp.config` (every parameter, from ``params/paper.yaml``).
+paper's metric of a two-finger pinch), :func:`grasp_quality_batch` (many pinches at once),
+:func:`is_admissible` / :func:`verify_admissible` (structure matrices), and :mod:`handgrasp.config`
+(every parameter, from ``params/paper.yaml``).
 """
 
 from __future__ import annotations
 
 from . import config, params
+from .batch import grasp_quality_batch
 from .errors import (
     DataFileError,
     DesignFileError,
@@ -43,6 +45,7 @@ __all__ = [
     "ForceSet",
     "GraspQuality",
     "grasp_quality",
+    "grasp_quality_batch",
     "is_admissible",
     "verify_admissible",
 ]

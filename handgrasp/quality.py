@@ -97,6 +97,17 @@ def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_ra
     for name, fs in (("index", index), ("thumb", thumb)):
         if not isinstance(fs, ForceSet):
             raise ParameterError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
+    return validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, method)
+
+
+def validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, method="fast"):
+    """Check the grasp-model settings of :func:`grasp_quality` (everything but the force sets).
+
+    Returns ``(mu, torsion_ratio, cone_sides, cone, ball_radius, method)`` normalised (floats, int);
+    raises :class:`ParameterError` naming the bad argument by the rules of
+    :data:`handgrasp.config.SPEC`. Shared by :func:`validate_settings` and
+    :func:`handgrasp.batch.grasp_quality_batch`.
+    """
     g = config.grasp_settings(mu=mu, torsion_ratio=torsion_ratio, cone_sides=cone_sides, cone=cone,
                               ball_radius=ball_radius)
     if not isinstance(method, str) or method not in METHODS:

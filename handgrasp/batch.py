@@ -1,0 +1,614 @@
+"""Batch evaluation of the grasp quality: :func:`grasp_quality` for many designs at once.
+
+:func:`grasp_quality_batch` evaluates the same exact fast method as :func:`handgrasp.grasp_quality`
+(``fast-metrics.md`` section 4: Fubini + 2-D mixed areas for the volume, a finite candidate set of
+GWS facet normals for r_ball) on a list of ``(index, thumb)`` pairs. The mathematics is unchanged;
+only the bookkeeping differs, so that the per-call Python and numpy overhead (most of the cost of
+one evaluation on these tiny inputs) is paid once per batch instead of once per design:
+
+* **per settings** (shared by every pair): the pinch geometry ``_setup`` (cached by
+  :mod:`handgrasp.quality`) and the friction pyramid;
+* **per distinct finger** (a ForceSet object, keyed by identity within the call): ``S3 = FFS ∩
+  pyramid`` with its boundary triangulation, for all fingers at once without Qhull
+  (:mod:`handgrasp.s3batch`; a finger it cannot certify, or whose S3 has no interior, gets
+  :func:`grasp.contact_hull`, i.e. exactly grasp_quality's S3, reason or Qhull error); then, padded
+  over the fingers, the S4 vertices, the facet list of S4 and the tetrahedral integrals;
+* **per finger role** (index or thumb: the contact maps differ): the shadow pi A of S3 (area, first
+  moment and edge normals from the triangulation and its silhouette, no 2-D hull), the direction
+  classes of the facets (``quality._axes`` on padded rows), the lifted facet functionals and the
+  wrench vertices. A finger that appears in several pairs (crossover grids, MCMC chains) is
+  processed once per chunk;
+* **per pair**, vectorised over a chunk of pairs of similar size: the projection envelopes B_j(nu)
+  (from the S3 triangulation, no hull), the volume, the screened (c)/(d) candidates (the 4 best of
+  every direction class, as in :func:`quality.fast_metrics`) and the direct re-evaluation of all
+  candidates from the wrench vertices.
+
+The padded operations keep the order of facets, nodes and candidates of quality.py, but the S3
+triangulation and round-off differ, so exact ties between symmetric facets may pick another
+weakest direction attaining the same r_ball.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from . import s3batch
+from .errors import ParameterError
+from .forceset import RANK_RTOL, ForceSet
+from .friction import friction_pyramid
+from .grasp import NORMAL, contact_hull
+from .quality import GraspQuality, _setup, characteristic_length, degeneracy, fast_metrics, validate_model_settings
+
+__all__ = ["grasp_quality_batch"]
+
+#: Screened (c)/(d) candidates per direction class that are re-evaluated from the vertices (as in
+#: :func:`handgrasp.quality.fast_metrics`).
+_BEST_PER_CLASS = 4
+_AXIS_TOL = 1e-9  # rad, as quality._axes
+#: Batches with at most this many non-degenerate pairs are evaluated pair by pair (fast_metrics,
+#: exactly grasp_quality): below ~3 pairs that is cheaper than the padded kernel.
+_SMALL_BATCH = 2
+#: S3 by the vectorised construction of :mod:`handgrasp.s3batch` (False: Qhull for every finger,
+#: as grasp_quality does).
+_QHULL_FREE_S3 = True
+
+
+def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
+                        ball_radius=0.03):
+    """Grasp quality of many two-finger pinches, identical to :func:`grasp_quality` per pair.
+
+    Parameters
+    ----------
+    pairs : iterable of (ForceSet, ForceSet)
+        ``(index, thumb)`` finger force sets (N, contact frames), B pairs. The same ForceSet object
+        may appear in several pairs (and in both roles): its per-finger work is done once.
+    mu, torsion_ratio, cone_sides, cone, ball_radius :
+        Grasp model shared by every pair, as in :func:`handgrasp.grasp_quality` (validated by the same
+        code, same messages). ``ball_radius`` in m.
+
+    Returns
+    -------
+    list of GraspQuality
+        B results in input order, each equal to ``grasp_quality(index, thumb, **settings)`` (fast
+        method) up to round-off: value, ball_radius, characteristic_length and volume agree to
+        ~1e-12 relative (the test suite demands 1e-9), the ``degenerate`` reasons are the same strings,
+        ``weakest_direction`` is a facet normal attaining r_ball (the same one except for exact ties).
+        ``method`` is "fast" and ``qhull_options`` None.
+
+    Raises
+    ------
+    ParameterError (a ValueError)
+        A bad setting (named, as by :func:`grasp_quality`), ``pairs`` not iterable, or an element that
+        is not an ``(index, thumb)`` tuple/list of two ForceSets (the message names its position,
+        e.g. ``pairs[3]``). Nothing is evaluated then.
+    scipy.spatial.QhullError
+        Only where :func:`grasp_quality` would raise it for that pair (first such pair in input
+        order); the batch is then not returned.
+
+    Notes
+    -----
+    Degenerate pairs (a force set with MIV 0 or an empty interior, ``mu = 0``, ``torsion_ratio =
+    inf``, an empty contact set, or the origin outside the GWS) give the same GraspQuality as
+    :func:`grasp_quality`. Pairs are evaluated in chunks of at most 512 pairs of similar S3 size, so
+    memory stays O(chunk * n^2) for n ~ the number of S3 boundary triangles (tens); any batch size is
+    fine. Per-finger work is shared only within one call (no state is kept between calls; ForceSets
+    are immutable). Single-threaded (numpy/scipy only); the amortised cost is ~0.3-0.8 ms per
+    evaluation against ~2 ms for a grasp_quality call (``benchmarks/bench_batch.py``); batches of
+    one or two non-degenerate pairs are simply evaluated by grasp_quality's own code. On a shared
+    machine, single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``) is markedly faster for these tiny
+    matrix products.
+    """
+    mu, tr, K, cone, r, _ = validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius)
+    items = _check_pairs(pairs)
+    settings = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
+    out = [None] * len(items)
+
+    def result(k, rb, vol, wd, reason):
+        cl = characteristic_length(vol)
+        out[k] = GraspQuality(rb, cl, rb + cl, vol, wd, reason, "fast", None, **settings)
+
+    todo = []
+    for k, (a, b) in enumerate(items):
+        reason = degeneracy(a, b, mu, tr)
+        if reason is not None:
+            out[k] = GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, "fast", None, **settings)
+        else:
+            todo.append(k)
+    if not todo:
+        return out
+    cst = _setup(mu, tr, K, cone, r)
+    if cst is None:
+        for k in todo:
+            result(k, 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6")
+        return out
+    if len(todo) <= _SMALL_BATCH or not (cst[1]["x_torsion_free"] and cst[2]["x_torsion_free"]):
+        # a tiny batch (the padded kernel's fixed cost is a few ms), or not the antipodal pinch
+        for k in todo:
+            result(k, *fast_metrics(items[k][0], items[k][1], **settings))
+        return out
+
+    # ---- per distinct finger: S3 and its triangulation (vectorised, Qhull where needed), rank test
+    slot, fingers = {}, []
+    for k in todo:
+        for fs in items[k]:
+            if id(fs) not in slot:
+                slot[id(fs)] = len(fingers)
+                fingers.append(fs)
+    if _QHULL_FREE_S3:
+        hulls = s3batch.contact_sets(fingers, friction_pyramid(mu, K, cone))
+    else:
+        hulls = [None] * len(fingers)
+    full = _full_rank(hulls)
+    errors = {}
+    for n, fs in enumerate(fingers):
+        # Qhull (exactly grasp_quality's S3) where the vectorised S3 was not certified, and where
+        # it has no interior, so that the degenerate reason or the Qhull error is grasp_quality's
+        if hulls[n] is None or not full[n]:
+            try:
+                hulls[n] = contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, cst["pyr_hs"])
+                full[n] = _full_rank([hulls[n]])[0]
+            except Exception as exc:  # raised below only where grasp_quality would raise it
+                errors[n] = exc
+                hulls[n] = None
+    ok_pairs = []
+    for k in todo:
+        si, st = slot[id(items[k][0])], slot[id(items[k][1])]
+        for name, s in (("index", si), ("thumb", st)):
+            if s in errors:
+                raise errors[s]
+            if not full[s]:
+                result(k, 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior")
+                break
+        else:
+            ok_pairs.append((k, si, st))
+
+    # ---- chunks of pairs of similar size (padding to the chunk's largest finger)
+    for chunk in _chunks(ok_pairs, hulls):
+        fidx = np.unique([s for _, si, st in chunk for s in (si, st)])
+        local = {int(f): n for n, f in enumerate(fidx)}
+        fd = _finger_stage([hulls[f] for f in fidx], cst["mu_rot"])
+        units, pidx = {}, {}
+        for role, col in ((1, 1), (2, 2)):
+            idx = np.array([local[c[col]] for c in chunk])
+            uniq, inv = np.unique(idx, return_inverse=True)
+            units[role] = _role_stage(fd, uniq, cst[role], cst["mu_rot"])
+            pidx[role] = inv
+        rb, vol, wd = _pair_stage(units, pidx, cst)
+        for n, (k, _, _) in enumerate(chunk):
+            if wd[n] is None:
+                result(k, 0.0, float(vol[n]), None,
+                       "origin not interior to the grasp wrench set (r_ball = 0)")
+            else:
+                result(k, float(rb[n]), float(vol[n]), wd[n], None)
+    return out
+
+
+#: Largest number of pairs evaluated in one padded chunk, and the largest ratio of boundary
+#: triangle counts within a chunk (pairs are sorted by size first, so padding stays small).
+_CHUNK = 512
+_CHUNK_SPREAD = 1.5
+
+
+def _chunks(ok_pairs, hulls):
+    """Split ``(k, index slot, thumb slot)`` triples into chunks of similar S3 size."""
+    if not ok_pairs:
+        return []
+    size = np.array([max(len(hulls[si][1]), len(hulls[st][1])) for _, si, st in ok_pairs])
+    order = np.argsort(size, kind="stable")
+    chunks, cur, first = [], [], None
+    for n in order:
+        if cur and (len(cur) >= _CHUNK or size[n] > _CHUNK_SPREAD * first):
+            chunks.append(cur)
+            cur = []
+        if not cur:
+            first = size[n]
+        cur.append(ok_pairs[n])
+    chunks.append(cur)
+    return chunks
+
+
+def _full_rank(hulls):
+    """``numerical_rank(s3 - s3.mean(axis=0)) >= 3`` for every S3 at once (False where None)."""
+    ok = [n for n, h in enumerate(hulls) if h is not None]
+    full = np.zeros(len(hulls), dtype=bool)
+    if not ok:
+        return full
+    nV = np.array([len(hulls[n][0]) for n in ok])
+    S = _pad_rows([hulls[n][0] for n in ok], int(nV.max()))
+    vmask = np.arange(S.shape[1])[None, :] < nV[:, None]
+    p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]
+    cen = np.where(vmask[..., None], S - p0[:, None, :], 0.0)  # zero rows do not change the rank
+    sv = np.linalg.svd(cen, compute_uv=False)  # (F, 3)
+    rank = np.where(sv[:, 0] == 0.0, 0, np.count_nonzero(sv > RANK_RTOL * sv[:, :1], axis=1))
+    full[ok] = rank >= 3
+    return full
+
+
+def _check_pairs(pairs):
+    if isinstance(pairs, (str, bytes, ForceSet)):
+        raise ParameterError(f"pairs must be an iterable of (index, thumb) ForceSet pairs, got "
+                             f"{type(pairs).__name__}")
+    try:
+        items = list(pairs)
+    except TypeError:
+        raise ParameterError(f"pairs must be an iterable of (index, thumb) ForceSet pairs, got "
+                             f"{type(pairs).__name__}") from None
+    for k, p in enumerate(items):
+        if not isinstance(p, (tuple, list)) or len(p) != 2:
+            raise ParameterError(f"pairs[{k}] must be an (index, thumb) pair of handgrasp.ForceSet, "
+                                 f"got {type(p).__name__}"
+                                 + (f" of length {len(p)}" if isinstance(p, (tuple, list)) else ""))
+        for name, fs in zip(("index", "thumb"), p):
+            if not isinstance(fs, ForceSet):
+                raise ParameterError(f"pairs[{k}]: {name} must be a handgrasp.ForceSet, got "
+                                     f"{type(fs).__name__}")
+    return items
+
+
+# --------------------------------------------------------------------------------------------
+# padded helpers
+
+def _pad_rows(arrays, width, fill_first=True):
+    """Stack ragged (n_i, ...) arrays into (B, width, ...): padding repeats row 0 (or zeros)."""
+    a0 = arrays[0]
+    out = np.zeros((len(arrays), width) + a0.shape[1:], dtype=a0.dtype)
+    for b, a in enumerate(arrays):
+        n = len(a)
+        out[b, :n] = a
+        if fill_first and n < width:
+            out[b, n:] = a[0]
+    return out
+
+
+def _cross(u, v):
+    """Cross product over the last axis (np.cross without its generic overhead)."""
+    return np.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1],
+                     u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2],
+                     u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]], axis=-1)
+
+
+# --------------------------------------------------------------------------------------------
+# per finger (role-independent)
+
+def _finger_stage(hulls, mu_rot):
+    """Padded S3 / S4 / facet data of some fingers (``quality._finger_facets``, vectorised).
+
+    Layouts: vertices (F, Vmax), padded with vertex 0; S4 rows (F, 2 Vmax): top copies
+    ``(v, +mu_rot n.v)`` then bottom ``(v, -mu_rot n.v)`` (apex once, as
+    :func:`grasp.soft_contact_vertices`); facets (F, Tmax + 2): the boundary triangles' side facets
+    then, at Tmax and Tmax + 1, the two torsion facets (the relative order of quality.py).
+    """
+    F = len(hulls)
+    nV = np.array([len(h[0]) for h in hulls])
+    nT = np.array([len(h[1]) for h in hulls])
+    Vmax, Tmax = int(nV.max()), int(nT.max())
+    S = _pad_rows([h[0] for h in hulls], Vmax)  # (F, Vmax, 3), padding = vertex 0
+    TRI = _pad_rows([h[1] for h in hulls], Tmax, fill_first=False)  # padding = (0, 0, 0)
+    A3 = _pad_rows([h[2] for h in hulls], Tmax, fill_first=False)  # padding = 0
+    vol3 = np.array([h[3] for h in hulls], dtype=float)
+    vmask = np.arange(Vmax)[None, :] < nV[:, None]
+    tmask = np.arange(Tmax)[None, :] < nT[:, None]
+
+    # S4 vertices (soft_contact_vertices)
+    fn = S[..., 0]  # = s3 @ NORMAL
+    scale = np.maximum(np.where(vmask[..., None], np.abs(S), 0.0).max(axis=(1, 2)), 1e-300)
+    apex = np.abs(fn) <= 1e-12 * scale[:, None]
+    S4 = np.empty((F, 2 * Vmax, 4))
+    S4[:, :Vmax, :3] = S
+    S4[:, :Vmax, 3] = mu_rot * fn
+    S4[:, Vmax:, :3] = S
+    S4[:, Vmax:, 3] = -mu_rot * fn
+    s4mask = np.concatenate([vmask, vmask & ~apex], axis=1)
+    S4 = np.where(s4mask[..., None], S4, S4[:, :1, :])  # padding = first (valid) row
+
+    # facets of S4 (quality._finger_facets)
+    rows = np.arange(F)[:, None]
+    t0, t1, t2 = S[rows, TRI[..., 0]], S[rows, TRI[..., 1]], S[rows, TRI[..., 2]]  # (F, Tmax, 3)
+    c = _cross(t1 - t0, t2 - t0)
+    area = 0.5 * np.sqrt(_dot(c, c))
+    tsum = t0 + t1 + t2
+    g = tsum / 3.0
+    p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]  # (F, 3) = s3.mean(axis=0)
+    q0 = p0[:, None, :]
+    tv = np.abs(_dot(_cross(t1 - q0, t2 - q0), t0 - q0)) / 6
+    tc = (tsum + q0) / 4
+    int_nf = np.where(tmask, tv * tc[..., 0], 0.0).sum(axis=1)
+    vol4 = 2.0 * mu_rot * int_nf
+    side_w = np.where(tmask, 2.0 * mu_rot * area * np.maximum(g[..., 0], 0.0), 0.0)
+    q = math.sqrt(1.0 + mu_rot ** 2)
+    tors_eta = np.array([np.r_[-mu_rot * NORMAL, 1.0], np.r_[-mu_rot * NORMAL, -1.0]]) / q
+    E = Tmax + 2
+    eta = np.zeros((F, E, 4))
+    eta[:, :Tmax, :3] = A3
+    eta[:, Tmax:] = tors_eta
+    vol3c = np.empty((F, E))
+    vol3c[:, :Tmax] = side_w
+    vol3c[:, Tmax:] = (vol3 * q)[:, None]
+    emask = np.concatenate([tmask, np.ones((F, 2), dtype=bool)], axis=1)
+    return dict(S=S, S3T=np.ascontiguousarray(np.swapaxes(S, 1, 2)), nV=nV, TRI=TRI, A3=A3, tmask=tmask,
+                t=(t0, t1, t2), g=g, S4=S4, vol4=vol4, eta=eta, vol3c=vol3c, emask=emask)
+
+
+def _dot(u, v):
+    """Row-wise dot product over the last axis."""
+    return np.einsum("...i,...i->...", u, v)
+
+
+def _support_s4(phi, S3T, mu_rot):
+    """h_S4(phi) = max over S4 vertices of phi . (f, m), for functionals phi (B, N, 4).
+
+    The S4 vertices over an S3 vertex v are (v, +-mu_rot n.v) with n.v >= 0, so the maximum over
+    the pair is ``(phi_f + mu_rot |phi_m| n) . v``: a max over the S3 vertices only (S3T: (B, 3, V),
+    padded by repeating a vertex).
+    """
+    f = phi[..., :3].copy()
+    f[..., 0] += mu_rot * np.abs(phi[..., 3])
+    return np.max(f @ S3T, axis=-1)
+
+
+# --------------------------------------------------------------------------------------------
+# per finger role
+
+def _shadows(S, TRI, tmask, A3, Lx3):
+    """Area, first moment and outward edge normals of the shadows pi A = Lx3 S3 (no 2-D hull).
+
+    S3 is given by its closed boundary triangulation (U, T, 3) of the vertices S (U, V, 3). Every
+    line along the projection's kernel k through the shadow crosses the boundary twice, so
+    ``area = 1/2 sum |projected triangle area|`` and likewise the moment. The shadow's edges are
+    the projections of the silhouette: the S3 edges between a triangle facing +k and one that does
+    not (a vertical facet lies over the shadow boundary, so either side of it is fine). Collinear
+    pieces of one shadow edge give repeated normals (harmless candidates). Units whose
+    triangulation is not a closed 2-manifold (never seen) fall back to Qhull.
+
+    Returns area (U,), moment (U, 2), edge normals (U, n, 2), their mask (U, n), and the projected
+    triangle areas (U, T).
+    """
+    U, T = TRI.shape[:2]
+    V = S.shape[1]
+    rows = np.arange(U)[:, None]
+    X = S @ Lx3.T  # (U, V, 2)
+    x0, x1, x2 = (X[rows, TRI[..., c]] for c in range(3))
+    tax = np.where(tmask, 0.5 * np.abs((x1[..., 0] - x0[..., 0]) * (x2[..., 1] - x0[..., 1])
+                                       - (x2[..., 0] - x0[..., 0]) * (x1[..., 1] - x0[..., 1])), 0.0)
+    area = 0.5 * tax.sum(axis=1)
+    moment = 0.5 * np.sum(tax[..., None] * (x0 + x1 + x2), axis=1) / 3.0
+    kdir = np.cross(Lx3[0], Lx3[1])
+    front = (A3 @ kdir) > 0.0  # (U, T)
+    # the 3 T directed edges; twins found by sorting undirected keys (padding: unique large keys)
+    va = TRI[..., [0, 1, 2]].reshape(U, 3 * T)
+    vb = TRI[..., [1, 2, 0]].reshape(U, 3 * T)
+    emask = np.repeat(tmask, 3, axis=1)
+    key = np.where(emask, np.minimum(va, vb) * V + np.maximum(va, vb), V * V + np.arange(3 * T))
+    order = np.argsort(key, axis=1, kind="stable")
+    ks = np.take_along_axis(key, order, axis=1)
+    tri_of = order // 3
+    m = 2 * (np.sum(tmask, axis=1) * 3 // 2)  # directed edges of real triangles
+    pos = np.arange(0, 3 * T - 1, 2)[None, :]
+    live = pos < m[:, None]
+    closed = np.all(np.where(live, ks[:, 0::2][:, :pos.shape[1]] == ks[:, 1::2][:, :pos.shape[1]], True), axis=1)
+    ta, tb = tri_of[:, 0::2][:, :pos.shape[1]], tri_of[:, 1::2][:, :pos.shape[1]]
+    sil = live & (front[rows, ta] != front[rows, tb])
+    e0 = order[:, 0::2][:, :pos.shape[1]]
+    pa, pb = X[rows, va[rows, e0]], X[rows, vb[rows, e0]]
+    d = pb - pa
+    ln = np.sqrt(_dot(d, d))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        nrm = np.stack([d[..., 1], -d[..., 0]], axis=-1) / ln[..., None]
+        cen = moment / area[:, None]
+    out = _dot(nrm, cen[:, None, :] - pa) > 0
+    nrm = np.where(out[..., None], -nrm, nrm)
+    ok = sil & (ln > 0)
+    nrm = np.where(ok[..., None], nrm, 0.0)
+    if not closed.all():  # fall back to Qhull's 2-D hull for these units
+        for u in np.flatnonzero(~closed):
+            nv = int(TRI[u][tmask[u]].max()) + 1
+            hx = ConvexHull(X[u, :nv])
+            eq = hx.equations[:, :2]
+            nrm[u], ok[u] = 0.0, False
+            if len(eq) > nrm.shape[1]:
+                grow = len(eq) - nrm.shape[1]
+                nrm = np.concatenate([nrm, np.zeros((U, grow, 2))], axis=1)
+                ok = np.concatenate([ok, np.zeros((U, grow), dtype=bool)], axis=1)
+            nrm[u, :len(eq)], ok[u, :len(eq)] = eq, True
+    # compact: the used edges first (in edge order), trimmed to the widest unit
+    cnt = ok.sum(axis=1)
+    width = max(int(cnt.max()), 1)
+    sel = np.argsort(~ok, axis=1, kind="stable")[:, :width]
+    return (area, moment, np.take_along_axis(nrm, sel[..., None], axis=1),
+            np.take_along_axis(ok, sel, axis=1), tax)
+
+
+def _axes_batch(beta, emask):
+    """``quality._axes`` on padded rows: labels (-1 = none), signs, axes (U, Amax, 2), counts."""
+    U, E = beta.shape[:2]
+    nb = np.linalg.norm(beta, axis=-1)
+    nbmax = np.where(emask, nb, 0.0).max(axis=1)
+    ok = emask & (nb > 1e-12 * np.maximum(nbmax, 1e-300)[:, None])
+    ang = np.where(ok, np.mod(np.arctan2(beta[..., 1], beta[..., 0]), np.pi), np.inf)
+    order = np.argsort(ang, axis=1, kind="stable")
+    sa = np.take_along_axis(ang, order, axis=1)
+    nok = ok.sum(axis=1)
+    rows = np.arange(U)
+    with np.errstate(invalid="ignore"):
+        step = np.diff(sa, axis=1) > _AXIS_TOL
+    cl = np.zeros((U, E), dtype=int)
+    np.cumsum(step, axis=1, out=cl[:, 1:])
+    last = np.maximum(nok - 1, 0)
+    wrap = (nok > 1) & (sa[:, 0] + np.pi - sa[rows, last] <= _AXIS_TOL)
+    cl = np.where(wrap[:, None] & (cl == cl[rows, last][:, None]), 0, cl)
+    labs = np.empty_like(cl)
+    np.put_along_axis(labs, order, cl, axis=1)
+    lab = np.where(ok, labs, -1)
+    A = np.where(nok > 0, lab.max(axis=1) + 1, 0)
+    Amax = max(int(A.max()), 1)
+    hit = lab[:, :, None] == np.arange(Amax)[None, None, :]
+    first = np.where(hit, np.arange(E)[None, :, None], E).min(axis=1)  # (U, Amax)
+    amask = np.arange(Amax)[None, :] < A[:, None]
+    first = np.where(amask, first, 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        axes = np.where(amask[..., None], beta[rows[:, None], first] / nb[rows[:, None], first][..., None],
+                        0.0)
+    ax_of = axes[rows[:, None], np.maximum(lab, 0)]
+    sign = np.where(ok, np.sign(np.einsum("uej,uej->ue", beta, ax_of)), 1.0)
+    sign[sign == 0] = 1.0
+    return lab, sign, axes, amask, nb
+
+
+def _role_stage(fd, fidx, g, mu_rot):
+    """Role-dependent data of the fingers ``fidx`` in the role with constants ``g`` (= cst[role])."""
+    S4 = fd["S4"][fidx]
+    eta, emask = fd["eta"][fidx], fd["emask"][fidx]
+    S3T = fd["S3T"][fidx]
+    # x-projection pi A (the torsion coordinate is invisible in x: the S3 vertices suffice)
+    Lx3 = g["Lx"][:, :3]
+    area, moment, edges, pmask, tax = _shadows(fd["S"][fidx], fd["TRI"][fidx], fd["tmask"][fidx],
+                                               fd["A3"][fidx], Lx3)
+    beta = eta @ g["Y"]
+    lab, sign, axes, amask, nb = _axes_batch(beta, emask)
+    fcls = np.where(lab >= 0, 2 * lab + (sign < 0), -1)
+    W = S4 @ g["GT"]  # (U, 2 Vmax, 6) wrench vertices
+    a = eta @ g["PbT"]
+    return dict(S3T=S3T, WT=np.ascontiguousarray(np.swapaxes(W, 1, 2)), wscale=np.max(np.abs(W), axis=(1, 2)),
+                vol4=fd["vol4"][fidx] / g["detM"],
+                area=area, moment=moment, edges=edges, pmask=pmask, emask=emask, nb=nb, fcls=fcls,
+                w=fd["vol3c"][fidx] * nb / g["detM"], axes=axes, amask=amask, a=a, a2=_dot(a, a),
+                h=_support_s4(eta, S3T, mu_rot), A3=fd["A3"][fidx], tax=tax, g=fd["g"][fidx],
+                tmask=fd["tmask"][fidx])
+
+
+# --------------------------------------------------------------------------------------------
+# per pair
+
+def _envelopes(nus, gj, uj, mu_rot):
+    """``quality._projections_from_s3`` for every pair and axis at once.
+
+    nus (P, A, 2): the V-directions (axes of the other finger); uj: role data of finger j gathered
+    per pair. Returns H (P, A, 2) (upper envelope integral for +nu, and H(-nu)), nodes xi
+    (P, A, 2, T, 2) and their mask (P, A, 2, T); index 0 of axis 2 is +nu, 1 is -nu.
+    """
+    Lx3 = gj["Lx"][:, :3]
+    lc = nus @ gj["Ly"]  # (P, A, 4)
+    tors = mu_rot * np.abs(lc[..., 3])[..., None] * NORMAL
+    heights = np.stack([lc[..., :3] + tors, lc[..., :3] - tors], axis=2)  # (P, A, 2, 3)
+    M = np.empty(heights.shape[:3] + (3, 3))
+    M[..., :2, :] = Lx3
+    M[..., 2, :] = heights
+    det = np.linalg.det(M)
+    hscale = np.sqrt(_dot(lc[..., :3], lc[..., :3])) + mu_rot * np.abs(lc[..., 3])
+    scale = np.linalg.norm(Lx3, axis=1).prod() * hscale[..., None]
+    flat = np.abs(det) <= 1e-9 * np.maximum(scale, 1e-300)
+    Minv = np.linalg.inv(np.where(flat[..., None, None], np.eye(3), M))
+    e = uj["A3"][:, None, None] @ Minv  # (P, A, 2, T, 3): outward normals of the mapped triangles
+    tmask = uj["tmask"][:, None, :]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        e3 = e[..., 2] / np.sqrt(_dot(e, e))
+        up = (e3[:, :, 0] > 1e-12) & tmask
+        lo = (e3[:, :, 1] < -1e-12) & tmask
+        xi = e[..., :2] / e[..., 2:3]
+    xi[:, :, 1] = -xi[:, :, 1]
+    mh = heights @ np.swapaxes(uj["g"], 1, 2)[:, None]  # (P, A, 2, T) mean heights
+    lam = heights @ gj["Lx3_pinv"]  # (P, A, 2, 2)
+    tax = uj["tax"][:, None, :]
+    mom = uj["moment"][:, None, :]
+    H_up = np.where(flat[..., 0], _dot(lam[:, :, 0], mom), np.sum(np.where(up, tax * mh[:, :, 0], 0.0), axis=-1))
+    H_lo = np.where(flat[..., 1], -_dot(lam[:, :, 1], mom), -np.sum(np.where(lo, tax * mh[:, :, 1], 0.0), axis=-1))
+    # flat envelope: the plane z = lambda . x, one node (-lambda for the upper, +lambda for the lower)
+    lam_node = np.stack([-lam[:, :, 0], lam[:, :, 1]], axis=2)  # (P, A, 2, 2)
+    xi[:, :, :, 0] = np.where(flat[..., None], lam_node, xi[:, :, :, 0])
+    T = e.shape[3]
+    first = np.arange(T) == 0
+    nmask = np.where(flat[..., None], first, np.stack([up, lo], axis=2))
+    xi = np.where(nmask[..., None], xi, 0.0)  # no NaN / inf from the unused nodes downstream
+    return np.stack([H_up, H_lo], axis=-1), xi, nmask
+
+
+def _gather(u, idx):
+    return {k: v[idx] for k, v in u.items()}
+
+
+def _pair_stage(units, pidx, cst):
+    """r_ball, volume and weakest direction (None = origin not interior) of every pair."""
+    mu_rot = cst["mu_rot"]
+    d = {r: _gather(units[r], pidx[r]) for r in (1, 2)}
+    P = len(pidx[1])
+    rows = np.arange(P)
+    env = {}
+    for i, j in ((1, 2), (2, 1)):  # B_j(nu) for the axes nu of finger i
+        env[j] = _envelopes(d[i]["axes"], cst[j], d[j], mu_rot)
+
+    # volume: vol4(A1) area(piA2) + vol4(A2) area(piA1) + sum over classes of finger 2 of w H_1
+    d2 = d[2]
+    C2 = 2 * d2["axes"].shape[1]
+    cls = np.where(d2["fcls"] >= 0, d2["fcls"], C2)
+    onehot = cls[:, :, None] == np.arange(C2)[None, None, :]  # (P, E, C2)
+    wsum = np.einsum("pe,pec->pc", np.where(d2["emask"], d2["w"], 0.0), onehot.astype(float))
+    has = onehot.any(axis=1)
+    H1 = env[1][0].reshape(P, -1)  # (P, A2 * 2): class 2 ax + sk
+    mixed = np.sum(np.where(has, wsum * H1, 0.0), axis=1)
+    volQ = d[1]["vol4"] * d[2]["area"] + d[2]["vol4"] * d[1]["area"] + mixed
+    volume = cst["detT"] * volQ
+
+    # candidates, in the order of quality.fast_metrics: (b) and (a) edges, then (c) and (d)
+    blocks, bmasks = [], []
+    for j in (1, 2):
+        blocks.append(d[j]["edges"] @ cst[j]["LxPbT"])
+        bmasks.append(d[j]["pmask"])
+    for i, j in ((1, 2), (2, 1)):
+        di, dj, gj = d[i], d[j], cst[j]
+        _, xi, nmask = env[j]
+        A = di["axes"].shape[1]
+        nus = np.stack([di["axes"], -di["axes"]], axis=2)  # (P, A, 2, 2)
+        T = xi.shape[3]
+        psi = (xi.reshape(-1, 2) @ gj["Lx"]).reshape(P, A, 2, T, 4) + (nus @ gj["Ly"])[:, :, :, None, :]
+        b_j = (psi.reshape(-1, 4) @ gj["PbT"]).reshape(P, A, 2, T, 6)
+        h_j = _support_s4(psi.reshape(P, -1, 4), dj["S3T"], mu_rot).reshape(P, A, 2, T)
+        b2 = _dot(b_j, b_j)
+        fcls, emask = di["fcls"], di["emask"]
+        for c in range(2 * A):
+            ax, sk = divmod(c, 2)
+            inc = (fcls == c) & emask
+            nc = inc.sum(axis=1)
+            Fc = int(nc.max())
+            if Fc == 0:
+                continue
+            nm = nmask[:, ax, sk]  # (P, T)
+            # facets of class c in facet order, padded
+            pos = np.cumsum(inc, axis=1) - 1
+            kidx = np.zeros((P, Fc), dtype=int)
+            r_, c_ = np.nonzero(inc)
+            kidx[r_, pos[r_, c_]] = c_
+            kmask = np.arange(Fc)[None, :] < nc[:, None]
+            ak = di["a"][rows[:, None], kidx]  # (P, Fc, 6)
+            sk_ = di["nb"][rows[:, None], kidx][..., None]
+            bj = b_j[:, ax, sk]  # (P, T, 6)
+            ab = ak @ np.swapaxes(bj, 1, 2)  # (P, Fc, T)
+            n2 = di["a2"][rows[:, None], kidx][..., None] + 2 * sk_ * ab + sk_ ** 2 * b2[:, ax, sk][:, None, :]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ratio = (di["h"][rows[:, None], kidx][..., None] + sk_ * h_j[:, ax, sk][:, None, :]) / np.sqrt(n2)
+            valid = kmask[:, :, None] & nm[:, None, :]
+            key = np.where(valid, np.where(np.isnan(ratio), np.finfo(float).max, ratio), np.inf)
+            key = key.reshape(P, Fc * T)
+            for _ in range(_BEST_PER_CLASS):  # the best screened pairs, in (ratio, position) order
+                pick = np.argmin(key, axis=1)
+                take = key[rows, pick] < np.inf
+                key[rows, pick] = np.inf
+                kk, jj = np.divmod(pick, T)
+                blocks.append((ak[rows, kk] + sk_[rows, kk] * bj[rows, jj])[:, None, :])
+                bmasks.append(take[:, None])
+    U = np.concatenate(blocks, axis=1)  # (P, C, 6)
+    cmask = np.concatenate(bmasks, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        U = U / np.sqrt(_dot(U, U))[..., None]
+    U = np.where(cmask[..., None], U, 0.0)
+    # h_GWS(u) from the wrench vertices, with the arithmetic of quality.fast_metrics (U @ W^T), so
+    # that exact ties between symmetric facets are broken the same way
+    h = np.max(U @ d[1]["WT"], axis=2) + np.max(U @ d[2]["WT"], axis=2)
+    h = np.where(cmask, h, np.inf)
+    k = np.argmin(h, axis=1)
+    rb = h[rows, k]
+    scale = d[1]["wscale"] + d[2]["wscale"]
+    wd = [None if rb[p] <= 1e-12 * scale[p] else U[p, k[p]].copy() for p in range(P)]
+    return rb, volume, wd

@@ -6,6 +6,7 @@ build   the cached study, every notebook (papermill) and the HTML book
 pin     pin nbval reference outputs into a source notebook
 study   the robot design study (Monte Carlo, crossover, two greedy MCMC steps; cached, resumable)
 human   the human-hand grasp quality
+evaluate  score a hand-design file (designs/*.yaml): grasp quality, MIVs, floors, weakest wrench
 params  every parameter of the scenarios: default, allowed values, unit, meaning
 
 Errors are one line on stderr, ``error: …``, with exit status 2 (bad input), 1 (a failed step), 130
@@ -23,11 +24,13 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from . import config, human, study
+from . import design as hand_design
 from .book import pinning as book_pin
 from .book.build import build as build_book
 from .book.runner import BuildError, parse_value
 from .errors import HandgraspError, ParameterError
 from .executor import Terminated, terminate_on_sigterm
+from .provenance import record
 from .study.schema import STAGES
 
 __all__ = ["main", "build_parser"]
@@ -189,6 +192,60 @@ def _add_human(sub: Any) -> None:
     p.set_defaults(func=_cmd_human)
 
 
+# --------------------------------------------------------------------------------------------- evaluate
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    d = hand_design.load_design(args.design)
+    res = hand_design.evaluate(d)
+    written: list[str] = []
+    if args.figures:
+        from .plotting import design as design_plot  # matplotlib only when figures are asked for
+
+        rec = record(hand_design.to_mapping(d), seed=None, design=d.name, design_file=str(args.design))
+        figs = design_plot.design_figures(hand_design.plot_inputs(d))
+        stem = os.path.splitext(os.path.basename(args.design))[0]
+        written = [str(p) for p in design_plot.save_figures(figs, args.figures, stem, rec)]
+    if args.json:
+        print(json.dumps({**res, "figures": written}, indent=1, allow_nan=False))
+        return 0
+    g = res["grasp"]
+    print(f"design {res['name']!r} (kind {res['kind']}, {res['source']})")
+    print(f"  grasp: mu {g['mu']}, torsion ratio {g['torsion_ratio']}, {g['cone_sides']}-sided {g['cone']} "
+          f"pyramid, ball radius {g['ball_radius']} m")
+    if res["degenerate"]:
+        print(f"  degenerate: {res['degenerate']}")
+    rows = [("grasp quality", "grasp_quality"), ("largest-ball radius", "ball_radius"),
+            ("characteristic length", "characteristic_length")]
+    for label, key in rows:
+        print(f"  {label:<24} {res[key]:8.3f} N")
+    for f in ("index", "thumb"):
+        met = "met" if res[f"{f}_floor_met"] else "NOT met"
+        print(f"  {f + ' MIV':<24} {res[f + '_miv']:8.3f} N   human floor {res['miv_floor_' + f]:g} N: {met}")
+    wd = res["weakest_direction"]
+    if wd is not None:
+        comps = ", ".join(f"{round(v, 3) + 0.0:+.3f}" for v in wd)  # + 0.0: no "-0.000" for round-off
+        print(f"  weakest wrench direction ({', '.join(res['weakest_direction_labels'])}) = ({comps})")
+        print(f"    {res['weakest_direction_summary']}")
+    for f, info in res.get("fingers", {}).items():
+        print(f"  {f}: {info['n_tendons']} tendons, maximal tensions sum {info['tension_sum_N']:.1f} N "
+              f"(structure from {info['structure']})")
+    for p in written:
+        print(f"  wrote {p}")
+    return 0
+
+
+def _add_evaluate(sub: Any) -> None:
+    p = sub.add_parser("evaluate", help="score a hand-design file (YAML): grasp quality, MIVs, human floors",
+                       description="Validate a hand-design file (format: handgrasp.design, examples in designs/) "
+                       "and print its grasp quality GQ = r_ball + CL, both MIVs, whether the human MIV floors are "
+                       "met and the weakest wrench direction.")
+    p.add_argument("design", help="design file, e.g. designs/intuitive_2n.yaml")
+    p.add_argument("--json", action="store_true", help="print the numbers as one JSON object")
+    p.add_argument("--figures", default=None, metavar="DIR",
+                   help="also write PNGs of the force sets, routings and tensions into DIR")
+    p.set_defaults(func=_cmd_evaluate)
+
+
 # --------------------------------------------------------------------------------------------- params
 
 def _cmd_params(args: argparse.Namespace) -> int:
@@ -216,7 +273,8 @@ def _add_params(sub: Any) -> None:
 
 # --------------------------------------------------------------------------------------------- main
 
-_ADDERS: tuple[Callable[[Any], None], ...] = (_add_build, _add_pin, _add_study, _add_human, _add_params)
+_ADDERS: tuple[Callable[[Any], None], ...] = (_add_build, _add_pin, _add_study, _add_human, _add_evaluate,
+                                               _add_params)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -24,6 +24,7 @@ import numpy.typing as npt
 import pandas as pd
 
 from . import config, robot, structure
+from .batch import grasp_quality_batch
 from .errors import ParameterError
 from .executor import default_workers, map_ordered
 from .kinematics import check_posture
@@ -118,36 +119,43 @@ def design_streams(seed: int, class_index: int, k: int) -> tuple[np.random.SeedS
     return tuple(np.random.SeedSequence(seed, spawn_key=(int(class_index), int(k))).spawn(2))
 
 
-def _one_design(seed: int, ci: int, k: int, model: Mapping[str, Any]) -> dict[str, Any]:
+def _draw_design(seed: int, ci: int, k: int, model: Mapping[str, Any]) -> tuple[dict[str, Any], tuple]:
+    """Design k of class ci: its table row so far and its two finger force sets."""
     cls = structure.CLASSES[ci]
     row: dict[str, Any] = {"class": cls, "design": k}
-    designs: dict[str, robot.FingerDesign] = {}
+    fs = []
     for finger, ss in zip(("index", "thumb"), design_streams(seed, ci, k)):
         T = structure.template_from_termination(model["terminations"][finger][cls], robot.N_JOINTS[finger])
         signs, draws = draw_admissible(T, np.random.default_rng(ss), null_test=model["null_test"],
                                        max_draws=model["max_draws"])
         if model["null_test"] == "lp":  # the FingerDesign check is this same test: skip repeating it
             robot.note_admissible(signs)
-        designs[finger] = robot.FingerDesign.equal_tensions(finger, signs, total=model[f"tension_sum_{finger}"])
+        d = robot.FingerDesign.equal_tensions(finger, signs, total=model[f"tension_sum_{finger}"])
+        fs.append(robot.finger_forceset(d, posture=model[f"{finger}_posture"],
+                                        **{key: model[key] for key in config.CONTACT_KEYS}))
         row[f"n_tendons_{finger}"] = int(signs.shape[1])
         row[f"{finger}_signs"] = structure.signs_to_string(signs)
         row[f"{finger}_draws"] = draws
-    gq, miv_i, miv_t = robot.hand_quality(designs["index"], designs["thumb"],
-                                          index_posture=model["index_posture"],
-                                          thumb_posture=model["thumb_posture"],
-                                          **{key: model[key] for key in config.GRASP_KEYS + config.CONTACT_KEYS})
-    row.update(index_miv=float(miv_i), thumb_miv=float(miv_t),
-               index_meets_floor=bool(miv_i >= model["miv_floor_index"]),
-               thumb_meets_floor=bool(miv_t >= model["miv_floor_thumb"]))
-    row["floors_met"] = row["index_meets_floor"] and row["thumb_meets_floor"]
-    row.update(r_ball=float(gq.ball_radius), cl=float(gq.characteristic_length), gq=float(gq.value),
-               degenerate=gq.degenerate is not None, degenerate_reason=gq.degenerate or "")
-    return row
+    return row, (fs[0], fs[1])
 
 
 def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -> list[dict[str, Any]]:
+    # one batch evaluation per chunk (the chunks are fixed by chunk_size, not by the worker count,
+    # so the batch composition, hence every bit, is the same for any number of workers)
     seed, tasks, model = args
-    return [_one_design(seed, ci, k, model) for ci, k in tasks]
+    drawn = [_draw_design(seed, ci, k, model) for ci, k in tasks]
+    quals = grasp_quality_batch([pair for _, pair in drawn], **{key: model[key] for key in config.GRASP_KEYS})
+    rows = []
+    for (row, (fi, ft)), gq in zip(drawn, quals):
+        miv_i, miv_t = fi.miv, ft.miv
+        row.update(index_miv=float(miv_i), thumb_miv=float(miv_t),
+                   index_meets_floor=bool(miv_i >= model["miv_floor_index"]),
+                   thumb_meets_floor=bool(miv_t >= model["miv_floor_thumb"]))
+        row["floors_met"] = row["index_meets_floor"] and row["thumb_meets_floor"]
+        row.update(r_ball=float(gq.ball_radius), cl=float(gq.characteristic_length), gq=float(gq.value),
+                   degenerate=gq.degenerate is not None, degenerate_reason=gq.degenerate or "")
+        rows.append(row)
+    return rows
 
 
 def _model(kwargs: Mapping[str, Any]) -> dict[str, Any]:
@@ -170,7 +178,7 @@ def _model(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
                     seed: int = config.PAPER["seed"], workers: int | None = None, progress: bool | None = None,
-                    chunk_size: int = 25, **model_kwargs: Any) -> pd.DataFrame:
+                    chunk_size: int = 50, **model_kwargs: Any) -> pd.DataFrame:
     """Random admissible hand designs per class and their MIVs and grasp quality.
 
     Parameters
@@ -187,7 +195,9 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
     progress : bool or None
         tqdm progress bar on stderr; ``None`` = only when stderr is a terminal.
     chunk_size : int
-        Designs per task sent to a worker.
+        Designs per task sent to a worker, evaluated in one :func:`handgrasp.grasp_quality_batch`
+        call. Results depend on it only through round-off (below 1e-12 relative); the study keeps
+        the default.
     **model_kwargs
         ``mu``, ``torsion_ratio``, ``cone_sides``, ``cone``, ``ball_radius`` (grasp model, see
         :func:`handgrasp.grasp_quality`), ``null_test`` ("lp" | "linprog" | "svd"), ``index_posture``,
@@ -219,8 +229,9 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
     workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
     chunk_size = check_value("chunk_size", chunk_size, Int(1, None))
     model = _model(model_kwargs)
-    tasks = [(structure.CLASSES.index(c), k) for c in classes for k in range(n)]
-    chunks = [(seed, tasks[i:i + chunk_size], model) for i in range(0, len(tasks), chunk_size)]
+    # chunks never span two classes, so a class's rows do not depend on which other classes run
+    chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model)
+              for c in classes for i in range(0, n, chunk_size)]
     show = sys.stderr.isatty() if progress is None else bool(progress)
     rows = [row for chunk in map_ordered(_run_chunk, chunks, workers=workers, progress=show,
                                          desc="Monte Carlo designs") for row in chunk]

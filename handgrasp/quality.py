@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -397,42 +398,71 @@ def _setup(mu, torsion_ratio, cone_sides, cone, object_radius):
     return out
 
 
+#: Per-finger blocks of :func:`fast_metrics`, per force set (by identity, dropped with it) and role.
+#: A greedy chain moves one finger at a time: the other finger's block is computed once per chain.
+_BLOCKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _finger_block(fs, i, cst, key):
+    """One finger's part of the fast path in role ``i`` (1 index, 2 thumb); None if S3 is flat.
+
+    Cached for the life of the (immutable) force set; every array is read-only, so a cached block
+    cannot be changed by a caller and the result is the same bits as a fresh computation.
+    """
+    per = _BLOCKS.get(fs)
+    if per is None:
+        per = _BLOCKS[fs] = {}
+    if (i, key) in per:
+        return per[(i, key)]
+    mu_rot = cst["mu_rot"]
+    s3, tri, a3, vol3 = contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, cst["pyr_hs"])
+    if numerical_rank(s3 - s3.mean(axis=0)) < 3:
+        per[(i, key)] = None
+        return None
+    s4 = soft_contact_vertices(s3, mu_rot)
+    vol4, eta, vol3c = _finger_facets(s3, mu_rot, tri=tri, normals=a3, vol3=vol3)
+    g = cst[i]
+    X, Yc = s4 @ g["LxT"], s4 @ g["LyT"]
+    hx = ConvexHull(X)
+    Pv = X[hx.vertices]  # pi A as a counter-clockwise polygon
+    Pn = np.roll(Pv, -1, axis=0)
+    cr = Pv[:, 0] * Pn[:, 1] - Pn[:, 0] * Pv[:, 1]
+    moment = np.sum((Pv + Pn) * cr[:, None], axis=0) / 6.0  # integral of x over pi A
+    beta = eta @ g["Y"]
+    nb = np.linalg.norm(beta, axis=1)
+    lab, sign, axes = _axes(beta, nb=nb)
+    b = dict(s3=s3, tri=tri, a3=a3, s4=s4, W=s4 @ g["GT"], X=X, Yc=Yc, vol4=vol4 / g["detM"], area=hx.volume,
+             edges=hx.equations[:, :2], eta=eta, beta=beta, nb=nb,
+             w=vol3c * nb / g["detM"], moment=moment, lab=lab, sign=sign, axes=axes,
+             a=eta @ g["PbT"], h=np.max(eta @ s4.T, axis=1))
+    b["a2"] = np.sum(b["a"] * b["a"], axis=1)
+    for v in b.values():
+        if isinstance(v, np.ndarray):
+            v.setflags(write=False)
+    per[(i, key)] = b
+    return b
+
+
 def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_radius):
     """r_ball (N), volume (N^6), weakest direction and degeneracy reason by the fast method."""
     cst = _setup(mu, torsion_ratio, cone_sides, cone, object_radius)
     if cst is None:
         return 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6"
-    mu_rot = cst["mu_rot"]
     f = {}
+    key = (mu, torsion_ratio, cone_sides, cone, object_radius)
     for i, fs in ((1, index), (2, thumb)):
-        s3, tri, a3, vol3 = contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * NORMAL, cst["pyr_hs"])
-        if numerical_rank(s3 - s3.mean(axis=0)) < 3:
+        block = _finger_block(fs, i, cst, key)
+        if block is None:
             name = "index" if i == 1 else "thumb"
             return 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior"
-        s4 = soft_contact_vertices(s3, mu_rot)
-        vol4, eta, vol3c = _finger_facets(s3, mu_rot, tri=tri, normals=a3, vol3=vol3)
-        g = cst[i]
-        X, Yc = s4 @ g["LxT"], s4 @ g["LyT"]
-        hx = ConvexHull(X)
-        Pv = X[hx.vertices]  # pi A as a counter-clockwise polygon
-        Pn = np.roll(Pv, -1, axis=0)
-        cr = Pv[:, 0] * Pn[:, 1] - Pn[:, 0] * Pv[:, 1]
-        moment = np.sum((Pv + Pn) * cr[:, None], axis=0) / 6.0  # integral of x over pi A
-        beta = eta @ g["Y"]
-        nb = np.linalg.norm(beta, axis=1)
-        lab, sign, axes = _axes(beta, nb=nb)
-        f[i] = dict(s3=s3, tri=tri, a3=a3, s4=s4, W=s4 @ g["GT"], X=X, Yc=Yc, vol4=vol4 / g["detM"], area=hx.volume,
-                    edges=hx.equations[:, :2], eta=eta, beta=beta, nb=nb,
-                    w=vol3c * nb / g["detM"], moment=moment, lab=lab, sign=sign, axes=axes,
-                    a=eta @ g["PbT"], h=np.max(eta @ s4.T, axis=1))
-        f[i]["a2"] = np.sum(f[i]["a"] * f[i]["a"], axis=1)
+        f[i] = block
     # Projection hulls B_j(nu) for the axes of the other finger's facets (one hull per +-nu).
     proj = {}
     for i, j in ((1, 2), (2, 1)):
         pj = None
         if cst[j]["x_torsion_free"] and len(f[i]["axes"]):
             pj = _projections_from_s3(f[j]["s3"], f[j]["tri"], f[j]["a3"], cst[j]["Lx"], cst[j]["Ly"],
-                                      cst[j]["Lx3_pinv"], mu_rot, f[i]["axes"], f[j]["moment"])
+                                      cst[j]["Lx3_pinv"], cst["mu_rot"], f[i]["axes"], f[j]["moment"])
         if pj is None:
             pj = [_projection(f[j]["X"], f[j]["Yc"], nu) for nu in f[i]["axes"]]
         proj[j] = pj

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 import pytest
@@ -254,6 +255,7 @@ def test_thumb_contact_set_without_interior(human_pair, designs, monkeypatch):
         return s3, tri, a3, vol
 
     monkeypatch.setattr(quality, "contact_hull", flattened)
+    monkeypatch.setattr(quality, "_BLOCKS", weakref.WeakKeyDictionary())  # blocks cached with the real hull
     monkeypatch.setattr(B, "contact_hull", flattened)
     monkeypatch.setattr(B, "_QHULL_FREE_S3", False)  # S3 by contact_hull for every finger
     pairs = [(index, thumb), designs[0], (thumb, index)]

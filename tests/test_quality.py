@@ -289,3 +289,21 @@ def test_hull_free_envelopes_equal_qhull_projections(seed):
                 assert np.all(np.min(np.linalg.norm(a[:, None] - b[None], axis=2), axis=1) <= tol)
                 assert np.all(np.min(np.linalg.norm(b[:, None] - a[None], axis=2), axis=1) <= tol)
     assert n_flat >= 2  # the torsion-facet directions give flat envelopes (closed form)
+
+
+def test_cached_finger_blocks_give_the_same_bits_and_cannot_be_changed(monkeypatch):
+    """A greedy chain keeps one finger fixed: its cached block must equal a fresh computation."""
+    import weakref
+
+    from handgrasp import human as human_hand
+    from handgrasp import quality
+    index, thumb = human_hand.index_forceset(), human_hand.thumb_forceset()
+    first = grasp_quality(index, thumb)
+    again = grasp_quality(index, thumb)  # from the cached blocks
+    monkeypatch.setattr(quality, "_BLOCKS", weakref.WeakKeyDictionary())
+    fresh = grasp_quality(index, thumb)
+    for q in (again, fresh):
+        assert (q.value, q.ball_radius, q.volume) == (first.value, first.ball_radius, first.volume)
+    block = next(iter(quality._BLOCKS[index].values()))
+    with pytest.raises(ValueError):
+        block["s3"][0, 0] = 1.0

@@ -25,6 +25,7 @@ import pandas as pd
 from .. import cache, config, robot, structure
 from ..errors import HandgraspError
 from ..mcmc import Chain, Evaluation, centre_sigma, propose_centres, propose_tensions, run_chain, tension_sigma
+from ..quality import grasp_quality
 from .schema import FINGER_CODE, STREAMS
 
 __all__ = ["grasp", "floors", "postures", "finger_design", "finger_record", "equal_design", "hand_from_selected",
@@ -77,14 +78,22 @@ def hand_from_selected(selected: pd.DataFrame, cfg: Mapping[str, Any]) -> list[d
 
 
 def _objective(hand: dict, finger: str, field: str, cfg: Mapping[str, Any]) -> Callable[[np.ndarray], Evaluation]:
-    """GQ of ``hand`` with ``finger``'s ``field`` ("centres" or "tensions") set to the chain state."""
-    fixed = {f: finger_design(hand, f) for f in ("index", "thumb")}
-    moving = fixed[finger]
+    """GQ of ``hand`` with ``finger``'s ``field`` ("centres" or "tensions") set to the chain state.
+
+    The other finger does not move during the chain: its force set is built once, so the grasp
+    quality reuses its per-finger work (the same bits as :func:`handgrasp.robot.hand_quality`).
+    """
+    post, settings = postures(cfg), grasp(cfg)
+    contact = {k: post[k] for k in config.CONTACT_KEYS}
+    other = "thumb" if finger == "index" else "index"
+    other_fs = robot.finger_forceset(finger_design(hand, other), posture=post[f"{other}_posture"], **contact)
+    moving = finger_design(hand, finger)
 
     def objective(x):
-        d = dict(fixed)
-        d[finger] = moving.replace(**{field: x})
-        return _evaluate(cfg, d["index"], d["thumb"])
+        fs = robot.finger_forceset(moving.replace(**{field: x}), posture=post[f"{finger}_posture"], **contact)
+        fi, ft = (fs, other_fs) if finger == "index" else (other_fs, fs)
+        q = grasp_quality(fi, ft, **settings)
+        return Evaluation(float(q.value), float(fi.miv), float(ft.miv))
 
     return objective
 

@@ -46,7 +46,6 @@ __all__ = [
     "torsion_sensitivity",
     "rounding_study",
     "sd_study",
-    "interval",
     "GAPS",
     "TEMPLATE_CLASSES",
     "template_alternatives",
@@ -282,16 +281,6 @@ def sd_study(n_draws: int, seed: int, *, kind: str = "specimen", data_dir=None, 
                      "characteristic_length_N": float(q.characteristic_length), "grasp_quality_N": float(q.value)})
     return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N", "characteristic_length_N",
                                        "grasp_quality_N"])
-
-
-def interval(values: pd.Series | np.ndarray, level: float = 0.95) -> dict[str, float | None]:
-    """Central ``level`` interval, median and SD of a sample (all ``None`` when it is empty)."""
-    v = np.asarray(values, float)
-    if not v.size:
-        return {"lo": None, "hi": None, "median": None, "sd": None, "n": 0.0}
-    a = 100 * (1 - level) / 2
-    return {"lo": float(np.percentile(v, a)), "hi": float(np.percentile(v, 100 - a)),
-            "median": float(np.median(v)), "sd": float(v.std(ddof=1)) if v.size > 1 else 0.0, "n": float(v.size)}
 
 
 def _fmt_posture(p) -> str:

@@ -9,7 +9,9 @@ A stage's **key** is the SHA-256 of the canonical JSON of
   functions it calls and the ``handgrasp`` modules it uses, with everything they import) and
   hashes each module's syntax tree without docstrings, so a comment, a docstring or a module the
   stage never reaches (plotting, the book, the command line) does not rerun it,
-* the SHA-256 of every file in ``data/`` (the claims table only for the summary),
+  (:data:`NOT_CODE` excepted: parameter values enter the key as values),
+* the SHA-256 of every file in ``data/`` (the papers' claims and digitised figures only for the
+  summary),
 * the keys of the upstream stages.
 
 Each finished stage folder holds a ``manifest.json`` (written last, atomically, checksummed)
@@ -168,6 +170,12 @@ def _names(fn: Callable) -> set[str]:
             if isinstance(n, ast.Name)}
 
 
+#: Modules whose source is not part of any key: the parameter registry and its rules (every value a
+#: stage uses is in its key, resolved: see :func:`handgrasp.study.schema.stage_params`, so adding a
+#: page's parameter does not rerun the study) and the fault injection of the tests.
+NOT_CODE = ("handgrasp.config", "handgrasp.params", "handgrasp.faults")
+
+
 def code_sources(fn: Callable) -> dict[str, str]:
     """``{file: source hash}`` of the code a function runs.
 
@@ -196,7 +204,7 @@ def code_sources(fn: Callable) -> dict[str, str]:
                     todo.append(obj)
                 else:
                     modules.add(obj.__module__)
-    for name in sorted({c for m in modules for c in module_closure(m)}):
+    for name in sorted({c for m in modules for c in module_closure(m)} - set(NOT_CODE)):
         path = _module_file(name)
         if path is not None:
             out[_rel(path)] = source_hash(path.read_text(encoding="utf-8"))

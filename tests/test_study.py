@@ -59,10 +59,11 @@ def run(cfg, out, workers=1, **kw):
 @pytest.fixture(scope="module", autouse=True)
 def frozen_sources():
     """Other engineers edit the package while tests run: pin each stage's code hashes for this module."""
-    snap = {f: cache.code_sources(f) for f in RUNNERS.values()}
+    from handgrasp.study import runner
+    snap = {f: cache.code_sources(f) for f in (*RUNNERS.values(), runner._band_job)}
     mp = pytest.MonkeyPatch()
     mp.setattr(cache, "code_sources", lambda fn: dict(snap[fn]))
-    yield {s: snap[f] for s, f in RUNNERS.items()}
+    yield {**{s: snap[f] for s, f in RUNNERS.items()}, "_band_job": snap[runner._band_job]}
     mp.undo()
 
 
@@ -94,8 +95,10 @@ def test_first_run_computes_then_everything_is_cached(reference):
     assert all("cached (key" in l for l in again), again
     for s in study.STAGES:
         assert (out / s / "manifest.json").exists() and not (out / s / ".checkpoints").exists()
-    summary = study.read_outputs(out / "summary", "summary")["summary"]
-    assert summary["claims_total"] == len(summary["table"]) > 20
+    outs = study.read_outputs(out / "summary", "summary")
+    verdict = outs["summary"]["verdict"]
+    assert verdict["claims_total"] == len(outs["table"]) == len(verdict["claims"]) > 20
+    assert verdict["seeds"] == TEST["band_seeds"] == len(outs["summary"]["band_seeds"])
     mc = study.load_stage("montecarlo", TEST, out=out)
     assert isinstance(mc, pd.DataFrame) and len(mc) == 4 * TEST["n_per_class"]
 
@@ -116,7 +119,25 @@ def test_changed_parameter_recomputes_only_downstream_with_reason(reference, tmp
         assert "cached" in by[s]
     assert "recomputing: parameters changed (sigma_tensions 0.02 → 0.03)" in by["step2"]
     assert "recomputing" in by["convergence"] and "recomputing" in by["summary"]
-    assert "upstream changed (convergence, step2)" in by["summary"]
+    assert "upstream changed (bands, convergence, step2)" in by["summary"]
+    assert "recomputing: parameters changed (sigma_tensions 0.02 → 0.03)" in by["bands"]
+
+
+def test_changing_the_templates_changes_the_key_and_the_results(reference, tmp_path):
+    out = tmp_path / "spread"
+    shutil.copytree(reference[0], out)
+    lines = run(TEST.replace(terminations="spread"), out, stages=["montecarlo"])
+    assert "recomputing: parameters changed (terminations" in lines[0], lines
+    new = study.read_outputs(out / "montecarlo", "montecarlo")["designs"]
+    old = study.read_outputs(reference[0] / "montecarlo", "montecarlo")["designs"]
+    assert (new["class"] == old["class"]).all()
+    # N+2 and N+3 have other templates under 'spread': other sign patterns; N+1 and 2N are shared
+    for cls, same in (("N+1", True), ("N+2", False), ("N+3", False), ("2N", True)):
+        a, b = new[new["class"] == cls], old[old["class"] == cls]
+        assert (a["thumb_signs"].tolist() == b["thumb_signs"].tolist()) == same, cls
+    k1 = cache.stage_key(study.runner._stage_inputs("montecarlo", dict(TEST), {}, {}))
+    k2 = cache.stage_key(study.runner._stage_inputs("montecarlo", dict(TEST.replace(terminations="spread")), {}, {}))
+    assert k1 != k2
 
 
 def test_source_and_data_change_reasons(reference):
@@ -200,7 +221,10 @@ def test_worker_count_does_not_change_results(reference, tmp_path):
 def test_stage_keys_follow_the_code_each_stage_runs(frozen_sources):
     """Editing the CLI, plotting or the book never reruns a stage; editing mcmc.py reruns the chains only."""
     for stage, srcs in frozen_sources.items():
-        assert not any(k.startswith(("cli.py", "plotting/", "book/", "assumptions.py")) for k in srcs), stage
+        assert not any(k.startswith(("cli.py", "plotting/", "book/", "config.py")) for k in srcs), stage
+        # the page studies never rerun the chains (the human SD draws live there, hence human/bands)
+        if stage not in ("human", "bands", "_band_job"):
+            assert "assumptions.py" not in srcs, stage
     assert "mcmc.py" not in frozen_sources["montecarlo"] and "mcmc.py" in frozen_sources["step1"]
     assert "montecarlo.py" in frozen_sources["montecarlo"] and "montecarlo.py" not in frozen_sources["step2"]
     assert "summary.py" in frozen_sources["summary"] and "summary.py" not in frozen_sources["step1"]
@@ -215,7 +239,8 @@ def test_stage_keys_follow_the_code_each_stage_runs(frozen_sources):
 
 CHILD = (
     "import sys, json; from handgrasp import cache, config, study; from handgrasp.study.stages import RUNNERS; "
-    "snap = json.loads(sys.argv[4]); by = {f: snap[s] for s, f in RUNNERS.items()}; "
+    "from handgrasp.study import runner; snap = json.loads(sys.argv[4]); "
+    "by = {**{f: snap[s] for s, f in RUNNERS.items()}, runner._band_job: snap['_band_job']}; "
     "cache.code_sources = lambda fn: dict(by[fn]); "
     "study.run_study(config.load(json.loads(sys.argv[1])), out=sys.argv[2], workers=int(sys.argv[3]), progress=False)"
 )

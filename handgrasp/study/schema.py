@@ -77,8 +77,17 @@ STAGE_PARAMS = {
 
 
 def stage_params(cfg: Mapping[str, Any], stage: str) -> dict[str, Any]:
-    """The parameters of ``stage`` (JSON-ready) taken from a scenario."""
-    return {k: config.canonical(cfg[k]) for k in STAGE_PARAMS[stage]}
+    """The parameters of ``stage`` (JSON-ready) taken from a scenario.
+
+    ``terminations`` is given resolved (the template table, not the preset's name), so a change of
+    a preset's table changes the key although the source of :mod:`handgrasp.config` is not hashed.
+    """
+    out = {k: config.canonical(cfg[k]) for k in STAGE_PARAMS[stage]}
+    if "terminations" in out:
+        table = config.PAPER.replace(terminations=cfg["terminations"]).terminations()
+        out["terminations"] = {"preset": config.canonical(cfg["terminations"]),
+                               "table": {f: {c: list(t) for c, t in tab.items()} for f, tab in table.items()}}
+    return out
 
 
 def _rows(stage: str, name: str, df: Any, want: int) -> None:

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import assumptions, cache, config, crossover, human, mcmc, montecarlo, summary
+from .. import assumptions, cache, config, crossover, human, mcmc, montecarlo, statistics, summary
 from ..executor import map_ordered
 from . import chains
 
@@ -159,9 +159,9 @@ def _human(ctx: StageContext) -> dict[str, Any]:
         q = d["grasp_quality_N"].to_numpy(float)
         ok = q > 0
         rec[f"sd_{kind}"] = {"n_draws": int(len(q)), "degenerate_fraction": float(1 - ok.mean()) if len(q) else None,
-                             "gq": assumptions.interval(q), "gq_nondegenerate": assumptions.interval(q[ok]),
-                             "index_miv": assumptions.interval(d["index_miv"]),
-                             "thumb_miv": assumptions.interval(d["thumb_miv"])}
+                             "gq": statistics.interval(q), "gq_nondegenerate": statistics.interval(q[ok]),
+                             "index_miv": statistics.interval(d["index_miv"]),
+                             "thumb_miv": statistics.interval(d["thumb_miv"])}
     return {"human": rec, "draws": pd.concat(frames, ignore_index=True)}
 
 
@@ -210,7 +210,7 @@ def _diagnostics(ctx: StageContext) -> dict[str, Any]:
     out = {"step2": {"paper": mcmc.step_statistics(main, floors=floors, min_gain=gain),
                      **{name: mcmc.step_statistics(v, floors=floors, min_gain=gain) for name, v in variant.items()}},
            "designs": per,
-           "gq": {name: assumptions.interval([r[f"gq_{name}"] for r in per], 1.0) for name in ends},
+           "gq": {name: statistics.interval([r[f"gq_{name}"] for r in per], 1.0) for name in ends},
            "iterations": {"paper": cfg["n_iter_tensions"], "long": cfg["diagnostic_iterations"],
                           "small_steps": cfg["n_iter_tensions"]},
            "sigma_tensions": {"paper": cfg["sigma_tensions"], "long": cfg["sigma_tensions"],

@@ -7,6 +7,7 @@ pin     pin nbval reference outputs into a source notebook
 study   the robot design study (Monte Carlo, crossover, two greedy MCMC steps; cached, resumable)
 human   the human-hand grasp quality
 evaluate  score a hand-design file (designs/*.yaml): grasp quality, MIVs, floors, weakest wrench
+search  design search past the paper's protocol on Dask (greedy baseline vs. local search, same budget)
 params  every parameter of the scenarios: default, allowed values, unit, meaning
 
 Errors are one line on stderr, ``error: …``, with exit status 2 (bad input), 1 (a failed step), 130
@@ -246,6 +247,72 @@ def _add_evaluate(sub: Any) -> None:
     p.set_defaults(func=_cmd_evaluate)
 
 
+# --------------------------------------------------------------------------------------------- search
+
+def _positive_int(name: str, text: str | None) -> int | None:
+    """``--NAME`` as an integer ≥ 1 (one-line ParameterError otherwise)."""
+    if text is None:
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1 or str(value) != text.strip().lstrip("+"):
+        raise ParameterError(f"--{name} {text!r} is not allowed: expected an integer ≥ 1")
+    return value
+
+
+def _cmd_search(args: argparse.Namespace) -> int:
+    from . import search  # Dask and the optimisers only for this command
+    from .errors import SearchError
+
+    if args.file and args.config is not None:
+        raise ParameterError("give either --config NAME or -f FILE, not both")
+    if args.workers is not None and args.scheduler is not None:
+        raise SearchError("give either --workers N (a local Dask cluster) or --scheduler ADDRESS (an existing "
+                          "one), not both")
+    workers, budget = _positive_int("workers", args.workers), _positive_int("budget", args.budget)
+    if budget is not None:
+        config.check("search_budget", budget)
+    scen = config.load(args.file or args.config or "paper", **dict(args.param))
+    root = search.run_search(scen, out=args.out, workers=workers, scheduler=args.scheduler, budget=budget,
+                             force=args.force, progress=False if args.no_progress else None, wait=args.wait)
+    res = search.load_search(scen, out=root, budget=budget)
+    c = res["comparison"]
+    print(f"budget: {res['budget']['per_optimiser']} grasp-quality evaluations per optimiser")
+    for opt, info in res["optimisers"].items():
+        gq = info["best_gq"]
+        print(f"  {opt:<8} best GQ {'-' if gq is None else f'{gq:.3f} N'} ({len(info['restarts'])} restarts, "
+              f"{info['used']} evaluations)")
+    if c.get("local_evaluations_to_greedy_best") is not None:
+        print(f"  local search reached the greedy best after {c['local_evaluations_to_greedy_best']} evaluations")
+    print(f"results in {root}")
+    return 0
+
+
+def _add_search(sub: Any) -> None:
+    p = sub.add_parser("search", help="design search past the paper's protocol (greedy baseline vs. local "
+                       "search at the same budget; Dask)",
+                       description="Search the paper's design space (routings within the templates, joint centres, "
+                       "tension distributions; tension sums and human MIV floors) with the paper's greedy protocol "
+                       "and a many-start constrained local search, each with the same budget of grasp-quality "
+                       "evaluations, on a local Dask cluster (--workers) or an existing one (--scheduler). Cached "
+                       "and resumable; writes DIR/search.json.")
+    p.add_argument("--config", default=None, help="named scenario: paper (default), quick, test")
+    _add_param_options(p)
+    p.add_argument("--out", default=None, metavar="DIR", help="results folder (default: results/<scenario>/search/)")
+    p.add_argument("--workers", default=None, metavar="N", help="worker processes of a local Dask cluster (default: "
+                   "all cores; 1 = this process only)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="address of an existing Dask scheduler, "
+                   "e.g. tcp://host:8786 (instead of --workers)")
+    p.add_argument("--budget", default=None, metavar="N", help="grasp-quality evaluations per optimiser "
+                   "(default: the scenario's search_budget)")
+    p.add_argument("--force", action="store_true", help="recompute even if cached")
+    p.add_argument("--wait", action="store_true", help="if another search uses the folder, wait for it")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_search)
+
+
 # --------------------------------------------------------------------------------------------- params
 
 def _cmd_params(args: argparse.Namespace) -> int:
@@ -274,7 +341,7 @@ def _add_params(sub: Any) -> None:
 # --------------------------------------------------------------------------------------------- main
 
 _ADDERS: tuple[Callable[[Any], None], ...] = (_add_build, _add_pin, _add_study, _add_human, _add_evaluate,
-                                               _add_params)
+                                               _add_search, _add_params)
 
 
 def build_parser() -> argparse.ArgumentParser:

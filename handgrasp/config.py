@@ -311,6 +311,8 @@ SPEC: dict[str, Param] = {
     "tension_demo_seed": Param(_SEED, "Fig. 5: seed"),
     "convergence_dim_x": Param(Int(0, 3), "Fig. 8a: joint centre on the horizontal axis"),
     "convergence_dim_y": Param(Int(0, 3), "Fig. 8a: joint centre on the vertical axis"),
+    "design": Param(Str(), "evaluate-your-own-design page: the hand-design file (YAML, handgrasp.design; a "
+                    "relative path is taken from the repository root)"),
     "timing_digits": Param(Int(0, 3), "environment page: decimals of the build-time table"),
     "show_all_locked": Param(Bool(), "environment page: list every locked package"),
 }
@@ -340,6 +342,7 @@ NOTEBOOKS: dict[str, tuple[str, ...]] = {
     "fig6_optimised": MODEL_KEYS,
     "fig9_best_designs": MODEL_KEYS,
     "results_table": MODEL_KEYS,
+    "evaluate_design": ("design",),
     "assumptions": MODEL_KEYS + ("sensitivity_n_per_class", "sensitivity_seed", "posture_step_deg",
                                  "rounding_draws", "rounding_seed"),
     "environment": ("timing_digits", "show_all_locked"),

@@ -16,6 +16,8 @@ __all__ = [
     "ResultsFileError",
     "StudyBusyError",
     "DesignFileError",
+    "SearchError",
+    "SchedulerError",
 ]
 
 
@@ -49,3 +51,11 @@ class StudyBusyError(HandgraspError):
 
 class DesignFileError(HandgraspError):
     """A hand-design file is missing, malformed, or has a field outside its allowed values."""
+
+
+class SearchError(HandgraspError):
+    """A design-search argument or parameter combination is not allowed (the message says what is)."""
+
+
+class SchedulerError(HandgraspError):
+    """A Dask scheduler cannot be reached or lost the search's tasks (workers killed too often)."""

@@ -11,24 +11,39 @@ on scheduling. Worker processes are tied to the process that started them:
 * **kill -9** of the parent: the kernel kills the workers too (Linux ``PR_SET_PDEATHSIG``; elsewhere
   a watchdog thread in each worker exits when its parent is gone), so no orphan keeps computing;
 * an exception in one job stops the others and is re-raised in the parent.
+
+**Dask distributed** (``scheduler="local"`` or an address such as ``"tcp://host:8786"``): the same
+contract on a Dask cluster, a :class:`distributed.LocalCluster` of ``workers`` worker processes with one
+thread each (scipy's Qhull holds a global lock, so threads would not scale) or an existing cluster.
+Every job is its own task with a unique key (``pure=False``), so Dask's caching of equal calls never
+merges two jobs; results are put back in job order whatever order they finish in. A worker that dies
+(killed, out of memory) has its task rerun on another worker by the scheduler (up to
+``distributed.scheduler.allowed-failures`` times, then :class:`~handgrasp.errors.SchedulerError`); an
+exception inside a job is retried ``retries`` times and then re-raised. Ctrl-C or SIGTERM cancels the
+tasks and closes the client (and the local cluster, whose worker processes also exit when the parent
+process dies).
 """
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import logging
 import multiprocessing
 import os
+import re
 import signal
 import sys
 import threading
 import time
+import uuid
 from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from typing import Any, Callable, Sequence
 
 from tqdm import tqdm
 
-__all__ = ["Terminated", "map_ordered", "terminate_on_sigterm", "default_workers"]
+__all__ = ["Terminated", "map_ordered", "terminate_on_sigterm", "default_workers", "check_scheduler",
+           "SCHEDULER_SCHEMES"]
 
 _PR_SET_PDEATHSIG = 1
 
@@ -85,9 +100,32 @@ def _kill_workers(ex: ProcessPoolExecutor) -> None:
         p.join(timeout=10)
 
 
+#: URL schemes of a Dask scheduler address (``--scheduler tcp://host:8786``).
+SCHEDULER_SCHEMES = ("tcp", "tls", "inproc", "ws", "wss", "ucx")
+
+
+def check_scheduler(scheduler: str | None) -> str | None:
+    """``None`` (process pool), ``"local"`` (a Dask LocalCluster) or a scheduler address, validated.
+
+    Raises
+    ------
+    SchedulerError
+        Anything else, naming what is allowed.
+    """
+    from .errors import SchedulerError
+
+    if scheduler is None or scheduler == "local":
+        return scheduler
+    if isinstance(scheduler, str) and re.fullmatch(rf"({'|'.join(SCHEDULER_SCHEMES)})://[^\s/]+(:\d+)?/?", scheduler):
+        return scheduler
+    raise SchedulerError(f"scheduler {scheduler!r} is not allowed: expected 'local' or a Dask scheduler address "
+                         f"like tcp://host:8786 (schemes: {', '.join(SCHEDULER_SCHEMES)})")
+
+
 def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int = 1,
-                progress: bool = False, desc: str = "") -> list[Any]:
-    """``[fn(job) for job in jobs]``, in worker processes when ``workers > 1``.
+                progress: bool = False, desc: str = "", scheduler: str | None = None,
+                on_result: Callable[[int, Any], None] | None = None, retries: int = 1) -> list[Any]:
+    """``[fn(job) for job in jobs]``, in worker processes when ``workers > 1`` or on a Dask cluster.
 
     Parameters
     ----------
@@ -96,30 +134,52 @@ def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int =
     jobs : sequence
         Picklable job descriptions; results are returned in this order.
     workers : int
-        Processes (1 = run here, in this process).
+        Processes (1 = run here, in this process); with ``scheduler="local"`` the worker processes
+        of the local Dask cluster.
     progress : bool
         tqdm bar on stderr.
     desc : str
         Label of the bar.
+    scheduler : None, "local" or str
+        ``None``: a process pool of ``workers`` (the default, as before); ``"local"``: a Dask
+        ``LocalCluster`` of ``workers`` processes with one thread each (``workers <= 1``: run here);
+        an address (``tcp://host:8786``): the Dask cluster behind it (``workers`` is ignored).
+    on_result : callable, optional
+        ``on_result(i, result)`` in this process as soon as job ``i`` has finished (any order), e.g.
+        to checkpoint it.
+    retries : int
+        Dask only: reruns of a job that raised before its exception is re-raised (a worker that died
+        is always replaced by the scheduler).
 
     Returns
     -------
     list
         One result per job, in job order.
+
+    Raises
+    ------
+    SchedulerError
+        A bad ``scheduler``, an unreachable scheduler, or a task whose workers kept dying.
     """
+    scheduler = check_scheduler(scheduler)
     jobs = list(jobs)
     bar = tqdm(total=len(jobs), desc=desc, disable=not progress, leave=False, file=sys.stderr)
     try:
+        if scheduler is not None and not (scheduler == "local" and (workers <= 1 or len(jobs) <= 1)):
+            return _map_dask(fn, jobs, workers, scheduler, bar, on_result, retries, desc)
         if workers <= 1 or len(jobs) <= 1:
             out = []
-            for j in jobs:
+            for i, j in enumerate(jobs):
                 out.append(fn(j))
+                if on_result is not None:
+                    on_result(i, out[-1])
                 bar.update()
             return out
         ex = ProcessPoolExecutor(max_workers=min(int(workers), len(jobs)), initializer=_init_worker,
                                  initargs=(os.getpid(),))
         try:
             futures = [ex.submit(fn, j) for j in jobs]
+            index = {f: i for i, f in enumerate(futures)}
             pending = set(futures)
             while pending:
                 done, pending = wait(pending, timeout=1.0, return_when=FIRST_EXCEPTION)
@@ -127,6 +187,9 @@ def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int =
                 for f in done:
                     if f.exception() is not None:
                         raise f.exception()
+                if on_result is not None:
+                    for f in sorted(done, key=index.__getitem__):
+                        on_result(index[f], f.result())
             out = [f.result() for f in futures]
         except BaseException:
             _kill_workers(ex)
@@ -135,3 +198,54 @@ def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int =
         return out
     finally:
         bar.close()
+
+
+def _map_dask(fn: Callable[[Any], Any], jobs: list[Any], workers: int, scheduler: str, bar: Any,
+              on_result: Callable[[int, Any], None] | None, retries: int, desc: str) -> list[Any]:
+    """:func:`map_ordered` on a Dask cluster (``scheduler`` = ``"local"`` or an address)."""
+    from distributed import Client, LocalCluster, as_completed
+    from distributed.scheduler import KilledWorker
+
+    from .errors import SchedulerError
+
+    cluster = None
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=min(int(workers), len(jobs)), threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerError(f"cannot reach the Dask scheduler at {scheduler}: {exc}; start one (`dask "
+                                 "scheduler` and `dask worker ADDRESS`) or leave out --scheduler") from None
+    futures: list[Any] = []
+    try:
+        # unique keys: equal jobs (two restarts with the same description) must never share a result
+        token = uuid.uuid4().hex[:12]
+        name = re.sub(r"[^A-Za-z0-9_]+", "_", desc or getattr(fn, "__name__", "job"))
+        futures = [client.submit(fn, j, key=f"handgrasp-{name}-{token}-{i:06d}", pure=False, retries=retries)
+                   for i, j in enumerate(jobs)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        out: list[Any] = [None] * len(jobs)
+        for fut in as_completed(futures):
+            i = index[fut.key]
+            try:
+                out[i] = fut.result()
+            except KilledWorker as exc:
+                raise SchedulerError(f"job {i} ({desc or fn.__name__}) was lost with its worker too many times "
+                                     f"(distributed.scheduler.allowed-failures): {exc}") from None
+            if on_result is not None:
+                on_result(i, out[i])
+            bar.update()
+        return out
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
+    finally:
+        try:
+            client.close(timeout=10)
+        finally:
+            if cluster is not None:
+                cluster.close(timeout=10)

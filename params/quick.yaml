@@ -17,3 +17,12 @@ rounding_draws: 20
 band_seeds: 3
 human_sd_draws: 50
 diagnostic_iterations: 40
+
+# --- the design search
+search_budget: 4000
+search_greedy_restarts: 2
+search_restarts: 2
+search_starts: 8
+search_flip_evals: 60
+search_top: 5
+search_curve_points: 100

@@ -17,3 +17,14 @@ rounding_draws: 4
 band_seeds: 2
 human_sd_draws: 3
 diagnostic_iterations: 10
+
+# --- the design search
+search_budget: 360
+search_greedy_restarts: 2
+search_restarts: 2
+search_screen_share: 0.2
+search_starts: 4
+search_anneal_share: 0.3
+search_flip_evals: 20
+search_top: 5
+search_curve_points: 20

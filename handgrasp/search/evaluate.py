@@ -1,0 +1,171 @@
+"""Grasp-quality evaluations of the design search: the one seam to the grasp model, and the budget.
+
+Every grasp quality the search computes goes through :func:`evaluate_hands`, a list of hands in, a
+list of :class:`~handgrasp.mcmc.Evaluation` out. The optimisers always hand it every design they can
+evaluate together (a block of random routings, the crossover grid, one step of the lock-stepped
+greedy chains), so that a batch kernel amortises its per-call overhead across them.
+
+**The batch-kernel seam.** Today :data:`KERNEL` is ``"per_hand"``: one
+:func:`handgrasp.robot.hand_quality` call per hand. The batch kernel
+(``handgrasp.batch.grasp_quality_batch(pairs, **settings) -> list[GraspQuality]``, branch
+``batch-kernel``) plugs in at :func:`_batch`: build each distinct finger's force set once
+(:func:`handgrasp.robot.finger_forceset`), pass the ``(index, thumb)`` pairs, read GQ from the
+results and the MIVs from the force sets. After the merge, set ``KERNEL = "batch"``; nothing else in
+the search changes (the search's cache key follows this module's source, so cached searches are
+recomputed with the new kernel). The two kernels agree to about 1e-12 relative, not bit for bit, so a
+search is bit-reproducible for a given kernel.
+
+:class:`Budget` counts evaluations against a hard limit and records the best feasible grasp
+quality after each one, which gives the GQ-versus-evaluations curves.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import signal
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import config, robot
+from ..errors import SearchError
+from ..mcmc import Evaluation
+from .space import Hand, feasible
+
+__all__ = ["KERNEL", "KERNELS", "evaluate_hands", "Budget", "BudgetExhaustedError", "KILL_ENV"]
+
+#: The evaluation kernel: ``"per_hand"`` (today) or ``"batch"`` (after the batch-kernel merge).
+KERNEL = "per_hand"
+KERNELS = ("per_hand", "batch")
+
+#: Test hook: ``HANDGRASP_SEARCH_KILL="<task name>@<marker file>"`` makes the worker running that task
+#: kill itself (SIGKILL) half-way through its budget, once (the marker file records that it did), so the
+#: tests can check that a worker lost mid-search is replaced and the result is unchanged.
+KILL_ENV = "HANDGRASP_SEARCH_KILL"
+
+
+def _settings(cfg: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    return config.postures_of(cfg), config.grasp_of(cfg)
+
+
+def _per_hand(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
+    geometry, grasp = _settings(cfg)
+    out = []
+    for h in hands:
+        q, mi, mt = robot.hand_quality(h["index"], h["thumb"], **geometry, **grasp)
+        out.append(Evaluation(float(q.value), float(mi), float(mt)))
+    return out
+
+
+def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
+    """The batch kernel: each distinct finger's force set once, one ``grasp_quality_batch`` call."""
+    batch = importlib.import_module("handgrasp.batch")  # exists once the batch-kernel branch is merged
+    geometry, grasp = _settings(cfg)
+    contact = {k: geometry[k] for k in config.CONTACT_KEYS}
+    sets: dict[int, Any] = {}
+
+    def forceset(d: robot.FingerDesign) -> Any:
+        # the same FingerDesign object (the finger an optimiser holds fixed) gives the same ForceSet
+        # object, whose per-finger work the kernel then does once
+        if id(d) not in sets:
+            sets[id(d)] = robot.finger_forceset(d, posture=geometry[f"{d.finger}_posture"], **contact)
+        return sets[id(d)]
+
+    pairs = [(forceset(h["index"]), forceset(h["thumb"])) for h in hands]
+    qs = batch.grasp_quality_batch(pairs, **grasp)
+    return [Evaluation(float(q.value), float(a.miv), float(b.miv)) for q, (a, b) in zip(qs, pairs)]
+
+
+def evaluate_hands(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
+    """Grasp quality and both MIVs of each hand.
+
+    Parameters
+    ----------
+    cfg : mapping
+        Scenario values (grasp model, postures, contact geometry).
+    hands : sequence of dict
+        ``{"index": FingerDesign, "thumb": FingerDesign}`` each, B hands.
+
+    Returns
+    -------
+    list of Evaluation
+        B evaluations in input order: ``value`` = GQ (N), ``miv_index``, ``miv_thumb`` (N).
+    """
+    if not hands:
+        return []
+    return _batch(cfg, hands) if KERNEL == "batch" else _per_hand(cfg, hands)
+
+
+class BudgetExhaustedError(Exception):
+    """Raised by :meth:`Budget.evaluate` (or a local solve's allotment) when no evaluation is left."""
+
+
+class Budget:
+    """A hard limit of grasp-quality evaluations, and the best feasible GQ after each one.
+
+    Parameters
+    ----------
+    cfg : mapping
+        Scenario values.
+    limit : int
+        Evaluations allowed.
+    name : str
+        The task's name (for the :data:`KILL_ENV` test hook).
+
+    Attributes
+    ----------
+    used : int
+        Evaluations so far.
+    best : list of float
+        ``best[k]``: the highest GQ (N) of a feasible design among the first ``k + 1`` evaluations
+        (NaN before the first feasible one).
+    """
+
+    def __init__(self, cfg: Mapping[str, Any], limit: int, name: str = "") -> None:
+        self.cfg = cfg
+        self.floors = config.floors_of(cfg)
+        self.limit = int(limit)
+        self.used = 0
+        self.best: list[float] = []
+        self._best = float("nan")
+        self._kill_at: int | None = None
+        spec = os.environ.get(KILL_ENV, "")
+        task, _, marker = spec.partition("@")
+        if spec and task == name and marker and not Path(marker).exists():
+            self._kill_at, self._marker = max(1, self.limit // 2), marker
+
+    @property
+    def left(self) -> int:
+        """Evaluations still allowed."""
+        return self.limit - self.used
+
+    def evaluate(self, hands: Sequence[Hand]) -> list[Evaluation]:
+        """:func:`evaluate_hands`, counted; :class:`BudgetExhaustedError` if ``hands`` needs more than is left."""
+        if len(hands) > self.left:
+            raise BudgetExhaustedError(f"{len(hands)} evaluations asked, {self.left} left")
+        evs = evaluate_hands(self.cfg, hands)
+        for ev in evs:
+            if feasible(ev, self.floors) and not (ev.value <= self._best):  # NaN-safe: first feasible counts
+                self._best = float(ev.value)
+            self.best.append(self._best)
+        self.used += len(evs)
+        if self._kill_at is not None and self.used >= self._kill_at:
+            Path(self._marker).write_text(str(os.getpid()))
+            os.kill(os.getpid(), signal.SIGKILL)
+        return evs
+
+    def curve(self, points: int) -> list[float | None]:
+        """Best feasible GQ (N, None before the first) after ``round(k · limit / points)`` evaluations, k = 1..points.
+
+        Raises
+        ------
+        SearchError
+            The budget was not used up (every optimiser must spend exactly its budget).
+        """
+        if self.used != self.limit:
+            raise SearchError(f"task used {self.used} of its {self.limit} evaluations")
+        at = np.maximum(1, np.rint(np.arange(1, points + 1) * self.limit / points).astype(int))
+        return [None if self.best[k - 1] != self.best[k - 1] else float(self.best[k - 1]) for k in at]

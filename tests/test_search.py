@@ -1,0 +1,347 @@
+"""The design search: its space and budget accounting, the Dask executor, identical results whatever the
+workers or the scheduler, a worker killed mid-search, resume after an interrupt, named errors.
+
+Runs the ``test`` scenario's tiny search (params/test.yaml: 360 evaluations per optimiser, four tasks)
+into temporary folders; the Dask tests share one ``LocalCluster`` of two worker processes.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import cloudpickle
+import numpy as np
+import pytest
+
+from handgrasp import config, faults, study
+from handgrasp.errors import ParameterError, SchedulerError, SearchError
+from handgrasp.executor import map_ordered
+from handgrasp.mcmc import Evaluation
+from handgrasp.search import evaluate, optimisers, runner, space
+from handgrasp.storage import read_json
+
+TEST = config.load("test")
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+
+def content(root: Path) -> bytes:
+    """search.json byte for byte (its provenance sidecar names the commit, which others may change)."""
+    return (Path(root) / "search.json").read_bytes()
+
+
+def record_call(path: str) -> int:
+    """A job with a side effect: one line per call (Dask must run equal jobs separately)."""
+    with open(path, "a") as fh:
+        fh.write("x\n")
+    return os.getpid()
+
+
+def setenv(key: str, value: str | None) -> None:
+    """Set (or, with None, remove) an environment variable in the process that runs it (a Dask worker)."""
+    if value is None:
+        os.environ.pop(key, None)
+    else:
+        os.environ[key] = value
+
+
+@pytest.fixture(scope="module", autouse=True)
+def frozen_sources():
+    """Other engineers edit the package while the tests run: pin the search's code hashes for this module."""
+    snap = runner._sources()
+    mp = pytest.MonkeyPatch()
+    mp.setattr(runner, "_sources", lambda: dict(snap))
+    yield snap
+    mp.undo()
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster of two single-threaded worker processes, and its client."""
+    from distributed import Client, LocalCluster
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    lc = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    client = Client(lc)
+    yield lc, client
+    client.close()
+    lc.close()
+    cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The test scenario's search in this process (the single-process path)."""
+    out = tmp_path_factory.mktemp("ref") / "search"
+    lines = []
+    runner.run_search(TEST, out=out, workers=1, progress=False, log=lines.append)
+    return out, lines
+
+
+# ---------------------------------------------------------------------------------------------- space and budget
+
+def test_search_parameters_are_registered_with_documented_ranges():
+    keys = runner.SEARCH_KEYS
+    assert keys and all(k.startswith("search_") for k in keys)
+    for k in keys:
+        assert config.SPEC[k].doc and config.SPEC[k].rule.describe()
+    paper = config.load("paper")
+    assert paper["search_budget"] == paper["search_greedy_restarts"] * (
+        4 * paper["n_per_class"] + paper["n_top"] ** 2 + 4 * paper["n_designs"] * paper["n_iter_centres"])
+    with pytest.raises(ParameterError, match="search_budget"):
+        config.load("test", search_budget=0)
+
+
+def test_plan_gives_every_optimiser_the_same_budget():
+    cfg = TEST.replace(search_budget=361, search_greedy_restarts=3, search_restarts=2)
+    jobs = runner.plan(cfg)
+    per = {}
+    for j in jobs:
+        per.setdefault(j["optimiser"], []).append(j["budget"])
+    assert sorted(per) == sorted(optimisers.OPTIMISERS)
+    assert {k: sum(v) for k, v in per.items()} == {"greedy": 361, "local": 361}
+    assert per["greedy"] == [121, 120, 120] and per["local"] == [181, 180]
+    assert len({j["name"] for j in jobs}) == len(jobs)
+
+
+def test_greedy_chains_share_what_monte_carlo_and_crossover_leave():
+    paper = config.load("paper")
+    assert optimisers.greedy_chain_share(paper, 10100) == [150] * 40  # the paper's protocol exactly
+    share = optimisers.greedy_chain_share(TEST, 4 * 6 + 9 + 8 * 5 + 3)
+    assert share == [6, 6, 6, 5, 5, 5, 5, 5]
+
+
+def test_the_baseline_spends_exactly_the_budget_of_the_stronger_optimiser(monkeypatch):
+    """Counted at the grasp-model kernel itself, not by the optimisers' own bookkeeping."""
+    calls = []
+    real = evaluate._per_hand
+    monkeypatch.setattr(evaluate, "_per_hand", lambda cfg, hands: calls.append(len(hands)) or real(cfg, hands))
+    cfg = dict(TEST)
+    used = {}
+    for opt in optimisers.OPTIMISERS:
+        calls.clear()
+        out = optimisers.run_task({"cfg": cfg, "optimiser": opt, "restart": 1, "budget": 187, "name": opt})
+        used[opt] = sum(calls)
+        assert out["used"] == out["budget"] == 187
+        assert len(out["curve"]) == cfg["search_curve_points"]
+    assert used == {"greedy": 187, "local": 187}
+
+
+def test_a_budget_is_a_hard_limit():
+    b = evaluate.Budget(dict(TEST), 2)
+    s = space.DesignSpace.from_config(TEST)
+    hand = s.equal_hand({"index": s.random_routing("index", "N+1", np.random.default_rng(1)),
+                         "thumb": s.random_routing("thumb", "N+1", np.random.default_rng(2))})
+    b.evaluate([hand])
+    with pytest.raises(evaluate.BudgetExhaustedError):
+        b.evaluate([hand, hand])
+    with pytest.raises(SearchError, match="used 1 of its 2"):
+        b.curve(5)
+    b.evaluate([hand])
+    assert b.left == 0 and len(b.best) == 2
+
+
+def test_merit_ranks_every_feasible_design_above_every_infeasible_one():
+    floors = (2.89, 5.37)
+    assert space.merit(Evaluation(0.0, 2.89, 5.37), floors) == 0.0
+    assert space.merit(Evaluation(50.0, 2.0, 5.37), floors) < 0.0
+    assert space.merit(Evaluation(50.0, 2.0, 5.37), floors) > space.merit(Evaluation(50.0, 1.0, 5.37), floors)
+
+
+def test_encode_decode_keeps_the_constraints():
+    s = space.DesignSpace.from_config(TEST)
+    rng = np.random.default_rng(3)
+    hand = s.equal_hand({f: s.random_routing(f, "N+3", rng) for f in ("index", "thumb")})
+    x = space.encode(hand)
+    back = space.decode(x, hand, s)
+    for f in ("index", "thumb"):
+        np.testing.assert_allclose(back[f].tensions, hand[f].tensions, rtol=1e-12)
+    wild = x + rng.normal(0.0, 30.0, size=x.shape)
+    h = space.decode(wild, hand, s)
+    s.check_hand(h)  # tension sums, positive tensions, centres in the joints, admissible routings
+    bad = {**h, "index": h["index"].replace(tensions=h["index"].tensions * 1.01)}
+    with pytest.raises(SearchError, match="tensions sum"):
+        s.check_hand(bad)
+    with pytest.raises(SearchError, match="miss the floors"):
+        s.check_hand(h, Evaluation(30.0, 1.0, 9.0))
+
+
+def test_a_flip_moves_one_tendon_and_stays_admissible():
+    s = space.DesignSpace.from_config(TEST)
+    rng = np.random.default_rng(4)
+    S = s.random_routing("thumb", "N+2", rng)
+    T = s.flip("thumb", S, rng)
+    assert T is not None and int(np.sum(S != T)) == 1 and s.class_of("thumb", T) == "N+2"
+
+
+def test_greedy_restart_zero_is_the_study(tmp_path):
+    """The baseline is the paper's protocol: with the study's seed and chain lengths it is the study, bit for bit."""
+    root = study.run_study(TEST, out=tmp_path / "study", workers=1, progress=False, log=None, stages=["step2"])
+    s2 = study.read_outputs(root / "step2", "step2")["designs"]
+    b = 4 * TEST["n_per_class"] + TEST["n_top"] ** 2 + 4 * TEST["n_designs"] * TEST["n_iter_centres"]
+    out = optimisers.run_task({"cfg": dict(TEST), "optimiser": "greedy", "restart": 0, "budget": b, "name": "g"})
+    want = sorted(((d["gq"], d["index"], d["thumb"]) for d in s2), key=lambda r: -r[0])
+    got = [(d["gq"], {k: d["index"][k] for k in ("signs", "centres", "tensions")},
+            {k: d["thumb"][k] for k in ("signs", "centres", "tensions")}) for d in out["designs"]]
+    assert got == want
+
+
+# ---------------------------------------------------------------------------------------------- errors
+
+def test_bad_search_arguments_are_named_errors(tmp_path):
+    with pytest.raises(SearchError, match="search_budget ≥"):
+        runner.run_search(TEST, out=tmp_path / "a", budget=20, workers=1, log=None)
+    with pytest.raises(SearchError, match="search_screen_share \\+ search_anneal_share"):
+        runner.run_search(TEST.replace(search_screen_share=0.6, search_anneal_share=0.5), out=tmp_path / "b",
+                          workers=1, log=None)
+    with pytest.raises(SearchError, match="search_t_end"):
+        runner.run_search(TEST.replace(search_t_end=2.0), out=tmp_path / "c", workers=1, log=None)
+    with pytest.raises(SearchError, match="search_starts"):
+        runner.run_search(TEST.replace(search_starts=500), out=tmp_path / "d", workers=1, log=None)
+    with pytest.raises(SchedulerError, match="tcp://host:8786"):
+        runner.run_search(TEST, out=tmp_path / "e", scheduler="http:/nowhere", log=None)
+    with pytest.raises(ParameterError, match="workers=0"):
+        runner.run_search(TEST, out=tmp_path / "f", workers=0, log=None)
+    with pytest.raises(ParameterError, match="search_budget"):
+        runner.run_search(TEST, out=tmp_path / "g", budget=-3, log=None)
+    assert not any((tmp_path / n / "search.json").exists() for n in "abcdefg")
+
+
+def _cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "handgrasp", "search", *args], capture_output=True, text=True,
+                          timeout=600, **kw)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"], "give either --workers N"),
+    (["--workers", "two"], "--workers 'two' is not allowed: expected an integer ≥ 1"),
+    (["--budget", "0"], "--budget '0' is not allowed"),
+    (["--budget", "12"], "greedy restart budget 6 is too small"),
+    (["--scheduler", "localhost"], "scheduler 'localhost' is not allowed"),
+    (["-p", "search_starts", "0"], "search_starts"),
+])
+def test_bad_cli_arguments_are_one_line(tmp_path, args, message):
+    proc = _cli("--config", "test", "--out", str(tmp_path / "s"), *args)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], proc.stderr
+
+
+@pytest.mark.slow
+def test_an_unreachable_scheduler_is_a_named_error(tmp_path):
+    with pytest.raises(SchedulerError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
+        runner.run_search(TEST, out=tmp_path / "s", scheduler="tcp://127.0.0.1:9", log=None)
+
+
+# ---------------------------------------------------------------------------------------------- the executor
+
+@pytest.mark.slow
+def test_dask_map_keeps_job_order_and_never_merges_equal_jobs(cluster, tmp_path):
+    lc, client = cluster
+    log = tmp_path / "calls.txt"
+    seen = []
+    out = map_ordered(record_call, [str(log)] * 5, scheduler=lc.scheduler_address,
+                      on_result=lambda i, r: seen.append(i))
+    assert len(out) == 5 and sorted(seen) == list(range(5))
+    assert log.read_text().count("x") == 5  # five equal jobs, five runs
+    assert set(out) <= set(client.run(os.getpid).values())  # ran on the cluster's workers
+
+
+# ---------------------------------------------------------------------------------------------- the search
+
+@pytest.mark.slow
+def test_search_json_is_complete_and_cached(reference):
+    out, lines = reference
+    assert "computing" in lines[0]
+    res = read_json(out / "search.json")[0]
+    assert res["budget"]["used"] == {"greedy": TEST["search_budget"], "local": TEST["search_budget"]}
+    assert res["seeds"]["greedy"]["root_seeds"] == [TEST["seed"], TEST["seed"] + 1]
+    for opt in optimisers.OPTIMISERS:
+        curve = res["optimisers"][opt]["curve"]
+        assert curve["evaluations"][-1] == TEST["search_budget"]
+        vals = [v for v in curve["best_gq"] if v is not None]
+        assert vals == sorted(vals) and vals[-1] == res["optimisers"][opt]["best_gq"]
+    assert res["best"] and res["best"][0]["gq"] == max(res["comparison"]["greedy_best_gq"],
+                                                       res["comparison"]["local_best_gq"])
+    gqs = [b["gq"] for b in res["best"]]
+    assert gqs == sorted(gqs, reverse=True)
+    s = space.DesignSpace.from_config(TEST)
+    for b in res["best"]:
+        s.check_hand(space.hand_from_record(b), Evaluation(b["gq"], b["miv_index"], b["miv_thumb"]))
+    again = []
+    runner.run_search(TEST, out=out, workers=1, progress=False, log=again.append)
+    assert again == [again[0]] and "cached (key" in again[0]
+    assert (out / "search.json.meta.json").exists() and not (out / ".checkpoints").exists()
+
+
+@pytest.mark.slow
+def test_an_existing_cluster_gives_the_same_search(reference, cluster, tmp_path):
+    lc, _ = cluster
+    out = tmp_path / "search"
+    runner.run_search(TEST, out=out, scheduler=lc.scheduler_address, progress=False, log=None)
+    assert content(out) == content(reference[0])
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_search_is_replaced_and_the_result_unchanged(reference, cluster, tmp_path, monkeypatch):
+    lc, client = cluster
+    marker = tmp_path / "killed"
+    spec = f"local_001@{marker}"
+    monkeypatch.setenv(evaluate.KILL_ENV, spec)  # a worker the nanny restarts inherits it (the marker stops it)
+    client.run(setenv, evaluate.KILL_ENV, spec)
+    try:
+        out = tmp_path / "search"
+        runner.run_search(TEST, out=out, scheduler=lc.scheduler_address, progress=False, log=None)
+    finally:
+        client.run(setenv, evaluate.KILL_ENV, None)
+    assert marker.exists(), "the task never killed its worker"
+    pid = int(marker.read_text())
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+    assert content(out) == content(reference[0])
+
+
+CHILD = (
+    "import sys, json; from handgrasp.search import runner; snap = json.loads(sys.argv[1]); "
+    "runner._sources = lambda: dict(snap); from handgrasp import cli; sys.exit(cli.main(sys.argv[2:]))"
+)
+
+
+def _child(frozen, *argv, env=None):
+    return subprocess.run([sys.executable, "-c", CHILD, json.dumps(frozen), *argv], capture_output=True, text=True,
+                          timeout=600, start_new_session=True, env={**os.environ, **(env or {})})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_the_cli_gives_the_same_search_with_one_or_two_workers(reference, frozen_sources, tmp_path, workers):
+    out = tmp_path / "search"
+    proc = _child(frozen_sources, "search", "--config", "test", "--out", str(out), "--workers", workers,
+                  "--no-progress")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert f"results in {out}" in proc.stdout
+    assert content(out) == content(reference[0])
+    timing = json.loads((out / "timings.json").read_text())
+    assert timing["evaluations_run"] == 2 * TEST["search_budget"] and timing["workers"] == int(workers)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, workers, code", [("SIGKILL", "1", -signal.SIGKILL), ("SIGINT", "2", 130)])
+def test_an_interrupted_search_resumes_to_the_same_result(reference, frozen_sources, tmp_path, sig, workers, code):
+    """Stopped right after its first task's checkpoint (handgrasp.faults), then rerun."""
+    out = tmp_path / "search"
+    proc = _child(frozen_sources, "search", "--config", "test", "--out", str(out), "--workers", workers,
+                  "--no-progress", env={faults.SIGNAL_ENV: f"{sig}@search/*"})
+    assert proc.returncode == code, proc.stderr[-3000:]
+    if sig == "SIGINT":
+        assert proc.stderr.strip().splitlines()[-1] == ("interrupted: rerun the same command to resume from the "
+                                                        "last checkpoints")
+    assert list((out / ".checkpoints").rglob("*.json")) and not (out / "search.json").exists()
+    again = _child(frozen_sources, "search", "--config", "test", "--out", str(out), "--workers", "1",
+                   "--no-progress")
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "resuming: 1 of 4 tasks done" in again.stdout
+    assert content(out) == content(reference[0])

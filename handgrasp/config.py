@@ -221,7 +221,9 @@ SPEC: dict[str, Param] = {
     # grasp model
     "mu": Param(Real(0.0, 5.0), "Coulomb friction coefficient of both fingertips (0: no friction, degenerate)",
                 "", "grasp"),
-    "torsion_ratio": Param(Real(0.0, 1e12, open_low=True, allow_inf=True),
+    # beyond 1e6 the torsion axis of the wrench space is so thin against the others that the 6-D
+    # volume loses digits (1e10: 32 % off the exact 1/ratio law); inf is the exact limit
+    "torsion_ratio": Param(Real(1e-4, 1e6, allow_inf=True),
                            "ratio of linear to rotational friction, mu_rot = mu / ratio in the lambda-scaled "
                            "wrench space (inf: no torsion, degenerate)", "", "grasp"),
     "cone_sides": Param(Int(3, 512), "facets of the linearised friction cone", "", "grasp"),
@@ -315,6 +317,32 @@ SPEC: dict[str, Param] = {
                     "relative path is taken from the repository root)"),
     "timing_digits": Param(Int(0, 3), "environment page: decimals of the build-time table"),
     "show_all_locked": Param(Bool(), "environment page: list every locked package"),
+    # the design search (handgrasp.search; `handgrasp search`)
+    "search_seed": Param(_SEED, "root seed of the design search's optimisers (the greedy baseline uses the "
+                         "study's seeds seed, seed + 1, …)", "", "search"),
+    "search_budget": Param(Int(1, 10**9), "grasp-quality evaluations given to each optimiser (the same for "
+                           "all)", "", "search"),
+    "search_greedy_restarts": Param(Int(1, 10**4), "greedy baseline: independent runs of the paper's protocol "
+                                    "(Monte Carlo, crossover, step 1, step 2) sharing its budget", "", "search"),
+    "search_restarts": Param(Int(1, 10**4), "local search: independent restarts sharing its budget", "",
+                             "search"),
+    "search_screen_share": Param(Real(0.0, 0.9, open_low=True), "local search: share of a restart's budget "
+                                 "spent on random admissible routings (centred joints, equal tensions)", "",
+                                 "search"),
+    "search_starts": Param(Int(1, 4096), "local search: best screened routings entering the successive halving",
+                           "", "search"),
+    "search_anneal_share": Param(Real(0.0, 0.9), "local search: share of a restart's budget spent annealing "
+                                 "over routings (one-sign flips) after the halving (0: none)", "", "search"),
+    "search_flip_evals": Param(Int(1, 10**6), "local search: evaluations of the local solve after one routing "
+                               "flip", "", "search"),
+    "search_t_start": Param(Real(0.0, 1e3, open_low=True), "routing annealing: first temperature (GQ units)",
+                            "N", "search"),
+    "search_t_end": Param(Real(0.0, 1e3, open_low=True), "routing annealing: last temperature (≤ "
+                          "search_t_start)", "N", "search"),
+    "search_rhobeg": Param(Real(0.0, 10.0, open_low=True), "local search: first trust-region radius of COBYLA "
+                           "(log-tension and joint-centre units)", "", "search"),
+    "search_top": Param(Int(1, 1000), "best designs (distinct routings) kept in search.json", "", "search"),
+    "search_curve_points": Param(Int(2, 10**4), "points of each GQ-versus-evaluations curve", "", "search"),
 }
 
 GRASP_KEYS = tuple(k for k, p in SPEC.items() if p.group == "grasp")
@@ -346,6 +374,7 @@ NOTEBOOKS: dict[str, tuple[str, ...]] = {
     "assumptions": MODEL_KEYS + ("sensitivity_n_per_class", "sensitivity_seed", "posture_step_deg",
                                  "rounding_draws", "rounding_seed"),
     "environment": ("timing_digits", "show_all_locked"),
+    "search": MODEL_KEYS + tuple(k for k, p in SPEC.items() if p.group == "search"),
 }
 
 #: Keys a parameter file may hold besides the parameters.

@@ -32,6 +32,10 @@ PAUSE_ENV = "HANDGRASP_FAULT_PAUSE"
 _fired: set[str] = set()
 
 
+#: Longest a paused study waits for its release file (s).
+PAUSE_LIMIT_S = 900.0
+
+
 def _matches(spec: str, stage: str, name: str) -> bool:
     where_stage, _, pattern = spec.partition("/")
     return where_stage == stage and fnmatch.fnmatchcase(name, pattern or "*")
@@ -51,5 +55,9 @@ def after_checkpoint(stage: str, name: str) -> None:
         if _matches(where, stage, name):
             _fired.add(PAUSE_ENV)
             Path(release + ".paused").write_text(str(os.getpid()))
+            # a test that dies without releasing must not leave this process waiting forever
+            deadline = time.monotonic() + PAUSE_LIMIT_S
             while not Path(release).exists():
+                if time.monotonic() > deadline:
+                    raise SystemExit(f"{PAUSE_ENV}: not released within {PAUSE_LIMIT_S:g} s; giving up")
                 time.sleep(0.01)

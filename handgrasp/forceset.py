@@ -32,6 +32,7 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
 from .errors import ParameterError
+from .params import real_array
 
 __all__ = ["ForceSet", "hpsm", "slice_vertices", "numerical_rank"]
 
@@ -242,11 +243,13 @@ def _independent_rows(C: npt.ArrayLike | None, m: int) -> np.ndarray:
     return s[:r, None] * Vt[:r]
 
 
+#: Forces the engine computes exactly (N): every scaling law holds to round-off in this range, and
+#: the volumes (N^3 for a force set, N^6 for a grasp wrench set) stay finite floating-point numbers.
+FORCE_RANGE = (1e-40, 1e40)
+
+
 def _check_matrix(name: str, M: Any, rows: int | None = None, cols: int | None = None) -> np.ndarray:
-    try:
-        arr = np.array(M, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{name} must be a numeric 2-D array, got {M!r}") from exc
+    arr = real_array(name, M)
     if arr.ndim != 2:
         raise ParameterError(f"{name} must be a 2-D array, got shape {arr.shape}")
     if rows is not None and arr.shape[0] != rows:
@@ -374,7 +377,7 @@ class ForceSet:
         Raises
         ------
         ParameterError (a ValueError)
-            Wrong shapes, NaN or inf entries.
+            Wrong shapes, NaN, inf or complex entries, or tendon forces outside :data:`FORCE_RANGE`.
 
         Notes
         -----
@@ -398,6 +401,13 @@ class ForceSet:
             raise ParameterError(f"A must have at least one column (tendon), got shape {A.shape}")
         if C is not None:
             C = _check_matrix("C", C, cols=m)
+        amax = float(np.max(np.abs(A))) if A.size else 0.0
+        # the norm of A / amax cannot underflow or overflow where A's own would (1e-200, 1e200)
+        big = amax * float(np.max(np.linalg.norm(A / amax, axis=0))) if amax > 0 else 0.0
+        if big != 0.0 and not FORCE_RANGE[0] <= big <= FORCE_RANGE[1]:
+            raise ParameterError(f"A: the largest tendon force is {big:.3g} N, outside the range the engine "
+                                 f"computes exactly, [{FORCE_RANGE[0]:g}, {FORCE_RANGE[1]:g}] N; express the "
+                                 "forces in other units (every result scales linearly with them)")
         Ceff = _independent_rows(C, m)
         k = Ceff.shape[0]
         fscale = float(np.linalg.norm(A, axis=0).sum())  # largest reachable force magnitude, N

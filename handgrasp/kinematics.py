@@ -38,6 +38,7 @@ import numpy.typing as npt
 
 from . import config
 from .errors import ParameterError, PostureError
+from .params import real_array
 
 __all__ = [
     "FINGERS",
@@ -117,10 +118,7 @@ def check_posture(finger: str, posture: npt.ArrayLike | None = None) -> np.ndarr
     finger = _finger(finger)
     if posture is None:
         posture = DEFAULT_POSTURE[finger]
-    try:
-        q = np.array(posture, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"posture must be {len(JOINT_NAMES[finger])} angles (deg), got {posture!r}") from exc
+    q = real_array(f"{finger} posture", posture).reshape(-1)
     n = len(JOINT_NAMES[finger])
     if q.shape != (n,):
         raise ParameterError(f"{finger} posture must have {n} angles (deg) {JOINT_NAMES[finger]}, got {posture!r}")
@@ -169,10 +167,7 @@ def check_links(finger: str, links: npt.ArrayLike | None = None) -> tuple[float,
     if links is None:
         return LINK_AFTER_JOINT[finger]
     n = len(JOINT_NAMES[finger])
-    try:
-        L = np.array(links, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{finger} links must be {n} lengths (m), got {links!r}") from None
+    L = real_array(f"{finger} links", links).reshape(-1)
     if L.shape != (n,) or not np.all(np.isfinite(L)) or np.any(L < 0) or not L[-1] > 0:
         raise ParameterError(f"{finger} links must be {n} finite lengths >= 0 (m), one after each joint "
                              f"{JOINT_NAMES[finger]}, the distal one > 0; got {links!r}")

@@ -21,9 +21,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from .errors import ParameterError
 
-__all__ = ["Rule", "Real", "Int", "Choice", "Bool", "Str", "validate", "check_value", "describe_value"]
+__all__ = ["Rule", "Real", "Int", "Choice", "Bool", "Str", "validate", "check_value", "describe_value",
+           "real_array"]
 
 
 class Rule:
@@ -202,3 +205,23 @@ def describe_value(value: Any) -> str:
     if isinstance(value, (dict, list, tuple)):
         return json.dumps(value, default=str)
     return str(value)
+
+
+def real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float array; :class:`ParameterError` for complex, boolean or non-numeric input.
+
+    numpy would cast complex numbers to real silently (dropping the imaginary part) and read
+    booleans as 0/1: both are mistakes of the caller, so both are refused by name.
+    """
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name} must be an array of real numbers, got {value!r}") from exc
+    if raw.dtype.kind == "c" or (raw.dtype == object and any(isinstance(x, complex) for x in raw.ravel())):
+        raise ParameterError(f"{name} must be real, got complex values {value!r}")
+    if raw.dtype.kind == "b":
+        raise ParameterError(f"{name} must be real numbers, got booleans {value!r}")
+    try:
+        return np.array(raw, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name} must be an array of real numbers, got {value!r}") from exc

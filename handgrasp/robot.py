@@ -26,6 +26,7 @@ import numpy.typing as npt
 from . import config, human, kinematics, structure
 from .errors import ParameterError
 from .forceset import ForceSet
+from .params import real_array
 from .quality import GraspQuality, grasp_quality
 
 __all__ = [
@@ -130,7 +131,7 @@ class FingerDesign:
         if self.finger not in FINGERS:
             raise ParameterError(f"finger must be one of {FINGERS}, got {self.finger!r}")
         n = N_JOINTS[self.finger]
-        S = np.asarray(self.signs)
+        S = real_array(f"{self.finger} signs", self.signs)
         if S.ndim != 2 or S.shape[0] != n or S.shape[1] < n + 1:
             raise ParameterError(
                 f"{self.finger} signs must have shape ({n}, m) with m >= {n + 1}, got {np.shape(self.signs)}")
@@ -138,10 +139,10 @@ class FingerDesign:
             raise ParameterError(f"signs entries must be -1, 0 or +1, got {S!r}")
         S = S.astype(np.int64)
         m = S.shape[1]
-        u = np.array(self.centres, dtype=float).reshape(-1)
+        u = real_array(f"{self.finger} centres", self.centres).reshape(-1)
         if u.shape != (n,) or not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1.0):
             raise ParameterError(f"{self.finger} centres must be {n} values in [-1, 1], got {self.centres!r}")
-        F = np.array(self.tensions, dtype=float).reshape(-1)
+        F = real_array(f"{self.finger} tensions", self.tensions).reshape(-1)
         if F.shape != (m,) or not np.all(np.isfinite(F)) or np.any(F <= 0):
             raise ParameterError(f"tensions must be {m} finite values > 0 (N), got {self.tensions!r}")
         if not _sign_admissible(self.finger, S.shape, S.tobytes()):

@@ -98,3 +98,20 @@ convergence_dim_y: 2       # Fig. 8a: joint centre on the vertical axis
 design: designs/intuitive_2n.yaml   # "Evaluate your own design": the design file the page scores
 timing_digits: 1           # environment page: decimals of the build-time table
 show_all_locked: false     # environment page: list every locked package, not only those imported
+
+# --- the design search ----------------------------------------------------------------------------
+# `handgrasp search` (handgrasp.search, book chapter "Beyond the paper's search"): each optimiser gets
+# the same number of grasp-quality evaluations.
+search_seed: 20130926          # root seed of the local-search restarts
+search_budget: 30300           # GQ evaluations per optimiser (= 3 runs of the paper's protocol)
+search_greedy_restarts: 3      # greedy baseline: the paper's protocol with seeds seed .. seed+2
+search_restarts: 3             # local search: independent restarts
+search_screen_share: 0.1       # local search: share of a restart's budget on random routings
+search_starts: 16              # local search: screened routings entering the successive halving
+search_anneal_share: 0.45      # local search: share annealing over routings (one-sign flips)
+search_flip_evals: 150         # local search: evaluations of the local solve after one flip
+search_t_start: 1.0            # N, routing annealing: first temperature
+search_t_end: 0.05             # N, routing annealing: last temperature
+search_rhobeg: 0.3             # COBYLA's first trust-region radius (log tensions, joint centres)
+search_top: 10                 # best designs (distinct routings) kept in search.json
+search_curve_points: 200       # points of each GQ-versus-evaluations curve

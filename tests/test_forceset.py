@@ -121,7 +121,8 @@ def test_contains_agrees_with_vertex_hull():
 
 # ------------------------------------------------------------------ properties
 
-finite = st.floats(-20, 20, allow_nan=False, allow_infinity=False)
+# forces below 1e-30 N read as 0: the engine refuses tendon forces outside FORCE_RANGE by name
+finite = st.floats(-20, 20, allow_nan=False, allow_infinity=False).map(lambda x: 0.0 if abs(x) < 1e-30 else x)
 
 
 _EPS32 = 5.96046448e-08  # thin sets found by hypothesis in CI: aspect ratio about 1e-7

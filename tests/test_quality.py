@@ -137,7 +137,8 @@ def test_swapping_fingers_is_a_symmetry():
 
 # ------------------------------------------------------------------ monotonicity properties
 
-finite = st.floats(-20, 20, allow_nan=False, allow_infinity=False)
+# forces below 1e-30 N read as 0: the engine refuses tendon forces outside FORCE_RANGE by name
+finite = st.floats(-20, 20, allow_nan=False, allow_infinity=False).map(lambda x: 0.0 if abs(x) < 1e-30 else x)
 
 
 def _positive_spanning(B):

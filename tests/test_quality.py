@@ -167,8 +167,8 @@ def test_enlarging_a_finger_by_scaling_never_lowers_gq(B1, B2, s, which):
           suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(arrays(float, (3, 4), elements=finite), arrays(float, (1, 7), elements=finite),
        arrays(float, (3, 4), elements=finite), arrays(float, (3,), elements=finite))
-@example(B1=np.array([[2e-277, 0, 2e-277, 2e-277], [2e-277, 2e-277, 2e-277, 0], [2e-277] * 4]),
-         C1=np.array([[0.0, 1, -3, 1, 1, 1, 1]]), B2=np.eye(3, 4), g=np.ones(3))  # tiny: no Qhull error
+@example(B1=np.array([[2e-38, 0, 2e-38, 2e-38], [2e-38, 2e-38, 2e-38, 0], [2e-38] * 4]),
+         C1=np.array([[0.0, 1, -3, 1, 1, 1, 1]]), B2=np.eye(3, 4), g=np.ones(3))  # tiny (near the smallest allowed forces): no Qhull error
 def test_adding_a_tendon_never_lowers_gq(B1, C1, B2, g):
     """A new unconstrained tendon g gives FFS ⊕ [0, g] ⊇ FFS (its column of C is zero)."""
     i = ForceSet.from_basis(_positive_spanning(B1), C1)

@@ -552,14 +552,16 @@ def floor_effect(mc: pd.DataFrame) -> pd.DataFrame:
 
 def effect_ranges(*, posture: pd.DataFrame, templates: pd.DataFrame, null_tests: pd.DataFrame,
                   intuitive: Mapping[str, float], torsion: pd.DataFrame, cone: pd.DataFrame,
-                  rounding: Mapping[str, float], floors: pd.DataFrame) -> pd.DataFrame:
+                  rounding: Mapping[str, float], floors: pd.DataFrame,
+                  contact: pd.DataFrame | None = None) -> pd.DataFrame:
     """One row per quantified effect: the default value and the range over the alternatives.
 
     Returns
     -------
     DataFrame
         ``gap``, ``quantity``, ``default_N``, ``low_N``, ``high_N`` (over the default and all
-        alternatives), ``low_pct``, ``high_pct`` (relative to the default, %).
+        alternatives), ``low_pct``, ``high_pct`` (relative to the default, %). ``contact`` (optional)
+        is :func:`handgrasp.study.run_variants` of the contact-geometry variants.
     """
     rows = []
 
@@ -570,6 +572,9 @@ def effect_ranges(*, posture: pd.DataFrame, templates: pd.DataFrame, null_tests:
 
     add("G1", "intuitive 2N GQ, postures", posture["intuitive_2n_gq"].iloc[0], posture["intuitive_2n_gq"].iloc[1:])
     add("G1", "random-design median GQ, postures", posture["median_all"].iloc[0], posture["median_all"].iloc[1:])
+    if contact is not None:  # whole studies (handgrasp.study.run_variants), default first
+        for key, what in (("mc_median", "random-design median GQ"), ("step2_max", "best optimised GQ")):
+            add("G1", f"{what}, contact geometry", contact[key].iloc[0], contact[key].iloc[1:])
     for (finger, cls), g in templates.groupby(["finger", "class"], sort=False):
         add("G3", f"{cls} median GQ, {finger} {cls} templates", g["median_N"].iloc[0], g["median_N"].iloc[1:])
     add("G4", "random-design median GQ, LP vs SVD test", null_tests["median_all"].iloc[0],
@@ -661,7 +666,8 @@ def _lo_hi(x) -> str:
 def gap_table(*, settings: Mapping[str, Any], posture: pd.DataFrame, ratio: pd.DataFrame,
               templates: pd.DataFrame, counts: pd.DataFrame, null_tests: pd.DataFrame,
               intuitive: Mapping[str, float], torsion: pd.DataFrame, cone: pd.DataFrame,
-              rounding: Mapping[str, float], floors: pd.DataFrame) -> pd.DataFrame:
+              rounding: Mapping[str, float], floors: pd.DataFrame,
+              contact: pd.DataFrame | None = None) -> pd.DataFrame:
     """The chapter's gap table: what is open, the default, and how much it matters (computed).
 
     Every number in the ``how much it matters`` column is formatted from the arguments (outputs of
@@ -687,7 +693,10 @@ def gap_table(*, settings: Mapping[str, Any], posture: pd.DataFrame, ratio: pd.D
         "G1": (f"Not published. With the default posture the paper-scale class medians are "
                f"{ratio['ratio'].min():.0%}–{ratio['ratio'].max():.0%} of the paper's. Over {n} postures with "
                f"flexion angles moved: random-design median {_lo_hi(pm)} (default {pm.iloc[0]:.2f} N), intuitive "
-               f"2N GQ {_lo_hi(pi)} (default {pi.iloc[0]:.2f} N)"),
+               f"2N GQ {_lo_hi(pi)} (default {pi.iloc[0]:.2f} N)"
+               + ("" if contact is None else
+                  f". Over {len(contact) - 1} contact geometries (whole studies): best optimised GQ "
+                  f"{_lo_hi(contact['step2_max'])} (default {contact['step2_max'].iloc[0]:.2f} N)")),
         "G3": "; ".join(f"{finger} {cls} median GQ {_lo_hi(g['median_N'])} over {len(g)} termination vectors "
                         f"(default {g['median_N'].iloc[0]:.2f} N)"
                         for (finger, cls), g in templates.groupby(["finger", "class"], sort=False)),

@@ -434,3 +434,18 @@ def test_sigterm_of_the_cli_prints_one_line(tmp_path, frozen_sources):
     assert proc.returncode == 130
     assert err.strip().splitlines()[-1] == "terminated (SIGTERM): rerun the same command to resume from the last checkpoints"
     assert "Traceback" not in err
+
+
+def test_variants_are_whole_studies_beside_the_base(reference, tmp_path):
+    base = tmp_path / "base"
+    shutil.copytree(reference[0], base)
+    res = study.run_variants(TEST, {"contact back": {"contact_position": 0.6}}, base_out=base,
+                             out=tmp_path / "variants", workers=1)
+    assert list(res.index) == ["default", "contact back"]
+    assert res.loc["contact back", "changes"] == "contact_position = 0.6"
+    base_numbers = study.read_outputs(base / "summary", "summary")["summary"]["numbers"]
+    assert res.loc["default"].drop("changes").to_dict() == base_numbers  # the base study itself, cached
+    assert res.loc["contact back", "human_gq"] == base_numbers["human_gq"]  # no robot contact in the human hand
+    assert res.loc["contact back", "step2_max"] != base_numbers["step2_max"]
+    with pytest.raises(ParameterError, match="not study parameters"):
+        study.run_variants(TEST, {"x": {"load_maintained": 3.0}}, base_out=base, out=tmp_path / "v2")

@@ -1,0 +1,87 @@
+"""The whole study under other modelling choices: every headline number per variant.
+
+A *variant* is a scenario with a few parameters changed (a contact point further back on the
+distal link, another template preset, …). :func:`run_variants` runs each as its own cached study
+(``<results>/<scenario>-variants/<variant>/``) up to its summary, without a seed band or human SD
+draws (they do not depend on the changed parameters, or would multiply the cost), and returns the
+numbers side by side, the base scenario's own study first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .. import config
+from ..errors import ParameterError
+from .runner import read_outputs, results_root, run_study, scenario_of
+
+__all__ = ["variant_scenario", "run_variants", "CONTACT_VARIANTS"]
+
+#: The contact-geometry variants of the posture sensitivity (gap G1): the contact point moved back
+#: along the distal link (to three quarters and half of its length), and the normal tilted by
+#: ±15 degrees toward / away from the fingertip.
+CONTACT_VARIANTS: dict[str, dict[str, float]] = {
+    "contact at 3/4 of the distal link": {"contact_position": 0.75},
+    "contact at 1/2 of the distal link": {"contact_position": 0.5},
+    "normal tilted 15° toward the tip": {"contact_tilt_deg": 15.0},
+    "normal tilted 15° away from the tip": {"contact_tilt_deg": -15.0},
+}
+
+
+def variant_scenario(base: Any, changes: Mapping[str, Any]) -> config.Scenario:
+    """``base`` with ``changes`` applied, without a band or SD draws (validated)."""
+    scen = scenario_of(base)
+    unknown = sorted(set(changes) - set(config.MODEL_KEYS))
+    if unknown:
+        raise ParameterError(f"variant changes {unknown} are not study parameters; allowed: "
+                             f"{', '.join(config.MODEL_KEYS)}")
+    return scenario_of(scen.replace(**{**dict(changes), "band_seeds": 1, "human_sd_draws": 0}))
+
+
+def run_variants(base: Any, variants: Mapping[str, Mapping[str, Any]], *, out: Path | str | None = None,
+                 base_out: Path | str | None = None, workers: int | None = None, log: Any = None) -> pd.DataFrame:
+    """Headline numbers of ``base`` and of each variant, one row each (base first).
+
+    Parameters
+    ----------
+    base : scenario
+        A scenario name, file, mapping or :class:`handgrasp.config.Scenario`.
+    variants : mapping
+        ``{label: {parameter: value}}``.
+    out : path, optional
+        Root of the variants' results (default ``<base results>-variants``).
+    base_out : path, optional
+        Results folder of the base study (default its usual one, ``results/<name>``).
+    workers : int, optional
+        Worker processes of each study.
+
+    Returns
+    -------
+    DataFrame
+        Index ``variant`` (``"default"`` first, then the labels), columns ``changes`` (text) and
+        every number of :func:`handgrasp.summary.numbers`.
+    """
+    base_root = results_root(base, base_out)
+    root = Path(out) if out is not None else base_root.with_name(base_root.name + "-variants")
+    for changes in variants.values():
+        variant_scenario(base, changes)  # every variant checked before any work
+    rows = []
+    for label, changes in {"default": {}, **dict(variants)}.items():
+        if changes:
+            scen, folder = variant_scenario(base, changes), root / _slug(label)
+        else:  # the base study itself (its numbers do not depend on its band)
+            scen, folder = scenario_of(base), base_root
+        run_study(scen, out=folder, workers=workers, progress=False, stages=["summary"], log=log)
+        numbers = read_outputs(folder / "summary", "summary", dict(scen))["summary"]["numbers"]
+        rows.append({"variant": label, "changes": ", ".join(f"{k} = {v}" for k, v in changes.items()) or "–",
+                     **numbers})
+    return pd.DataFrame(rows).set_index("variant")
+
+
+def _slug(label: str) -> str:
+    keep = "".join(c if c.isalnum() else "-" for c in label.lower())
+    return "-".join(p for p in keep.split("-") if p)

@@ -39,6 +39,7 @@ chapters:
   - file: figures/fig6_optimised
   - file: figures/fig9_best_designs
   - file: figures/results_table
+  - file: figures/what_remains
   - file: figures/evaluate_design
 - file: assumptions_intro
   sections:

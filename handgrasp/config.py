@@ -315,6 +315,8 @@ SPEC: dict[str, Param] = {
     "convergence_dim_y": Param(Int(0, 3), "Fig. 8a: joint centre on the vertical axis"),
     "design": Param(Str(), "evaluate-your-own-design page: the hand-design file (YAML, handgrasp.design; a "
                     "relative path is taken from the repository root)"),
+    "other_reading": Param(Choice(*TERMINATION_PRESETS), "results chapter: the template preset whose whole "
+                           "study is shown beside the scenario's"),
     "timing_digits": Param(Int(0, 3), "environment page: decimals of the build-time table"),
     "show_all_locked": Param(Bool(), "environment page: list every locked package"),
     # the design search (handgrasp.search; `handgrasp search`)
@@ -373,6 +375,7 @@ NOTEBOOKS: dict[str, tuple[str, ...]] = {
     "evaluate_design": ("design",),
     "assumptions": MODEL_KEYS + ("sensitivity_n_per_class", "sensitivity_seed", "posture_step_deg",
                                  "rounding_draws", "rounding_seed"),
+    "what_remains": MODEL_KEYS + ("other_reading",),
     "environment": ("timing_digits", "show_all_locked"),
     "search": MODEL_KEYS + tuple(k for k, p in SPEC.items() if p.group == "search"),
 }

@@ -39,10 +39,10 @@ import numpy as np
 import pandas as pd
 
 from . import config, crossover, published, robot, structure
-from .errors import DataFileError
+from .errors import DataFileError, ParameterError
 
 __all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "Tolerance", "claims", "numbers",
-           "jmd_counts", "verdict", "build"]
+           "jmd_counts", "verdict", "build", "compare_readings", "rank_effects", "step2_table", "STEP2_VARIANTS"]
 
 CLASS_ORDER = config.CLASSES
 
@@ -403,7 +403,10 @@ def _fmt(x, unit):
 
 def _span(lo: Any, hi: Any, unit: str) -> str:
     a, b = _fmt(lo, unit), _fmt(hi, unit)
-    return a if a == b else f"{a}–{b}"
+    if a == b:
+        return a
+    # "-61.3–-55.8" reads badly: negative bounds get "to"
+    return f"{a} to {b}" if a.startswith("-") or b.startswith("-") else f"{a}–{b}"
 
 
 def format_table(table: pd.DataFrame, n_seeds: int | None = None) -> pd.DataFrame:
@@ -449,3 +452,108 @@ def _tolerance_text(tol: str, unit: str) -> str:
 def best_designs(designs: list[Mapping[str, Any]], k: int = 2) -> list[Mapping[str, Any]]:
     """The ``k`` hand-design records of highest grasp quality, best first (stable on ties)."""
     return sorted(designs, key=lambda d: -float(d["gq"]))[:k]
+
+
+def compare_readings(readings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+    """Claim by claim, the verdicts of several studies of the same paper (e.g. two template readings).
+
+    Parameters
+    ----------
+    readings : mapping
+        ``{label: summary}``, each the ``summary`` object of a study's ``summary.json``.
+
+    Returns
+    -------
+    DataFrame
+        One row per claim (the order of the claims file): ``id``, ``quantity``, ``unit``, ``paper``
+        (text), and per label ``<label>: ours`` (text, with the seed band), ``<label>: within``
+        ("yes" / "no" / "–") and ``<label>: holds``.
+    """
+    labels = list(readings)
+    first = readings[labels[0]]["verdict"]["claims"]
+    by = {lab: {c["id"]: c for c in readings[lab]["verdict"]["claims"]} for lab in labels}
+    rows = []
+    for c in first:
+        u = c["unit"]
+        row = {"id": c["id"], "quantity": c["quantity"], "unit": u, "paper": _claim_text(c["paper"], u)}
+        for lab in labels:
+            d = by[lab].get(c["id"])
+            if d is None:
+                raise ParameterError(f"reading {lab!r} has no claim {c['id']!r}: studies of other claim files")
+            band = _band_text(d["band_lo"], d["band_hi"], u)
+            row[f"{lab}: ours"] = _claim_text(d["ours"], u) + (f" (band {band})" if band else "")
+            w = d["within_tolerance"]
+            row[f"{lab}: within"] = "–" if w is None else ("yes" if w else "no")
+            row[f"{lab}: holds"] = "yes" if d["holds"] else "no"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _claim_text(v: Any, unit: str) -> str:
+    if isinstance(v, list):
+        return f"{_fmt(v[0], unit)}–{_fmt(v[1], unit)}"
+    return _fmt(v, unit)
+
+
+def _band_text(lo: Any, hi: Any, unit: str) -> str:
+    if isinstance(lo, list):
+        a, b = _span(lo[0], hi[0], unit), _span(lo[1], hi[1], unit)
+        return f"{a}; {b}" if (a, b) != (_fmt(lo[0], unit), _fmt(lo[1], unit)) else ""
+    s = _span(lo, hi, unit)
+    return s if s != _fmt(lo, unit) else ""
+
+
+def rank_effects(effects: Mapping[str, tuple[float, Sequence[float]]]) -> pd.DataFrame:
+    """Measured effects on one quantity, largest first.
+
+    Parameters
+    ----------
+    effects : mapping
+        ``{what was changed: (value with the default, [values with the alternatives])}``.
+
+    Returns
+    -------
+    DataFrame
+        ``effect``, ``default``, ``low``, ``high`` (over default and alternatives), ``low_pct``,
+        ``high_pct`` (relative to the default), ``largest_pct`` (the larger magnitude, signed),
+        sorted by ``abs(largest_pct)`` descending (stable).
+    """
+    rows = []
+    for name, (default, alts) in effects.items():
+        v = np.array([default, *[a for a in alts if _finite(a)]], float)
+        lo, hi = float(v.min()), float(v.max())
+        lp, hp = 100.0 * (lo / default - 1.0), 100.0 * (hi / default - 1.0)
+        rows.append({"effect": name, "default": float(default), "low": lo, "high": hi, "low_pct": lp, "high_pct": hp,
+                     "largest_pct": hp if abs(hp) >= abs(lp) else lp})
+    df = pd.DataFrame(rows)
+    order = np.argsort(-np.abs(df["largest_pct"].to_numpy()), kind="stable")
+    return df.iloc[order].reset_index(drop=True)
+
+
+#: The step-2 variants of the diagnostics stage, in display order, with what each one changes.
+STEP2_VARIANTS = {"paper": "the paper's protocol", "long": "longer chains", "small_steps": "JMD 2014 step size"}
+
+
+def step2_table(diagnostics: Mapping[str, Any]) -> pd.DataFrame:
+    """The step-2 diagnostics (``diagnostics/diagnostics.json``) as one row per variant.
+
+    Returns
+    -------
+    DataFrame
+        Index ``variant`` (:data:`STEP2_VARIANTS`), columns ``iterations`` (per finger),
+        ``sigma`` (% of the tension sum), ``accepted %``, ``rejected only by an MIV floor %``,
+        ``no gain %``, ``invalid %`` (of all proposals), ``last acceptance`` (median iteration over
+        the chains), ``GQ min``, ``GQ median``, ``GQ max`` (N, over the optimised designs).
+    """
+    rows = []
+    for key, label in STEP2_VARIANTS.items():
+        st = diagnostics["step2"][key]
+        g = diagnostics["gq"][key]
+        last = st["last_accepted"] or {}
+        rows.append({"variant": label, "iterations": int(diagnostics["iterations"][key]),
+                     "sigma": 100.0 * float(diagnostics["sigma_tensions"][key]),
+                     "accepted %": 100.0 * st["accepted_rate"], "rejected only by an MIV floor %": 100.0 * st[
+                         "floor_only_rate"], "no gain %": 100.0 * st["no_gain_rate"],
+                     "invalid %": 100.0 * st["invalid_rate"], "last acceptance": last.get("median"),
+                     "GQ min": g["lo"], "GQ median": g["median"], "GQ max": g["hi"]})
+    return pd.DataFrame(rows).set_index("variant")

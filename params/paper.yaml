@@ -96,6 +96,7 @@ tension_demo_seed: 5
 convergence_dim_x: 1       # Fig. 8a: joint centre on the horizontal axis (0 = MCP ab-ad)
 convergence_dim_y: 2       # Fig. 8a: joint centre on the vertical axis
 design: designs/intuitive_2n.yaml   # "Evaluate your own design": the design file the page scores
+other_reading: spread      # results chapter: the template preset whose study is shown beside this one
 timing_digits: 1           # environment page: decimals of the build-time table
 show_all_locked: false     # environment page: list every locked package, not only those imported
 

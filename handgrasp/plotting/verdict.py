@@ -1,0 +1,70 @@
+"""The reproduction verdict drawn: our force numbers over the paper's, per claim, with seed bands."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
+
+__all__ = ["ratio_figure"]
+
+_COLOURS = ("#1f5fa6", "#d9782d", "#3a8f4b", "#8a4fa0")
+
+
+def _points(claim: Mapping[str, Any]) -> list[tuple[str, float, float, float]]:
+    """(label suffix, ours/paper, band low/paper, band high/paper) for each end of a claim."""
+    paper, ours, lo, hi = claim["paper"], claim["ours"], claim["band_lo"], claim["band_hi"]
+    if isinstance(paper, list):
+        return [(f" ({end})", o / p, a / p, b / p)
+                for end, p, o, a, b in zip(("low end", "high end"), paper, ours, lo, hi)]
+    return [("", ours / paper, lo / paper, hi / paper)]
+
+
+def ratio_figure(readings: Mapping[str, Mapping[str, Any]], *, tolerance: float = 0.10) -> Any:
+    """Ours / paper for every force claim (N) of each reading, with the seed band and the tolerance.
+
+    Parameters
+    ----------
+    readings : mapping
+        ``{label: summary}`` (the ``summary`` objects of ``summary.json``), drawn in this order.
+    tolerance : float
+        The relative tolerance of the force claims (shaded around 1).
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    labels = list(readings)
+    first = [c for c in readings[labels[0]]["verdict"]["claims"] if c["unit"] == "N" and c["paper"] is not None]
+    rows = [(c["id"], c["quantity"] + suffix) for c in first for suffix, *_ in _points(c)]
+    fig, ax = plt.subplots(figsize=(8.6, 0.34 * len(rows) + 1.6))
+    y = np.arange(len(rows))[::-1]
+    ax.axvspan(1 - tolerance, 1 + tolerance, color="0.88", zorder=0,
+               label=f"within ±{100 * tolerance:g} % of the paper")
+    ax.axvline(1.0, color="0.45", lw=0.8, zorder=1)
+    off = np.linspace(-0.18, 0.18, len(labels)) if len(labels) > 1 else np.zeros(1)
+    for k, lab in enumerate(labels):
+        by = {c["id"]: c for c in readings[lab]["verdict"]["claims"]}
+        pts = [p for c in first for p in _points(by[c["id"]])]
+        r = np.array([p[1] for p in pts])
+        lo = np.array([p[2] for p in pts])
+        hi = np.array([p[3] for p in pts])
+        col = _COLOURS[k % len(_COLOURS)]
+        ax.hlines(y + off[k], lo, hi, color=col, lw=2.2, alpha=0.55)
+        ax.plot(r, y + off[k], "o", color=col, ms=5, label=f"{lab}: our seed (line: band over the seeds)")
+    ax.set_yticks(y, [q for _, q in rows], fontsize=8)
+    ax.set_xscale("log")
+    lo_all, hi_all = min(0.25, ax.get_xlim()[0]), max(2.0, ax.get_xlim()[1])
+    ax.set_xlim(lo_all, hi_all)
+    ticks = [t for t in (0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0) if lo_all <= t <= hi_all]
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_formatter(FixedFormatter([f"{t:g}" for t in ticks]))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.set_xlabel("ours / paper (log scale)")
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=1, fontsize=8, frameon=False)
+    ax.grid(axis="x", which="both", color="0.92", lw=0.6)
+    fig.tight_layout()
+    return fig

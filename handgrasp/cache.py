@@ -172,8 +172,10 @@ def _names(fn: Callable) -> set[str]:
 
 #: Modules whose source is not part of any key: the parameter registry and its rules (every value a
 #: stage uses is in its key, resolved: see :func:`handgrasp.study.schema.stage_params`, so adding a
-#: page's parameter does not rerun the study) and the fault injection of the tests.
-NOT_CODE = ("handgrasp.config", "handgrasp.params", "handgrasp.faults")
+#: page's parameter does not rerun the study), the executor (how jobs are run never changes what
+#: they compute: results are tested identical for any number of workers and schedulers) and the
+#: fault injection of the tests.
+NOT_CODE = ("handgrasp.config", "handgrasp.params", "handgrasp.executor", "handgrasp.faults")
 
 
 def code_sources(fn: Callable) -> dict[str, str]:

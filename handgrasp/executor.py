@@ -211,7 +211,9 @@ def _map_dask(fn: Callable[[Any], Any], jobs: list[Any], workers: int, scheduler
     cluster = None
     if scheduler == "local":
         cluster = LocalCluster(n_workers=min(int(workers), len(jobs)), threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=None, silence_logs=logging.ERROR,
+                               # its HTTP routes on a free port: no clash (and warning) with another cluster
+                               scheduler_kwargs={"dashboard_address": ":0"})
         client = Client(cluster)
     else:
         try:

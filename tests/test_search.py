@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from handgrasp import config, faults, study
+from handgrasp import design as hand_design
 from handgrasp.errors import ParameterError, SchedulerError, SearchError
 from handgrasp.executor import map_ordered
 from handgrasp.mcmc import Evaluation
@@ -64,7 +65,8 @@ def cluster():
     from distributed import Client, LocalCluster
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
-    lc = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    lc = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      scheduler_kwargs={"dashboard_address": ":0"})
     client = Client(lc)
     yield lc, client
     client.close()
@@ -117,8 +119,9 @@ def test_greedy_chains_share_what_monte_carlo_and_crossover_leave():
 def test_the_baseline_spends_exactly_the_budget_of_the_stronger_optimiser(monkeypatch):
     """Counted at the grasp-model kernel itself, not by the optimisers' own bookkeeping."""
     calls = []
-    real = evaluate._per_hand
-    monkeypatch.setattr(evaluate, "_per_hand", lambda cfg, hands: calls.append(len(hands)) or real(cfg, hands))
+    for kernel in ("_per_hand", "_batch"):
+        real = getattr(evaluate, kernel)
+        monkeypatch.setattr(evaluate, kernel, lambda cfg, hands, real=real: calls.append(len(hands)) or real(cfg, hands))
     cfg = dict(TEST)
     used = {}
     for opt in optimisers.OPTIMISERS:
@@ -128,6 +131,23 @@ def test_the_baseline_spends_exactly_the_budget_of_the_stronger_optimiser(monkey
         assert out["used"] == out["budget"] == 187
         assert len(out["curve"]) == cfg["search_curve_points"]
     assert used == {"greedy": 187, "local": 187}
+
+
+def test_the_two_kernels_agree(monkeypatch):
+    """The seam: the batch kernel and one hand_quality call per hand give the same evaluations."""
+    s = space.DesignSpace.from_config(TEST)
+    rng = np.random.default_rng(5)
+    hands = [s.equal_hand({f: s.random_routing(f, config.CLASSES[k % 4], rng) for f in ("index", "thumb")})
+             for k in range(12)]
+    hands = [{**h, "index": h["index"].replace(centres=rng.uniform(-0.5, 0.5, 4))} for h in hands]
+    monkeypatch.setattr(evaluate, "KERNEL", "per_hand")
+    one = evaluate.evaluate_hands(dict(TEST), hands)
+    monkeypatch.setattr(evaluate, "KERNEL", "batch")
+    many = evaluate.evaluate_hands(dict(TEST), hands)
+    single = [evaluate.evaluate_hands(dict(TEST), [h])[0] for h in hands]
+    assert single == one  # a batch of one is the per-hand path, bit for bit
+    np.testing.assert_allclose(np.array(many), np.array(one), rtol=1e-12, atol=1e-12)
+    assert any(e.value > 0 for e in one)
 
 
 def test_a_budget_is_a_hard_limit():
@@ -178,15 +198,18 @@ def test_a_flip_moves_one_tendon_and_stays_admissible():
 
 
 def test_greedy_restart_zero_is_the_study(tmp_path):
-    """The baseline is the paper's protocol: with the study's seed and chain lengths it is the study, bit for bit."""
+    """The baseline is the paper's protocol: with the study's seed and chain lengths it is the study."""
     root = study.run_study(TEST, out=tmp_path / "study", workers=1, progress=False, log=None, stages=["step2"])
     s2 = study.read_outputs(root / "step2", "step2")["designs"]
     b = 4 * TEST["n_per_class"] + TEST["n_top"] ** 2 + 4 * TEST["n_designs"] * TEST["n_iter_centres"]
     out = optimisers.run_task({"cfg": dict(TEST), "optimiser": "greedy", "restart": 0, "budget": b, "name": "g"})
-    want = sorted(((d["gq"], d["index"], d["thumb"]) for d in s2), key=lambda r: -r[0])
-    got = [(d["gq"], {k: d["index"][k] for k in ("signs", "centres", "tensions")},
-            {k: d["thumb"][k] for k in ("signs", "centres", "tensions")}) for d in out["designs"]]
-    assert got == want
+    want = sorted(s2, key=lambda r: -r["gq"])
+    # the same accepted steps, hence the same designs bit for bit; GQ to the kernels' agreement (the
+    # search evaluates the lock-stepped chains in one batch, the study one hand at a time)
+    assert [(d["index"], d["thumb"]) for d in want] == [
+        tuple({k: d[f][k] for k in ("signs", "centres", "tensions")} for f in ("index", "thumb"))
+        for d in out["designs"]]
+    np.testing.assert_allclose([d["gq"] for d in out["designs"]], [d["gq"] for d in want], rtol=1e-12)
 
 
 # ---------------------------------------------------------------------------------------------- errors
@@ -271,6 +294,11 @@ def test_search_json_is_complete_and_cached(reference):
     s = space.DesignSpace.from_config(TEST)
     for b in res["best"]:
         s.check_hand(space.hand_from_record(b), Evaluation(b["gq"], b["miv_index"], b["miv_thumb"]))
+    # the best designs are design files too, which `handgrasp evaluate` scores to the same GQ
+    man = read_json(out / "manifest.json")[0]
+    assert man["files"] == sorted(["search.json"] + [f"designs/best_{k:02d}.yaml" for k in range(1, len(gqs) + 1)])
+    d = hand_design.load_design(out / "designs" / "best_01.yaml")
+    assert hand_design.evaluate(d)["grasp_quality"] == pytest.approx(gqs[0], rel=1e-9)
     again = []
     runner.run_search(TEST, out=out, workers=1, progress=False, log=again.append)
     assert again == [again[0]] and "cached (key" in again[0]

@@ -5,15 +5,15 @@ list of :class:`~handgrasp.mcmc.Evaluation` out. The optimisers always hand it e
 evaluate together (a block of random routings, the crossover grid, one step of the lock-stepped
 greedy chains), so that a batch kernel amortises its per-call overhead across them.
 
-**The batch-kernel seam.** Today :data:`KERNEL` is ``"per_hand"``: one
-:func:`handgrasp.robot.hand_quality` call per hand. The batch kernel
-(``handgrasp.batch.grasp_quality_batch(pairs, **settings) -> list[GraspQuality]``, branch
-``batch-kernel``) plugs in at :func:`_batch`: build each distinct finger's force set once
-(:func:`handgrasp.robot.finger_forceset`), pass the ``(index, thumb)`` pairs, read GQ from the
-results and the MIVs from the force sets. After the merge, set ``KERNEL = "batch"``; nothing else in
-the search changes (the search's cache key follows this module's source, so cached searches are
-recomputed with the new kernel). The two kernels agree to about 1e-12 relative, not bit for bit, so a
-search is bit-reproducible for a given kernel.
+**The kernel seam.** :data:`KERNEL` selects how: ``"batch"`` (the default since the batch kernel was
+merged) builds each distinct finger's force set once (:func:`handgrasp.robot.finger_forceset`) and
+scores all pairs in one :func:`handgrasp.grasp_quality_batch` call; ``"per_hand"`` (before the merge,
+kept for comparisons) makes one :func:`handgrasp.robot.hand_quality` call per hand. Both compute the
+same exact fast metric; they agree to about 1e-14 relative, and a batch of one is bit-identical to
+``per_hand``, but within a larger batch the last bits of a pair's GQ can depend on the other pairs
+(padded, vectorised arithmetic). The optimisers fix every batch's composition themselves (never the
+number of workers), so a search is bit-reproducible for a given kernel; the search's cache key
+follows this module's source, so changing the kernel recomputes cached searches.
 
 :class:`Budget` counts evaluations against a hard limit and records the best feasible grasp
 quality after each one, which gives the GQ-versus-evaluations curves.
@@ -21,7 +21,6 @@ quality after each one, which gives the GQ-versus-evaluations curves.
 
 from __future__ import annotations
 
-import importlib
 import os
 import signal
 from collections.abc import Mapping, Sequence
@@ -31,14 +30,15 @@ from typing import Any
 import numpy as np
 
 from .. import config, robot
+from ..batch import grasp_quality_batch
 from ..errors import SearchError
 from ..mcmc import Evaluation
 from .space import Hand, feasible
 
 __all__ = ["KERNEL", "KERNELS", "evaluate_hands", "Budget", "BudgetExhaustedError", "KILL_ENV"]
 
-#: The evaluation kernel: ``"per_hand"`` (today) or ``"batch"`` (after the batch-kernel merge).
-KERNEL = "per_hand"
+#: The evaluation kernel: ``"batch"`` (:func:`handgrasp.grasp_quality_batch`) or ``"per_hand"``.
+KERNEL = "batch"
 KERNELS = ("per_hand", "batch")
 
 #: Test hook: ``HANDGRASP_SEARCH_KILL="<task name>@<marker file>"`` makes the worker running that task
@@ -62,7 +62,6 @@ def _per_hand(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]
 
 def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
     """The batch kernel: each distinct finger's force set once, one ``grasp_quality_batch`` call."""
-    batch = importlib.import_module("handgrasp.batch")  # exists once the batch-kernel branch is merged
     geometry, grasp = _settings(cfg)
     contact = {k: geometry[k] for k in config.CONTACT_KEYS}
     sets: dict[int, Any] = {}
@@ -75,7 +74,7 @@ def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
         return sets[id(d)]
 
     pairs = [(forceset(h["index"]), forceset(h["thumb"])) for h in hands]
-    qs = batch.grasp_quality_batch(pairs, **grasp)
+    qs = grasp_quality_batch(pairs, **grasp)
     return [Evaluation(float(q.value), float(a.miv), float(b.miv)) for q, (a, b) in zip(qs, pairs)]
 
 

@@ -26,21 +26,24 @@ from pathlib import Path
 from typing import Any
 
 from .. import cache, config, crossover
+from .. import design as hand_design
 from ..errors import ParameterError, ResultsFileError, SearchError
 from ..executor import check_scheduler, default_workers, map_ordered
 from ..mcmc import Evaluation
 from ..paths import RESULTS_DIR
 from ..provenance import record
-from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, write_json
+from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, write_json, write_result
 from ..study.runner import StudyLock
 from . import evaluate
 from .optimisers import OPTIMISER_CODE, OPTIMISERS, greedy_chain_share, local_plan, rank_key, run_task
 from .space import DesignSpace, hand_from_record, routing_features, shared_features
 
 __all__ = ["SEARCH_KEYS", "SEARCH_PARAMS", "plan", "run_search", "load_search", "search_dir", "search_timings",
-           "search_provenance", "RESULT_FILE"]
+           "search_provenance", "RESULT_FILE", "DESIGNS_DIR"]
 
 RESULT_FILE = "search.json"
+#: Folder (inside the search's) of the best designs as design files, ``best_01.yaml`` …
+DESIGNS_DIR = "designs"
 #: The search's own parameters (group ``search`` of :data:`handgrasp.config.SPEC`).
 SEARCH_KEYS = tuple(k for k, p in config.SPEC.items() if p.group == "search")
 #: Everything the search's results depend on: the grasp model, the robot fingers and constraints, the
@@ -56,7 +59,16 @@ _DESCRIPTIVE_DATA = ("paper_claims", "paper_fig6", "paper_fig9_tensions", "paper
 
 
 def _params(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: config.canonical(cfg[k]) for k in SEARCH_PARAMS}
+    """The parameters of the search (JSON-ready), ``terminations`` resolved to its template table.
+
+    The table, not only the preset's name, enters the key, as for the study's stages: the source of
+    :mod:`handgrasp.config` is not hashed (:data:`handgrasp.cache.NOT_CODE`).
+    """
+    out = {k: config.canonical(cfg[k]) for k in SEARCH_PARAMS}
+    table = config.PAPER.replace(terminations=cfg["terminations"]).terminations()
+    out["terminations"] = {"preset": config.canonical(cfg["terminations"]),
+                           "table": {f: {c: list(t) for c, t in tab.items()} for f, tab in table.items()}}
+    return out
 
 
 def _scenario(scenario: Any, budget: int | None) -> config.Scenario:
@@ -107,9 +119,14 @@ def search_dir(scenario: Any = "paper", out: Path | str | None = None, budget: i
 
 
 def _sources() -> dict[str, str]:
-    """``{file: source hash}`` of the code the search runs: the optimisers' modules whole, and the assembly."""
+    """``{file: source hash}`` of the code the search runs: the optimisers' modules whole, and the assembly.
+
+    The design files of the best designs are a rendering of ``search.json``'s records
+    (:func:`_design_file`), written outside the key: editing :mod:`handgrasp.design` does not rerun
+    the search.
+    """
     out = dict(cache.code_sources(_assemble))
-    for name in cache.module_closure(run_task.__module__):
+    for name in sorted(cache.module_closure(run_task.__module__) - set(getattr(cache, "NOT_CODE", ()))):
         path = Path(importlib.import_module(name).__file__ or "").resolve()
         out[path.relative_to(cache.PACKAGE_DIR).as_posix()] = cache.source_hash(path.read_text(encoding="utf-8"))
     return dict(sorted(out.items()))
@@ -167,6 +184,14 @@ def _assemble(cfg: Mapping[str, Any], jobs: Sequence[Mapping[str, Any]], results
                      "features": routing_features(rec)})
         if len(best) == cfg["search_top"]:
             break
+    # the best design of every restart: independent runs, unlike the neighbours one annealing leaves
+    restart_best = []
+    for res in results:
+        feas = sorted((d for d in res["designs"] if d["feasible"]), key=lambda d: -rank_key(d["gq"]))
+        if feas:
+            restart_best.append({**feas[0], "optimiser": res["optimiser"], "restart": res["restart"],
+                                 "features": routing_features(feas[0])})
+    local_best = [r for r in restart_best if r["optimiser"] == "local"]
     optimisers: dict[str, Any] = {}
     for opt, rs in per.items():
         curve = _combined_curve(rs)
@@ -202,7 +227,21 @@ def _assemble(cfg: Mapping[str, Any], jobs: Sequence[Mapping[str, Any]], results
         "comparison": comparison,
         "best": best,
         "shared_features": shared_features(best),
+        "restart_best": restart_best,
+        "shared_features_local_restarts": shared_features(local_best),
     }
+
+
+def _design_file(cfg: Mapping[str, Any], rec: Mapping[str, Any], rank: int) -> hand_design.Design:
+    """A best design as a design file (:mod:`handgrasp.design`; ``handgrasp evaluate`` scores it)."""
+    hand = hand_from_record(rec)
+    geometry = config.postures_of(cfg)
+    return hand_design.from_finger_designs(
+        hand["index"], hand["thumb"], name=f"search best {rank}",
+        description=f"design search ({rec['optimiser']}, restart {rec['restart']}): GQ {rec['gq']:.6g} N, MIVs "
+                    f"{rec['miv_index']:.6g} N and {rec['miv_thumb']:.6g} N",
+        grasp=config.grasp_of(cfg), index_posture=geometry["index_posture"], thumb_posture=geometry["thumb_posture"],
+        contact_position=geometry["contact_position"], contact_tilt_deg=geometry["contact_tilt_deg"])
 
 
 def _at(curve: Mapping[str, list], fraction: float) -> float | None:
@@ -302,8 +341,20 @@ def run_search(scenario: Any = "paper", out: Path | str | None = None, workers: 
         # always continue from the checkpoints' JSON, so fresh and resumed runs take the same path
         results = [ckpt.require(j["name"]) for j in jobs]
         obj = _assemble(cfg, jobs, results)
-        write_json(root / RESULT_FILE, obj, record(_params(cfg), cfg["search_seed"], stage="search", key=key))
-        cache.write_manifest(root, inp, [RESULT_FILE])
+        prov = record(_params(cfg), cfg["search_seed"], stage="search", key=key)
+        files = [RESULT_FILE]
+        for old in (root / DESIGNS_DIR).glob("*.yaml") if (root / DESIGNS_DIR).is_dir() else ():
+            old.unlink()  # the designs of an earlier search with other parameters
+        for k, rec in enumerate(obj["best"], start=1):
+            name = f"{DESIGNS_DIR}/best_{k:02d}.yaml"
+            d = _design_file(cfg, rec, k)
+            rec["design_file"] = name
+            text = hand_design.dump_design(d, header=f"{d.description}\nwritten by `handgrasp search` (its "
+                                           "search.json has the same design as a record)")
+            write_result(root / name, text.encode(), prov)
+            files.append(name)
+        write_json(root / RESULT_FILE, obj, prov)
+        cache.write_manifest(root, inp, files)
         ckpt.clear()
         evals = sum(j["budget"] for j in todo)
         timing = {"seconds": round(seconds, 3), "workers": None if scheduler not in (None, "local") else workers,

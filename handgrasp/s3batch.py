@@ -31,9 +31,19 @@ for the rank test's failures (so that degenerate reasons and Qhull errors are ex
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TypeAlias
+
 import numpy as np
 
+from .forceset import ForceSet
+from .friction import FrictionPyramid
+
 __all__ = ["contact_sets"]
+
+#: S3 of one finger as :func:`handgrasp.grasp.contact_hull` returns it: vertices (V, 3), boundary
+#: triangles (T, 3), their unit outward normals (T, 3) and vol_3.
+S3Hull: TypeAlias = tuple[np.ndarray, np.ndarray, np.ndarray, float]
 
 #: Relative tolerance of "a row attains phi" (vertex verification and facet incidence).
 _ATTAIN_RTOL = 1e-12
@@ -48,7 +58,7 @@ _GROUP = 1024
 _BUCKETS = (4, 8, _MAX_ROWS)
 
 
-def contact_sets(fingers, pyramid):
+def contact_sets(fingers: Sequence[ForceSet], pyramid: FrictionPyramid) -> list[S3Hull | None]:
     """S3 of every finger: list of ``(vertices, triangles, normals, volume)`` or None (not certified).
 
     Parameters
@@ -64,7 +74,7 @@ def contact_sets(fingers, pyramid):
         Per finger the tuple of :func:`grasp.contact_hull` (vertices (V, 3), triangles (T, 3),
         their unit outward normals (T, 3), vol_3) or None.
     """
-    out = [None] * len(fingers)
+    out: list[S3Hull | None] = [None] * len(fingers)
     if not fingers:
         return out
     gen = np.asarray(pyramid.generators, dtype=float)
@@ -78,7 +88,7 @@ def contact_sets(fingers, pyramid):
     return out
 
 
-def _samples(gen):
+def _samples(gen: np.ndarray) -> np.ndarray:
     """Directions (1, y, z) spread over P_K: corners, edge midpoints, centre and rings."""
     cen = np.array([[1.0, 0.0, 0.0]])
     mids = 0.5 * (gen + np.roll(gen, -1, axis=0))
@@ -86,9 +96,9 @@ def _samples(gen):
                      + [t * mids + (1 - t) * cen for t in (0.5, 0.8)])
 
 
-def _groups(idx, size):
+def _groups(idx: np.ndarray, size: np.ndarray) -> list[np.ndarray]:
     """Fingers in buckets of candidate-row counts (``_BUCKETS``), at most ``_GROUP`` per group."""
-    out = []
+    out: list[np.ndarray] = []
     lo = 0
     for hi in _BUCKETS:
         sel = idx[(size > lo) & (size <= hi)]
@@ -97,7 +107,7 @@ def _groups(idx, size):
     return out
 
 
-def _candidate_rows(fingers, gen):
+def _candidate_rows(fingers: Sequence[ForceSet], gen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows ``c = normal / offset`` that can attain phi = max_r c_r . d somewhere on P_K.
 
     ``phi(d) >= c_s . d >= min_k c_s . w_k =: LB_s`` on P_K, and ``c_r . d <= max_k c_r . w_k``, so a
@@ -158,7 +168,7 @@ def _candidate_rows(fingers, gen):
     return C, Rn
 
 
-def _enumerate(C, R, pyramid):
+def _enumerate(C: np.ndarray, R: np.ndarray, pyramid: FrictionPyramid) -> list[S3Hull | None]:
     """S3 of a group of fingers with (at most) R' = C.shape[1] candidate rows each."""
     F, Rg = C.shape[:2]
     gen = np.asarray(pyramid.generators, dtype=float)
@@ -251,9 +261,9 @@ def _enumerate(C, R, pyramid):
     fan_ok = (m + 1 < ninc[..., None]) & rmask[..., None]
     fan = np.stack([np.broadcast_to(ordv[..., :1], fan_ok.shape), ordv[..., 1:-1], ordv[..., 2:]], axis=-1)
     unit = C / np.maximum(np.sqrt(np.sum(C * C, axis=-1)), 1e-300)[..., None]
-    tri_f = [np.broadcast_to(np.arange(F)[:, None, None], fan_ok.shape)[fan_ok]]
-    tri = [fan[fan_ok] + 1]  # vertex numbers + 1: vertex 0 is the apex
-    a3 = [np.broadcast_to(unit[:, :, None, :], fan_ok.shape + (3,))[fan_ok]]
+    tri_fs = [np.broadcast_to(np.arange(F)[:, None, None], fan_ok.shape)[fan_ok]]
+    tris = [fan[fan_ok] + 1]  # vertex numbers + 1: vertex 0 is the apex
+    a3s = [np.broadcast_to(unit[:, :, None, :], fan_ok.shape + (3,))[fan_ok]]
     # ---- lateral facets: (apex, consecutive vertices along edge k)
     tpos = np.einsum("fvj,kj->fvk", vd, g1 - g0)  # position along the edge (monotone in t)
     tpos = np.where(ve, tpos, np.inf)  # (F, Vmax, K)
@@ -262,10 +272,10 @@ def _enumerate(C, R, pyramid):
     m = np.arange(Vmax - 1)[None, None, :]
     lat_ok = m + 1 < nl[..., None]
     lat = np.stack([np.zeros(lat_ok.shape, dtype=int), ordl[..., :-1] + 1, ordl[..., 1:] + 1], axis=-1)
-    tri_f.append(np.broadcast_to(np.arange(F)[:, None, None], lat_ok.shape)[lat_ok])
-    tri.append(lat[lat_ok])
-    a3.append(np.broadcast_to(pyr_n[None, :, None, :], lat_ok.shape + (3,))[lat_ok])
-    tri_f, tri, a3 = np.concatenate(tri_f), np.concatenate(tri), np.concatenate(a3)
+    tri_fs.append(np.broadcast_to(np.arange(F)[:, None, None], lat_ok.shape)[lat_ok])
+    tris.append(lat[lat_ok])
+    a3s.append(np.broadcast_to(pyr_n[None, :, None, :], lat_ok.shape + (3,))[lat_ok])
+    tri_f, tri, a3 = np.concatenate(tri_fs), np.concatenate(tris), np.concatenate(a3s)
     # ---- vertices in force space: the apex, then d / phi(d)
     P = np.zeros((F, Vmax + 1, 3))
     P[:, 1:] = vd / vphi[..., None]
@@ -282,7 +292,7 @@ def _enumerate(C, R, pyramid):
     vol = np.bincount(tri_f, weights=np.abs(np.einsum("ij,ij->i", np.cross(t1, t2), t0)), minlength=F) / 6.0
     nT = np.bincount(tri_f, minlength=F)
     ts = np.concatenate([[0], np.cumsum(nT)[:-1]])
-    res = []
+    res: list[S3Hull | None] = []
     for f in range(F):
         if not good[f]:
             res.append(None)

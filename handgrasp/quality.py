@@ -12,7 +12,7 @@ finger's contact coordinates as c_i = Z_i x_i + Y_i y_i with G_1 Y_1 = G_2 Y_2 g
 
 * the volume follows from Fubini and the 2-D mixed-area identity: only 2-D and 3-D hulls are needed;
 * r_ball is the minimum of h_GWS(u) / |u| over a finite candidate set that contains every GWS facet
-  normal (cases (a)-(d) of section 4.3). Each candidate is a valid supporting direction, so the
+  normal (cases (a)-(d) of book § fast-inradius). Each candidate is a valid supporting direction, so the
   minimum is exact, and h_GWS is evaluated directly from the vertices.
 
 No Qhull call above 3-D is made. ``method="reference"`` runs the slow 6-D oracle instead
@@ -25,8 +25,10 @@ import functools
 import math
 import weakref
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
+import numpy.typing as npt
 from scipy.spatial import ConvexHull
 
 from . import config, reference
@@ -85,12 +87,23 @@ class GraspQuality:
     object_radius: float
 
 
-def characteristic_length(volume):
-    """Radius (N) of the 6-ball of volume ``volume`` (N^6): ``(6 V / pi^3)^(1/6)``."""
+def characteristic_length(volume: float) -> float:
+    r"""Radius (N) of the 6-ball of volume ``volume`` (N^6): ``(6 V / pi^3)^(1/6)``.
+
+    Notes
+    -----
+    A 6-ball of radius :math:`\rho` has volume :math:`\pi^3 \rho^6 / 6`, so (negative round-off
+    clipped; book § methods-gws, § fast-steps)
+
+    .. math::
+
+        \mathrm{CL}(V) = \left( \frac{6 \max(V, 0)}{\pi^3} \right)^{1/6} .
+    """
     return (6.0 * max(volume, 0.0) / math.pi ** 3) ** (1.0 / 6.0)
 
 
-def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_radius, method):
+def validate_settings(index: object, thumb: object, mu: float, torsion_ratio: float, cone_sides: int, cone: str,
+                      ball_radius: float, method: str) -> tuple[float, float, int, str, float, str]:
     """Check the arguments of :func:`grasp_quality` by the rules of :data:`handgrasp.config.SPEC`.
 
     Raises :class:`ParameterError` naming the bad one.
@@ -101,7 +114,8 @@ def validate_settings(index, thumb, mu, torsion_ratio, cone_sides, cone, ball_ra
     return validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, method)
 
 
-def validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, method="fast"):
+def validate_model_settings(mu: float, torsion_ratio: float, cone_sides: int, cone: str, ball_radius: float,
+                            method: str = "fast") -> tuple[float, float, int, str, float, str]:
     """Check the grasp-model settings of :func:`grasp_quality` (everything but the force sets).
 
     Returns ``(mu, torsion_ratio, cone_sides, cone, ball_radius, method)`` normalised (floats, int);
@@ -116,8 +130,24 @@ def validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, me
     return g["mu"], g["torsion_ratio"], g["cone_sides"], g["cone"], g["ball_radius"], method
 
 
-def degeneracy(index, thumb, mu, torsion_ratio):
-    """Reason string why the GWS metrics are zero by construction, or None."""
+def degeneracy(index: ForceSet, thumb: ForceSet, mu: float, torsion_ratio: float) -> str | None:
+    r"""Reason string why the GWS metrics are zero by construction, or None.
+
+    Notes
+    -----
+    The reasons, checked in this order (index before thumb), with :math:`\mu_{\mathrm{rot}} = \mu / t`
+    and :math:`t` = ``torsion_ratio``:
+
+    .. math::
+
+        \mathrm{MIV}_{\mathrm{index}} = 0, \quad \mathrm{MIV}_{\mathrm{thumb}} = 0, \quad \mu = 0,
+        \quad \mu_{\mathrm{rot}} = 0 \ (t = \infty) .
+
+    A finger force set without the origin in its interior (``ForceSet.degenerate``, empty interior
+    or MIV 0) puts the origin outside the interior of the GWS; without friction or without torsion
+    the GWS is lower-dimensional (each :math:`W_i` is at most 3-D without torsion, so the GWS is at
+    most 5-D; book § fast-limits). Then :math:`r_{\mathrm{ball}} = \mathrm{CL} = \mathrm{GQ} = 0`.
+    """
     for name, fs in (("index", index), ("thumb", thumb)):
         if fs.degenerate is not None:
             if fs.interior_point is None:
@@ -133,7 +163,7 @@ def degeneracy(index, thumb, mu, torsion_ratio):
 def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], torsion_ratio: float = _G["torsion_ratio"],
                   cone_sides: int = _G["cone_sides"], cone: str = _G["cone"], ball_radius: float = _G["ball_radius"],
                   method: str = "fast") -> GraspQuality:
-    """Grasp quality GQ = r_ball + CL of the two-finger pinch of a ball.
+    r"""Grasp quality GQ = r_ball + CL of the two-finger pinch of a ball.
 
     Parameters
     ----------
@@ -160,10 +190,33 @@ def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], tor
     ------
     ParameterError (a ValueError)
         Bad argument (named in the message).
+
+    Notes
+    -----
+    With the contact sets :math:`S_{3,i} = \mathrm{FFS}_i \cap P_K` (the K-sided friction pyramid),
+    the soft-contact sets :math:`S_{4,i} = \{(f, m) : f \in S_{3,i},\ |m| \le \mu_{\mathrm{rot}}\, n
+    \cdot f\}` with :math:`\mu_{\mathrm{rot}} = \mu / t` (:math:`t` = ``torsion_ratio``) and the grasp
+    maps :math:`G_i` of the antipodal pinch (torques scaled by :math:`1 / r`), the result is
+    (book § methods-gws, § fast-steps)
+
+    .. math::
+
+        \mathrm{GWS} = G_{\mathrm{index}} S_{4,\mathrm{index}} \oplus G_{\mathrm{thumb}} S_{4,\mathrm{thumb}}
+        = \{ w : u_k \cdot w \le b_k \},\ \lVert u_k \rVert = 1,
+
+        r_{\mathrm{ball}} = \min_k b_k , \qquad
+        \mathrm{CL} = \left( \frac{6 V}{\pi^3} \right)^{1/6},\ V = \operatorname{vol}_6 \mathrm{GWS}, \qquad
+        \mathrm{GQ} = r_{\mathrm{ball}} + \mathrm{CL} .
+
+    ``weakest_direction`` is the :math:`u_k` attaining the minimum. If the minimum is not positive
+    (at most :math:`10^{-12}` times the sum over both fingers of the largest wrench-vertex coordinate
+    magnitude), the origin is not interior: :math:`r_{\mathrm{ball}} = 0` with a reason in
+    ``degenerate``, while V, CL and GQ = CL are still reported. The cases of :func:`degeneracy`
+    give all zeros.
     """
     mu, tr, K, cone, r, method = validate_settings(index, thumb, mu, torsion_ratio, cone_sides,
                                                    cone, ball_radius, method)
-    settings = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
+    settings: dict[str, Any] = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
     reason = degeneracy(index, thumb, mu, tr)
     if reason is not None:
         return GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, method, None, **settings)
@@ -179,7 +232,7 @@ def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], tor
 # --------------------------------------------------------------------------------------------
 # fast path internals
 
-def _geometry(G1, G2):
+def _geometry(G1: np.ndarray, G2: np.ndarray) -> tuple[dict[int, dict[str, Any]], float, np.ndarray]:
     """Split off the shared 2-D subspace (book § fast-subspace).
 
     Returns Y_i, Z_i (4 x 2), L_x,i, L_y,i (2 x 4, rows of M_i^-1), |det M_i|, |det T| and
@@ -192,7 +245,7 @@ def _geometry(G1, G2):
     Qy, Ry = np.linalg.qr(Y1)
     Rinv = np.linalg.inv(Ry)
     Y1, Y2 = Y1 @ Rinv, Y2 @ Rinv  # Y1 orthonormal; G_1 Y_1 = G_2 Y_2 kept
-    out = {}
+    out: dict[int, dict[str, Any]] = {}
     for i, Y in ((1, Y1), (2, Y2)):
         Uf = np.linalg.svd(Y, full_matrices=True)[0]
         Z = Uf[:, 2:]  # orthonormal complement of range(Y)
@@ -204,7 +257,7 @@ def _geometry(G1, G2):
     return out, abs(np.linalg.det(T)), P
 
 
-def _cross(u, v):
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Row-wise cross product of (T, 3) arrays (np.cross without its generic overhead)."""
     out = np.empty_like(u)
     out[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
@@ -213,7 +266,9 @@ def _cross(u, v):
     return out
 
 
-def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
+def _finger_facets(s3: np.ndarray, mu_rot: float, *, tri: np.ndarray | None = None,
+                   normals: np.ndarray | None = None, vol3: float | None = None
+                   ) -> tuple[float, np.ndarray, np.ndarray]:
     """Volume and facet data of S4 from the 3-D hull of S3 (book § fast-contact-set, § fast-volume).
 
     ``tri`` (T, 3) indices into s3, ``normals`` (T, 3) unit outward normals and ``vol3`` of the
@@ -227,7 +282,8 @@ def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
         hull = ConvexHull(s3)
         tri, normals, vol3 = hull.simplices, hull.equations[:, :3], hull.volume
     t0, t1, t2 = s3[tri[:, 0]], s3[tri[:, 1]], s3[tri[:, 2]]  # (T, 3) corners
-    a = normals  # unit outward normals
+    # cast: typing only; ``normals`` and ``vol3`` come with ``tri`` or from the hull above
+    a = cast(np.ndarray, normals)  # unit outward normals
     area = 0.5 * np.linalg.norm(_cross(t1 - t0, t2 - t0), axis=1)
     tsum = t0 + t1 + t2
     g = tsum / 3.0
@@ -236,7 +292,7 @@ def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
     tv = np.abs(np.einsum("ij,ij->i", _cross(t1 - p0, t2 - p0), t0 - p0)) / 6
     tc = (tsum + p0) / 4
     int_nf = float(np.sum(tv * (tc @ NORMAL)))  # integral of n.f over S3
-    vol3 = float(vol3)
+    vol3 = float(cast(float, vol3))
     vol4 = 2.0 * mu_rot * int_nf
     side_eta = np.hstack([a, np.zeros((len(a), 1))])
     side_w = 2.0 * mu_rot * area * np.maximum(g @ NORMAL, 0.0)  # clip round-off below 0
@@ -247,7 +303,8 @@ def _finger_facets(s3, mu_rot, *, tri=None, normals=None, vol3=None):
     return vol4, eta, vol3c
 
 
-def _axes(beta, tol=1e-9, nb=None):
+def _axes(beta: np.ndarray, tol: float = 1e-9, nb: np.ndarray | None = None
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Group V-directions beta (F, 2) into axes (angle mod pi, within tol rad).
 
     Returns per-facet axis label (-1 when |beta| ~ 0), sign (+1/-1) relative to the axis
@@ -281,7 +338,7 @@ def _axes(beta, tol=1e-9, nb=None):
     return lab, sign, axes
 
 
-def _projection(X, Yc, nu):
+def _projection(X: np.ndarray, Yc: np.ndarray, nu: np.ndarray) -> dict[int, tuple[float, np.ndarray]]:
     """Upper/lower envelope data of B(nu) = conv{(x, nu . y)} (book § fast-volume).
 
     Returns ``{+1: (H(nu), xi_up), -1: (H(-nu), xi_down)}`` where H is the integral of the upper
@@ -302,7 +359,9 @@ def _projection(X, Yc, nu):
             -1: (float(-np.sum(ax[lo] * mh[lo])), e[lo, :2] / (-e[lo, 2:3]))}
 
 
-def _projections_from_s3(s3, tri, a3, Lx, Ly, Lx3_pinv, mu_rot, nus, area_moment):
+def _projections_from_s3(s3: np.ndarray, tri: np.ndarray, a3: np.ndarray, Lx: np.ndarray, Ly: np.ndarray,
+                         Lx3_pinv: np.ndarray, mu_rot: float, nus: npt.ArrayLike, area_moment: np.ndarray
+                         ) -> list[dict[int, tuple[float, np.ndarray]]]:
     """Envelope data of B(nu) for several nu as linear images of S3 (no hull; book § fast-volume).
 
     Valid when the torsion coordinate m is invisible in x (``Lx[:, 3] = 0``, true for the antipodal
@@ -350,7 +409,7 @@ def _projections_from_s3(s3, tri, a3, Lx, Ly, Lx3_pinv, mu_rot, nus, area_moment
     e3 = e[..., 2] / np.linalg.norm(e, axis=3)
     mh = np.einsum("tk,abk->abt", g, heights)  # mean height of every mapped triangle
     lam = heights @ Lx3_pinv  # (A, 2, 2): height rows as functionals of x (used where flat)
-    out = []
+    out: list[dict[int, tuple[float, np.ndarray]]] = []
     for k in range(len(lc)):
         if flat[k, 0]:
             upper = (float(lam[k, 0] @ area_moment), -lam[k, 0][None, :])
@@ -367,7 +426,8 @@ def _projections_from_s3(s3, tri, a3, Lx, Ly, Lx3_pinv, mu_rot, nus, area_moment
 
 
 @functools.lru_cache(maxsize=32)
-def _setup(mu, torsion_ratio, cone_sides, cone, object_radius):
+def _setup(mu: float, torsion_ratio: float, cone_sides: int, cone: str, object_radius: float
+           ) -> dict[str | int, Any] | None:
     """Per-geometry constants of the fast path (book § fast-steps), cached per settings.
 
     Returns None when [G_index, G_thumb] has rank < 6, else a dict with the friction pyramid's
@@ -382,7 +442,7 @@ def _setup(mu, torsion_ratio, cone_sides, cone, object_radius):
         return None
     geo, detT, P = _geometry(G[1], G[2])
     Pb = {1: P[:, :4], 2: P[:, 4:]}
-    out = {"pyr_hs": np.hstack([pyr.normals, np.zeros((len(pyr.normals), 1))]),
+    out: dict[str | int, Any] = {"pyr_hs": np.hstack([pyr.normals, np.zeros((len(pyr.normals), 1))]),
            "mu_rot": mu / torsion_ratio, "detT": detT}
     for i in (1, 2):
         g = geo[i]
@@ -400,10 +460,12 @@ def _setup(mu, torsion_ratio, cone_sides, cone, object_radius):
 
 #: Per-finger blocks of :func:`fast_metrics`, per force set (by identity, dropped with it) and role.
 #: A greedy chain moves one finger at a time: the other finger's block is computed once per chain.
-_BLOCKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_BLOCKS: weakref.WeakKeyDictionary[ForceSet, dict[tuple[int, tuple[float, float, int, str, float]],
+                                                  dict[str, Any] | None]] = weakref.WeakKeyDictionary()
 
 
-def _finger_block(fs, i, cst, key):
+def _finger_block(fs: ForceSet, i: int, cst: dict[str | int, Any], key: tuple[float, float, int, str, float]
+                  ) -> dict[str, Any] | None:
     """One finger's part of the fast path in role ``i`` (1 index, 2 thumb); None if S3 is flat.
 
     Cached for the life of the (immutable) force set; every array is read-only, so a cached block
@@ -443,12 +505,37 @@ def _finger_block(fs, i, cst, key):
     return b
 
 
-def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_radius):
-    """r_ball (N), volume (N^6), weakest direction and degeneracy reason by the fast method."""
+def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: float, cone_sides: int, cone: str,
+                 object_radius: float) -> tuple[float, float, np.ndarray | None, str | None]:
+    r"""r_ball (N), volume (N^6), weakest direction and degeneracy reason by the fast method.
+
+    Notes
+    -----
+    No hull in more than three dimensions (book § fast-steps). In the coordinates of
+    book § fast-subspace (index = 1, thumb = 2), the volume is Fubini over the fibre sum with the
+    mixed-area identity (book § fast-volume),
+
+    .. math::
+
+        V = \lvert\det\mathcal M\rvert \Big( \operatorname{vol}_4(A_1) \operatorname{area}(\pi A_2)
+            + \operatorname{vol}_4(A_2) \operatorname{area}(\pi A_1) + \sum_l w_l\, H_1(\nu_l) \Big),
+
+    summed over the facets :math:`l` of :math:`A_2` with a nonzero V-part, and r_ball is the least
+    support value over a finite set :math:`U` of unit candidate normals that contains every GWS facet
+    normal (cases (a)-(d), book § fast-inradius), evaluated directly from the wrench vertices:
+
+    .. math::
+
+        r_{\mathrm{ball}} = \min_{u \in U} \Big( \max_{w \in \operatorname{vert} W_1} u \cdot w
+            + \max_{w \in \operatorname{vert} W_2} u \cdot w \Big), \qquad W_i = G_i S_{4,i} .
+
+    The minimising :math:`u` is the weakest direction; a minimum below the relative threshold of
+    :func:`grasp_quality` gives r_ball 0 and a reason (the volume is kept).
+    """
     cst = _setup(mu, torsion_ratio, cone_sides, cone, object_radius)
     if cst is None:
         return 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6"
-    f = {}
+    f: dict[int, dict[str, Any]] = {}
     key = (mu, torsion_ratio, cone_sides, cone, object_radius)
     for i, fs in ((1, index), (2, thumb)):
         block = _finger_block(fs, i, cst, key)
@@ -457,9 +544,9 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
             return 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior"
         f[i] = block
     # Projection hulls B_j(nu) for the axes of the other finger's facets (one hull per +-nu).
-    proj = {}
+    proj: dict[int, list[dict[int, tuple[float, np.ndarray]]]] = {}
     for i, j in ((1, 2), (2, 1)):
-        pj = None
+        pj: list[dict[int, tuple[float, np.ndarray]]] | None = None
         if cst[j]["x_torsion_free"] and len(f[i]["axes"]):
             pj = _projections_from_s3(f[j]["s3"], f[j]["tri"], f[j]["a3"], cst[j]["Lx"], cst[j]["Ly"],
                                       cst[j]["Lx3_pinv"], cst["mu_rot"], f[i]["axes"], f[j]["moment"])
@@ -482,7 +569,7 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
     # direction, so min h_GWS(u)/|u| over a superset of the facet normals is r_ball exactly.
     # Cases (c)/(d) are screened with the separable h(u_kj) = h_i(eta_k) + s_k h_j(psi_j); the few
     # best candidates of every class are then re-evaluated directly from the vertices.
-    cands = []
+    cands: list[np.ndarray] = []
     for j in (1, 2):  # cases (b) and (a): u acts on x_j only, edges of pi A_j
         cands.append(f[j]["edges"] @ cst[j]["LxPbT"])
     for i, j in ((1, 2), (2, 1)):  # cases (c) and (d): a facet of S4_i plus an envelope facet of B_j
@@ -499,8 +586,8 @@ def fast_metrics(index, thumb, *, mu, torsion_ratio, cone_sides, cone, object_ra
                     ncls.append(np.full(len(xi), 2 * ax + sk))
         if not xis:
             continue
-        ncls = np.concatenate(ncls)
-        kk, jj = np.nonzero(fcls[:, None] == ncls[None, :])  # all (facet k, node j) pairs per class
+        node_cls = np.concatenate(ncls)
+        kk, jj = np.nonzero(fcls[:, None] == node_cls[None, :])  # all (facet k, node j) pairs per class
         if not kk.size:
             continue
         psi = np.vstack(xis) @ gj["Lx"] + np.vstack(nus) @ gj["Ly"]  # (J, 4) nodes with V-part nu

@@ -1,8 +1,8 @@
 """Batch evaluation of the grasp quality: :func:`grasp_quality` for many designs at once.
 
 :func:`grasp_quality_batch` evaluates the same exact fast method as :func:`handgrasp.grasp_quality`
-(``fast-metrics.md`` section 4: Fubini + 2-D mixed areas for the volume, a finite candidate set of
-GWS facet normals for r_ball) on a list of ``(index, thumb)`` pairs. The mathematics is unchanged;
+(book § fast-volume: Fubini + 2-D mixed areas for the volume; book § fast-inradius: a finite
+candidate set of GWS facet normals for r_ball) on a list of ``(index, thumb)`` pairs. The mathematics is unchanged;
 only the bookkeeping differs, so that the per-call Python and numpy overhead (most of the cost of
 one evaluation on these tiny inputs) is paid once per batch instead of once per design:
 
@@ -31,6 +31,8 @@ weakest direction attaining the same r_ball.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
+from typing import Any, cast
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -56,9 +58,10 @@ _SMALL_BATCH = 2
 _QHULL_FREE_S3 = True
 
 
-def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone="inscribed",
-                        ball_radius=0.03):
-    """Grasp quality of many two-finger pinches, identical to :func:`grasp_quality` per pair.
+def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = 0.5, torsion_ratio: float = 7.0,
+                        cone_sides: int = 8, cone: str = "inscribed", ball_radius: float = 0.03
+                        ) -> list[GraspQuality]:
+    r"""Grasp quality of many two-finger pinches, identical to :func:`grasp_quality` per pair.
 
     Parameters
     ----------
@@ -90,6 +93,16 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
 
     Notes
     -----
+    For every pair :math:`b`, the quantities of :func:`grasp_quality` (book § methods-gws,
+    § fast-steps), with :math:`S_4` the soft-contact set of a finger force set:
+
+    .. math::
+
+        \mathrm{GWS}_b = G_{\mathrm{index}} S_4(\mathrm{index}_b) \oplus G_{\mathrm{thumb}} S_4(\mathrm{thumb}_b),
+        \qquad
+        \mathrm{GQ}_b = r_{\mathrm{ball}}(\mathrm{GWS}_b)
+            + \left( \frac{6 \operatorname{vol}_6 \mathrm{GWS}_b}{\pi^3} \right)^{1/6} .
+
     Degenerate pairs (a force set with MIV 0 or an empty interior, ``mu = 0``, ``torsion_ratio =
     inf``, an empty contact set, or the origin outside the GWS) give the same GraspQuality as
     :func:`grasp_quality`. Pairs are evaluated in chunks of at most 512 pairs of similar S3 size, so
@@ -103,14 +116,15 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
     """
     mu, tr, K, cone, r, _ = validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius)
     items = _check_pairs(pairs)
-    settings = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
-    out = [None] * len(items)
+    settings: dict[str, Any] = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
+    # cast (typing only) at the returns: every entry is set before the list is returned
+    out: list[GraspQuality | None] = [None] * len(items)
 
-    def result(k, rb, vol, wd, reason):
+    def result(k: int, rb: float, vol: float, wd: np.ndarray | None, reason: str | None) -> None:
         cl = characteristic_length(vol)
         out[k] = GraspQuality(rb, cl, rb + cl, vol, wd, reason, "fast", None, **settings)
 
-    todo = []
+    todo: list[int] = []
     for k, (a, b) in enumerate(items):
         reason = degeneracy(a, b, mu, tr)
         if reason is not None:
@@ -118,19 +132,21 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
         else:
             todo.append(k)
     if not todo:
-        return out
+        return cast("list[GraspQuality]", out)
     cst = _setup(mu, tr, K, cone, r)
     if cst is None:
         for k in todo:
             result(k, 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6")
-        return out
+        return cast("list[GraspQuality]", out)
     if len(todo) <= _SMALL_BATCH or not (cst[1]["x_torsion_free"] and cst[2]["x_torsion_free"]):
         # a tiny batch (the padded kernel's fixed cost is a few ms), or not the antipodal pinch
         for k in todo:
             result(k, *fast_metrics(items[k][0], items[k][1], **settings))
-        return out
+        return cast("list[GraspQuality]", out)
 
     # ---- per distinct finger: S3 and its triangulation (vectorised, Qhull where needed), rank test
+    slot: dict[int, int]
+    fingers: list[ForceSet]
     slot, fingers = {}, []
     for k in todo:
         for fs in items[k]:
@@ -138,11 +154,11 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
                 slot[id(fs)] = len(fingers)
                 fingers.append(fs)
     if _QHULL_FREE_S3:
-        hulls = s3batch.contact_sets(fingers, friction_pyramid(mu, K, cone))
+        hulls: list[s3batch.S3Hull | None] = s3batch.contact_sets(fingers, friction_pyramid(mu, K, cone))
     else:
         hulls = [None] * len(fingers)
     full = _full_rank(hulls)
-    errors = {}
+    errors: dict[int, Exception] = {}
     for n, fs in enumerate(fingers):
         # Qhull (exactly grasp_quality's S3) where the vectorised S3 was not certified, and where
         # it has no interior, so that the degenerate reason or the Qhull error is grasp_quality's
@@ -153,7 +169,7 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
             except Exception as exc:  # raised below only where grasp_quality would raise it
                 errors[n] = exc
                 hulls[n] = None
-    ok_pairs = []
+    ok_pairs: list[tuple[int, int, int]] = []
     for k in todo:
         si, st = slot[id(items[k][0])], slot[id(items[k][1])]
         for name, s in (("index", si), ("thumb", st)):
@@ -166,10 +182,13 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
             ok_pairs.append((k, si, st))
 
     # ---- chunks of pairs of similar size (padding to the chunk's largest finger)
-    for chunk in _chunks(ok_pairs, hulls):
+    # cast: typing only; the hulls read (those of the fingers of ok_pairs: full rank) are not None
+    for chunk in _chunks(ok_pairs, cast("list[s3batch.S3Hull]", hulls)):
         fidx = np.unique([s for _, si, st in chunk for s in (si, st)])
         local = {int(f): n for n, f in enumerate(fidx)}
-        fd = _finger_stage([hulls[f] for f in fidx], cst["mu_rot"])
+        fd = _finger_stage([cast("s3batch.S3Hull", hulls[f]) for f in fidx], cst["mu_rot"])
+        units: dict[int, dict[str, np.ndarray]]
+        pidx: dict[int, np.ndarray]
         units, pidx = {}, {}
         for role, col in ((1, 1), (2, 2)):
             idx = np.array([local[c[col]] for c in chunk])
@@ -183,7 +202,7 @@ def grasp_quality_batch(pairs, *, mu=0.5, torsion_ratio=7.0, cone_sides=8, cone=
                        "origin not interior to the grasp wrench set (r_ball = 0)")
             else:
                 result(k, float(rb[n]), float(vol[n]), wd[n], None)
-    return out
+    return cast("list[GraspQuality]", out)
 
 
 #: Largest number of pairs evaluated in one padded chunk, and the largest ratio of boundary
@@ -192,15 +211,19 @@ _CHUNK = 512
 _CHUNK_SPREAD = 1.5
 
 
-def _chunks(ok_pairs, hulls):
-    """Split ``(k, index slot, thumb slot)`` triples into chunks of similar S3 size."""
+def _chunks(ok_pairs: list[tuple[int, int, int]], hulls: Sequence[s3batch.S3Hull]
+            ) -> list[list[tuple[int, int, int]]]:
+    """Split ``(k, index slot, thumb slot)`` triples into chunks of similar S3 size (``hulls`` by slot)."""
     if not ok_pairs:
         return []
     size = np.array([max(len(hulls[si][1]), len(hulls[st][1])) for _, si, st in ok_pairs])
     order = np.argsort(size, kind="stable")
+    chunks: list[list[tuple[int, int, int]]]
+    cur: list[tuple[int, int, int]]
     chunks, cur, first = [], [], None
     for n in order:
-        if cur and (len(cur) >= _CHUNK or size[n] > _CHUNK_SPREAD * first):
+        # cast: typing only; ``first`` is set with the first pair of ``cur``
+        if cur and (len(cur) >= _CHUNK or size[n] > _CHUNK_SPREAD * cast(float, first)):
             chunks.append(cur)
             cur = []
         if not cur:
@@ -210,14 +233,15 @@ def _chunks(ok_pairs, hulls):
     return chunks
 
 
-def _full_rank(hulls):
+def _full_rank(hulls: Sequence[s3batch.S3Hull | None]) -> np.ndarray:
     """``numerical_rank(s3 - s3.mean(axis=0)) >= 3`` for every S3 at once (False where None)."""
     ok = [n for n, h in enumerate(hulls) if h is not None]
     full = np.zeros(len(hulls), dtype=bool)
     if not ok:
         return full
-    nV = np.array([len(hulls[n][0]) for n in ok])
-    S = _pad_rows([hulls[n][0] for n in ok], int(nV.max()))
+    # cast: typing only; the entries ``ok`` are not None
+    nV = np.array([len(cast("s3batch.S3Hull", hulls[n])[0]) for n in ok])
+    S = _pad_rows([cast("s3batch.S3Hull", hulls[n])[0] for n in ok], int(nV.max()))
     vmask = np.arange(S.shape[1])[None, :] < nV[:, None]
     p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]
     cen = np.where(vmask[..., None], S - p0[:, None, :], 0.0)  # zero rows do not change the rank
@@ -227,7 +251,7 @@ def _full_rank(hulls):
     return full
 
 
-def _check_pairs(pairs):
+def _check_pairs(pairs: Iterable[Sequence[ForceSet]]) -> list[Sequence[ForceSet]]:
     if isinstance(pairs, (str, bytes, ForceSet)):
         raise ParameterError(f"pairs must be an iterable of (index, thumb) ForceSet pairs, got "
                              f"{type(pairs).__name__}")
@@ -251,7 +275,7 @@ def _check_pairs(pairs):
 # --------------------------------------------------------------------------------------------
 # padded helpers
 
-def _pad_rows(arrays, width, fill_first=True):
+def _pad_rows(arrays: Sequence[np.ndarray], width: int, fill_first: bool = True) -> np.ndarray:
     """Stack ragged (n_i, ...) arrays into (B, width, ...): padding repeats row 0 (or zeros)."""
     a0 = arrays[0]
     out = np.zeros((len(arrays), width) + a0.shape[1:], dtype=a0.dtype)
@@ -263,7 +287,7 @@ def _pad_rows(arrays, width, fill_first=True):
     return out
 
 
-def _cross(u, v):
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Cross product over the last axis (np.cross without its generic overhead)."""
     return np.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1],
                      u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2],
@@ -273,7 +297,7 @@ def _cross(u, v):
 # --------------------------------------------------------------------------------------------
 # per finger (role-independent)
 
-def _finger_stage(hulls, mu_rot):
+def _finger_stage(hulls: Sequence[s3batch.S3Hull], mu_rot: float) -> dict[str, Any]:
     """Padded S3 / S4 / facet data of some fingers (``quality._finger_facets``, vectorised).
 
     Layouts: vertices (F, Vmax), padded with vertex 0; S4 rows (F, 2 Vmax): top copies
@@ -332,12 +356,12 @@ def _finger_stage(hulls, mu_rot):
                 t=(t0, t1, t2), g=g, S4=S4, vol4=vol4, eta=eta, vol3c=vol3c, emask=emask)
 
 
-def _dot(u, v):
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Row-wise dot product over the last axis."""
     return np.einsum("...i,...i->...", u, v)
 
 
-def _support_s4(phi, S3T, mu_rot):
+def _support_s4(phi: np.ndarray, S3T: np.ndarray, mu_rot: float) -> np.ndarray:
     """h_S4(phi) = max over S4 vertices of phi . (f, m), for functionals phi (B, N, 4).
 
     The S4 vertices over an S3 vertex v are (v, +-mu_rot n.v) with n.v >= 0, so the maximum over
@@ -352,7 +376,8 @@ def _support_s4(phi, S3T, mu_rot):
 # --------------------------------------------------------------------------------------------
 # per finger role
 
-def _shadows(S, TRI, tmask, A3, Lx3):
+def _shadows(S: np.ndarray, TRI: np.ndarray, tmask: np.ndarray, A3: np.ndarray, Lx3: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Area, first moment and outward edge normals of the shadows pi A = Lx3 S3 (no 2-D hull).
 
     S3 is given by its closed boundary triangulation (U, T, 3) of the vertices S (U, V, 3). Every
@@ -421,7 +446,8 @@ def _shadows(S, TRI, tmask, A3, Lx3):
             np.take_along_axis(ok, sel, axis=1), tax)
 
 
-def _axes_batch(beta, emask):
+def _axes_batch(beta: np.ndarray, emask: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``quality._axes`` on padded rows: labels (-1 = none), signs, axes (U, Amax, 2), counts."""
     U, E = beta.shape[:2]
     nb = np.linalg.norm(beta, axis=-1)
@@ -457,7 +483,7 @@ def _axes_batch(beta, emask):
     return lab, sign, axes, amask, nb
 
 
-def _role_stage(fd, fidx, g, mu_rot):
+def _role_stage(fd: dict[str, Any], fidx: np.ndarray, g: dict[str, Any], mu_rot: float) -> dict[str, np.ndarray]:
     """Role-dependent data of the fingers ``fidx`` in the role with constants ``g`` (= cst[role])."""
     S4 = fd["S4"][fidx]
     eta, emask = fd["eta"][fidx], fd["emask"][fidx]
@@ -482,7 +508,8 @@ def _role_stage(fd, fidx, g, mu_rot):
 # --------------------------------------------------------------------------------------------
 # per pair
 
-def _envelopes(nus, gj, uj, mu_rot):
+def _envelopes(nus: np.ndarray, gj: dict[str, Any], uj: dict[str, np.ndarray], mu_rot: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``quality._projections_from_s3`` for every pair and axis at once.
 
     nus (P, A, 2): the V-directions (axes of the other finger); uj: role data of finger j gathered
@@ -525,17 +552,18 @@ def _envelopes(nus, gj, uj, mu_rot):
     return np.stack([H_up, H_lo], axis=-1), xi, nmask
 
 
-def _gather(u, idx):
+def _gather(u: dict[str, np.ndarray], idx: np.ndarray) -> dict[str, np.ndarray]:
     return {k: v[idx] for k, v in u.items()}
 
 
-def _pair_stage(units, pidx, cst):
+def _pair_stage(units: dict[int, dict[str, np.ndarray]], pidx: dict[int, np.ndarray], cst: dict[str | int, Any]
+                ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray | None]]:
     """r_ball, volume and weakest direction (None = origin not interior) of every pair."""
     mu_rot = cst["mu_rot"]
     d = {r: _gather(units[r], pidx[r]) for r in (1, 2)}
     P = len(pidx[1])
     rows = np.arange(P)
-    env = {}
+    env: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     for i, j in ((1, 2), (2, 1)):  # B_j(nu) for the axes nu of finger i
         env[j] = _envelopes(d[i]["axes"], cst[j], d[j], mu_rot)
 
@@ -552,6 +580,8 @@ def _pair_stage(units, pidx, cst):
     volume = cst["detT"] * volQ
 
     # candidates, in the order of quality.fast_metrics: (b) and (a) edges, then (c) and (d)
+    blocks: list[np.ndarray]
+    bmasks: list[np.ndarray]
     blocks, bmasks = [], []
     for j in (1, 2):
         blocks.append(d[j]["edges"] @ cst[j]["LxPbT"])

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
 __all__ = ["interval"]
 
 
-def interval(values: pd.Series | np.ndarray, level: float = 0.95) -> dict[str, float | None]:
+def interval(values: pd.Series | npt.ArrayLike, level: float = 0.95) -> dict[str, float | None]:
     """Central ``level`` interval, median and SD of a sample (all ``None`` when it is empty)."""
     v = np.asarray(values, float)
     if not v.size:

@@ -6,7 +6,7 @@ candidate set of GWS facet normals for r_ball) on a list of ``(index, thumb)`` p
 only the bookkeeping differs, so that the per-call Python and numpy overhead (most of the cost of
 one evaluation on these tiny inputs) is paid once per batch instead of once per design:
 
-* **per settings** (shared by every pair): the pinch geometry ``_setup`` (cached by
+* **per settings** (shared by every pair): the pinch geometry ``pinch_constants`` (cached by
   :mod:`handgrasp.quality`) and the friction pyramid;
 * **per distinct finger** (a ForceSet object, keyed by identity within the call): ``S3 = FFS ∩
   pyramid`` with its boundary triangulation, for all fingers at once without Qhull
@@ -37,12 +37,19 @@ from typing import Any, cast
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from . import s3batch
+from . import config, s3batch
 from .errors import ParameterError
 from .forceset import RANK_RTOL, ForceSet
 from .friction import friction_pyramid
 from .grasp import NORMAL, contact_hull
-from .quality import GraspQuality, _setup, characteristic_length, degeneracy, fast_metrics, validate_model_settings
+from .quality import (
+    GraspQuality,
+    characteristic_length,
+    degeneracy,
+    fast_metrics,
+    pinch_constants,
+    validate_model_settings,
+)
 
 __all__ = ["grasp_quality_batch"]
 
@@ -58,9 +65,12 @@ _SMALL_BATCH = 2
 _QHULL_FREE_S3 = True
 
 
-def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = 0.5, torsion_ratio: float = 7.0,
-                        cone_sides: int = 8, cone: str = "inscribed", ball_radius: float = 0.03
-                        ) -> list[GraspQuality]:
+_G = config.grasp_defaults()
+
+
+def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["mu"],
+                        torsion_ratio: float = _G["torsion_ratio"], cone_sides: int = _G["cone_sides"],
+                        cone: str = _G["cone"], ball_radius: float = _G["ball_radius"]) -> list[GraspQuality]:
     r"""Grasp quality of many two-finger pinches, identical to :func:`grasp_quality` per pair.
 
     Parameters
@@ -133,7 +143,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = 0.5,
             todo.append(k)
     if not todo:
         return cast("list[GraspQuality]", out)
-    cst = _setup(mu, tr, K, cone, r)
+    cst = pinch_constants(mu, tr, K, cone, r)
     if cst is None:
         for k in todo:
             result(k, 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6")

@@ -37,7 +37,8 @@ from .forceset import ForceSet, numerical_rank
 from .friction import friction_pyramid
 from .grasp import NORMAL, contact_hull, grasp_map, pinch_contacts, soft_contact_vertices
 
-__all__ = ["GraspQuality", "grasp_quality", "characteristic_length", "METHODS"]
+__all__ = ["GraspQuality", "grasp_quality", "characteristic_length", "METHODS", "pinch_constants",
+           "fast_metrics", "degeneracy", "validate_model_settings"]
 
 METHODS = ("fast", "reference")
 _G = config.grasp_defaults()
@@ -426,8 +427,8 @@ def _projections_from_s3(s3: np.ndarray, tri: np.ndarray, a3: np.ndarray, Lx: np
 
 
 @functools.lru_cache(maxsize=32)
-def _setup(mu: float, torsion_ratio: float, cone_sides: int, cone: str, object_radius: float
-           ) -> dict[str | int, Any] | None:
+def pinch_constants(mu: float, torsion_ratio: float, cone_sides: int, cone: str, object_radius: float
+                    ) -> dict[str | int, Any] | None:
     """Per-geometry constants of the fast path (book § fast-steps), cached per settings.
 
     Returns None when [G_index, G_thumb] has rank < 6, else a dict with the friction pyramid's
@@ -532,7 +533,7 @@ def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: 
     The minimising :math:`u` is the weakest direction; a minimum below the relative threshold of
     :func:`grasp_quality` gives r_ball 0 and a reason (the volume is kept).
     """
-    cst = _setup(mu, torsion_ratio, cone_sides, cone, object_radius)
+    cst = pinch_constants(mu, torsion_ratio, cone_sides, cone, object_radius)
     if cst is None:
         return 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6"
     f: dict[int, dict[str, Any]] = {}

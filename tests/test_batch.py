@@ -62,7 +62,7 @@ def human_pair():
 def _wrench_vertices(fs, role, kw):
     mu, tr = kw.get("mu", 0.5), kw.get("torsion_ratio", 7.0)
     K, cone, r = kw.get("cone_sides", 8), kw.get("cone", "inscribed"), kw.get("ball_radius", 0.03)
-    cst = quality._setup(float(mu), float(tr), K, cone, float(r))
+    cst = quality.pinch_constants(float(mu), float(tr), K, cone, float(r))
     _, s4 = finger_contact_vertices(fs, friction_pyramid(mu, K, cone), mu / tr)
     return s4 @ cst[role]["GT"]
 

@@ -256,7 +256,7 @@ def test_hull_free_envelopes_equal_qhull_projections(seed):
     from handgrasp.grasp import NORMAL, contact_hull, soft_contact_vertices
 
     rng = np.random.default_rng(seed)
-    cst = Q._setup(0.5, 7.0, 8 + 4 * (seed % 3), "inscribed", 0.03)
+    cst = Q.pinch_constants(0.5, 7.0, 8 + 4 * (seed % 3), "inscribed", 0.03)
     fs = [random_forceset(rng, 7, 1), random_forceset(rng, 8, 2)]
     data = {}
     for i, f in ((1, fs[0]), (2, fs[1])):

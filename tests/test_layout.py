@@ -1,0 +1,92 @@
+"""The shape of the code base: one-way imports and a repository that explains itself."""
+
+import ast
+import re
+import subprocess
+from pathlib import Path
+
+from handgrasp.paths import ROOT
+
+PACKAGE = ROOT / "handgrasp"
+
+
+def _module(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _top_level_imports(path: Path) -> set[str]:
+    """handgrasp modules imported at module level (what runs when the module is imported)."""
+    name = _module(path)
+    pkg = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out = set()
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = pkg.split(".")[:len(pkg.split(".")) - node.level + 1]
+            mod = ".".join(base + ([node.module] if node.module else []))
+            for a in node.names:
+                sub = f"{mod}.{a.name}"
+                is_mod = (ROOT / sub.replace(".", "/")).with_suffix(".py").exists() or (ROOT / sub.replace(".", "/")).is_dir()
+                out.add(sub if is_mod else mod)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.split(".")[0] == "handgrasp")
+    return out - {name}
+
+
+def _graph() -> dict[str, set[str]]:
+    """Module -> modules it imports at top level; an import of a package stands for the modules
+    its ``__init__`` imports (a package ``__init__`` only re-exports)."""
+    raw = {_module(p): _top_level_imports(p) for p in PACKAGE.rglob("*.py")}
+    packages = {_module(p) for p in PACKAGE.rglob("__init__.py")}
+
+    def expand(d: str, seen: frozenset = frozenset()) -> set[str]:
+        if d not in packages:
+            return {d}
+        return {x for e in raw.get(d, ()) - seen for x in expand(e, seen | {d})}
+
+    return {m: {x for d in deps for x in expand(d)} - {m} for m, deps in raw.items() if m not in packages}
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str]:
+    """One cycle of a directed graph (empty if there is none), by depth-first search."""
+    colour: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(m: str) -> list[str]:
+        colour[m] = 1
+        stack.append(m)
+        for d in sorted(graph.get(m, ())):
+            if colour.get(d) == 1:
+                return stack[stack.index(d):] + [d]
+            if d in graph and colour.get(d) is None:
+                found = visit(d)
+                if found:
+                    return found
+        stack.pop()
+        colour[m] = 2
+        return []
+
+    for m in sorted(graph):
+        if colour.get(m) is None:
+            found = visit(m)
+            if found:
+                return found
+    return []
+
+
+def test_the_cycle_finder_finds_cycles():
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) == []
+
+
+def test_no_import_cycle_between_modules():
+    cycle = find_cycle(_graph())
+    assert cycle == [], "import cycle: " + " -> ".join(cycle)
+
+
+def test_no_reference_to_documents_outside_the_repository():
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    pattern = re.compile(r"\.\./shared|method\.md|fast-metrics\.md|style\.md")
+    hits = [f for f in files if f not in ("environment.lock", ".pre-commit-config.yaml", "tests/test_layout.py")
+            and (ROOT / f).is_file() and pattern.search((ROOT / f).read_text(encoding="utf-8", errors="ignore"))]
+    assert hits == [], hits

@@ -46,8 +46,12 @@ latex:
 sphinx:
   local_extensions:
     offline_mathjax: _ext
+    handgrasp_book: _ext       # verdict box, badges, rerun commands, alt texts, local plotly.js
   config:
     html_show_copyright: false
     html_show_sphinx: false
     html_last_updated_fmt: null
     nb_merge_streams: true
+    # Markdown outputs (figure provenance lines, download lists) may use MyST roles such as
+    # {download}, so the files they name are copied into the book.
+    nb_render_markdown_format: myst

@@ -3,6 +3,7 @@
 Subcommands
 -----------
 build   the cached study, every notebook (papermill) and the HTML book
+archive one dated, checksummed archive of the built book with its results and data
 pin     pin nbval reference outputs into a source notebook
 study   the robot design study (Monte Carlo, crossover, two greedy MCMC steps; cached, resumable)
 human   the human-hand grasp quality
@@ -66,7 +67,7 @@ def _scenario_source(args: argparse.Namespace, quick_name: str = "quick") -> str
 def _cmd_build(args: argparse.Namespace) -> int:
     try:
         build_book(scenario=_scenario_source(args), overrides=dict(args.param), only=args.only or None,
-                         workers=args.workers, html=not args.no_html, pin_after=args.pin)
+                   workers=args.workers, html=not args.no_html, pin_after=args.pin, archive=args.archive)
     except BuildError as exc:
         print(f"handgrasp build FAILED: {exc}", file=sys.stderr)
         if exc.figures_updated:
@@ -89,7 +90,40 @@ def _add_build(sub: Any) -> None:
     p.add_argument("--no-html", action="store_true", help="run the notebooks but do not build the book")
     p.add_argument("--pin", action="store_true", help="afterwards re-pin every notebook's key numbers "
                    "(full paper-scale build only)")
+    p.add_argument("--archive", action="store_true", help="afterwards write the dated archive of the book, its "
+                   "results and data with a checksum file (same as `handgrasp archive`)")
     p.set_defaults(func=_cmd_build)
+
+
+# --------------------------------------------------------------------------------------------- archive
+
+def _cmd_archive(args: argparse.Namespace) -> int:
+    from .book.archive import DEFAULT_OUT, archive, verify_archive
+
+    if args.verify:
+        info = verify_archive(args.verify)
+        print(f"{args.verify}: every checksum matches (commit {str(info.get('commit'))[:7]}, "
+              f"built {info.get('built')})")
+        return 0
+    try:
+        archive(out_dir=args.out or DEFAULT_OUT, seed_studies=args.seed_studies)
+    except BuildError as exc:
+        print(f"handgrasp archive FAILED: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _add_archive(sub: Any) -> None:
+    p = sub.add_parser("archive", help="one dated archive of the built book, its results and data, with checksums",
+                       description="Write artifacts/handgrasp-book-<date>-<commit>.tar.gz: the built HTML book "
+                       "(book/_build/html), the study results it shows, data/, notebooks/, params/, BUILD.json and "
+                       "SHA256SUMS; plus <archive>.sha256. Run it after `handgrasp build` (and `pytest`, whose "
+                       "result the book's test badge then shows).")
+    p.add_argument("--out", default=None, metavar="DIR", help="folder for the archive (default: artifacts/)")
+    p.add_argument("--seed-studies", action="store_true", help="also include the per-seed studies behind the "
+                   "seed band (results/<scenario>/bands/seeds, large)")
+    p.add_argument("--verify", default=None, metavar="ARCHIVE", help="check an archive's SHA256SUMS instead")
+    p.set_defaults(func=_cmd_archive)
 
 
 # --------------------------------------------------------------------------------------------- pin
@@ -340,8 +374,8 @@ def _add_params(sub: Any) -> None:
 
 # --------------------------------------------------------------------------------------------- main
 
-_ADDERS: tuple[Callable[[Any], None], ...] = (_add_build, _add_pin, _add_study, _add_human, _add_evaluate,
-                                               _add_search, _add_params)
+_ADDERS: tuple[Callable[[Any], None], ...] = (_add_build, _add_archive, _add_pin, _add_study, _add_human,
+                                               _add_evaluate, _add_search, _add_params)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -10,7 +10,10 @@ defining ``THEBE_JS_URL = "https://unpkg.com/..."`` plus ``sphinx-thebe.js``.
 Nothing fetches it unless a live-code button is pressed, and the book has none
 (``launch_buttons.thebe: false``), so both are dropped from every page: the
 pages then contain no remote URL at all, and the duplicate-declaration console
-error of sphinx-thebe 0.3.1 goes away.
+error of sphinx-thebe 0.3.1 goes away. sphinx-thebe also appends to every page a
+hidden ``<script type="text/x-thebe-config">`` naming a placeholder Binder
+repository (``binder-examples/...``) and a ``kernelName`` script; both are removed
+from the doctree too, so no page points at a repository that is not this one.
 """
 
 from __future__ import annotations
@@ -66,8 +69,22 @@ def _drop_thebe(app, pagename, templatename, context, doctree) -> None:
         context["script_files"] = [s for s in scripts if not _is_thebe_script(s)]
 
 
+def _is_thebe_node(node) -> bool:
+    text = node.astext()
+    return "x-thebe-config" in text or "kernelName =" in text
+
+
+def _drop_thebe_config(app, doctree, docname) -> None:
+    from docutils import nodes
+
+    for node in list(doctree.findall(nodes.raw)):
+        if _is_thebe_node(node):
+            node.parent.remove(node)
+
+
 def setup(app):
     app.connect("config-inited", _set_path)
+    app.connect("doctree-resolved", _drop_thebe_config, priority=900)
     app.connect("html-page-context", _drop_thebe, priority=900)
     app.connect("build-finished", _copy_mathjax)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}

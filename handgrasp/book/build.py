@@ -9,6 +9,7 @@ from typing import Any
 
 from .. import config, study
 from ..errors import HandgraspError
+from . import facts as hfacts
 from .html import build_html
 from .pinning import FIGURES_DIR, pin_all
 from .runner import ENVIRONMENT_NOTEBOOK, BuildError, notebook_order, run_notebooks, toc_notebooks, write_json_atomic
@@ -32,6 +33,7 @@ def build(
     workers: int | None = None,
     html: bool = True,
     pin_after: bool = False,
+    archive: bool = False,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """The whole pipeline: cached study → every notebook (papermill) → the HTML book.
@@ -51,6 +53,9 @@ def build(
         Build the HTML book after the notebooks.
     pin_after : bool
         Re-pin every source notebook from ``book/figures/`` afterwards (paper scale, full build only).
+    archive : bool
+        Afterwards write the dated archive of the book, its results and data
+        (:func:`handgrasp.book.archive.archive`; needs ``html``).
 
     Returns
     -------
@@ -69,6 +74,8 @@ def build(
     scen = config.load(scenario, **overrides)  # a bad file or -p fails here, before any work
     if pin_after and (scen.name != "paper" or only or overrides):
         raise BuildError("--pin needs a full paper-scale build (no --quick, -f, --only or -p)")
+    if archive and not html:
+        raise BuildError("--archive needs the HTML book (drop --no-html)")
     order = notebook_order()
     if only:
         unknown = [n for n in only if n not in order]
@@ -99,6 +106,11 @@ def build(
     info = run_notebooks(names, parameters=parameters, replace_all=not only,
                          extra_info={"scenario": scen.name, "scenario_source": str(scenario),
                                      "overrides": overrides, "study": study_info, "workers": workers}, log=log)
+    try:  # the verdict box and badges of the book are read from this file, never typed
+        hfacts.write_facts(hfacts.collect(scen, overrides=overrides))
+    except (OSError, KeyError, ValueError, HandgraspError) as exc:
+        raise BuildError(f"could not read the study's summary for the book's verdict box: "
+                         f"{type(exc).__name__}: {exc}", figures_updated=True) from exc
     if html:
         missing = [n for n in toc_notebooks() if not (FIGURES_DIR / f"{n}.ipynb").exists()]
         if missing:
@@ -109,5 +121,9 @@ def build(
     if pin_after:
         for name in pin_all():
             log(f"  pinned notebooks/{name}.ipynb")
+    if archive:
+        from .archive import archive as write_archive
+
+        info["archive"] = str(write_archive(log=log))
     log(f"handgrasp build: done in {time.perf_counter() - t_all:.1f} s")
     return info

@@ -137,12 +137,15 @@ def build_times_table(info: Mapping[str, Any], digits: int = 1):
                      "parameters": ""})
     for name, nb in info.get("notebooks", {}).items():
         params = nb.get("parameters") or {}
+        scenario = str(params.get("scenario", "paper"))
+        if "/" in scenario or scenario.endswith((".yaml", ".yml")):
+            scenario = _shown_path(scenario)  # a parameter file: never the building machine's path
         rows.append(
             {
                 "step": name,
                 "seconds": round(float(nb["seconds"]), digits),
                 "parameters": ", ".join(f"{k}={v!r}" for k, v in params.items() if k != "scenario")
-                or f"scenario {params.get('scenario', 'paper')}",
+                or f"scenario {scenario}",
             }
         )
     if not rows:

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import ast
 import io
 import json
 import math
-from typing import Any, Mapping
+import os
+import re
+import types
+from typing import Any, Mapping, Sequence
 
 import matplotlib
 import matplotlib.pyplot as plt
@@ -15,9 +19,11 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from scipy.spatial import ConvexHull
 
 from .. import config
+from ..paths import BOOK_DIR, NOTEBOOKS_DIR
 from ..provenance import footer, record
 
-__all__ = ["stamp_figure", "figure_png", "show_figure", "key_numbers", "format_number", "equal_3d", "polytope"]
+__all__ = ["stamp_figure", "figure_png", "show_figure", "provenance_line", "notebook_link", "alt_text",
+           "cell_library_calls", "key_numbers", "format_number", "equal_3d", "polytope"]
 
 
 def stamp_figure(fig: "matplotlib.figure.Figure", rec: Mapping[str, Any]) -> None:
@@ -41,6 +47,116 @@ def figure_png(fig: "matplotlib.figure.Figure", rec: Mapping[str, Any], dpi: int
     return buf.getvalue()
 
 
+def _dotted(obj: Any) -> str:
+    """``module.qualname`` of a function (or the string itself), for the provenance line."""
+    if isinstance(obj, str):
+        return obj
+    mod, name = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+    if not mod or not name:
+        raise TypeError(f"computed_by/drawn_by: {obj!r} is neither a function nor a dotted name")
+    return f"{mod}.{name}"
+
+
+def notebook_link(notebook: str) -> str:
+    """MyST ``{download}`` role to ``notebooks/<notebook>.ipynb``, relative to its executed copy in book/figures/."""
+    target = os.path.relpath(NOTEBOOKS_DIR / f"{notebook}.ipynb", BOOK_DIR / "figures").replace(os.sep, "/")
+    return f"{{download}}`notebooks/{notebook}.ipynb <{target}>`"
+
+
+#: Helpers that display or validate, never compute: not named in a figure's provenance line.
+_NOT_NAMED = ("handgrasp.plotting.show_figure", "handgrasp.plotting.common.", "handgrasp.plotting.key_numbers",
+              "handgrasp.plotting.interactive.show_interactive", "handgrasp.config.notebook", "handgrasp.book.")
+
+
+def _dotted_call(node: ast.AST) -> list[str] | None:
+    parts: list[str] = []
+    while isinstance(node, ast.Attribute):
+        parts.append(node.attr)
+        node = node.value
+    if not isinstance(node, ast.Name):
+        return None
+    parts.append(node.id)
+    return parts[::-1]
+
+
+def cell_library_calls(source: str | None = None, namespace: Mapping[str, Any] | None = None) -> list[str]:
+    """The ``handgrasp`` functions a notebook cell calls, as dotted names (``handgrasp.human.index_basis``).
+
+    Parameters
+    ----------
+    source, namespace : optional
+        Cell source and the names it sees; default: the cell IPython is running now (``_ih[-1]``)
+        and the user namespace. Outside IPython, ``[]``.
+    """
+    if source is None or namespace is None:
+        try:
+            from IPython import get_ipython
+
+            ip = get_ipython()
+            namespace = ip.user_ns if namespace is None else namespace
+            source = namespace["_ih"][-1] if source is None else source
+        except (AttributeError, ImportError, KeyError, IndexError, TypeError):
+            return []
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return []
+    out: list[str] = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        chain = _dotted_call(node.func)
+        if not chain or chain[0] not in namespace:
+            continue
+        obj = namespace[chain[0]]
+        base = getattr(obj, "__name__", None) if isinstance(obj, types.ModuleType) else None
+        if base is None:
+            mod = getattr(obj, "__module__", "") or ""
+            base = f"{mod}.{getattr(obj, '__qualname__', chain[0])}" if callable(obj) else None
+        for attr in chain[1:]:
+            obj = getattr(obj, attr, None)
+        if base is None or obj is None or not callable(obj) or not base.startswith("handgrasp"):
+            continue
+        name = ".".join([base, *chain[1:]])
+        if not name.startswith(_NOT_NAMED) and name not in out:
+            out.append(name)
+    return sorted(out, key=lambda n: (n.startswith("handgrasp.plotting."), n))
+
+
+def provenance_line(rec: Mapping[str, Any], *, notebook: str, caption: str | None = None,
+                    computed_by: Sequence[Any] = (), drawn_by: Any = None) -> str:
+    """The Markdown shown under a figure: caption, stamp, the notebook (a download) and the library functions.
+
+    The line is rendered by MyST (``nb_render_markdown_format: myst`` in ``book/_config.yml``), so the
+    notebook link is a Sphinx download: the source notebook is copied into the built book. Besides
+    the functions given, the ``handgrasp`` functions the current cell calls are named
+    (:func:`cell_library_calls`): plotting functions as "drawn with", the others as "computed by".
+    """
+    found = cell_library_calls()
+    named = [_dotted(f) for f in computed_by]
+    named += [n for n in found if not n.startswith("handgrasp.plotting.") and n not in named]
+    drawers = ([_dotted(drawn_by)] if drawn_by is not None else [])
+    drawers += [n for n in found if n.startswith("handgrasp.plotting.") and n not in drawers]
+    parts = [f"drawn by {notebook_link(notebook)}"]
+    if drawers:
+        parts[0] += " with " + ", ".join(f"`{n}`" for n in drawers)
+    if named:
+        parts.append("computed by " + ", ".join(f"`{n}`" for n in named))
+    head = f"{caption} — " if caption else ""
+    return (f'<small class="hg-provenance">{head}<code>{footer(rec)}</code><br/>'
+            f"{'; '.join(parts)}.</small>")
+
+
+def alt_text(caption: str | None, alt: str | None, notebook: str) -> str:
+    """A figure's alt text: ``alt`` if given, else its caption without Markdown; never a file name."""
+    text = alt or caption or ""
+    text = re.sub(r"[`*_]", "", text)
+    text = re.sub(r"\s+", " ", text).strip()
+    if len(text.split()) < 4:
+        raise ValueError(f"notebook {notebook}: a figure needs a descriptive caption or alt text, got {text!r}")
+    return text
+
+
 def show_figure(
     fig: "matplotlib.figure.Figure",
     *,
@@ -48,23 +164,48 @@ def show_figure(
     params: Mapping[str, Any],
     seed: int | None = None,
     caption: str | None = None,
+    alt: str | None = None,
+    computed_by: Sequence[Any] = (),
+    drawn_by: Any = None,
     **extra: Any,
 ) -> dict[str, Any]:
     """Stamp, display and close ``fig`` in a notebook; return its provenance record.
 
-    The figure is shown as a PNG whose metadata carries the record, followed by a
-    small Markdown line with the caption and the same stamp, so a reader of the
-    book sees which notebook, parameters and seed made it.
+    The figure is shown as a PNG whose metadata carries the record (and, in the output's
+    metadata, its alt text), followed by a small line with the caption, the same stamp, a link
+    to the notebook that drew it and the library functions that computed and drew it, so a
+    reader of the book can go from the figure to the code.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    notebook : str
+        The notebook's name (``notebooks/<notebook>.ipynb``).
+    params : mapping or Scenario
+        The validated parameters (hashed into the stamp).
+    seed : int, optional
+        Root seed of the figure's random streams.
+    caption : str, optional
+        Caption printed under the figure.
+    alt : str, optional
+        Alt text of the image (default: the caption); must describe the figure (four words at least).
+    computed_by : sequence of functions or dotted names
+        The library functions whose results the figure shows.
+    drawn_by : function or dotted name, optional
+        The plotting function that drew it.
+    **extra
+        Further provenance fields (``stage=...``, ``stage_key=...``).
     """
     if isinstance(params, config.Scenario):  # hash only what this page uses
         params = params.subset(config.NOTEBOOKS.get(notebook, tuple(params)))
     rec = record(params, seed=seed, notebook=notebook, **extra)
+    description = alt_text(caption, alt, notebook)
     stamp_figure(fig, rec)
     png = figure_png(fig, rec)
     plt.close(fig)
-    display(Image(data=png))
-    text = f"<small>{caption + ' — ' if caption else ''}<code>{footer(rec)}</code></small>"
-    display(Markdown(text))
+    display(Image(data=png, metadata={"alt": description}))
+    display(Markdown(provenance_line(rec, notebook=notebook, caption=caption, computed_by=computed_by,
+                                     drawn_by=drawn_by)))
     return rec
 
 

@@ -1,0 +1,101 @@
+"""Numbers as the book's prose shows them: one value, or a range that collapses when its ends agree.
+
+A range whose two ends print the same at the chosen precision ("10.788–10.788 N") reads as a typo
+and hides the fact that the values coincide. :func:`span` prints such a range as a single value
+and says so; notebooks glue its result (``glue("xo_range", prose.span(lo, hi, ".3f", "N"))``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["number", "span", "pair", "paper_value", "paper_span"]
+
+
+def number(value: Any, fmt: str = ".2f", unit: str = "") -> str:
+    """``value`` formatted with ``fmt`` and followed by ``unit`` (``"–"`` for a missing value).
+
+    Examples
+    --------
+    >>> number(10.7883, ".2f", "N")
+    '10.79 N'
+    >>> number(float("nan"), ".2f", "N")
+    '–'
+    """
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    text = format(float(value), fmt) if not isinstance(value, str) else value
+    if not unit:
+        return text
+    return f"{text} {unit}" if unit != "%" else f"{text} %"
+
+
+def span(lo: Any, hi: Any, fmt: str = ".2f", unit: str = "", *, same: str = "all") -> str:
+    """A range ``lo–hi`` with its unit, or a single value when both ends print the same.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The ends of the range.
+    fmt : str
+        Format specification of each end (e.g. ``".3f"``, ``".1f"``).
+    unit : str
+        Unit printed once, after the range (``"N"``, ``"%"`` or ``""``).
+    same : str
+        Word used when the ends coincide, e.g. ``"all"`` gives ``"10.788 N (all equal)"``;
+        ``""`` prints the bare value.
+
+    Examples
+    --------
+    >>> span(19.3, 20.8, ".1f", "N")
+    '19.3–20.8 N'
+    >>> span(10.7881, 10.7884, ".3f", "N")
+    '10.788 N (all equal)'
+    """
+    a, b = number(lo, fmt), number(hi, fmt)
+    if a == b:
+        text = number(lo, fmt, unit)
+        return f"{text} ({same} equal)" if same and a != "–" else text
+    return f"{a}–{number(hi, fmt, unit)}"
+
+
+def pair(first: Any, second: Any, fmt: str = ".2f", unit: str = "", *, word: str = "and") -> str:
+    """Two values ``"a and b"``; ``"a (both)"`` when they print the same.
+
+    Examples
+    --------
+    >>> pair(9.961, 9.957, ".2f", "N")
+    '9.96 N (both)'
+    >>> pair(9.96, 13.6, ".2f", "N")
+    '9.96 N and 13.60 N'
+    """
+    a, b = number(first, fmt, unit), number(second, fmt, unit)
+    return f"{a} (both)" if a == b else f"{a} {word} {b}"
+
+
+def paper_value(claim_id: str) -> float | tuple[float, float]:
+    """The paper's published value of a claim (``data/paper_claims.csv``): a float, or ``(low, high)``.
+
+    Raises
+    ------
+    KeyError
+        An unknown claim id, or a claim without a published number.
+    """
+    from .. import published
+
+    c = published.claims().set_index("id")
+    if claim_id not in c.index:
+        raise KeyError(f"no claim {claim_id!r} in data/paper_claims.csv (known: {', '.join(c.index)})")
+    r = c.loc[claim_id]
+    if math.isfinite(float(r["paper_value"])):
+        return float(r["paper_value"])
+    if math.isfinite(float(r["paper_low"])):
+        return float(r["paper_low"]), float(r["paper_high"])
+    raise KeyError(f"claim {claim_id!r} has no published number (it is qualitative)")
+
+
+def paper_span(claim_id: str, fmt: str = ".1f", unit: str = "") -> str:
+    """The paper's value of a claim as prose: ``"34.8 N"`` or ``"19.3–20.8 N"``."""
+    v = paper_value(claim_id)
+    return span(v[0], v[1], fmt, unit, same="") if isinstance(v, tuple) else number(v, fmt, unit)

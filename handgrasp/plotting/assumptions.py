@@ -12,6 +12,8 @@ matplotlib.use("Agg")  # figures are rendered to PNG by show_figure; no display 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..book.prose import span as value_span  # noqa: E402
+
 __all__ = ["effect_ranges_figure"]
 
 
@@ -38,7 +40,8 @@ def effect_ranges_figure(ranges):
     span = max(1.0, float(np.nanmax(np.abs(np.r_[lo, hi]))))
     for i, r in enumerate(ranges.itertuples(index=False)):
         ax.text(max(r.high_pct, 0.0) + 0.02 * span, i,
-                f"{r.low_N:.2f}–{r.high_N:.2f} N (default {r.default_N:.2f} N)", va="center", fontsize=7)
+                f"{value_span(r.low_N, r.high_N, '.2f', 'N', same='')} (default {r.default_N:.2f} N)", va="center",
+                fontsize=7)
     ax.set_yticks(y)
     ax.set_yticklabels([f"{g}: {q}" for g, q in zip(ranges["gap"], ranges["quantity"])], fontsize=7.5)
     ax.invert_yaxis()

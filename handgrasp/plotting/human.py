@@ -332,23 +332,32 @@ def sensitivity_figure(table, torsion, paper_gq=24.0):
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [3, 2]})
+    from matplotlib.lines import Line2D
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), gridspec_kw={"width_ratios": [3, 2]})
     ax = axes[0]
-    for kind, ls in (("inscribed", "-"), ("circumscribed", "--")):
+    # colour = quantity, line and marker = pyramid: the legend shows both separately, so the two
+    # pyramids never look alike in it (a short dashed sample reads as solid)
+    styles = {"inscribed": dict(ls="-", marker="o", mfc=None), "circumscribed": dict(ls="--", marker="s", mfc="white")}
+    quantities = (("grasp_quality_N", "GQ", "k"), ("characteristic_length_N", "CL", SUM_COLOR),
+                  ("ball_radius_N", "r_ball", "tab:purple"))
+    for kind, st in styles.items():
         t = table[table["cone"] == kind]
-        ax.plot(t["cone_sides"], t["grasp_quality_N"], ls, marker="o", ms=3, color="k",
-                label=f"GQ, {kind}")
-        ax.plot(t["cone_sides"], t["characteristic_length_N"], ls, marker="o", ms=3, color=SUM_COLOR,
-                label=f"CL, {kind}")
-        ax.plot(t["cone_sides"], t["ball_radius_N"], ls, marker="o", ms=3, color="tab:purple",
-                label=f"r_ball, {kind}")
-    ax.axhline(paper_gq, color="tab:red", ls=":", lw=1, label=f"paper GQ {paper_gq:g} N")
+        for col, _, color in quantities:
+            ax.plot(t["cone_sides"], t[col], st["ls"], marker=st["marker"], ms=4, color=color,
+                    mfc=st["mfc"] or color, mec=color)
+    ax.axhline(paper_gq, color="tab:red", ls=":", lw=1)
+    handles = [Line2D([], [], color=c, lw=2, label=q) for _, q, c in quantities]
+    handles += [Line2D([], [], color="0.3", ls=st["ls"], marker=st["marker"], mfc=st["mfc"] or "0.3", mec="0.3",
+                       label=f"{kind} pyramid") for kind, st in styles.items()]
+    handles.append(Line2D([], [], color="tab:red", ls=":", label=f"paper GQ {paper_gq:g} N"))
     ax.set_xscale("log", base=2)
     ax.set_xticks(sorted(set(table["cone_sides"])))
     ax.set_xticklabels([str(k) for k in sorted(set(table["cone_sides"]))])
     ax.set_xlabel("friction-pyramid sides K", fontsize=8)
     ax.set_ylabel("N", fontsize=8)
-    ax.legend(fontsize=6.5, ncol=2)
+    ax.legend(handles=handles, fontsize=7.5, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.14),
+              frameon=False, handlelength=3.2)
     ax.tick_params(labelsize=7)
     ax.set_title("cone linearisation (torsion ratio 7, scaled space)", fontsize=9)
     ax = axes[1]

@@ -48,3 +48,4 @@ chapters:
 - file: environment
   sections:
   - file: figures/environment
+- file: glossary

@@ -6,14 +6,21 @@ because a green run without a book would prove nothing.
 
 from __future__ import annotations
 
+import json
 import re
+import sys
 from html.parser import HTMLParser
 from pathlib import Path
+from types import SimpleNamespace
+from urllib.parse import unquote, urlsplit
 
+import pandas as pd
 import pytest
 import yaml
 
-from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR
+from handgrasp.book import facts as hfacts
+from handgrasp.book.downloads import DOWNLOADS_TITLE
+from handgrasp.paths import BOOK_DIR, DATA_DIR, NOTEBOOKS_DIR, ROOT
 
 pytestmark = pytest.mark.book
 
@@ -157,3 +164,424 @@ def test_no_error_outputs_in_pages(built_book: Path):
         if "Traceback (most recent call last)" in text or 'class="output traceback' in text:
             bad.append(str(page.relative_to(built_book)))
     assert not bad, f"pages showing a Python traceback: {bad}"
+
+
+# --------------------------------------------------------------------------- issue 12: the book for its readers
+
+RAW_ROLE = re.compile(r"\{(?:glue(?::[a-z]+)?|doc|ref|term|eq|numref|download|claim|index|math)\}")
+MATH = re.compile(r"\\\(.*?\\\)|\\\[.*?\\\]|\$\$.*?\$\$", re.S)
+#: An absolute path of the machine that built the book, as a reader would see it in the page text.
+MACHINE_PATH = re.compile(r"(?<![\w.:/~-])/(?:work|root|home|tmp|usr|opt|var|mnt|srv|private|Users)(?:/[\w.@+-]+)+")
+DOUBLE_PARENS = re.compile(r"\(\(\s*\d+(?:\.\d+)?\s*\)\)")
+
+
+class TextScan(HTMLParser):
+    """Visible text of a page (no script/style), the text of <pre> blocks apart, links and images."""
+
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=True)
+        self.text: list[str] = []
+        self.links: list[dict] = []
+        self.images: list[dict] = []
+        self.classes: list[str] = []
+        self._skip = 0
+        self._stack: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = {k: (v or "") for k, v in attrs}
+        if tag in ("script", "style"):
+            self._skip += 1
+        if tag == "a":
+            self.links.append(a)
+        if tag == "img":
+            self.images.append(a)
+        if a.get("class"):
+            self.classes.extend(a["class"].split())
+        self._stack.append(tag)
+
+    def handle_endtag(self, tag):
+        if tag in ("script", "style") and self._skip:
+            self._skip -= 1
+
+    def handle_data(self, data):
+        if not self._skip:
+            self.text.append(data)
+
+    @property
+    def visible(self) -> str:
+        return re.sub(r"\s+", " ", " ".join(self.text))
+
+
+def text_scan(path: Path) -> TextScan:
+    t = TextScan()
+    t.feed(path.read_text(encoding="utf-8", errors="replace"))
+    return t
+
+
+def content_pages(html: Path) -> list[Path]:
+    """The book's own pages (toc entries), not Sphinx's search and index pages."""
+    return [html / f"{f}.html" for f in toc_files() if (html / f"{f}.html").exists()]
+
+
+def test_no_raw_myst_role_in_any_page(built_book: Path):
+    bad = []
+    for page in html_pages(built_book):
+        text = MATH.sub(" ", text_scan(page).visible)  # \mathrm{index} in an equation is no role
+        for m in RAW_ROLE.finditer(text):
+            bad.append(f"{page.relative_to(built_book)}: …{text[max(0, m.start() - 40):m.end() + 40]}…")
+    assert not bad, "raw MyST roles shown to the reader (a role inside backticks or an unknown role):\n" + "\n".join(bad)
+
+
+def test_no_machine_path_in_any_page(built_book: Path):
+    root = str(ROOT)
+    bad = []
+    for page in html_pages(built_book):
+        text = text_scan(page).visible
+        hits = set(MACHINE_PATH.findall(text))
+        if root in text:
+            hits.add(root)
+        if sys.prefix in text:
+            hits.add(sys.prefix)
+        bad += [f"{page.relative_to(built_book)}: {h}" for h in sorted(hits)]
+    assert not bad, "absolute paths of the building machine in the page text (readers need links):\n" + "\n".join(bad)
+
+
+def test_raw_role_pattern_catches_roles():
+    assert RAW_ROLE.search("are {glue:text}good_signs and")
+    assert RAW_ROLE.search("see {doc}figures/x")
+    assert not RAW_ROLE.search(MATH.sub(" ", r"map \(Q_{\mathrm{index}}\) and {index} \[ {ref} \]")[:-9])
+
+
+def test_machine_path_pattern_catches_paths():
+    # the check above must be able to fail: it finds the defect that the results-table page had
+    assert MACHINE_PATH.findall("saved as /work/main/results/paper/summary/reproduction_table.csv.")
+    assert MACHINE_PATH.findall("python executable /root/.venv/bin/python3")
+    assert not MACHINE_PATH.findall("torque 1/r and N/m, and/or 3/4, https://doi.org/10.1177/x, ../_downloads/a/b.csv")
+
+
+def _local_target(page: Path, href: str, html: Path) -> Path | None:
+    parts = urlsplit(href)
+    if parts.scheme or parts.netloc or not parts.path or href.startswith(("#", "mailto:", "javascript:")):
+        return None
+    return (page.parent / unquote(parts.path)).resolve()
+
+
+def test_every_local_link_resolves(built_book: Path):
+    bad = []
+    for page in html_pages(built_book):
+        for a in text_scan(page).links:
+            target = _local_target(page, a.get("href", ""), built_book)
+            if target is not None and not target.exists():
+                bad.append(f"{page.relative_to(built_book)}: {a.get('href')}")
+    assert not bad, "links to files that are not in the built book:\n" + "\n".join(bad[:40])
+
+
+def test_downloads_are_in_the_build(built_book: Path):
+    """Every notebook page offers its notebook (source and executed copy); every download is a file of the build."""
+    missing = []
+    for f in [f for f in toc_files() if f.startswith("figures/")]:
+        page = built_book / f"{f}.html"
+        downloads = [a["href"] for a in text_scan(page).links if "download" in a.get("class", "").split()]
+        name = Path(f).name
+        copies = {Path(unquote(urlsplit(h).path)).parent.name for h in downloads
+                  if unquote(urlsplit(h).path).endswith(f"/{name}.ipynb")}
+        if len(copies) < 2:
+            missing.append(f"{f}: no download of both notebooks/{name}.ipynb and its executed copy")
+        for h in downloads:
+            target = _local_target(page, h, built_book)
+            if target is None or not target.is_file() or built_book.resolve() not in target.parents:
+                missing.append(f"{f}: download {h} is not a file of the build")
+    assert not missing, "download problems:\n" + "\n".join(missing)
+
+
+def test_pages_with_results_list_their_files(built_book: Path):
+    """Pages that show study results or data have a download block naming those files."""
+    for f in ("figures/fig6a_monte_carlo", "figures/fig6_optimised", "figures/fig9_best_designs",
+              "figures/results_table", "figures/fig1_human_hand", "figures/table1_joint_diameters"):
+        scan = text_scan(built_book / f"{f}.html")
+        assert DOWNLOADS_TITLE in scan.visible, f"{f}: no '{DOWNLOADS_TITLE}' block"
+    names = {Path(unquote(urlsplit(a["href"]).path)).name
+             for a in text_scan(built_book / "figures/results_table.html").links}
+    assert {"summary.json", "reproduction_table.csv", "reproduction_table.csv.meta.json"} <= names, names
+
+
+def test_data_csvs_downloadable_with_provenance(built_book: Path):
+    """Every data CSV a page uses is offered with its provenance record, somewhere in the book."""
+    offered = set()
+    for page in html_pages(built_book):
+        offered |= {Path(unquote(urlsplit(a["href"]).path)).name for a in text_scan(page).links
+                    if "download" in a.get("class", "").split()}
+    want = {p.name for p in DATA_DIR.glob("*.csv")}
+    want |= {p.name for p in DATA_DIR.glob("*.provenance.json")}
+    missing = sorted(want - offered)
+    assert not missing, f"data files no page offers as a download: {missing}"
+
+
+def paper_figure_pages() -> list[str]:
+    """Pages that reproduce one of the paper's figures or tables (notebooks ``fig*``, ``table*``)."""
+    return [f for f in figure_notebook_pages() if Path(f).name.startswith(("fig", "table"))]
+
+
+def test_every_figure_page_says_paper_vs_ours(built_book: Path):
+    pages = paper_figure_pages()
+    assert len(pages) >= 10, pages
+    missing = [f for f in pages if "paper vs ours" not in text_scan(built_book / f"{f}.html").visible.lower()]
+    assert not missing, f"pages of the paper's figures without a 'Paper vs ours' statement: {missing}"
+
+
+def _output_images(page: Path) -> list[dict]:
+    """<img> of notebook outputs (the figures), not the theme's logo."""
+    text = page.read_text(encoding="utf-8", errors="replace")
+    out = []
+    for m in re.finditer(r"<img\b[^>]*>", text):
+        tag = m.group(0)
+        src = re.search(r'src="([^"]*)"', tag)
+        alt = re.search(r'alt="([^"]*)"', tag)
+        if src and "_images/" in src.group(1):
+            out.append({"src": src.group(1), "alt": alt.group(1) if alt else ""})
+    return out
+
+
+def alt_is_descriptive(alt: str) -> bool:
+    a = alt.strip()
+    return (len(a.split()) >= 4 and not re.search(r"\.(png|jpe?g|svg|gif)\b", a, re.I)
+            and "/_images/" not in a and not re.fullmatch(r"[\w./-]+", a))
+
+
+def test_alt_text_check_can_fail():
+    assert not alt_is_descriptive("../_images/e79b06906aea680662597057fa67f391b9b91f97f826743a657570b12ed229f4.png")
+    assert not alt_is_descriptive("")
+    assert alt_is_descriptive("Feasible force sets of the index finger and thumb")
+
+
+def test_every_figure_has_a_descriptive_alt_text(built_book: Path):
+    bad = []
+    for f in figure_notebook_pages():
+        imgs = _output_images(built_book / f"{f}.html")
+        assert imgs, f"{f}: no figure image"
+        bad += [f"{f}: alt={i['alt']!r}" for i in imgs if not alt_is_descriptive(i["alt"])]
+    assert not bad, "figures whose alt text does not describe them:\n" + "\n".join(bad)
+
+
+def test_provenance_lines_link_notebook_and_name_functions(built_book: Path):
+    bad = []
+    for f in figure_notebook_pages():
+        text = (built_book / f"{f}.html").read_text(encoding="utf-8")
+        lines = re.findall(r'<small class="hg-provenance">(.*?)</small>', text, re.S)
+        n_figs = len(_output_images(built_book / f"{f}.html"))
+        if len(lines) < n_figs:
+            bad.append(f"{f}: {n_figs} figures but {len(lines)} provenance lines")
+        for line in lines:
+            if not re.search(r'href="[^"]*\.ipynb"', line):
+                bad.append(f"{f}: a provenance line without a link to its notebook")
+            if not re.search(r"handgrasp\.[a-z_]+\.[A-Za-z_.]+", re.sub(r"<[^>]+>", "", line)):
+                bad.append(f"{f}: a provenance line naming no library function")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_double_parentheses_around_equation_numbers(built_book: Path):
+    bad = [f"{p.relative_to(built_book)}: {m}" for p in html_pages(built_book)
+           for m in DOUBLE_PARENS.findall(text_scan(p).visible)]
+    assert not bad, "equation numbers in double parentheses, e.g. '((2))':\n" + "\n".join(bad)
+
+
+def test_no_placeholder_repository_or_thebe_config(built_book: Path):
+    bad = []
+    for p in html_pages(built_book):
+        src = p.read_text(encoding="utf-8", errors="replace")
+        bad += [f"{p.relative_to(built_book)}: {w}" for w in ("x-thebe-config", "binder-examples", "binderOptions")
+                if w in src]
+    assert not bad, "hidden launch/thebe configuration naming a placeholder repository:\n" + "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- verdict box and badges
+
+
+def _facts() -> dict:
+    return hfacts.read_facts()
+
+
+@pytest.mark.parametrize("page", ["intro", "results"])
+def test_verdict_box_opens_the_page_with_the_numbers_of_summary_json(built_book: Path, page: str):
+    text = (built_book / f"{page}.html").read_text(encoding="utf-8")
+    m = re.search(r'<div class="[^"]*\bhg-verdict\b[^"]*"', text)
+    assert m, f"{page}.html has no verdict box"
+    body = text[m.start():]
+    article = text.find('<article class="bd-article"')
+    first_h2 = text.find("<h2", article)
+    assert article != -1 and m.start() > article, f"{page}: the box is not in the page's article"
+    assert first_h2 == -1 or m.start() < first_h2, f"{page}: the box is not at the top (it follows a section heading)"
+    facts = _facts()
+    v = facts["verdict"]
+    with open(Path(facts["summary_dir"]) / "summary.json") as fh:
+        summary = json.load(fh)
+    sv = summary["verdict"]
+    assert (v["within_tolerance"], v["with_tolerance"]) == (sv["within_tolerance"], sv["with_tolerance"])
+    head = re.sub(r"<[^>]+>", " ", body[:4000])
+    assert f"{sv['within_tolerance']} of {sv['with_tolerance']} claims" in head
+    assert f"{sv['qualitative_holds']} of {sv['claims_total']}" in head
+    failing = [c for c in sv["claims"] if c["within_tolerance"] is False or not c["holds"]]
+    plain = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", body))
+    for c in failing:
+        assert c["quantity"] in plain, f"{page}: failing claim {c['id']} is not listed in the box"
+
+
+def test_intro_does_not_type_numbers_or_present_the_papers_result_as_ours():
+    src = (BOOK_DIR / "intro.md").read_text(encoding="utf-8")
+    prose = re.sub(r"\{claim\}`[^`]*`", "", src)
+    typed = re.findall(r"\b\d+(?:\.\d+)?\s*(?:N\b|%)", prose)
+    assert not typed, f"numbers typed into intro.md (they must come from summary.json via {{claim}}): {typed}"
+    assert "{verdict-box}" in src and "{badge-row}" in src
+
+
+def test_badge_row_is_read_from_the_build_files(built_book: Path):
+    text = (built_book / "intro.html").read_text(encoding="utf-8")
+    assert 'class="hg-badges"' in text, "intro.html has no badge row"
+    info = hfacts.read_build_info(built_book)
+    assert info, "the build wrote no _static/hg-build.json"
+    badges = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", text[text.index('class="hg-badges"'):][:3000]))
+    assert str(info["commit"])[:7] in badges
+    assert f"{info['within_tolerance']}/{info['with_tolerance']} claims" in badges
+    m = re.search(r'id="hg-badge-tests" data-build="([^"]+)"', text)
+    assert m and m.group(1) == info["build"], "the tests badge is not tied to this build"
+    assert (built_book / hfacts.TEST_STATUS_JS).is_file(), "no test-status script in the build"
+
+
+# --------------------------------------------------------------------------- glossary
+
+
+def glossary_terms(built_book: Path) -> dict[str, str]:
+    """``{term id: term text}`` of the glossary page."""
+    text = (built_book / "glossary.html").read_text(encoding="utf-8")
+    return {m.group(1): re.sub(r"<[^>]+>", "", m.group(2)).strip()
+            for m in re.finditer(r'<dt id="(term-[^"]+)">(.*?)<a class="headerlink"', text, re.S)}
+
+
+def test_glossary_exists_with_the_issue_terms(built_book: Path):
+    assert (built_book / "glossary.html").exists(), "no glossary page"
+    terms = {t.lower() for t in glossary_terms(built_book).values()}
+    for t in ("ffs", "fofs", "gws", "miv", "r_ball", "cl", "gq", "λ", "structure matrix", "template", "n+1", "2n"):
+        assert t in terms, f"glossary has no entry {t!r}"
+
+
+def test_glossary_lists_every_muscle_of_the_data(built_book: Path):
+    terms = set(glossary_terms(built_book).values())
+    muscles = set()
+    for name in ("human_index_basis.csv", "human_thumb_basis.csv", "human_index_moment_arms.csv",
+                 "human_thumb_moment_arms.csv", "paper_fig9_tensions.csv"):
+        df = pd.read_csv(DATA_DIR / name)
+        for col in ("muscle", "alias", "label"):
+            if col in df:
+                muscles |= {str(v).replace("_", " ") for v in df[col].dropna() if str(v).strip()}
+    missing = sorted(m for m in muscles if m not in terms)
+    assert not missing, f"muscle abbreviations of data/ missing from the glossary: {missing}"
+
+
+def test_every_glossary_term_is_linked_from_another_page(built_book: Path):
+    ids = set(glossary_terms(built_book))
+    linked = set()
+    for page in html_pages(built_book):
+        if page.name in ("glossary.html", "genindex.html"):
+            continue
+        for a in text_scan(page).links:
+            parts = urlsplit(a.get("href", ""))
+            if parts.path.endswith("glossary.html") and parts.fragment:
+                linked.add(parts.fragment)
+    # terms that share one definition share its entry; one linked name per definition is enough
+    text = (built_book / "glossary.html").read_text(encoding="utf-8")
+    groups = [re.findall(r'<dt id="(term-[^"]+)"', dl) for dl in re.findall(r"<dt.*?</dd>", text, re.S)]
+    unlinked = [g for g in groups if g and not set(g) & linked]
+    assert ids and not unlinked, f"glossary entries no page links to: {unlinked}"
+
+
+def test_index_has_glossary_entries(built_book: Path):
+    text = text_scan(built_book / "genindex.html").visible
+    for t in ("FFS", "MIV", "GQ", "structure matrix", "feasible force set"):
+        assert t in text, f"the general index has no entry {t!r}"
+
+
+# --------------------------------------------------------------------------- interactive 3-D views
+
+
+def test_interactive_views_load_plotly_from_the_book_once(built_book: Path):
+    copies = [p for p in built_book.rglob("plotly*.js")]
+    assert len(copies) == 1, f"plotly.js must be in the book exactly once, found {copies}"
+    js = copies[0]
+    pages = [p for p in content_pages(built_book) if 'class="hg-plotly"' in p.read_text(encoding="utf-8")]
+    assert {p.name for p in pages} >= {"fig1_human_hand.html", "fig9_best_designs.html"}, pages
+    for p in content_pages(built_book):
+        text = p.read_text(encoding="utf-8")
+        srcs = re.findall(r'<script[^>]+src="([^"]*plotly[^"]*)"', text)
+        if p in pages:
+            assert len(srcs) == 1 and (p.parent / srcs[0].split("?")[0]).resolve() == js.resolve(), (p.name, srcs)
+            assert len(text) < 1_500_000, f"{p.name}: {len(text)} bytes: plotly.js inlined?"
+        else:
+            assert not srcs, f"{p.name} loads plotly without a view"
+
+
+# --------------------------------------------------------------------------- the test badge of this build
+
+
+class _TestStatus:
+    """Records this test run's result for the built book's tests badge (``_static/hg-test-status.js``).
+
+    Registered by the session fixture below, so it runs whenever the built-book checks run; at the
+    end of the session it writes the counts of the whole run for the build it tested, and the same
+    record to ``artifacts/test-status.json``.
+    """
+
+    def __init__(self, html: Path, config, artifacts: Path = ROOT / "artifacts") -> None:
+        self.html, self.config, self.artifacts = html, config, artifacts
+        self.counts = {"passed": 0, "failed": 0, "skipped": 0, "error": 0}
+
+    def pytest_runtest_logreport(self, report):
+        if report.when == "call" or (report.when == "setup" and report.outcome != "passed"):
+            key = {"passed": "passed", "failed": "failed" if report.when == "call" else "error",
+                   "skipped": "skipped"}[report.outcome]
+            self.counts[key] += 1
+
+    def pytest_sessionfinish(self, session, exitstatus):
+        info = hfacts.read_build_info(self.html)
+        if not info:
+            return
+        from handgrasp.provenance import git_state
+
+        c = self.counts
+        total = sum(c.values())
+        ok = int(exitstatus) == 0 and not c["failed"] and not c["error"]
+        args = " ".join(str(a) for a in self.config.invocation_params.args) or "(all of tests/ and notebooks/)"
+        commit = git_state()["commit"]
+        same = str(commit)[:12] == str(info.get("commit"))[:12]
+        text = (f"{'passed' if ok else 'FAILED'}: {c['passed']}/{total}"
+                + (f", {c['failed'] + c['error']} failed" if not ok else "")
+                + ("" if same else f" (code at {str(commit)[:7]})"))
+        status = {"build": info["build"], "state": "passed" if ok else "failed", "text": text,
+                  "title": f"pytest {args}; {c}", "counts": c, "commit": commit, "exitstatus": int(exitstatus)}
+        hfacts.write_test_status(self.html, status)
+        out = self.artifacts / "test-status.json"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(status, indent=1, sort_keys=True) + "\n")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def record_test_status(request, built_book: Path):
+    plugin = _TestStatus(built_book, request.config)
+    if not request.config.pluginmanager.has_plugin("handgrasp-test-status"):
+        request.config.pluginmanager.register(plugin, "handgrasp-test-status")
+    yield plugin
+
+
+def test_status_plugin_writes_the_badge_script(tmp_path: Path):
+    (tmp_path / "_static").mkdir()
+    (tmp_path / hfacts.BUILD_JSON).write_text(json.dumps({"build": "b1", "commit": "abc"}))
+
+    cfg = SimpleNamespace(invocation_params=SimpleNamespace(args=("tests/x.py",)))
+    plugin = _TestStatus(tmp_path, cfg, artifacts=tmp_path / "artifacts")
+    plugin.counts["passed"] = 3
+    plugin.pytest_sessionfinish(None, 0)
+    js = (tmp_path / hfacts.TEST_STATUS_JS).read_text()
+    assert '"build": "b1"' in js and '"state": "passed"' in js and "passed: 3/3" in js
+    plugin.counts["failed"] = 1
+    plugin.pytest_sessionfinish(None, 1)
+    assert '"state": "failed"' in (tmp_path / hfacts.TEST_STATUS_JS).read_text()
+    assert json.loads((tmp_path / "artifacts" / "test-status.json").read_text())["state"] == "failed"

@@ -164,3 +164,134 @@ def test_screenshot_of_figure_page(built_book: Path, server: str, browser):
     page.screenshot(path=str(methods), full_page=True)
     page.close()
     assert SCREENSHOT.stat().st_size > 10_000, f"{SCREENSHOT} looks empty"
+
+
+# --------------------------------------------------------------------------- issue 12: layout, 3-D views, screenshots
+
+#: Screenshots of every page at a laptop and a phone width.
+SCREENSHOT_DIR = ROOT / "artifacts" / "screenshots"
+WIDTHS = (1400, 400)
+
+LAYOUT_PROBLEMS = """() => {
+  const out = [];
+  const vw = document.documentElement.clientWidth;
+  if (document.documentElement.scrollWidth > vw + 2)
+    out.push(`the page scrolls sideways: ${document.documentElement.scrollWidth}px content in a ${vw}px window`);
+  const scrolls = el => { for (let e = el.parentElement; e; e = e.parentElement) {
+      const o = getComputedStyle(e).overflowX; if (o === 'auto' || o === 'scroll') return e; } return null; };
+  const main = document.querySelector('main') || document.body;
+  for (const t of main.querySelectorAll('table')) {
+    const box = t.getBoundingClientRect(), host = scrolls(t);
+    const limit = host ? host.getBoundingClientRect().right : main.getBoundingClientRect().right;
+    if (!host && box.right > limit + 2)
+      out.push(`a table is cut off: its right edge ${Math.round(box.right)}px > ${Math.round(limit)}px, nothing scrolls it`);
+    for (const cell of [...t.querySelectorAll('td, th')].slice(0, 400)) {
+      const s = getComputedStyle(cell);
+      const pad = parseFloat(s.paddingLeft) + parseFloat(s.paddingRight);
+      if (cell.textContent.trim() && pad < 4) {
+        out.push(`table cells without padding run together: "${cell.textContent.trim().slice(0, 30)}"`); break; }
+    }
+  }
+  for (const img of main.querySelectorAll('img')) {
+    const r = img.getBoundingClientRect();
+    if (r.width > vw + 2) out.push(`an image is wider than the window: ${img.currentSrc}`);
+  }
+  return out;
+}"""
+
+PLOTLY_RENDERED = """async () => {
+  const views = [...document.querySelectorAll('.hg-plotly')];
+  const t0 = Date.now();
+  while (Date.now() - t0 < 15000) {
+    if (views.every(v => v.querySelector('.js-plotly-plot .main-svg') && v.querySelector('canvas'))) break;
+    await new Promise(r => setTimeout(r, 200));
+  }
+  return views.map(v => ({
+    plot: !!v.querySelector('.js-plotly-plot'),
+    svg: !!v.querySelector('.main-svg'),
+    canvas: v.querySelectorAll('canvas').length,
+    noWebgl: /WebGL is not supported/i.test(v.textContent),
+    plotly: typeof window.Plotly === 'object' && !!window.Plotly.newPlot,
+  }));
+}"""
+
+
+def _offline_context(browser, server: str, width: int, problems: list[str]):
+    host = urlsplit(server).netloc
+    context = browser.new_context(viewport={"width": width, "height": 900}, service_workers="block")
+
+    def route(r):
+        if urlsplit(r.request.url).scheme in ("data", "blob") or urlsplit(r.request.url).netloc == host:
+            r.continue_()
+        else:
+            problems.append(f"request to a non-local host: {r.request.url}")
+            r.abort()
+
+    context.route("**/*", route)
+    return context
+
+
+def test_interactive_views_render_without_network(built_book: Path, server: str, browser):
+    pages = [p for p in book_pages(built_book) if 'class="hg-plotly"' in (built_book / p).read_text(errors="replace")]
+    assert pages, "no page has an interactive 3-D view"
+    problems: list[str] = []
+    context = _offline_context(browser, server, 1400, problems)
+    page = context.new_page()
+    page.on("pageerror", lambda err: problems.append(f"JavaScript error: {err}"))
+    for rel in pages:
+        page.goto(f"{server}/{rel}", wait_until="load")
+        for k, v in enumerate(page.evaluate(PLOTLY_RENDERED)):
+            if not (v["plotly"] and v["plot"] and v["svg"] and v["canvas"] and not v["noWebgl"]):
+                problems.append(f"{rel}: interactive view {k + 1} did not render: {v}")
+    context.close()
+    assert not problems, "\n".join(problems)
+
+
+def test_layout_and_screenshots_at_laptop_and_phone_width(built_book: Path, server: str, browser):
+    """Every content page at 1400 px and 400 px: no sideways page scroll, no cut-off table, padded cells.
+
+    The screenshots (full page) go to ``artifacts/screenshots/<width>/<page>.png`` for review.
+    """
+    pages = [p for p in book_pages(built_book)
+             if p not in ("search.html", "genindex.html") and 'http-equiv="Refresh"' not in
+             (built_book / p).read_text(errors="replace")[:2000]]
+    problems: list[str] = []
+    for width in WIDTHS:
+        out = SCREENSHOT_DIR / str(width)
+        out.mkdir(parents=True, exist_ok=True)
+        context = _offline_context(browser, server, width, problems)
+        page = context.new_page()
+        for rel in pages:
+            page.goto(f"{server}/{rel}", wait_until="load")
+            page.evaluate(BROKEN_IMAGES)
+            page.evaluate(WAIT_MATHJAX)
+            problems += [f"{width}px {rel}: {p}" for p in page.evaluate(LAYOUT_PROBLEMS)]
+            page.screenshot(path=str(out / (rel.replace("/", "__").removesuffix(".html") + ".png")), full_page=True)
+        context.close()
+    shots = list(SCREENSHOT_DIR.rglob("*.png"))
+    assert len(shots) >= 2 * len(pages), f"only {len(shots)} screenshots for {len(pages)} pages"
+    assert not problems, "layout problems a reader would trip over:\n" + "\n".join(problems[:60])
+
+
+def test_layout_check_can_fail(browser):
+    page = browser.new_page(viewport={"width": 400, "height": 600})
+    page.set_content("<main><table><tr><td style='padding:0'>296192</td><td style='padding:0'>296</td></tr></table>"
+                     "<table style='width:900px'><tr><td>wide</td></tr></table></main>")
+    found = page.evaluate(LAYOUT_PROBLEMS)
+    page.close()
+    assert any("run together" in p for p in found) and any("cut off" in p or "sideways" in p for p in found), found
+
+
+def test_tests_badge_is_filled_by_the_status_script(built_book: Path, server: str, browser):
+    problems: list[str] = []
+    context = _offline_context(browser, server, 1400, problems)
+    page = context.new_page()
+    page.goto(f"{server}/intro.html", wait_until="load")
+    badge = page.evaluate("""() => { const el = document.getElementById('hg-badge-tests');
+        return el && {build: el.getAttribute('data-build'), status: window.HG_TEST_STATUS || null,
+                      text: el.textContent}; }""")
+    context.close()
+    assert not problems, problems
+    assert badge and badge["status"], "the tests badge or its status script is missing"
+    assert badge["status"]["build"] == badge["build"], "the status script belongs to another build"
+    assert badge["status"]["text"] in badge["text"]

@@ -248,3 +248,31 @@ def test_unknown_notebook_is_rejected_before_running(tmp_path):
     with pytest.raises(book.BuildError, match="no notebook named 'gone'"):
         book.run_notebooks(["good", "gone"], parameters={}, notebooks_dir=nbs, figures_dir=tmp_path / "f")
     assert not (tmp_path / "f").exists()
+
+
+# --------------------------------------------------------------------------- the book's prose and figures (issue 12)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
+def test_no_myst_role_inside_inline_code(path: Path):
+    """A role in backticks (`` `{glue:text}`x`` ``) is shown raw to the reader, as on the Fig. 7 page once."""
+    for i, cell in enumerate(load_notebook(path)["cells"], start=1):
+        if cell["cell_type"] != "markdown":
+            continue
+        bad = re.findall(r"`\{(?:glue|doc|ref|term|eq|download)[^}]*\}`[^`\s]*``", source(cell))
+        assert not bad, f"{path.name}: markdown cell {i} puts a MyST role inside inline code: {bad}"
+
+
+def test_role_in_code_check_can_fail():
+    assert re.findall(r"`\{(?:glue|doc|ref|term|eq|download)[^}]*\}`[^`\s]*``", "are `{glue:text}`good_signs`` and")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
+def test_every_figure_has_a_caption_for_its_alt_text(path: Path):
+    """``show_figure`` derives each image's alt text from its caption (or ``alt=``): never a file name."""
+    for i, cell in enumerate(code_cells(load_notebook(path)), start=1):
+        for node in ast.walk(ast.parse(python_source(cell))):
+            if isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", "")) in (
+                    "show_figure", "show_interactive"):
+                kw = {k.arg for k in node.keywords}
+                assert kw & {"caption", "alt"}, f"{path.name}: code cell {i} shows a figure without caption or alt"

@@ -463,7 +463,9 @@ class Scenario(Mapping[str, Any]):
     Attributes
     ----------
     name : str
-        ``paper``, ``quick``, a file's name or stem; ``<base>-<hash>`` when overridden.
+        ``paper``, ``quick``, a file's name or stem; ``<base>-<hash>`` when a parameter the study
+        depends on (:data:`MODEL_KEYS`) is overridden (other overrides keep the name, so the
+        scenario's cached study is reused).
     source : str
         Where the values came from (file path, plus overrides).
     """
@@ -530,10 +532,14 @@ def _make(base: Mapping[str, Any], overrides: Mapping[str, Any], name: str, sour
         raise ParameterError(f"{source}: {exc}") from None
     changed = {k: checked[k] for k in overrides if canonical(checked[k]) != canonical(base.get(k))}
     if changed:
-        digest = hashlib.sha256(json.dumps({k: canonical(v) for k, v in sorted(changed.items())},
+        source = f"{source} + " + ", ".join(f"{k}={v!r}" for k, v in sorted(changed.items()))
+    # the name (hence the results folder) changes only with what the study's results depend on: a
+    # page's own parameter (a design file, a figure's seed) reuses the scenario's cached study
+    study_changed = {k: v for k, v in changed.items() if k in MODEL_KEYS}
+    if study_changed:
+        digest = hashlib.sha256(json.dumps({k: canonical(v) for k, v in sorted(study_changed.items())},
                                            sort_keys=True).encode()).hexdigest()[:8]
         name = f"{name}-{digest}"
-        source = f"{source} + " + ", ".join(f"{k}={v!r}" for k, v in sorted(changed.items()))
     return Scenario(checked, name, source)
 
 

@@ -99,6 +99,9 @@ def test_overrides_and_files_agree(tmp_path: Path):
     assert dict(a) == dict(b) and a["n_per_class"] == config.load("quick")["n_per_class"]
     assert config.load("paper").name == "paper" and config.load("paper", mu=0.6).name.startswith("paper-")
     assert config.load("paper", mu=0.5).name == "paper"  # an override equal to the file changes nothing
+    # a page's own parameter keeps the name, hence the scenario's cached study (results folder)
+    page = config.load("paper", load_maintained=12.0)
+    assert page.name == "paper" and "load_maintained=12.0" in page.source
 
 
 def test_the_api_uses_the_same_rules():

@@ -79,15 +79,8 @@ def _dotted_call(node: ast.AST) -> list[str] | None:
     return parts[::-1]
 
 
-def cell_library_calls(source: str | None = None, namespace: Mapping[str, Any] | None = None) -> list[str]:
-    """The ``handgrasp`` functions a notebook cell calls, as dotted names (``handgrasp.human.index_basis``).
-
-    Parameters
-    ----------
-    source, namespace : optional
-        Cell source and the names it sees; default: the cell IPython is running now (``_ih[-1]``)
-        and the user namespace. Outside IPython, ``[]``.
-    """
+def _library_calls(source: str | None = None, namespace: Mapping[str, Any] | None = None) -> dict[str, str]:
+    """``{canonical name: name as written}`` of the ``handgrasp`` functions a cell calls (see below)."""
     if source is None or namespace is None:
         try:
             from IPython import get_ipython
@@ -96,12 +89,12 @@ def cell_library_calls(source: str | None = None, namespace: Mapping[str, Any] |
             namespace = ip.user_ns if namespace is None else namespace
             source = namespace["_ih"][-1] if source is None else source
         except (AttributeError, ImportError, KeyError, IndexError, TypeError):
-            return []
+            return {}
     try:
         tree = ast.parse(source)
     except SyntaxError:
-        return []
-    out: list[str] = []
+        return {}
+    out: dict[str, str] = {}
     for node in ast.walk(tree):
         if not isinstance(node, ast.Call):
             continue
@@ -118,9 +111,33 @@ def cell_library_calls(source: str | None = None, namespace: Mapping[str, Any] |
         if base is None or obj is None or not callable(obj) or not base.startswith("handgrasp"):
             continue
         name = ".".join([base, *chain[1:]])
-        if not name.startswith(_NOT_NAMED) and name not in out:
-            out.append(name)
-    return sorted(out, key=lambda n: (n.startswith("handgrasp.plotting."), n))
+        if name.startswith(_NOT_NAMED):
+            continue
+        try:
+            canonical = _dotted(obj)
+        except TypeError:
+            canonical = name
+        out.setdefault(canonical, name)
+    return out
+
+
+def cell_library_calls(source: str | None = None, namespace: Mapping[str, Any] | None = None) -> list[str]:
+    """The ``handgrasp`` functions a notebook cell calls, as written (``handgrasp.human.index_basis``).
+
+    Parameters
+    ----------
+    source, namespace : optional
+        Cell source and the names it sees; default: the cell IPython is running now (``_ih[-1]``)
+        and the user namespace. Outside IPython, ``[]``.
+
+    Returns
+    -------
+    list of str
+        Computing functions first, then plotting functions, each sorted; a function called under
+        two names (``study.load_stage`` and ``study.runner.load_stage``) once.
+    """
+    names = list(_library_calls(source, namespace).values())
+    return sorted(set(names), key=lambda n: (n.startswith("handgrasp.plotting."), n))
 
 
 def provenance_line(rec: Mapping[str, Any], *, notebook: str, caption: str | None = None,
@@ -132,11 +149,14 @@ def provenance_line(rec: Mapping[str, Any], *, notebook: str, caption: str | Non
     the functions given, the ``handgrasp`` functions the current cell calls are named
     (:func:`cell_library_calls`): plotting functions as "drawn with", the others as "computed by".
     """
-    found = cell_library_calls()
-    named = [_dotted(f) for f in computed_by]
-    named += [n for n in found if not n.startswith("handgrasp.plotting.") and n not in named]
-    drawers = ([_dotted(drawn_by)] if drawn_by is not None else [])
-    drawers += [n for n in found if n.startswith("handgrasp.plotting.") and n not in drawers]
+    found = _library_calls()  # canonical name -> name as written in the cell
+    given = [_dotted(f) for f in computed_by]
+    named = [found.get(c, c) for c in given]
+    named += [n for c, n in sorted(found.items(), key=lambda kv: kv[1])
+              if not n.startswith("handgrasp.plotting.") and c not in given and n not in named]
+    drawers = [found.get(_dotted(drawn_by), _dotted(drawn_by))] if drawn_by is not None else []
+    drawers += [n for _, n in sorted(found.items(), key=lambda kv: kv[1])
+                if n.startswith("handgrasp.plotting.") and n not in drawers]
     parts = [f"drawn by {notebook_link(notebook)}"]
     if drawers:
         parts[0] += " with " + ", ".join(f"`{n}`" for n in drawers)

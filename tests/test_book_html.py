@@ -585,3 +585,13 @@ def test_status_plugin_writes_the_badge_script(tmp_path: Path):
     plugin.pytest_sessionfinish(None, 1)
     assert '"state": "failed"' in (tmp_path / hfacts.TEST_STATUS_JS).read_text()
     assert json.loads((tmp_path / "artifacts" / "test-status.json").read_text())["state"] == "failed"
+
+
+def test_sign_matrices_are_shown_verbatim(built_book: Path):
+    """Sign matrices such as ``+-+--+-/--0++++/…`` must not pass the typographer ("--" → "–")."""
+    from handgrasp import published, structure
+
+    text = (built_book / "figures/fig7_routings.html").read_text(encoding="utf-8")
+    for design in ("fig7a", "fig7b"):
+        signs = structure.signs_to_string(published.routing_signs(design, "index"))
+        assert signs in text, f"fig7_routings: the paper's {design} sign matrix {signs} is not shown verbatim"

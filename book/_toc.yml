@@ -41,6 +41,9 @@ chapters:
   - file: figures/results_table
   - file: figures/what_remains
   - file: figures/evaluate_design
+- file: search
+  sections:
+  - file: figures/search
 - file: assumptions_intro
   sections:
   - file: figures/assumptions

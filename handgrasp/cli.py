@@ -311,7 +311,7 @@ def _cmd_search(args: argparse.Namespace) -> int:
     scen = config.load(args.file or args.config or "paper", **dict(args.param))
     root = search.run_search(scen, out=args.out, workers=workers, scheduler=args.scheduler, budget=budget,
                              force=args.force, progress=False if args.no_progress else None, wait=args.wait)
-    res = search.load_search(scen, out=root, budget=budget)
+    res = json.loads((root / "search.json").read_text())  # just written or verified (never recomputed here)
     c = res["comparison"]
     print(f"budget: {res['budget']['per_optimiser']} grasp-quality evaluations per optimiser")
     for opt, info in res["optimisers"].items():

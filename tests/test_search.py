@@ -150,6 +150,17 @@ def test_the_two_kernels_agree(monkeypatch):
     assert any(e.value > 0 for e in one)
 
 
+def test_the_local_search_does_not_hang_on_the_kernels_last_bits(monkeypatch):
+    """Its decisions see GQ and MIVs to 6 digits: both kernels (1e-15 apart) give the same designs."""
+    job = {"cfg": dict(TEST), "optimiser": "local", "restart": 0, "budget": 300, "name": "local"}
+    out = {}
+    for kernel in evaluate.KERNELS:
+        monkeypatch.setattr(evaluate, "KERNEL", kernel)
+        out[kernel] = [(d["index"], d["thumb"]) for d in optimisers.run_task(job)["designs"]]
+    assert out["batch"] == out["per_hand"] and out["batch"]
+    assert optimisers.decided(26.123456789) == 26.1235
+
+
 def test_a_budget_is_a_hard_limit():
     b = evaluate.Budget(dict(TEST), 2)
     s = space.DesignSpace.from_config(TEST)

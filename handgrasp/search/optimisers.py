@@ -50,7 +50,7 @@ from .evaluate import Budget, BudgetExhaustedError
 from .space import DesignSpace, Hand, bounds, decode, encode, feasible, hand_record, merit
 
 __all__ = ["OPTIMISERS", "OPTIMISER_CODE", "greedy_protocol", "local_search", "local_solve", "run_task",
-           "greedy_chain_share", "local_plan", "rank_key", "BLOCK"]
+           "greedy_chain_share", "local_plan", "rank_key", "decided", "DECISION_DIGITS", "BLOCK"]
 
 #: Random designs evaluated per call of the evaluation kernel.
 BLOCK = 64
@@ -60,6 +60,25 @@ OPTIMISER_CODE = {"greedy": 1, "local": 2}
 _MAX_INVALID = 10_000
 #: Significant digits that count when designs are ranked (ties broken by order, not round-off).
 RANK_DIGITS = 9
+
+
+#: Significant digits of GQ and MIV that the local search's decisions see (COBYLA's objective and
+#: constraints, every comparison of designs). COBYLA's path is a continuous function of the values it is
+#: given, so without this a last-bit change of the grasp-quality kernel (1e-15 relative) would change
+#: every later point; rounded, a change moves a decision only when a value sits on a rounding
+#: boundary (about 1e-9 per evaluation), while 1e-6 relative stays far below the resolution of the
+#: search (its final trust region, 1e-4 in log-tension units, moves GQ by ~1e-3 N).
+DECISION_DIGITS = 6
+
+
+def decided(value: float) -> float:
+    """``value`` rounded to :data:`DECISION_DIGITS` significant digits (what the local search compares)."""
+    return float(f"{value:.{DECISION_DIGITS}g}") if math.isfinite(value) else value
+
+
+def _merit(ev: Evaluation, floors: tuple[float, float]) -> float:
+    """:func:`~handgrasp.search.space.merit` as the local search decides on it (:func:`decided`)."""
+    return decided(merit(ev, floors))
 
 
 def rank_key(value: float) -> float:
@@ -213,7 +232,8 @@ def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation |
 
     Maximises GQ subject to both MIV floors with COBYLA (box bounds of :func:`space.bounds`),
     restarted from the best point found while the allotment lasts (from a point perturbed by
-    ``N(0, (rhobeg/4)²)`` when a solve ended without a new evaluation).
+    ``N(0, (rhobeg/4)²)`` when a solve ended without a new evaluation). COBYLA and the comparisons
+    see GQ and the MIVs rounded to :data:`DECISION_DIGITS` significant digits.
 
     Parameters
     ----------
@@ -247,7 +267,7 @@ def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation |
     lo, hi = np.array([b[0] for b in box]), np.array([b[1] for b in box])
 
     def note(x: np.ndarray, e: Evaluation) -> None:
-        m = merit(e, space.floors)
+        m = _merit(e, space.floors)
         if _better(m, best[2], min_gain):
             best[:] = [x.copy(), e, m]
 
@@ -266,13 +286,13 @@ def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation |
         return memo[key]
 
     floors = space.floors
-    cons = [{"type": "ineq", "fun": lambda x: evaluate(x).miv_index / floors[0] - 1.0},
-            {"type": "ineq", "fun": lambda x: evaluate(x).miv_thumb / floors[1] - 1.0}]
+    cons = [{"type": "ineq", "fun": lambda x: decided(evaluate(x).miv_index) / floors[0] - 1.0},
+            {"type": "ineq", "fun": lambda x: decided(evaluate(x).miv_thumb) / floors[1] - 1.0}]
     start, stalls = x0, 0
     while used[0] < allot and stalls < 3:
         before = used[0]
         try:
-            minimize(lambda x: -evaluate(x).value, start, method="COBYLA", bounds=box, constraints=cons,
+            minimize(lambda x: -decided(evaluate(x).value), start, method="COBYLA", bounds=box, constraints=cons,
                      options={"rhobeg": float(rhobeg), "maxiter": int(allot) + 100})
         except _AllotmentSpentError:
             break
@@ -314,7 +334,7 @@ def local_plan(cfg: Mapping[str, Any], budget: int) -> dict[str, int]:
 
 def _distinct(cands: Sequence[tuple[Hand, Evaluation]], space: DesignSpace, k: int) -> list[tuple[Hand, Evaluation]]:
     """The ``k`` candidates of highest merit with distinct routings (stable on ties)."""
-    order = sorted(range(len(cands)), key=lambda i: -rank_key(merit(cands[i][1], space.floors)))
+    order = sorted(range(len(cands)), key=lambda i: -_merit(cands[i][1], space.floors))
     seen, out = set(), []
     for i in order:
         h = cands[i][0]
@@ -368,7 +388,7 @@ def local_search(cfg: Mapping[str, Any], restart: int, budget: Budget) -> dict[s
             nxt.append((h2, e2))
         found.extend(nxt)
         left -= share - carry
-        nxt.sort(key=lambda he: -rank_key(merit(he[1], space.floors)))
+        nxt.sort(key=lambda he: -_merit(he[1], space.floors))
         pool = nxt[:max(1, math.ceil(len(nxt) / 2))] if j < rounds - 1 else nxt[:1]
     # 3. simulated annealing over routings, from the halving's winner
     cur = pool[0]
@@ -392,11 +412,10 @@ def local_search(cfg: Mapping[str, Any], restart: int, budget: Budget) -> dict[s
         cand = {**cur[0], finger: cur[0][finger].replace(signs=signs)}
         h2, e2, _ = solve(cand, None, min(cfg["search_flip_evals"], budget.left))
         found.append((h2, e2))
-        delta = merit(e2, space.floors) - merit(cur[1], space.floors)
-        if _better(merit(e2, space.floors), merit(cur[1], space.floors), gain) or rng.random() < math.exp(
-                min(0.0, delta) / T):
+        m_new, m_cur = _merit(e2, space.floors), _merit(cur[1], space.floors)
+        if _better(m_new, m_cur, gain) or rng.random() < math.exp(min(0.0, m_new - m_cur) / T):
             cur, accepted = (h2, e2), accepted + 1
-        if _better(merit(cur[1], space.floors), merit(best[1], space.floors), gain):
+        if _better(_merit(cur[1], space.floors), _merit(best[1], space.floors), gain):
             best = cur
     if budget.left > 0:  # a pathological stall: spend the rest on the best design's neighbourhood
         solve(best[0], best[1], budget.left)

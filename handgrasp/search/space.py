@@ -247,7 +247,10 @@ def routing_features(rec: Mapping[str, Any]) -> dict[str, Any]:
     For each finger: ``class``, ``tendons`` (m), ``flexor_side`` / ``extensor_side`` (tendons on the
     flexion/abduction (+) and the extension/adduction (−) side of each joint, proximal to distal),
     ``pure_flexors`` / ``pure_extensors`` (tendons on the + (−) side of every joint they cross),
-    ``distal_flexion_tension_share`` (share of the tension sum on the + side of the distal joint).
+    ``distal_flexion_tension_share`` (share of the tension sum on the + side of the distal joint),
+    ``largest_tendon_share`` (the strongest tendon's share of the sum), ``largest_tendon_joints``
+    (joints it crosses) and ``largest_tendon_distal_side`` (``"+"`` or ``"-"``: its side of the last
+    joint it crosses).
 
     Returns
     -------
@@ -266,6 +269,10 @@ def routing_features(rec: Mapping[str, Any]) -> dict[str, Any]:
                   "extensor_side": [int(v) for v in (S < 0).sum(axis=1)],
                   "pure_flexors": pure_plus, "pure_extensors": pure_minus,
                   "distal_flexion_tension_share": float(F[S[-1] > 0].sum() / F.sum())}
+        j = int(np.argmax(F))  # the first of equal maxima
+        crossed_j = np.flatnonzero(S[:, j])
+        out[f].update(largest_tendon_share=float(F[j] / F.sum()), largest_tendon_joints=int(crossed_j.size),
+                      largest_tendon_distal_side="+" if S[crossed_j[-1], j] > 0 else "-")
     return out
 
 

@@ -58,6 +58,11 @@ _DESCRIPTIVE_DATA = ("paper_claims", "paper_fig6", "paper_fig9_tensions", "paper
                      "jmd2014_fig3_base_matrices")
 
 
+#: Wall time of one evaluation, relative, per optimiser (COBYLA's own work roughly doubles it), for the
+#: order in which tasks are handed to the workers; no effect on results.
+_COST = {"greedy": 1.0, "local": 2.0}
+
+
 def _params(cfg: Mapping[str, Any]) -> dict[str, Any]:
     """The parameters of the search (JSON-ready), ``terminations`` resolved to its template table.
 
@@ -333,6 +338,8 @@ def run_search(scenario: Any = "paper", out: Path | str | None = None, workers: 
             f"{len(todo)} task(s) of {cfg['search_budget']} evaluations per optimiser on {where}")
         for tmp in root.glob(".*.tmp"):
             tmp.unlink(missing_ok=True)
+        # longest tasks first, so that the workers finish together (results are read back by name)
+        todo.sort(key=lambda j: -j["budget"] * _COST[j["optimiser"]])
         t0 = time.perf_counter()
         map_ordered(run_task, todo, workers=workers, progress=progress, desc="search",
                     scheduler=scheduler or ("local" if workers > 1 else None),

@@ -166,7 +166,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     scen = config.load(args.file or args.config or "paper", **dict(args.param))
     stages = None if args.stages is None else [s.strip() for s in args.stages.split(",") if s.strip()]
     root = study.run_study(scen, out=args.out, workers=args.workers, force=args.force, stages=stages,
-                           progress=False if args.no_progress else None, wait=args.wait)
+                           progress=False if args.no_progress else None, wait=args.wait, scheduler=args.scheduler)
     print(f"results in {root}")
     return 0
 
@@ -179,6 +179,9 @@ def _add_study(sub: Any) -> None:
     _add_param_options(p)
     p.add_argument("--out", default=None, help="results folder (default: results/<scenario>/)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the jobs on Dask: 'local' (a local cluster of --workers processes) or the address of "
+                        "a scheduler whose workers see the results folder; results do not depend on it")
     p.add_argument("--force", action="store_true", help="recompute every stage even if cached")
     p.add_argument("--stages", default=None, help=f"comma-separated stages to run (with their upstream): "
                    f"{', '.join(STAGES)}")

@@ -178,7 +178,7 @@ def _model(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
                     seed: int = config.PAPER["seed"], workers: int | None = None, progress: bool | None = None,
-                    chunk_size: int = 50, **model_kwargs: Any) -> pd.DataFrame:
+                    chunk_size: int = 50, scheduler: str | None = None, **model_kwargs: Any) -> pd.DataFrame:
     """Random admissible hand designs per class and their MIVs and grasp quality.
 
     Parameters
@@ -194,6 +194,9 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
         1 = run in this process. The result is identical for every value.
     progress : bool or None
         tqdm progress bar on stderr; ``None`` = only when stderr is a terminal.
+    scheduler : str or None
+        ``None`` (a process pool of ``workers``), ``"local"`` or a Dask scheduler's address
+        (:func:`handgrasp.executor.map_ordered`). The result is identical for every value.
     chunk_size : int
         Designs per task sent to a worker, evaluated in one :func:`handgrasp.grasp_quality_batch`
         call. Results depend on it only through round-off (below 1e-12 relative); the study keeps
@@ -233,7 +236,7 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
     chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model)
               for c in classes for i in range(0, n, chunk_size)]
     show = sys.stderr.isatty() if progress is None else bool(progress)
-    rows = [row for chunk in map_ordered(_run_chunk, chunks, workers=workers, progress=show,
+    rows = [row for chunk in map_ordered(_run_chunk, chunks, workers=workers, progress=show, scheduler=scheduler,
                                          desc="Monte Carlo designs") for row in chunk]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
     return df

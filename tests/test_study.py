@@ -449,3 +449,10 @@ def test_variants_are_whole_studies_beside_the_base(reference, tmp_path):
     assert res.loc["contact back", "step2_max"] != base_numbers["step2_max"]
     with pytest.raises(ParameterError, match="not study parameters"):
         study.run_variants(TEST, {"x": {"load_maintained": 3.0}}, base_out=base, out=tmp_path / "v2")
+
+
+def test_a_local_dask_cluster_gives_the_same_files(reference, tmp_path):
+    """The study's jobs on Dask (scheduler="local", 2 worker processes) equal the process pool's."""
+    out = tmp_path / "dask"
+    run(TEST, out, workers=2, scheduler="local")
+    assert files(out) == files(reference[0])

@@ -25,7 +25,7 @@ from typing import Any
 
 from .. import cache, config
 from ..errors import ParameterError, ResultsFileError, StudyBusyError
-from ..executor import default_workers, map_ordered
+from ..executor import check_scheduler, default_workers, map_ordered
 from ..paths import RESULTS_DIR
 from ..provenance import record
 from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, read_table, write_json, write_table
@@ -178,18 +178,18 @@ def _band_job(job: Mapping[str, Any]) -> dict[str, Any]:
     return {"seed": int(job["seed"]), "numbers": summ["numbers"]}
 
 
-def _seed_runner(root: Path, cfg: Mapping[str, Any], workers: int, progress: bool
+def _seed_runner(root: Path, cfg: Mapping[str, Any], workers: int, progress: bool, scheduler: str | None
                  ) -> Callable[[list[int]], list[dict[str, Any]]]:
     """``run_seeds`` of the bands stage: one study per seed, the seeds in parallel (one worker each)."""
     def run_seeds(seeds: list[int]) -> list[dict[str, Any]]:
         jobs = [{"cfg": dict(cfg), "seed": s, "out": str(root / "bands" / "seeds" / f"seed{s}")} for s in seeds]
-        return map_ordered(_band_job, jobs, workers=workers, progress=progress, desc="bands")
+        return map_ordered(_band_job, jobs, workers=workers, progress=progress, desc="bands", scheduler=scheduler)
     return run_seeds
 
 
 def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: int | None = None,
               progress: bool | None = None, stages: Sequence[str] | None = None, force: bool | Sequence[str] = False,
-              log: Callable[[str], None] | None = print, wait: bool = False) -> Path:
+              log: Callable[[str], None] | None = print, wait: bool = False, scheduler: str | None = None) -> Path:
     """Run the (cached, resumable) study and return its results folder.
 
     Parameters
@@ -213,6 +213,9 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
         parameters changed (sigma_tensions 0.02 → 0.03)"``.
     wait : bool
         If another study is using the folder, wait for it instead of raising :class:`StudyBusyError`.
+    scheduler : str, optional
+        Run the independent jobs on Dask: ``"local"`` (a local cluster of ``workers`` processes) or
+        the address of a scheduler whose workers see the results folder. Results do not depend on it.
 
     Returns
     -------
@@ -233,6 +236,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
     if workers < 1:
         raise ParameterError(f"workers={workers} is not allowed: expected an integer ≥ 1")
     progress = sys.stderr.isatty() if progress is None else bool(progress)
+    scheduler = check_scheduler(scheduler)
     say = log or (lambda s: None)
     wanted = _closure(stages if stages is not None else STAGES)
     forced = set(STAGES) if force is True else set(force or ())
@@ -272,7 +276,8 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             up = {u: results[u] if u in results else read_outputs(root / u, u, cfg) for u in UPSTREAM[stage]}
             t0 = time.perf_counter()
             outputs = RUNNERS[stage](StageContext(cfg, up, ckpt, workers, progress, say,
-                                                  run_seeds=_seed_runner(root, cfg, workers, progress)))
+                                                  run_seeds=_seed_runner(root, cfg, workers, progress, scheduler),
+                                                  scheduler=scheduler))
             seconds = time.perf_counter() - t0
             check_outputs(stage, outputs, cfg)
             prov = record(stage_params(cfg, stage), cfg["seed"], stage=stage, key=key)

@@ -58,6 +58,10 @@ class StageContext:
         Progress bars on stderr.
     log : callable
         One line per event.
+    scheduler : str or None
+        Where independent jobs run (:func:`handgrasp.executor.map_ordered`): ``None`` a process pool,
+        ``"local"`` a local Dask cluster, or a Dask scheduler's address (its workers must see the
+        results folder, where chains write their checkpoints).
     run_seeds : callable or None
         ``run_seeds(seeds) -> [numbers, ...]``: the whole study with other root seeds (given by the
         runner to the ``bands`` stage, which must not import the runner).
@@ -70,6 +74,7 @@ class StageContext:
     progress: bool
     log: Callable[[str], None]
     run_seeds: Callable[[list[int]], list[dict[str, Any]]] | None = None
+    scheduler: str | None = None
 
 
 def _montecarlo(ctx: StageContext) -> dict[str, Any]:
@@ -104,7 +109,8 @@ def _crossover(ctx: StageContext) -> dict[str, Any]:
 def _optimise(ctx: StageContext, stage: str, field: str, hands: list[Mapping[str, Any]]) -> dict[str, Any]:
     jobs = [{"cfg": ctx.cfg, "hand": {k: h[k] for k in ("index", "thumb")}, "field": field, "design": h["design"],
              "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key} for h in hands]
-    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc=stage)
+    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc=stage,
+                      scheduler=ctx.scheduler)
     frames = pd.concat([f for r in res for f in r["chains"]], ignore_index=True)
     out = []
     for h, r in zip(hands, res):
@@ -135,7 +141,8 @@ def _convergence(ctx: StageContext) -> dict[str, Any]:
              for n in range(cfg["n_tension_seeds"])]
     for j in jobs:
         j.update(stage_dir=str(ctx.ckpt.stage_dir), key=ctx.ckpt.key)
-    res = map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="convergence")
+    res = map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="convergence",
+                      scheduler=ctx.scheduler)
     c1 = pd.concat([r["chain"] for r in res if r["field"] == "centres"], ignore_index=True)
     c2 = pd.concat([r["chain"] for r in res if r["field"] == "tensions"], ignore_index=True)
     stats = mcmc.convergence_stats(c1, c2, gain_iteration=cfg["gain_iteration"])
@@ -189,7 +196,8 @@ def _diagnostics(ctx: StageContext) -> dict[str, Any]:
     jobs = [{"cfg": vcfg, "hand": {k: h[k] for k in ("index", "thumb")}, "field": "tensions", "design": h["design"],
              "stage": "diagnostics", "stream": "step2", "prefix": f"{name}_", "stage_dir": str(ctx.ckpt.stage_dir),
              "key": ctx.ckpt.key} for name, vcfg in variants.items() for h in hands]
-    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="diagnostics")
+    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="diagnostics",
+                      scheduler=ctx.scheduler)
     frames = []
     for job, r in zip(jobs, res):
         for f in r["chains"]:

@@ -78,7 +78,7 @@ def force_sets_3d(sets: Sequence[Mapping[str, np.ndarray]], titles: Sequence[str
                 for ax, c, label in zip(("xaxis", "yaxis", "zaxis"), centre,
                                         ("palmar x (N)", "ulnar y (N)", "proximal z (N)"))}
         layout[scene] = dict(domain=dict(x=[j * width, (j + 1) * width], y=[0, 0.9]), aspectmode="cube",
-                             camera=dict(eye=dict(x=1.7, y=-1.7, z=1.0)), **axes)
+                             camera=dict(eye=dict(x=1.9, y=-1.9, z=1.15)), **axes)
         fig.add_annotation(text=title, x=(j + 0.5) * width, y=0.98, xref="paper", yref="paper", showarrow=False,
                            font=dict(size=13))
     fig.update_layout(height=height, margin=dict(l=10, r=10, t=36, b=10), legend=dict(orientation="h", x=0.5,

@@ -284,7 +284,7 @@ def grasp_quality_boxes_figure(mc: pd.DataFrame, step1: Sequence[float], step2: 
     ax.set_ylim(0, ymax)
     ax.text(0.5 + len(classes) / 2, ymax * 0.98, "random designs (Monte Carlo)", fontsize=8, va="top", ha="center")
     ax.text(len(classes) + 1.5, ymax * 0.98, "optimised, in series", fontsize=8, va="top", ha="center")
-    ax.legend(handles=handles, fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+    ax.legend(handles=handles, fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
               frameon=False)
     fig.tight_layout()
     return fig
@@ -510,10 +510,10 @@ def force_sets_figure(sets: Sequence[Mapping[str, np.ndarray]], titles: Sequence
         for f, col in (("index", INDEX_COLOR), ("thumb", THUMB_COLOR)):
             polytope(ax, np.asarray(s[f]), col, alpha=0.22)
         equal_3d(ax, allv)
-        ax.set_xlabel("palmar (N)", fontsize=8)
-        ax.set_ylabel("ulnar (N)", fontsize=8)
-        ax.set_zlabel("proximal (N)", fontsize=8)
-        ax.tick_params(labelsize=7)
+        ax.set_xlabel("palmar (N)", fontsize=10)
+        ax.set_ylabel("ulnar (N)", fontsize=10)
+        ax.set_zlabel("proximal (N)", fontsize=10)
+        ax.tick_params(labelsize=8)
         ax.view_init(elev=18, azim=-55)
         sub = ""
         if gqs is not None:
@@ -521,9 +521,9 @@ def force_sets_figure(sets: Sequence[Mapping[str, np.ndarray]], titles: Sequence
             pg = paper_gqs[j] if paper_gqs is not None and j < len(paper_gqs) else None
             if pg is not None:
                 sub += f", paper {pg:.1f} N"
-        ax.set_title(f"{title}{sub}", fontsize=10)
+        ax.set_title(f"{title}{sub}", fontsize=12)
     fig.legend(handles=[plt.Line2D([], [], color=INDEX_COLOR, lw=6, alpha=0.5, label="index FFS"),
                         plt.Line2D([], [], color=THUMB_COLOR, lw=6, alpha=0.5, label="thumb FFS")],
-               loc="lower left", ncol=2, fontsize=9, frameon=False, bbox_to_anchor=(0.01, 0.0))
+               loc="lower left", ncol=2, fontsize=11, frameon=False, bbox_to_anchor=(0.01, 0.0))
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     return fig

@@ -8,6 +8,7 @@ import json
 import math
 import os
 import re
+import sys
 import types
 from typing import Any, Mapping, Sequence
 
@@ -54,6 +55,12 @@ def _dotted(obj: Any) -> str:
     mod, name = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
     if not mod or not name:
         raise TypeError(f"computed_by/drawn_by: {obj!r} is neither a function nor a dotted name")
+    # the public name: the shortest package that re-exports it (handgrasp.study.load_stage, not .runner)
+    parts = mod.split(".")
+    for k in range(1, len(parts)):
+        pkg = sys.modules.get(".".join(parts[:k]))
+        if pkg is not None and "." not in name and getattr(pkg, name, None) is obj:
+            return f"{pkg.__name__}.{name}"
     return f"{mod}.{name}"
 
 

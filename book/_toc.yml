@@ -41,7 +41,7 @@ chapters:
   - file: figures/results_table
   - file: figures/what_remains
   - file: figures/evaluate_design
-- file: search
+- file: design_search
   sections:
   - file: figures/search
 - file: assumptions_intro

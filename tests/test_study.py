@@ -321,13 +321,19 @@ def test_out_naming_a_file_is_one_line(tmp_path):
     assert proc.stderr.strip().splitlines() == [f"error: not a folder (it is an existing file): {f}"]
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root ignores folder permissions")
-def test_read_only_folder_is_one_line(tmp_path):  # pragma: no cover - CI runs as root
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o500)
-    proc = _cli("study", "--config", "test", "--out", str(ro / "x"), "--no-progress")
-    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+def test_read_only_folder_is_one_line(tmp_path):
+    """A folder nobody may write to. Root ignores permission bits, so as root the folder is one of
+    sysfs (``/sys``), which the kernel keeps read-only for every user."""
+    if os.geteuid() == 0:
+        ro = Path("/sys")
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+    proc = _cli("study", "--config", "test", "--out", str(ro / "handgrasp-x"), "--no-progress")
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: "), proc.stderr
+    assert str(ro / "handgrasp-x") in lines[0]
 
 
 def test_unwritable_folder_is_one_line(tmp_path):

@@ -90,3 +90,44 @@ def test_no_reference_to_documents_outside_the_repository():
     hits = [f for f in files if f not in ("environment.lock", ".pre-commit-config.yaml", "tests/test_layout.py")
             and (ROOT / f).is_file() and pattern.search((ROOT / f).read_text(encoding="utf-8", errors="ignore"))]
     assert hits == [], hits
+
+
+DOC_ROLE = re.compile(r"\{doc\}`(?:[^`<]*<)?([^`<>]+)>?`")
+
+
+def _doc_targets(text: str) -> list[str]:
+    return [m.group(1).strip() for m in DOC_ROLE.finditer(text)]
+
+
+def test_doc_role_parser_reads_both_forms():
+    assert _doc_targets("see {doc}`methods` and {doc}`the chapter <../design_search>`.") == [
+        "methods", "../design_search"]
+
+
+def test_every_doc_link_names_a_page_of_the_book():
+    """A ``{doc}`` link in a book page or notebook names an existing page (notebooks live in book/figures/).
+
+    Sphinx reports a dangling link only when the whole book is built; this finds it in a second.
+    """
+    book = ROOT / "book"
+    pages = {p.relative_to(book).with_suffix("").as_posix() for p in book.glob("*.md")}
+    pages |= {"figures/" + p.stem for p in (ROOT / "notebooks").glob("*.ipynb")}
+    sources = [(p, "") for p in book.glob("*.md")] + [(p, "figures") for p in (ROOT / "notebooks").glob("*.ipynb")]
+    dangling = []
+    for path, docdir in sources:
+        for target in _doc_targets(path.read_text(encoding="utf-8")):
+            if target.startswith("/"):
+                resolved = target.lstrip("/")
+            else:
+                resolved = (Path(docdir) / target).as_posix()
+                parts: list[str] = []
+                for part in resolved.split("/"):
+                    if part == "..":
+                        if parts:
+                            parts.pop()
+                    elif part not in ("", "."):
+                        parts.append(part)
+                resolved = "/".join(parts)
+            if resolved not in pages:
+                dangling.append(f"{path.relative_to(ROOT)}: {target}")
+    assert dangling == [], dangling

@@ -59,6 +59,17 @@ def test_valid_nbformat_and_kernel(path: Path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
+def test_every_cell_has_a_unique_id_on_disk(path: Path):
+    # nbformat.read fills missing ids in memory (with a MissingIDFieldWarning that papermill prints
+    # in the build), so read the raw JSON: nbformat 4.5 requires an id on every cell.
+    cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+    missing = [i for i, c in enumerate(cells) if not c.get("id")]
+    assert missing == [], f"{path.name}: cells {missing} have no id"
+    ids = [c["id"] for c in cells]
+    assert len(set(ids)) == len(ids), f"{path.name}: duplicate cell ids"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
 def test_first_code_cell_is_parameters_with_literals(path: Path):
     cells = code_cells(load_notebook(path))
     assert cells, f"{path.name} has no code cells"

@@ -138,6 +138,19 @@ def print_rows(rows):
               f"{ref} | {diff:19.1e} {dref:8.1e}")
 
 
+def _cpu_timer(cur):
+    """``wrap(k, f)``: ``f`` that adds its CPU seconds to ``cur[k]`` (stage breakdowns)."""
+    def wrap(k, f):
+        def g(*a, **kw):
+            c0 = time.process_time()
+            try:
+                return f(*a, **kw)
+            finally:
+                cur[k] = cur.get(k, 0.0) + time.process_time() - c0
+        return g
+    return wrap
+
+
 def stage_breakdown(pairs, reps):
     """CPU time of the batch path's stages (wrapped internals), ms per evaluation (median of reps)."""
     names = {"s3batch.contact_sets": "S3 = FFS ∩ pyramid, vectorised", "contact_hull": "S3 by Qhull (fallback)",
@@ -151,15 +164,7 @@ def stage_breakdown(pairs, reps):
 
     orig = {k: getattr(*owner(k)) for k in names}
     cur = {}
-
-    def wrap(k, f):
-        def g(*a, **kw):
-            c0 = time.process_time()
-            try:
-                return f(*a, **kw)
-            finally:
-                cur[k] = cur.get(k, 0.0) + time.process_time() - c0
-        return g
+    wrap = _cpu_timer(cur)
 
     totals = []
     try:
@@ -189,15 +194,7 @@ def stage_breakdown_per_pair(pairs, reps):
              "_projections_from_s3": "envelopes B(nu)", "ConvexHull": "2-D hull of pi A (Qhull)"}
     orig = {k: getattr(Qm, k) for k in names}
     cur = {}
-
-    def wrap(k, f):
-        def g(*a, **kw):
-            c0 = time.process_time()
-            try:
-                return f(*a, **kw)
-            finally:
-                cur[k] = cur.get(k, 0.0) + time.process_time() - c0
-        return g
+    wrap = _cpu_timer(cur)
 
     acc = {k: [] for k in names}
     totals = []

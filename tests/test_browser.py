@@ -105,18 +105,8 @@ UNTYPESET_MATH = """() => [...document.querySelectorAll('.math')]
 def test_every_page_renders_offline(built_book: Path, server: str, browser):
     pages = book_pages(built_book)
     assert pages, "no pages in the built book"
-    host = urlsplit(server).netloc
     problems: list[str] = []
-    context = browser.new_context(viewport={"width": 1280, "height": 1000}, service_workers="block")
-
-    def route(r):
-        if urlsplit(r.request.url).scheme in ("data", "blob") or urlsplit(r.request.url).netloc == host:
-            r.continue_()
-        else:
-            problems.append(f"request to a non-local host: {r.request.url}")
-            r.abort()
-
-    context.route("**/*", route)
+    context = _offline_context(browser, server, 1280, problems)
     page = context.new_page()
     current = {"page": ""}
     page.on("requestfailed", lambda req: problems.append(f"{current['page']}: request failed {req.url} ({req.failure})"))

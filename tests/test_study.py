@@ -442,6 +442,23 @@ def test_sigterm_of_the_cli_prints_one_line(tmp_path, frozen_sources):
     assert "Traceback" not in err
 
 
+def test_ctrl_c_during_the_build_prints_one_line(tmp_path):
+    """Ctrl-C while ``handgrasp build`` runs its study: exit 130 and one line, as ``handgrasp study`` does.
+
+    The interrupt arrives at a known point (after the first Monte Carlo checkpoint), sent to the
+    build's own process group, so it reaches the build as a terminal's Ctrl-C would.
+    """
+    env = {**os.environ, "HANDGRASP_RESULTS": str(tmp_path / "results"),
+           faults.SIGNAL_ENV: "SIGINT@montecarlo/class0"}
+    proc = subprocess.run([sys.executable, "-m", "handgrasp", "build", "--quick", "--only", "fig2_posture",
+                           "--no-html", "--workers", "1"], capture_output=True, text=True, env=env, timeout=600,
+                          start_new_session=True)
+    assert proc.returncode == 130, proc.stderr[-2000:]
+    assert proc.stderr.strip().splitlines()[-1] == "interrupted: rerun the same command to resume from the last checkpoints"
+    assert "Traceback" not in proc.stderr
+    assert any((tmp_path / "results" / "quick" / "montecarlo" / ".checkpoints").rglob("*"))
+
+
 def test_variants_are_whole_studies_beside_the_base(reference, tmp_path):
     base = tmp_path / "base"
     shutil.copytree(reference[0], base)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,13 @@ if os.environ.get("CI"):
     settings.load_profile("ci")
 
 from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT  # noqa: E402 (after the hypothesis profile)
+
+# The interrupt tests send SIGINT (Ctrl-C) to child processes. A job a shell starts in the background
+# (`pytest &`, nohup, some CI runners) starts with SIGINT *ignored*, and an ignored signal stays ignored
+# across fork and exec, so every child would ignore Ctrl-C and those tests would fail for a reason that
+# is not the code's. A handled signal is reset to its default in an exec'd child: handle it here.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 HTML_DIR = BOOK_DIR / "_build" / "html"
 

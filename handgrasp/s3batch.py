@@ -21,8 +21,9 @@ numpy arrays, from the structure of S3:
   triangulated); a lateral facet is the fan (apex, corners on edge k sorted along the edge).
   Corners equal to 10 relative digits are one vertex.
 
-The result is certified per finger: every cap polygon must be non-degenerate and the triangulated
-surface closed (the area-weighted outward normals sum to zero, to 1e-9 of the area). Fingers that
+The result is certified per finger: every cap polygon must be non-degenerate, the triangulated
+surface closed (the area-weighted outward normals sum to zero, to 1e-9 of the area) and every vertex
+inside every row of the FFS, not only the candidate rows (to 1e-9 relative). Fingers that
 fail, or that have more than ``_MAX_ROWS`` candidate rows (the enumeration grows as rows^3), are
 returned as None, and :mod:`handgrasp.batch` uses :func:`grasp.contact_hull` for them, as it does
 for the rank test's failures (so that degenerate reasons and Qhull errors are exactly those of
@@ -84,8 +85,18 @@ def contact_sets(fingers: Sequence[ForceSet], pyramid: FrictionPyramid) -> list[
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):  # extreme scales: None
             res = _enumerate(C[grp, :Rg], R[grp], pyramid)
         for f, r in zip(grp, res):
-            out[f] = r
+            out[f] = r if r is None or _inside(r[0], fingers[f]) else None
     return out
+
+
+#: A vertex of S3 may exceed a row of the FFS by this much (relative), no more.
+_INSIDE_RTOL = 1e-9
+
+
+def _inside(vertices: np.ndarray, fs: ForceSet) -> bool:
+    """Every vertex satisfies every FFS row (not only the candidate rows the enumeration used)."""
+    c = fs.normals / fs.offsets[:, None]
+    return bool(np.all(vertices @ c.T <= 1.0 + _INSIDE_RTOL))
 
 
 def _samples(gen: np.ndarray) -> np.ndarray:
@@ -113,7 +124,8 @@ def _candidate_rows(fingers: Sequence[ForceSet], gen: np.ndarray) -> tuple[np.nd
     ``phi(d) >= c_s . d >= min_k c_s . w_k =: LB_s`` on P_K, and ``c_r . d <= max_k c_r . w_k``, so a
     row whose largest corner value is below ``max_s LB_s`` (or <= 0: phi > 0) is never the max
     (exact). Rows equal to 12 digits are kept once, and rows below one of the rows that attain
-    phi at some sample direction at every corner (hence everywhere on P_K) are dropped. Fingers
+    phi at some sample direction at every corner (hence everywhere on P_K) are dropped, never a whole
+    group of rows equal up to round-off (an exact comparison with a tie-break by row order). Fingers
     with more than ``_MAX_ROWS`` candidates get none (left to Qhull). Returns C (F, R', 3), padded
     with zeros, and R' (0 = left out).
     """
@@ -155,8 +167,17 @@ def _candidate_rows(fingers: Sequence[ForceSet], gen: np.ndarray) -> tuple[np.nd
     VL[segid[li], lpos] = Vk[li]
     LI = np.full(VL.shape[:2], -1)
     LI[segid[li], lpos] = li
-    tol = 1e-12 * np.abs(Vk)
-    dom = np.all(VL[segid] >= (Vk - tol)[:, None, :], axis=2) & (LI[segid] != np.arange(len(ki))[:, None])
+    # Dropping is the one step here that can lose a facet, so it must never drop every member of a
+    # group of rows equal up to round-off (the 12-digit merge above can split such a group at a
+    # rounding boundary, and within the tolerance each member "dominates" the others): of rows
+    # equal to the tolerance at every corner only the later ones are dropped. The vertices are
+    # checked against every row of the finger afterwards (contact_sets), so a wrong drop can only
+    # send a finger to Qhull, never change its S3.
+    me = np.arange(len(ki))[:, None]
+    tol = (1e-12 * np.abs(Vk))[:, None, :]
+    ge = np.all(VL[segid] >= Vk[:, None, :] - tol, axis=2)
+    le = np.all(VL[segid] <= Vk[:, None, :] + tol, axis=2)
+    dom = ge & (LI[segid] != me) & (~le | (LI[segid] < me))
     keep[ki[np.any(dom, axis=1)]] = False
     Rn = np.bincount(fid[keep], minlength=F)
     Rn[Rn > _MAX_ROWS] = 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import weakref
 
@@ -182,6 +183,61 @@ def test_qhull_free_contact_sets_equal_contact_hull(designs, human_pair, K, cone
         e = np.sort(np.vstack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
         _, counts = np.unique(e, axis=0, return_counts=True)
         assert np.all(counts == 2)
+
+
+def _split_duplicates(fs: ForceSet) -> ForceSet:
+    """``fs`` with every row replaced by two copies equal up to round-off (2e-15 relative apart) whose
+    y coordinate lies on two sides of a rounding midpoint of the 12-digit duplicate merge: each copy
+    is the larger on one side of the plane y = 0, so both attain phi somewhere."""
+    c = fs.normals / fs.offsets[:, None]
+    scale = np.abs(c).max()
+    mid = (np.floor(c[:, 1] / scale * 1e12) + 0.5) / 1e12
+    copies = []
+    for side in (-1.0, 1.0):
+        cc = c.copy()
+        cc[:, 1] = (mid + side * 1e-15) * scale
+        copies.append(cc)
+    cc = np.vstack(copies)
+    norm = np.linalg.norm(cc, axis=1)
+    return dataclasses.replace(fs, normals=cc / norm[:, None], offsets=1.0 / norm)
+
+
+def test_rows_equal_up_to_round_off_keep_their_facet(designs):
+    """A group of rows equal up to round-off that the 12-digit merge splits must keep one member.
+
+    Found across BLAS kernels: on one CPU such a pair of rows "dominated" each other within the
+    tolerance, both were dropped, and S3 (so the grasp quality) came out too large by up to 21 %.
+    """
+    pyr = friction_pyramid(0.5, 8, "inscribed")
+    hs = np.hstack([pyr.normals, np.zeros((8, 1))])
+    fingers = [_split_duplicates(f) for p in designs[:40] for f in p]
+    got = s3batch.contact_sets(fingers, pyr)
+    assert sum(g is not None for g in got) >= 0.7 * len(fingers)  # the vectorised path is used
+    for fs, g in zip(fingers, got):
+        rvol = grasp.contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * grasp.NORMAL, hs)[3]
+        if g is not None:
+            assert g[3] == pytest.approx(rvol, rel=1e-9)
+
+
+def test_a_wrongly_dropped_row_sends_the_finger_to_qhull(designs, monkeypatch):
+    """The containment certificate: with a needed row pruned, S3 is never wrong, only left to Qhull."""
+    pyr = friction_pyramid(0.5, 8, "inscribed")
+    hs = np.hstack([pyr.normals, np.zeros((8, 1))])
+    gen = np.asarray(pyr.generators, float)
+    caught = 0
+    for fs in [f for p in designs[:10] for f in p]:
+        rvol = grasp.contact_hull(fs.normals, fs.offsets, 0.5 * fs.miv * grasp.NORMAL, hs)[3]
+        C, R = s3batch._candidate_rows([fs], gen)
+        for drop in range(int(R[0])):
+            keep = [j for j in range(int(R[0])) if j != drop]
+            with monkeypatch.context() as m:
+                m.setattr(s3batch, "_candidate_rows", lambda fingers, g, C=C, R=R, keep=keep: (C[:, keep], R - 1))
+                got = s3batch.contact_sets([fs], pyr)[0]
+            if got is None:
+                caught += 1
+            else:
+                assert got[3] == pytest.approx(rvol, rel=1e-9)
+    assert caught > 0
 
 
 # ------------------------------------------------------------------ repeated fingers (cache)

@@ -4,7 +4,7 @@ Usage::
 
     .venv/bin/python benchmarks/compare_results.py DIR_A DIR_B [--rtol 1e-9] [--bytes]
 
-For every results data file (CSV tables and JSON objects; provenance sidecars, manifests and
+For every results data file (CSV tables, JSON objects and YAML design files; provenance sidecars, manifests and
 ``timings.json`` are left out because they name commits, keys and wall times) it reports whether
 the two copies are byte-identical, and otherwise compares them cell by cell: text, integer and
 boolean cells (sign matrices, classes, accepted steps, flags, rankings) must be identical, floats
@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import yaml
 
 SKIP = ("timings.json", "manifest.json", ".lock", "benchmark.json")
 
@@ -110,6 +111,8 @@ def compare(dir_a: Path, dir_b: Path, rtol: float = 1e-9) -> dict[str, Any]:
             continue
         if rel.endswith(".json"):
             compare_json(json.loads(da), json.loads(db), rtol, rel, problems, stats)
+        elif rel.endswith((".yaml", ".yml")):  # design files written by the search
+            compare_json(yaml.safe_load(da), yaml.safe_load(db), rtol, rel, problems, stats)
         elif rel.endswith(".csv"):
             compare_csv(da, db, rtol, rel, problems, stats)
         else:

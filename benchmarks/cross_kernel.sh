@@ -5,11 +5,13 @@
 #
 # For each kernel (the one OpenBLAS picks for this CPU, then OPENBLAS_CORETYPE=Prescott and
 # =Haswell, set for that command only) it runs the whole paper study from scratch into
-# OUT/<kernel>/paper/ and compares it with the native run (benchmarks/compare_results.py: the same
-# files, identical discrete cells -- designs, rankings, accepted steps, admissibility, flags -- and
-# numbers equal to 1e-9 relative). Then it runs the nbval check of every notebook (their pinned key
-# numbers must come back identically) with that kernel on that kernel's study.
-# Takes about 3 x 10 minutes with 2 workers. Prints one verdict line per kernel; exit 1 on any
+# OUT/<kernel>/paper/, then the nbval check of every notebook (their pinned key numbers must come
+# back identically) with that kernel on that kernel's results (the notebooks add the earlier
+# template reading, the contact variants and the design search), and finally compares everything
+# in OUT/<kernel>/ with the native run (benchmarks/compare_results.py: the same files, identical
+# discrete cells -- designs, rankings, accepted steps, admissibility, flags -- and numbers equal
+# to 1e-9 relative).
+# Takes about 3 x 13 minutes with 2 workers (study 4, notebooks 9). Prints one verdict line per kernel; exit 1 on any
 # disagreement.
 set -u
 cd "$(dirname "$0")/.."
@@ -25,19 +27,21 @@ for kernel in native Prescott Haswell; do
             --no-progress > "$OUT/$kernel.study.log" 2>&1; then
         echo "$kernel: study FAILED (see $OUT/$kernel.study.log)"; status=1; continue
     fi
-    if [ "$kernel" != native ]; then
-        if $PY benchmarks/compare_results.py "$OUT/native/paper" "$OUT/$kernel/paper" > "$OUT/$kernel.compare.log" 2>&1; then
-            echo "$kernel: study $(tail -n 1 "$OUT/$kernel.compare.log")"
-        else
-            echo "$kernel: study $(tail -n 1 "$OUT/$kernel.compare.log")"; status=1
-        fi
-    fi
     echo "== $kernel: nbval of the notebooks on that study"
     if env "${env_kernel[@]}" HANDGRASP_RESULTS="$OUT/$kernel" .venv/bin/pytest notebooks -q \
             > "$OUT/$kernel.nbval.log" 2>&1; then
         echo "$kernel: nbval $(tail -n 1 "$OUT/$kernel.nbval.log")"
     else
         echo "$kernel: nbval FAILED: $(tail -n 1 "$OUT/$kernel.nbval.log")"; status=1
+    fi
+    # everything this kernel computed (the study, and what the notebooks added: the earlier template
+    # reading, the contact variants, the design search) against the native kernel's
+    if [ "$kernel" != native ]; then
+        if $PY benchmarks/compare_results.py "$OUT/native" "$OUT/$kernel" > "$OUT/$kernel.compare.log" 2>&1; then
+            echo "$kernel: results $(tail -n 1 "$OUT/$kernel.compare.log")"
+        else
+            echo "$kernel: results $(tail -n 1 "$OUT/$kernel.compare.log")"; status=1
+        fi
     fi
 done
 exit $status

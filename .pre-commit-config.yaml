@@ -21,8 +21,3 @@ repos:
         language: system
         pass_filenames: false
         stages: [pre-push]
-      - id: no-outside-references
-        name: no reference to documents outside the repository
-        entry: "(\\.\\./shared|method\\.md|fast-metrics\\.md|style\\.md)"
-        language: pygrep
-        exclude: "^(environment\\.lock|\\.pre-commit-config\\.yaml)$"

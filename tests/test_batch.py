@@ -115,7 +115,7 @@ def test_random_designs_all_classes(designs, K, cone):
 
 
 # Strong torsion (small torsion_ratio) moves the weakest wrench onto the x-only facets, cases (a)
-# and (b) of fast-metrics 4.3: those settings test the 2-D hull edges (the default ones do not).
+# and (b) of the book's methods (§ fast-inradius): those settings test the 2-D hull edges (the default ones do not).
 @pytest.mark.parametrize("kw", [dict(mu=0.3, torsion_ratio=3.0), dict(mu=1.2, torsion_ratio=20.0),
                                 dict(ball_radius=0.05, cone_sides=6), dict(cone_sides=5, cone="circumscribed"),
                                 dict(torsion_ratio=0.5), dict(mu=0.1, torsion_ratio=0.05)])

@@ -84,10 +84,22 @@ def test_no_import_cycle_between_modules():
     assert cycle == [], "import cycle: " + " -> ".join(cycle)
 
 
+#: How the developers' notes outside this repository are named (the shared folder beside the checkout,
+#: the method and fast-path notes, the style guide), as patterns; a mention of any of them, even
+#: without its extension, is a reference a user of this repository cannot follow.
+OUTSIDE_DOCUMENTS = (r"\.\./" + "shared", "method" + r"\.md", "fast-" + "metrics", "style" + r"\.md")
+
+
+def test_outside_document_patterns_find_mentions():
+    pattern = re.compile("|".join(OUTSIDE_DOCUMENTS))
+    assert pattern.search("see fast-" + "metrics 4.3") and pattern.search("../" + "shared/paper")
+    assert not pattern.search("see the book's methods (§ fast-inradius)")
+
+
 def test_no_reference_to_documents_outside_the_repository():
     files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    pattern = re.compile(r"\.\./shared|method\.md|fast-metrics\.md|style\.md")
-    hits = [f for f in files if f not in ("environment.lock", ".pre-commit-config.yaml", "tests/test_layout.py")
+    pattern = re.compile("|".join(OUTSIDE_DOCUMENTS))
+    hits = [f for f in files if f not in ("environment.lock", "tests/test_layout.py")
             and (ROOT / f).is_file() and pattern.search((ROOT / f).read_text(encoding="utf-8", errors="ignore"))]
     assert hits == [], hits
 

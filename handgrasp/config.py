@@ -27,11 +27,11 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import yaml
 
 from .errors import ParameterError
 from .params import Bool, Choice, Int, Real, Rule, Str, describe_value, validate
 from .paths import PARAMS_DIR
+from .yamlio import Span, YAMLInputError, kind_of, load_yaml
 
 __all__ = [
     "Param",
@@ -407,6 +407,36 @@ def _resolve_path(source: str | Path, relative_to: Path | None = None) -> Path:
     return PARAMS_DIR / f"{source}.yaml"
 
 
+def _check_as_written(path: Path, key: str, value: Any, span: Span | None) -> None:
+    """One value of a parameter file checked by its rule, reported with the text the user wrote.
+
+    The scenario is validated again as a whole (:func:`_make`); this earlier check only gives the
+    message the file's line and the value as typed (``"0.5"`` in quotes is text, not a number).
+    """
+    if key in FILE_KEYS:  # name and base are read as text whatever they look like
+        return
+    rule = SPEC[key].rule
+    try:
+        rule.check(value)
+    except (TypeError, ValueError):
+        shown = span.text if span is not None else repr(value)
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        where = f"{path}, line {span.line}" if span is not None else str(path)
+        quoted = isinstance(value, str) and shown[:1] in ("'", '"')
+        hint = " (quoted, so YAML reads it as text: remove the quotes)" if quoted and _is_number(value) else ""
+        raise ParameterError(f"{where}: parameter {key!r} = {shown} ({kind_of(value)}) is not allowed: "
+                             f"expected {rule.describe()}{hint}") from None
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def read_file(source: str | Path, _seen: tuple[Path, ...] = (), _relative_to: Path | None = None
               ) -> tuple[dict[str, Any], str]:
     """The raw values of a parameter file with its ``base`` chain resolved, and the scenario name.
@@ -432,19 +462,23 @@ def read_file(source: str | Path, _seen: tuple[Path, ...] = (), _relative_to: Pa
     if path.resolve() in _seen:
         raise ParameterError(f"{path}: 'base' chain loops back to itself ({' -> '.join(map(str, _seen))})")
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        raw, spans = load_yaml(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         known = ", ".join(sorted(p.stem for p in PARAMS_DIR.glob("*.yaml")))
         raise ParameterError(f"parameter file {path} does not exist (named scenarios: {known})") from None
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ParameterError(f"parameter file {path} is not readable YAML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"parameter file {path} is not readable: {exc}") from None
+    except YAMLInputError as exc:
+        raise ParameterError(f"parameter file {path} is not valid YAML: {exc}") from None
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):
-        raise ParameterError(f"{path}: a parameter file must be a mapping of name: value, got {type(raw).__name__}")
+        raise ParameterError(f"{path}: a parameter file must be a mapping of name: value, got {kind_of(raw)}")
     for key in raw:
         if not isinstance(key, str) or (key not in SPEC and key not in FILE_KEYS):
             raise _unknown(str(key), str(path))
+    for key, value in raw.items():
+        _check_as_written(path, key, value, spans.at((key,)))
     name = str(raw.get("name") or path.stem)
     base = raw.get("base")
     if base is None:

@@ -51,6 +51,7 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,7 +60,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
-import yaml
 
 from . import config, human, kinematics, robot, structure
 from .errors import DesignFileError, HandgraspError
@@ -67,6 +67,7 @@ from .forceset import ForceSet
 from .params import Choice, Real, Rule, Str
 from .paths import ROOT
 from .quality import GraspQuality, grasp_quality
+from .yamlio import Span, Spans, YAMLInputError, dump_yaml, kind_of, load_yaml
 
 __all__ = [
     "KINDS",
@@ -208,32 +209,31 @@ class Design:
 # reading and checking
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects a key given twice in one mapping (PyYAML would keep the last silently)."""
-
-
-def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-    seen: set[Any] = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if isinstance(key, (str, int, float, bool)) and key in seen:
-            raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice",
-                                                    key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
 class _Reader:
     """Validation helpers that prefix every message with the file and the field."""
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, spans: Spans | None = None) -> None:
         self.source = source
+        self.spans = spans if spans is not None else Spans()
+
+    def span(self, field: str) -> Span | None:
+        """Where the file wrote ``field`` (``index.tensions_N[3] (tendon 4)``), or None (a default, a mapping)."""
+        bare = re.sub(r" \([^)]*\)", "", field)
+        path = tuple(int(i) if i else k for k, i in re.findall(r"([^.\[\]]+)|\[(\d+)\]", bare))
+        return self.spans.at(path) if field else None
 
     def fail(self, field: str, problem: str) -> DesignFileError:
-        return DesignFileError(f"{self.source}: {field}: {problem}" if field else f"{self.source}: {problem}")
+        span = self.span(field)
+        where = f"{self.source}, line {span.line}" if span is not None else self.source
+        return DesignFileError(f"{where}: {field}: {problem}" if field else f"{where}: {problem}")
+
+    def shown(self, value: Any, field: str) -> str:
+        """A value in a message: as the file wrote it (with how YAML read it), else its Python form."""
+        span = self.span(field)
+        if span is None:
+            return _shown(value)
+        text = span.text if len(span.text) <= 80 else span.text[:77] + "..."
+        return f"{text} ({kind_of(value)})"
 
     def keys(self, section: Mapping[Any, Any], field: str, allowed: Sequence[str]) -> None:
         for key in section:
@@ -246,7 +246,7 @@ class _Reader:
 
     def mapping(self, value: Any, field: str) -> Mapping[str, Any]:
         if not isinstance(value, Mapping):
-            raise self.fail(field, f"expected a mapping of key: value, got {_shown(value)}")
+            raise self.fail(field, f"expected a mapping of key: value, got {self.shown(value, field)}")
         return value
 
     def scalar(self, value: Any, field: str, rule: Rule, unit: str = "") -> Any:
@@ -254,16 +254,16 @@ class _Reader:
             return rule.check(value)
         except (TypeError, ValueError):
             hint = ""
-            if isinstance(value, str) and _parses_as_float(value):
-                hint = (f" (it was read as text: YAML 1.1 reads numbers like 3e-2 as strings; write "
-                        f"{float(value)!r}, with a decimal point)")
+            span = self.span(field)
+            if isinstance(value, str) and _parses_as_float(value) and span is not None and span.text[:1] in "'\"":
+                hint = " (quoted, so YAML reads it as text: remove the quotes)"
             unit_text = f" {unit}" if unit else ""
-            raise self.fail(field, f"{_shown(value)} is not allowed: expected {rule.describe()}{unit_text}{hint}"
-                            ) from None
+            raise self.fail(field, f"{self.shown(value, field)} is not allowed: expected {rule.describe()}"
+                            f"{unit_text}{hint}") from None
 
     def sequence(self, value: Any, field: str, n: int, what: str) -> list[Any]:
         if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence):
-            raise self.fail(field, f"expected a list of {n} {what}, got {_shown(value)}")
+            raise self.fail(field, f"expected a list of {n} {what}, got {self.shown(value, field)}")
         if len(value) != n:
             raise self.fail(field, f"expected {n} {what}, got {len(value)}")
         return list(value)
@@ -332,18 +332,14 @@ def load_design(path: str | Path) -> Design:
     except (OSError, UnicodeDecodeError) as exc:
         raise DesignFileError(f"design file {path} is not readable: {exc}") from None
     try:
-        raw = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no arbitrary objects
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        context = f"{exc.context}: " if exc.context else ""
-        raise DesignFileError(f"{path}: not valid YAML{where}: {context}{exc.problem}") from None
-    except yaml.YAMLError as exc:
-        raise DesignFileError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
-    return parse_design(raw, source=str(path), default_name=p.stem)
+        raw, spans = load_yaml(text)  # the strict reader: YAML 1.2 numbers, no duplicate keys, no objects
+    except YAMLInputError as exc:
+        raise DesignFileError(f"{path}: not valid YAML: {exc}") from None
+    return parse_design(raw, source=str(path), default_name=p.stem, spans=spans)
 
 
-def parse_design(raw: Any, *, source: str = "<mapping>", default_name: str = "design") -> Design:
+def parse_design(raw: Any, *, source: str = "<mapping>", default_name: str = "design",
+                 spans: Spans | None = None) -> Design:
     """Validate a design given as a mapping (the content of a design file).
 
     Parameters
@@ -355,6 +351,9 @@ def parse_design(raw: Any, *, source: str = "<mapping>", default_name: str = "de
         Named in error messages (the file path).
     default_name : str
         The design's name when the mapping has none.
+    spans : Spans, optional
+        Lines and source text of the file's values (:func:`handgrasp.yamlio.load_yaml`), so that
+        messages quote what the file says.
 
     Returns
     -------
@@ -365,7 +364,7 @@ def parse_design(raw: Any, *, source: str = "<mapping>", default_name: str = "de
     DesignFileError
         Naming the field and what is allowed.
     """
-    rd = _Reader(source)
+    rd = _Reader(source, spans)
     if raw is None:
         raise rd.fail("", "the design file is empty; it needs at least 'index' and 'thumb' sections "
                       "(or 'kind: human')")
@@ -421,7 +420,7 @@ def _signs(rd: _Reader, value: Any, field: str, n: int, names: Sequence[str]) ->
     if isinstance(value, str):  # the compact study form "++-/0+-"
         if "/" not in value:
             raise rd.fail(field, f"expected {n} rows (a list of strings like '+ - 0 ...', one per joint "
-                          f"{', '.join(names)}), or one string of rows joined by '/', got {_shown(value)}")
+                          f"{', '.join(names)}), or one string of rows joined by '/', got {rd.shown(value, field)}")
         value = value.split("/")
     rows = rd.sequence(value, field, n, f"rows (one per joint: {', '.join(names)})")
     out = []
@@ -432,7 +431,7 @@ def _signs(rd: _Reader, value: Any, field: str, n: int, names: Sequence[str]) ->
         elif isinstance(row, Sequence):
             cells = list(row)
         else:
-            raise rd.fail(where, f"expected a string like '+ - 0 +' or a list of -1/0/+1, got {_shown(row)}")
+            raise rd.fail(where, f"expected a string like '+ - 0 +' or a list of -1/0/+1, got {rd.shown(row, where)}")
         vals = [_sign_cell(c) for c in cells]
         bad = next((c for c, v in zip(cells, vals) if v is None), None)
         if bad is not None or not cells:
@@ -455,7 +454,8 @@ def _arms(rd: _Reader, value: Any, field: str, n: int, names: Sequence[str]) -> 
     for i, row in enumerate(rows):
         where = f"{field}[{i}] ({names[i]})"
         if isinstance(row, (str, bytes, Mapping)) or not isinstance(row, Sequence):
-            raise rd.fail(where, f"expected a list of signed moment arms (mm), one per tendon, got {_shown(row)}")
+            raise rd.fail(where, "expected a list of signed moment arms (mm), one per tendon, got "
+                          f"{rd.shown(row, where)}")
         out.append([rd.scalar(v, f"{where}[{j}]", _ARM, "mm") for j, v in enumerate(row)])
     lengths = {len(r) for r in out}
     if len(lengths) != 1:
@@ -629,7 +629,7 @@ def dump_design(design: Design, header: str | None = None) -> str:
     str
         Loads back with :func:`load_design` to an equal design (floats are written exactly).
     """
-    body = yaml.safe_dump(to_mapping(design), sort_keys=False, default_flow_style=None, width=120)
+    body = dump_yaml(to_mapping(design))
     lead = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines()) if header else ""
     return lead + body
 

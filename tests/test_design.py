@@ -325,12 +325,11 @@ BAD = [
     ("centre-range", _set("thumb.centres", [0, 0, 1.5, 0, 0]), ["thumb.centres[2] (MP ab-ad)", "[-1.0, 1.0]"]),
     ("tension-negative", _set("index.tensions_N", [95.5] * 7 + [-1]), ["index.tensions_N[7] (tendon 8)", "-1",
                                                                        "(0.0, 100000.0]", "N"]),
-    ("tension-text", _set("index.tensions_N", [95.5] * 7 + ["lots"]), ["index.tensions_N[7]", "'lots' (str)"]),
-    ("tension-bool", _set("index.tensions_N", [95.5] * 7 + [True]), ["index.tensions_N[7]", "True (bool)"]),
-    ("mu-range", _set("grasp", {"mu": 7}), ["grasp.mu", "7 (int)", "[0.0, 5.0]"]),
-    ("cone-choice", _set("grasp", {"cone": "round"}), ["grasp.cone", "'round'", "'inscribed', 'circumscribed'"]),
+    ("tension-text", _set("index.tensions_N", [95.5] * 7 + ["lots"]), ["index.tensions_N[7]", "lots (text)"]),
+    ("tension-bool", _set("index.tensions_N", [95.5] * 7 + [True]), ["index.tensions_N[7]", "true (a boolean)"]),
+    ("mu-range", _set("grasp", {"mu": 7}), ["grasp.mu", "7 (an integer)", "[0.0, 5.0]"]),
+    ("cone-choice", _set("grasp", {"cone": "round"}), ["grasp.cone", "round (text)", "'inscribed', 'circumscribed'"]),
     ("cone-sides", _set("grasp", {"cone_sides": 2}), ["grasp.cone_sides", "an integer in [3, 512]"]),
-    ("ball-radius-text", _set("grasp", {"ball_radius": "3e-2"}), ["grasp.ball_radius", "decimal point", "0.03"]),
     ("contact-position", _set("index.contact_position", 0.0), ["index.contact_position", "(0.0, 1.0]"]),
     ("contact-tilt", _set("thumb.contact_tilt_deg", 90), ["thumb.contact_tilt_deg", "[-60.0, 60.0]"]),
     ("sign-entry", _set("index.signs", ["+ x 0 0 0 0 0 0"] + _INADMISSIBLE_DIP[1:]),
@@ -350,7 +349,7 @@ BAD = [
     ("unknown-finger-key", _set("index.tension_N", [1.0] * 8), ["index.tension_N", "unknown key",
                                                                 "did you mean tensions_N", "allowed keys in index"]),
     ("unknown-grasp-key", _set("grasp", {"friction": 0.5}), ["grasp.friction", "unknown key", "mu, torsion_ratio"]),
-    ("kind", _set("kind", "alien"), ["kind", "'alien'", "'robot', 'human'"]),
+    ("kind", _set("kind", "alien"), ["kind", "alien (text)", "'robot', 'human'"]),
     ("human-with-fingers", _set("kind", "human"), ["index", "kind: human", "kind: robot"]),
     # admissibility and geometry
     ("inadmissible-signs", _set("index.signs", _INADMISSIBLE_DIP),
@@ -410,3 +409,59 @@ def test_errors_are_handgrasp_errors_and_evaluate_checks_its_argument():
 def test_relative_paths_resolve_from_the_repository_root(monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)
     assert design.load_design("designs/human.yaml").kind == "human"
+
+
+# --------------------------------------------------------------------------- the strict YAML reader
+
+def test_numbers_are_read_as_yaml_1_2_numbers(tmp_path):
+    # YAML 1.1 (PyYAML's default) reads 5e-1 and 3e-2 as strings; typed so they are the paper's settings
+    text = (DESIGNS / "human.yaml").read_text()
+    text = text.replace("mu: 0.5 ", "mu: 5e-1 ").replace("ball_radius: 0.03 ", "ball_radius: 3e-2 ")
+    text = text.replace("torsion_ratio: 7.0 ", "torsion_ratio: +7 ")
+    assert "mu: 5e-1" in text and "ball_radius: 3e-2" in text and "torsion_ratio: +7" in text
+    d = design.load_design(_write(tmp_path, text))
+    assert (d.grasp["mu"], d.grasp["ball_radius"], d.grasp["torsion_ratio"]) == (0.5, 0.03, 7.0)
+    assert design.evaluate(d)["grasp_quality"] == design.evaluate(design.load_design(DESIGNS / "human.yaml"))[
+        "grasp_quality"]
+    robot_text = (DESIGNS / "intuitive_2n.yaml").read_text().replace("tensions_N: [95.5, ", "tensions_N: [9.55e1, ")
+    assert "[9.55e1, " in robot_text
+    assert design.load_design(_write(tmp_path, robot_text, "robot.yaml")).index.tensions_N[0] == 95.5
+
+
+def test_a_key_given_twice_is_an_error_naming_the_key_and_the_lines(tmp_path):
+    p = _write(tmp_path, "kind: human\ngrasp:\n  mu: 0.5\n  cone_sides: 8\n  mu: 0.8\n")
+    with pytest.raises(DesignFileError, match=r"mine\.yaml: not valid YAML: line 5: key 'mu' is given twice "
+                                              r"\(first on line 3\)"):
+        design.load_design(p)
+
+
+@pytest.mark.parametrize("text, needles", [
+    pytest.param('kind: human\ngrasp:\n  ball_radius: "3e-2"\n',
+                 ["line 3", "grasp.ball_radius", '"3e-2" (text)', "remove the quotes"], id="quoted-number"),
+    pytest.param("kind: human\ngrasp:\n  mu: yes\n", ["line 3", "grasp.mu", "yes (text)"], id="yaml-1.1-boolean"),
+    pytest.param("kind: human\ngrasp:\n  cone_sides: 8.0\n", ["line 3", "8.0 (a real number)", "an integer"],
+                 id="real-for-integer"),
+])
+def test_a_wrong_value_is_reported_as_written(tmp_path, text, needles):
+    p = _write(tmp_path, text)
+    with pytest.raises(DesignFileError) as info:
+        design.load_design(p)
+    msg = str(info.value)
+    assert msg.startswith(str(p)), msg
+    for needle in needles:
+        assert needle in msg, f"{needle!r} not in {msg!r}"
+
+
+def test_yaml_1_1_words_and_dates_are_text(tmp_path):
+    d = design.load_design(_write(tmp_path, "kind: human\nname: no\ndescription: 2024-01-01\n"))
+    assert (d.name, d.description) == ("no", "2024-01-01")
+
+
+def test_a_written_design_reads_back_equal_even_with_number_like_names(tmp_path):
+    d = design.load_design(DESIGNS / "intuitive_2n.yaml")
+    d2 = design.parse_design({**design.to_mapping(d), "name": "1e-9", "description": "yes"})
+    p = tmp_path / "back.yaml"
+    p.write_text(design.dump_design(d2))
+    back = design.load_design(p)
+    assert (back.name, back.description) == ("1e-9", "yes")
+    assert np.array_equal(back.index.moment_arms_mm, d.index.moment_arms_mm)

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import papermill as pm
 import pytest
-import yaml
 from papermill.exceptions import PapermillExecutionError
 
 from handgrasp import config
 from handgrasp.errors import ParameterError
 from handgrasp.paths import NOTEBOOKS_DIR, PARAMS_DIR, ROOT
+from handgrasp.yamlio import load_yaml
 
 
 def _run(notebook: str, tmp_path: Path, **kw):
@@ -66,13 +66,54 @@ def test_every_file_key_is_a_parameter_and_every_value_valid():
     for path in sorted(PARAMS_DIR.glob("*.yaml")):
         scen = config.load(path)
         assert set(scen) == set(config.SPEC)
-        raw = yaml.safe_load(path.read_text())
+        raw, _ = load_yaml(path.read_text())
         assert set(raw) <= set(config.SPEC) | set(config.FILE_KEYS), path
 
 
 def test_paper_file_sets_every_parameter_once():
-    raw = yaml.safe_load((PARAMS_DIR / "paper.yaml").read_text())
+    raw, _ = load_yaml((PARAMS_DIR / "paper.yaml").read_text())  # the strict reader refuses a key given twice
     assert set(raw) - set(config.FILE_KEYS) == set(config.SPEC)
+
+
+# ---------------------------------------------------------------------------------- the strict YAML reader
+
+def test_numbers_are_read_as_yaml_1_2_numbers(tmp_path: Path):
+    # YAML 1.1 (PyYAML's default) reads 5e-1, 1e-9 and 3e-2 as strings: these are the values as typed
+    f = tmp_path / "mine.yaml"
+    f.write_text("base: paper\nmu: 5e-1\nmin_relative_gain: 1e-9\nball_radius: 3e-2\ntorsion_ratio: +7\n"
+                 "n_per_class: +010\n")
+    scen = config.load(f)
+    assert (scen["mu"], scen["min_relative_gain"], scen["ball_radius"]) == (0.5, 1e-9, 0.03)
+    assert scen["torsion_ratio"] == 7.0 and scen["n_per_class"] == 10  # decimal, not YAML 1.1's octal 8
+    f.write_text("mu: .5\n")
+    assert config.load(f)["mu"] == 0.5 and config.load(f).name == "mine"
+
+
+def test_a_key_given_twice_is_an_error_naming_the_key_and_the_lines(tmp_path: Path):
+    f = tmp_path / "mine.yaml"
+    f.write_text("# two values of mu\nmu: 0.5\ncone_sides: 8\nmu: 3\n")
+    with pytest.raises(ParameterError, match=r"mine\.yaml.*line 4: key 'mu' is given twice \(first on line 2\)"):
+        config.load(f)
+
+
+@pytest.mark.parametrize("text, needles", [
+    pytest.param('mu: "0.5"\n', ["line 1", "'mu' = \"0.5\" (text)", "a real number in [0.0, 5.0]", "remove the quotes"],
+                 id="quoted-number"),
+    pytest.param("cone: inscribed\ncone_sides: 8.5\n", ["line 2", "'cone_sides' = 8.5 (a real number)",
+                                                         "an integer in [3, 512]"], id="real-for-integer"),
+    pytest.param("mu: yes\n", ["line 1", "'mu' = yes (text)", "a real number"], id="yaml-1.1-boolean-is-text"),
+    pytest.param("mu: 2024-01-01\n", ["'mu' = 2024-01-01 (text)"], id="no-dates"),
+    pytest.param("mu: [0.5, 0.6]\n", ["'mu' = [0.5, 0.6] (a list)"], id="list"),
+])
+def test_a_wrong_value_is_reported_as_written(tmp_path: Path, text, needles):
+    f = tmp_path / "mine.yaml"
+    f.write_text(text)
+    with pytest.raises(ParameterError) as info:
+        config.load(f)
+    msg = str(info.value)
+    assert msg.startswith(str(f)), msg
+    for needle in needles:
+        assert needle in msg, f"{needle!r} not in {msg!r}"
 
 
 def test_a_bad_file_names_the_file_the_key_and_the_range(tmp_path: Path):

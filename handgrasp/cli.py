@@ -11,9 +11,10 @@ evaluate  score a hand-design file (designs/*.yaml): grasp quality, MIVs, floors
 search  design search past the paper's protocol on Dask (greedy baseline vs. local search, same budget)
 params  every parameter of the scenarios: default, allowed values, unit, meaning
 
-Errors are one line on stderr, ``error: …``, with exit status 2 (bad input), 1 (a failed step), 130
-(interrupted by Ctrl-C or SIGTERM; rerun the same command to resume) or 141 (stdout closed, e.g.
-piped into ``head``). No traceback is printed for an expected failure.
+Errors are one line on stderr, ``error: …``, with exit status 2 (bad input), 1 (a failed step, such
+as a Dask scheduler lost mid-way), 130 (interrupted by Ctrl-C or SIGTERM; rerun the same command to
+resume) or 141 (stdout closed, e.g. piped into ``head``). No traceback is printed for an expected
+failure.
 """
 
 from __future__ import annotations
@@ -31,7 +32,15 @@ from .book import pinning as book_pin
 from .book.build import build as build_book
 from .book.runner import BuildError, parse_value
 from .errors import HandgraspError, ParameterError
-from .executor import Terminated, terminate_on_sigterm
+from .executor import (
+    DEFAULT_WORKER_TIMEOUT,
+    WAIT_REPORT_SECONDS,
+    SchedulerLostError,
+    Terminated,
+    check_worker_timeout,
+    terminate_on_sigterm,
+    worker_timeout,
+)
 from .provenance import record
 from .study.schema import STAGES
 
@@ -165,8 +174,10 @@ def _cmd_study(args: argparse.Namespace) -> int:
         raise ParameterError("give either --config NAME or -f FILE, not both")
     scen = config.load(args.file or args.config or "paper", **dict(args.param))
     stages = None if args.stages is None else [s.strip() for s in args.stages.split(",") if s.strip()]
-    root = study.run_study(scen, out=args.out, workers=args.workers, force=args.force, stages=stages,
-                           progress=False if args.no_progress else None, wait=args.wait, scheduler=args.scheduler)
+    with worker_timeout(_seconds(args.worker_timeout)):
+        root = study.run_study(scen, out=args.out, workers=args.workers, force=args.force, stages=stages,
+                               progress=False if args.no_progress else None, wait=args.wait,
+                               scheduler=args.scheduler)
     print(f"results in {root}")
     return 0
 
@@ -182,6 +193,7 @@ def _add_study(sub: Any) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the jobs on Dask: 'local' (a local cluster of --workers processes) or the address of "
                         "a scheduler whose workers see the results folder; results do not depend on it")
+    _add_worker_timeout(p)
     p.add_argument("--force", action="store_true", help="recompute every stage even if cached")
     p.add_argument("--stages", default=None, help=f"comma-separated stages to run (with their upstream): "
                    f"{', '.join(STAGES)}")
@@ -299,6 +311,19 @@ def _positive_int(name: str, text: str | None) -> int | None:
     return value
 
 
+def _seconds(text: str | None) -> float | None:
+    """``--worker-timeout`` as a number of seconds > 0 (one-line SchedulerError otherwise)."""
+    return None if text is None else check_worker_timeout(text)
+
+
+def _add_worker_timeout(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--worker-timeout", default=None, metavar="SECONDS",
+                   help="with --scheduler ADDRESS: how long the cluster may have no worker (before the work, or "
+                   "after every worker left) before the command stops with an error; meanwhile 'waiting for workers "
+                   f"at ADDRESS: 0 connected' is printed every {WAIT_REPORT_SECONDS:g} s (default: "
+                   f"{DEFAULT_WORKER_TIMEOUT:g})")
+
+
 def _cmd_search(args: argparse.Namespace) -> int:
     from . import search  # Dask and the optimisers only for this command
     from .errors import SearchError
@@ -313,7 +338,8 @@ def _cmd_search(args: argparse.Namespace) -> int:
         config.check("search_budget", budget)
     scen = config.load(args.file or args.config or "paper", **dict(args.param))
     root = search.run_search(scen, out=args.out, workers=workers, scheduler=args.scheduler, budget=budget,
-                             force=args.force, progress=False if args.no_progress else None, wait=args.wait)
+                             force=args.force, progress=False if args.no_progress else None, wait=args.wait,
+                             worker_timeout=_seconds(args.worker_timeout))
     res = json.loads((root / "search.json").read_text())  # just written or verified (never recomputed here)
     c = res["comparison"]
     print(f"budget: {res['budget']['per_optimiser']} grasp-quality evaluations per optimiser")
@@ -344,6 +370,7 @@ def _add_search(sub: Any) -> None:
                    "e.g. tcp://host:8786 (instead of --workers)")
     p.add_argument("--budget", default=None, metavar="N", help="grasp-quality evaluations per optimiser "
                    "(default: the scenario's search_budget)")
+    _add_worker_timeout(p)
     p.add_argument("--force", action="store_true", help="recompute even if cached")
     p.add_argument("--wait", action="store_true", help="if another search uses the folder, wait for it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -416,6 +443,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
         print(f"{what}: rerun the same command to resume from the last checkpoints", file=sys.stderr)
         return 130
+    except SchedulerLostError as exc:  # not bad input: a step failed, and a rerun resumes it
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except HandgraspError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

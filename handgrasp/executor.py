@@ -22,6 +22,14 @@ merges two jobs; results are put back in job order whatever order they finish in
 exception inside a job is retried ``retries`` times and then re-raised. Ctrl-C or SIGTERM cancels the
 tasks and closes the client (and the local cluster, whose worker processes also exit when the parent
 process dies).
+
+An existing cluster is watched, never waited on silently: while no worker is connected (before the
+work, or after every worker left mid-way) the log says ``waiting for workers at ADDRESS: 0
+connected`` every :data:`WAIT_REPORT_SECONDS`, and after ``worker_timeout`` seconds
+(:data:`DEFAULT_WORKER_TIMEOUT`, ``--worker-timeout`` of the commands) the run stops with a
+:class:`SchedulerError`; the worker count is logged when the work starts. A scheduler that goes away
+mid-way ends in one :class:`SchedulerLostError` line (what was lost, how many jobs had finished, that
+their checkpoints are kept and that rerunning the same command resumes).
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import logging
+import math
 import multiprocessing
 import os
 import re
@@ -37,15 +46,32 @@ import sys
 import threading
 import time
 import uuid
-from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+from collections.abc import Iterator
+from concurrent.futures import FIRST_EXCEPTION, CancelledError, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from typing import Any, Callable, Sequence
 
 from tqdm import tqdm
 
+from .errors import SchedulerError
+
 __all__ = ["Terminated", "map_ordered", "terminate_on_sigterm", "default_workers", "check_scheduler",
-           "SCHEDULER_SCHEMES"]
+           "SCHEDULER_SCHEMES", "DEFAULT_WORKER_TIMEOUT", "WAIT_REPORT_SECONDS", "check_worker_timeout",
+           "worker_timeout", "SchedulerLostError"]
+
+#: Seconds an existing Dask cluster may have no worker (before or during the work) before the run
+#: stops with a named error; ``--worker-timeout`` of ``handgrasp search`` / ``study`` changes it.
+DEFAULT_WORKER_TIMEOUT = 60.0
+#: Seconds between two "waiting for workers" lines.
+WAIT_REPORT_SECONDS = 5.0
+# the timeout map_ordered uses when its caller gives none (the study's stages do not pass one)
+_worker_timeout = [DEFAULT_WORKER_TIMEOUT]
 
 _PR_SET_PDEATHSIG = 1
+
+
+class SchedulerLostError(SchedulerError):
+    """The scheduler of an existing Dask cluster went away mid-way (finished jobs stay checkpointed)."""
 
 
 class Terminated(KeyboardInterrupt):
@@ -112,8 +138,6 @@ def check_scheduler(scheduler: str | None) -> str | None:
     SchedulerError
         Anything else, naming what is allowed.
     """
-    from .errors import SchedulerError
-
     if scheduler is None or scheduler == "local":
         return scheduler
     if isinstance(scheduler, str) and re.fullmatch(rf"({'|'.join(SCHEDULER_SCHEMES)})://[^\s/]+(:\d+)?/?", scheduler):
@@ -122,9 +146,43 @@ def check_scheduler(scheduler: str | None) -> str | None:
                          f"like tcp://host:8786 (schemes: {', '.join(SCHEDULER_SCHEMES)})")
 
 
+def check_worker_timeout(seconds: Any) -> float:
+    """``seconds`` as a worker timeout: a real number > 0 (one-line :class:`SchedulerError` otherwise)."""
+    try:
+        value = float(seconds)
+    except (TypeError, ValueError):
+        value = math.nan
+    if isinstance(seconds, bool) or not (0 < value < math.inf):
+        raise SchedulerError(f"worker timeout {seconds!r} is not allowed: expected a number of seconds > 0")
+    return value
+
+
+@contextmanager
+def worker_timeout(seconds: float | None) -> Iterator[None]:
+    """Within the block, :func:`map_ordered` waits at most ``seconds`` for Dask workers (None: unchanged).
+
+    For callers that cannot pass ``worker_timeout`` down to :func:`map_ordered` (``handgrasp study``
+    reaches it through its stages).
+    """
+    if seconds is None:
+        yield
+        return
+    old = _worker_timeout[0]
+    _worker_timeout[0] = check_worker_timeout(seconds)
+    try:
+        yield
+    finally:
+        _worker_timeout[0] = old
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
 def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int = 1,
                 progress: bool = False, desc: str = "", scheduler: str | None = None,
-                on_result: Callable[[int, Any], None] | None = None, retries: int = 1) -> list[Any]:
+                on_result: Callable[[int, Any], None] | None = None, retries: int = 1,
+                worker_timeout: float | None = None, log: Callable[[str], None] | None = None) -> list[Any]:
     """``[fn(job) for job in jobs]``, in worker processes when ``workers > 1`` or on a Dask cluster.
 
     Parameters
@@ -150,6 +208,11 @@ def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int =
     retries : int
         Dask only: reruns of a job that raised before its exception is re-raised (a worker that died
         is always replaced by the scheduler).
+    worker_timeout : float, optional
+        Existing Dask cluster only: seconds it may have no worker before :class:`SchedulerError`
+        (default :data:`DEFAULT_WORKER_TIMEOUT`, or the value of a :func:`worker_timeout` block).
+    log : callable, optional
+        Existing Dask cluster only: receives the waiting and worker-count lines (default: stderr).
 
     Returns
     -------
@@ -159,14 +222,18 @@ def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int =
     Raises
     ------
     SchedulerError
-        A bad ``scheduler``, an unreachable scheduler, or a task whose workers kept dying.
+        A bad ``scheduler``, an unreachable scheduler, no worker within ``worker_timeout``, or a task
+        whose workers kept dying.
+    SchedulerLostError
+        The scheduler of an existing cluster went away mid-way.
     """
     scheduler = check_scheduler(scheduler)
+    timeout = _worker_timeout[0] if worker_timeout is None else check_worker_timeout(worker_timeout)
     jobs = list(jobs)
     bar = tqdm(total=len(jobs), desc=desc, disable=not progress, leave=False, file=sys.stderr)
     try:
         if scheduler is not None and not (scheduler == "local" and (workers <= 1 or len(jobs) <= 1)):
-            return _map_dask(fn, jobs, workers, scheduler, bar, on_result, retries, desc)
+            return _map_dask(fn, jobs, workers, scheduler, bar, on_result, retries, desc, timeout, log or _stderr)
         if workers <= 1 or len(jobs) <= 1:
             out = []
             for i, j in enumerate(jobs):
@@ -200,15 +267,79 @@ def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int =
         bar.close()
 
 
+class _WorkerWatch:
+    """Counts the workers of an existing cluster; says so while there are none, gives up after a timeout."""
+
+    def __init__(self, client: Any, address: str, timeout: float, log: Callable[[str], None]) -> None:
+        self.client, self.address, self.timeout, self.log = client, address, timeout, log
+        self.since: float | None = None  # when the cluster was last seen without workers
+        self.next_report = 0.0
+
+    def count(self) -> int:
+        return len(self.client.nthreads())
+
+    def check(self, done: int | None = None, total: int = 0) -> int:
+        """The number of workers now; while there are none, logs every few seconds and, after the timeout, raises.
+
+        ``done`` is None before the work (then :class:`SchedulerError`: no worker came), else the jobs
+        finished so far (then :class:`SchedulerLostError`: the cluster lost every worker mid-way).
+        """
+        n = self.count()
+        now = time.monotonic()
+        if n:
+            self.since = None
+            return n
+        if self.since is None:
+            self.since, self.next_report = now, now
+        if now - self.since >= self.timeout:
+            if done is None:
+                raise SchedulerError(f"no worker connected to the Dask scheduler at {self.address} within "
+                                     f"{self.timeout:g} s; start workers with `dask worker {self.address}`, or wait "
+                                     "longer with --worker-timeout SECONDS")
+            raise SchedulerLostError(f"lost every worker of the Dask cluster at {self.address} (none for "
+                                     f"{self.timeout:g} s) after {done} of {total} job(s); the finished jobs' "
+                                     f"checkpoints are kept: start workers (`dask worker {self.address}`) and rerun "
+                                     "the same command to resume")
+        if now >= self.next_report:
+            self.log(f"waiting for workers at {self.address}: 0 connected")
+            self.next_report = now + WAIT_REPORT_SECONDS
+        return 0
+
+
+def _nothing() -> None:
+    pass
+
+
+def _quiet_distributed() -> Callable[[], None]:
+    """Silence distributed's own logging (its reconnect attempts log tracebacks); returns the undo.
+
+    Each of distributed's loggers has its own level (from dask's config), so each is raised; loggers
+    made later inherit the parent's.
+    """
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+
+    def undo() -> None:
+        for n, level in levels.items():
+            logging.getLogger(n).setLevel(level)
+
+    return undo
+
+
 def _map_dask(fn: Callable[[Any], Any], jobs: list[Any], workers: int, scheduler: str, bar: Any,
-              on_result: Callable[[int, Any], None] | None, retries: int, desc: str) -> list[Any]:
+              on_result: Callable[[int, Any], None] | None, retries: int, desc: str, worker_timeout: float,
+              log: Callable[[str], None]) -> list[Any]:
     """:func:`map_ordered` on a Dask cluster (``scheduler`` = ``"local"`` or an address)."""
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, LocalCluster
+    from distributed import wait as dask_wait
+    from distributed.comm.core import CommClosedError
     from distributed.scheduler import KilledWorker
 
-    from .errors import SchedulerError
-
     cluster = None
+    watch = None
+    restore_logging: Callable[[], None] = _nothing
     if scheduler == "local":
         cluster = LocalCluster(n_workers=min(int(workers), len(jobs)), threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR,
@@ -216,13 +347,23 @@ def _map_dask(fn: Callable[[Any], Any], jobs: list[Any], workers: int, scheduler
                                scheduler_kwargs={"dashboard_address": ":0"})
         client = Client(cluster)
     else:
+        restore_logging = _quiet_distributed()
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
+            restore_logging()
             raise SchedulerError(f"cannot reach the Dask scheduler at {scheduler}: {exc}; start one (`dask "
                                  "scheduler` and `dask worker ADDRESS`) or leave out --scheduler") from None
+        watch = _WorkerWatch(client, scheduler, worker_timeout, log)
     futures: list[Any] = []
+    done = 0
     try:
+        if watch is not None:
+            n = watch.check()
+            while not n:
+                time.sleep(0.5)
+                n = watch.check()
+            log(f"{desc or 'jobs'}: {n} worker(s) connected at {scheduler}; {len(jobs)} job(s)")
         # unique keys: equal jobs (two restarts with the same description) must never share a result
         token = uuid.uuid4().hex[:12]
         name = re.sub(r"[^A-Za-z0-9_]+", "_", desc or getattr(fn, "__name__", "job"))
@@ -230,17 +371,36 @@ def _map_dask(fn: Callable[[Any], Any], jobs: list[Any], workers: int, scheduler
                    for i, j in enumerate(jobs)]
         index = {f.key: i for i, f in enumerate(futures)}
         out: list[Any] = [None] * len(jobs)
-        for fut in as_completed(futures):
-            i = index[fut.key]
+        pending = set(futures)
+        while pending:
             try:
-                out[i] = fut.result()
-            except KilledWorker as exc:
-                raise SchedulerError(f"job {i} ({desc or fn.__name__}) was lost with its worker too many times "
-                                     f"(distributed.scheduler.allowed-failures): {exc}") from None
-            if on_result is not None:
-                on_result(i, out[i])
-            bar.update()
+                finished = dask_wait(pending, timeout=1.0, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                finished = set()
+                if watch is not None:
+                    watch.check(done, len(jobs))  # every worker gone: say so, give up after the timeout
+            for fut in sorted(finished, key=lambda f: index[f.key]):
+                pending.discard(fut)
+                i = index[fut.key]
+                try:
+                    out[i] = fut.result()
+                except KilledWorker as exc:
+                    raise SchedulerError(f"job {i} ({desc or fn.__name__}) was lost with its worker too many "
+                                         f"times (distributed.scheduler.allowed-failures): {exc}") from None
+                if on_result is not None:
+                    on_result(i, out[i])
+                done += 1
+                bar.update()
         return out
+    except (CancelledError, CommClosedError) as exc:
+        if watch is None:
+            raise  # a local cluster is this process's own: nothing to reconnect to
+        for f in futures:
+            f.cancel()
+        raise SchedulerLostError(f"lost the connection to the Dask scheduler at {scheduler} after {done} of "
+                                 f"{len(jobs)} job(s) ({type(exc).__name__}); the finished jobs' checkpoints are "
+                                 "kept: rerun the same command (with a scheduler and workers running) to resume"
+                                 ) from None
     except BaseException:
         for f in futures:
             f.cancel()
@@ -251,3 +411,4 @@ def _map_dask(fn: Callable[[Any], Any], jobs: list[Any], workers: int, scheduler
         finally:
             if cluster is not None:
                 cluster.close(timeout=10)
+            restore_logging()

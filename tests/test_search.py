@@ -384,3 +384,151 @@ def test_an_interrupted_search_resumes_to_the_same_result(reference, frozen_sour
     assert again.returncode == 0, again.stderr[-3000:]
     assert "resuming: 1 of 4 tasks done" in again.stdout
     assert content(out) == content(reference[0])
+
+
+# ---------------------------------------------------------------------------------------------- Dask clusters met
+# as they are: no worker yet, every worker gone, the scheduler gone (a real scheduler on 127.0.0.1)
+
+DASK = str(Path(sys.executable).with_name("dask"))
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_until(predicate, seconds: float, what: str) -> None:
+    import time
+
+    end = time.monotonic() + seconds
+    while not predicate():
+        if time.monotonic() > end:
+            raise AssertionError(f"{what} did not happen within {seconds} s")
+        time.sleep(0.2)
+
+
+@pytest.fixture()
+def lonely_scheduler():
+    """A Dask scheduler in its own process on a free loopback port, with no worker; killed afterwards."""
+    from distributed import Client
+
+    port = _free_port()
+    proc = subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    address = f"tcp://127.0.0.1:{port}"
+
+    def up():
+        try:
+            Client(address, timeout="1s").close()
+            return True
+        except (OSError, TimeoutError):
+            return False
+
+    workers = []
+    try:
+        _wait_until(up, 30, "the scheduler's start")
+        yield address, proc, workers
+    finally:
+        for p in [*workers, proc]:
+            p.kill()
+            p.wait(timeout=30)
+
+
+def _start_worker(address: str, workers: list) -> subprocess.Popen:
+    """One single-threaded worker process (no nanny: killing it loses the worker for good)."""
+    from distributed import Client
+
+    w = subprocess.Popen([DASK, "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers.append(w)
+    with Client(address, timeout="10s") as c:
+        _wait_until(lambda: len(c.nthreads()) >= 1, 60, "the worker's start")
+    return w
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(120)
+def test_a_scheduler_without_workers_says_so_then_gives_up(lonely_scheduler):
+    import time
+
+    address, _, _ = lonely_scheduler
+    lines = []
+    t0 = time.monotonic()
+    with pytest.raises(SchedulerError, match=rf"no worker connected to the Dask scheduler at {address} within 3 s; "
+                                             rf"start workers with `dask worker {address}`"):
+        map_ordered(abs, [1, 2], scheduler=address, worker_timeout=3, log=lines.append)
+    assert 3 <= time.monotonic() - t0 < 30
+    assert lines and set(lines) == {f"waiting for workers at {address}: 0 connected"}, lines
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_the_cli_waits_visibly_for_workers_and_fails_in_one_line(lonely_scheduler, tmp_path):
+    address, _, _ = lonely_scheduler
+    proc = _cli("--config", "test", "--out", str(tmp_path / "s"), "--scheduler", address, "--worker-timeout", "4",
+                "--no-progress")
+    assert proc.returncode == 2, proc.stderr
+    assert f"waiting for workers at {address}: 0 connected" in proc.stdout
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: no worker connected to the Dask scheduler at {address} "
+                                                   "within 4 s"), proc.stderr
+    bad = _cli("--config", "test", "--out", str(tmp_path / "s"), "--scheduler", address, "--worker-timeout", "0")
+    assert bad.returncode == 2 and bad.stderr.strip() == ("error: worker timeout '0' is not allowed: expected a number "
+                                                          "of seconds > 0"), bad.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_the_worker_count_is_shown_and_a_cluster_that_loses_every_worker_is_one_error(lonely_scheduler):
+    address, _, workers = lonely_scheduler
+    worker = _start_worker(address, workers)
+    lines, done = [], []
+
+    def first_result_kills_the_worker(i, result):
+        done.append(i)
+        if len(done) == 1:
+            worker.kill()
+
+    import time
+
+    # job 0 ends at once; the others would outlast the test on the only worker, which dies after job 0
+    with pytest.raises(SchedulerError, match=rf"lost every worker of the Dask cluster at {address} \(none for 3 s\) "
+                                             r"after 1 of 3 job\(s\); the finished jobs' checkpoints are kept: start "
+                                             r"workers .* and rerun the same command to resume"):
+        map_ordered(time.sleep, [0, 300, 300], scheduler=address, worker_timeout=3, log=lines.append,
+                    on_result=first_result_kills_the_worker, desc="sleep")
+    assert lines[0] == f"sleep: 1 worker(s) connected at {address}; 3 job(s)", lines
+    assert f"waiting for workers at {address}: 0 connected" in lines[1:], lines
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_a_scheduler_lost_mid_search_is_one_error_and_a_rerun_resumes(reference, lonely_scheduler, tmp_path,
+                                                                      monkeypatch):
+    from handgrasp import cache
+    from handgrasp.executor import SchedulerLostError
+
+    address, scheduler, workers = lonely_scheduler
+    _start_worker(address, workers)
+    save = cache.Checkpoints.save
+
+    def save_then_kill_the_scheduler(self, name, obj):
+        save(self, name, obj)
+        scheduler.kill()  # right after the first task's checkpoint
+
+    monkeypatch.setattr(cache.Checkpoints, "save", save_then_kill_the_scheduler)
+    out = tmp_path / "search"
+    with pytest.raises(SchedulerLostError) as info:
+        runner.run_search(TEST, out=out, scheduler=address, progress=False, log=None)
+    msg = str(info.value)
+    assert len(msg.splitlines()) == 1 and msg.startswith(f"search: lost the connection to the Dask scheduler at "
+                                                         f"{address} after 1 of 4 job(s)"), msg
+    assert "checkpoints are kept: rerun the same command" in msg and str(out) in msg
+    monkeypatch.setattr(cache.Checkpoints, "save", save)
+    lines = []
+    runner.run_search(TEST, out=out, workers=1, progress=False, log=lines.append)
+    assert any("resuming: 1 of 4 tasks done" in line for line in lines), lines
+    assert content(out) == content(reference[0])

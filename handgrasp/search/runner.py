@@ -28,7 +28,7 @@ from typing import Any
 from .. import cache, config, crossover
 from .. import design as hand_design
 from ..errors import ParameterError, ResultsFileError, SearchError
-from ..executor import check_scheduler, default_workers, map_ordered
+from ..executor import SchedulerLostError, check_scheduler, check_worker_timeout, default_workers, map_ordered
 from ..mcmc import Evaluation
 from ..paths import RESULTS_DIR
 from ..provenance import record
@@ -257,7 +257,8 @@ def _at(curve: Mapping[str, list], fraction: float) -> float | None:
 
 def run_search(scenario: Any = "paper", out: Path | str | None = None, workers: int | None = None,
                scheduler: str | None = None, budget: int | None = None, progress: bool | None = None,
-               force: bool = False, log: Callable[[str], None] | None = print, wait: bool = False) -> Path:
+               force: bool = False, log: Callable[[str], None] | None = print, wait: bool = False,
+               worker_timeout: float | None = None) -> Path:
     """Run (or read from its cache, or resume) the design search; return its folder.
 
     Parameters
@@ -283,6 +284,11 @@ def run_search(scenario: Any = "paper", out: Path | str | None = None, workers: 
         Receives one line per event.
     wait : bool
         Wait for another search using the folder instead of raising :class:`StudyBusyError`.
+    worker_timeout : float, optional
+        With ``scheduler`` an address: seconds the cluster may have no worker (before the tasks, or
+        when every worker has left) before the search stops with :class:`SchedulerError`; meanwhile
+        ``waiting for workers at ADDRESS: 0 connected`` is logged every few seconds (default
+        :data:`handgrasp.executor.DEFAULT_WORKER_TIMEOUT`, 60 s).
 
     Returns
     -------
@@ -295,9 +301,14 @@ def run_search(scenario: Any = "paper", out: Path | str | None = None, workers: 
         Bad scenario, budget, worker count, scheduler or parameter combination (before any work).
     StudyBusyError
         Another search is using the folder.
+    SchedulerLostError
+        The scheduler of an existing cluster went away mid-way (the finished tasks stay checkpointed;
+        rerunning resumes).
     """
     cfg = _scenario(scenario, budget)
     check_scheduler(scheduler)
+    if worker_timeout is not None:
+        worker_timeout = check_worker_timeout(worker_timeout)
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
         raise ParameterError(f"workers={workers!r} is not allowed: expected an integer ≥ 1")
     workers = default_workers() if workers is None else int(workers)
@@ -341,9 +352,13 @@ def run_search(scenario: Any = "paper", out: Path | str | None = None, workers: 
         # longest tasks first, so that the workers finish together (results are read back by name)
         todo.sort(key=lambda j: -j["budget"] * _COST[j["optimiser"]])
         t0 = time.perf_counter()
-        map_ordered(run_task, todo, workers=workers, progress=progress, desc="search",
-                    scheduler=scheduler or ("local" if workers > 1 else None),
-                    on_result=lambda i, res: ckpt.save(todo[i]["name"], res))
+        try:
+            map_ordered(run_task, todo, workers=workers, progress=progress, desc="search",
+                        scheduler=scheduler or ("local" if workers > 1 else None),
+                        on_result=lambda i, res: ckpt.save(todo[i]["name"], res), worker_timeout=worker_timeout,
+                        log=log)
+        except SchedulerLostError as exc:
+            raise SchedulerLostError(f"search: {exc} (checkpoints in {root})") from None
         seconds = time.perf_counter() - t0
         # always continue from the checkpoints' JSON, so fresh and resumed runs take the same path
         results = [ckpt.require(j["name"]) for j in jobs]

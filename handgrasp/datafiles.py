@@ -141,6 +141,24 @@ SCHEMAS: dict[str, Schema] = {s.file: s for s in (
             _num("paper_value", True), _num("paper_low", True), _num("paper_high", True), _text("tolerance"),
             _text("kind", choices=("V", "D", "V/D", "Q")), _text("where"), _text("key", True), _text("key_low", True),
             _text("key_high", True), _text("claim"), _text("rule")), rows=30, key="id"),
+    # IJRR Fig. 2 read as points (pixels of its 400-dpi render, 1287 x 1056) and the posture and
+    # contact geometry derived from them; maps_to names the scenario parameter a row is the reading of
+    Schema("fig2_posture.csv",
+           (_text("item"), _text("kind", choices=("point", "length", "angle", "fraction", "not_shown")),
+            _text("finger", choices=("index", "thumb", "ball")), _num("x_px", True, 0, 1287),
+            _num("y_px", True, 0, 1056), _num("value", True, -180, 1287), _text("unit", True, ("px", "deg")),
+            _num("pick_sd", True, _SD), _num("low", True, -180, 180), _num("high", True, -180, 180),
+            _text("maps_to", True, ("index_ab", "index_mcp", "index_pip", "index_dip", "thumb_cmc_ab",
+                                    "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip",
+                                    "contact_position", "contact_tilt_deg")),
+            _text("note")),
+           rows=24, key="item",
+           keys=("p_ball_centre", "ball_radius", "p_index_base", "p_index_mcp", "p_index_pip", "p_index_dip",
+                 "p_index_contact", "p_thumb_base", "p_thumb_mp", "p_thumb_ip", "p_thumb_contact",
+                 "index_ab", "index_mcp", "index_pip", "index_dip",
+                 "thumb_cmc_ab", "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip",
+                 "index_contact_position", "thumb_contact_position", "index_contact_tilt", "thumb_contact_tilt"),
+           provenance={"read_by": "handgrasp maintainers"}),
 )}
 
 

@@ -2,16 +2,26 @@
 
 :func:`numbers` turns one study's stage results into a flat dict of named numbers (N, %, counts or
 ratios; the keys are the ``key`` columns of ``data/paper_claims.csv``). :func:`verdict` puts each
-published claim beside the reproduced value and gives it two verdicts, both decided by rules fixed
-in ``data/paper_claims.csv`` before any number of ours is looked at:
+published claim beside the reproduced value and gives it three verdicts, each honest on its own,
+decided by rules fixed in ``data/paper_claims.csv`` and :data:`CLAIM_RULES` before any number of
+ours is looked at:
 
-* **within tolerance** — the paper's value lies within the claim's tolerance (``rel 0.10`` for forces,
-  ``abs 5`` percentage points for percentages, ``exact`` for counts; a range needs both ends) of our
-  *band*, the range of our value over the study's root seeds (:data:`handgrasp.config.SPEC`
-  ``band_seeds``). Claims with tolerance ``none`` are qualitative only;
-* **holds** — the paper's qualitative statement, made explicit as a rule (column ``rule``,
-  implemented in :data:`CLAIM_RULES`), is true for our main-seed numbers. Percentages must lie
-  within a factor of two of the paper's figures; "every design above the human" means every one.
+* **reproduced** — our *reported* (root) seed's value lies within the claim's tolerance of the
+  paper's (``rel 0.10`` for forces, ``abs 5`` percentage points for percentages, ``exact`` for
+  counts; a range needs both ends). Claims with tolerance ``none`` are qualitative only;
+* **consistent with seed variation** — the paper's value lies inside our *band* (the range of our
+  value over the study's root seeds, :data:`handgrasp.config.SPEC` ``band_seeds``) widened by the
+  tolerance. This is weaker than "reproduced" and is never called "within tolerance": another
+  seed's extreme agreeing with the paper says the paper's number is one our procedure can give,
+  not that it gives it;
+* **direction holds** — for claims that are genuinely qualitative (a sign, an order, a ranking,
+  "every design above the human"), the rule of :data:`CLAIM_RULES` (worded in the ``rule``
+  column) is true for our reported seed. A claim that is only a number has no direction rule:
+  no number is widened into a "factor of two" band.
+
+Each failing claim records which part of which rule failed (``failed``), and :func:`label` turns
+the counts into a one-line verdict in the style of ReScience C ([Re] / [~Re] / [¬Re]) by
+:data:`LABEL_RULE`.
 
 Definitions (the paper's wording, made explicit):
 
@@ -41,52 +51,91 @@ import pandas as pd
 from . import config, crossover, published, robot, structure
 from .errors import DataFileError, ParameterError
 
-__all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "Tolerance", "claims", "numbers",
-           "jmd_counts", "verdict", "build", "compare_readings", "rank_effects", "step2_table", "STEP2_VARIANTS"]
+__all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "DirectionRule", "CENTRAL_CLAIM",
+           "LABEL_RULE", "RE_SHARE", "NOT_RE_SHARE", "REPRODUCED", "CONSISTENT", "DIRECTION", "Tolerance", "claims",
+           "numbers", "jmd_counts", "label", "verdict", "build", "compare_readings", "rank_effects", "step2_table",
+           "STEP2_VARIANTS"]
 
 CLASS_ORDER = config.CLASSES
 
 
-def _between(x: float, lo: float, hi: float) -> bool:
-    return lo <= x <= hi
+@dataclass(frozen=True)
+class DirectionRule:
+    """The qualitative (sign, order or ranking) part of a claim, tested on our numbers.
+
+    Attributes
+    ----------
+    keys : tuple of str
+        The numbers of :func:`numbers` the rule reads (shown with a failure).
+    test : callable
+        ``test(values) -> bool``.
+    """
+
+    keys: tuple[str, ...]
+    test: Callable[[Mapping[str, float]], bool]
 
 
-#: Claim id -> rule on the reproduced numbers deciding whether the paper's qualitative claim holds
-#: (the wording of each rule is the ``rule`` column of ``data/paper_claims.csv``).
-CLAIM_RULES: dict[str, Callable[[Mapping[str, float]], bool]] = {
-    "human_gq": lambda v: _between(v["human_gq"], 12.0, 48.0),
-    "intuitive_2n_gq": lambda v: v["intuitive_2n_gq"] < 0.5 * v["human_gq"],
-    "random_weaker_pct": lambda v: _between(v["mc_weaker_than_human_mean_pct"], 36.5, 100.0),
-    "mc_median_n1": lambda v: v["mc_median_N+1"] < 0.5 * v["human_gq"],
-    "mc_median_n2": lambda v: v["mc_median_N+2"] < 0.5 * v["human_gq"],
-    "mc_median_n3": lambda v: v["mc_median_N+3"] < 0.5 * v["human_gq"],
-    "mc_median_2n": lambda v: v["mc_median_2N"] < 0.5 * v["human_gq"],
-    "mc_best": lambda v: _between(v["mc_best_below_human_pct"], 22.5, 90.0),
-    "step1_range": lambda v: v["step1_max"] < v["human_gq"],
-    "step1_below_human": lambda v: (_between(v["step1_below_human_min_pct"], 6.5, 40.0)
-                                    and _between(v["step1_below_human_max_pct"], 6.5, 40.0)),
-    "step1_below_human_mean": lambda v: _between(v["step1_below_human_mean_pct"], 8.5, 34.0),
-    "step2_over_step1": lambda v: _between(v["step2_over_step1_mean_pct"], 27.5, 110.0),
-    "step2_range": lambda v: v["step2_min"] > v["human_gq"],
-    "step2_median": lambda v: v["step2_median"] > v["human_gq"],
-    "step2_above_human": lambda v: (_between(v["step2_above_human_min_pct"], 6.5, 90.0)
-                                    and _between(v["step2_above_human_max_pct"], 6.5, 90.0)),
-    "over_intuitive": lambda v: _between(v["step2_over_intuitive_max_pct"], 217.5, 870.0),
-    "best_design_1": lambda v: v["best_design_1_gq"] > v["human_gq"],
-    "best_design_2": lambda v: v["best_design_2_gq"] > v["human_gq"],
-    "conv1_final": lambda v: v["conv1_range_pct_of_mean"] < 1.4 and v["conv1_joints_spread_over_0.2"] <= 1,
-    "conv1_range_pct": lambda v: v["conv1_range_pct_of_mean"] < 1.4,
-    "conv1_gain_50": lambda v: v["conv1_gain_at_50_mean_pct"] > 42.5,
-    "conv2_range_pct": lambda v: v["conv2_range_pct_of_mean"] < 11.0,
-    "conv2_gain_50": lambda v: v["conv2_gain_at_50_mean_pct"] > 48.0,
-    "naive_2n_asb12": lambda v: v["intuitive_2n_asb12_gq"] < 0.5 * v["human_gq"],
-    "human_index_vs_thumb_ffs": lambda v: v["human_index_over_thumb_volume"] > 2.0,
-    "optimised_thumb_vs_index_ffs": lambda v: v["best_thumb_over_index_volume_min"] > 1.0,
-    "optimised_thumb_vs_human_thumb": lambda v: v["best_thumb_over_human_thumb_volume_min"] > 2.0,
-    "jmd_count_n1": lambda v: abs(v["jmd_unique_lp_N+1"] / 12.0 - 1.0) <= 0.10,
-    "jmd_count_n2": lambda v: abs(v["jmd_unique_lp_N+2"] / 80.0 - 1.0) <= 0.10,
-    "jmd_count_2n": lambda v: abs(v["jmd_unique_lp_2N"] / 160.0 - 1.0) <= 0.10,
+def _below_human(key: str) -> DirectionRule:
+    return DirectionRule((key, "human_gq"), lambda v: v[key] < v["human_gq"])
+
+
+def _above_human(key: str) -> DirectionRule:
+    return DirectionRule((key, "human_gq"), lambda v: v[key] > v["human_gq"])
+
+
+def _above(key: str, limit: float) -> DirectionRule:
+    return DirectionRule((key,), lambda v: v[key] > limit)
+
+
+#: Claim id -> the rule deciding whether the claim's *direction* holds (a sign, an order, a ranking,
+#: "every design above the human"), or ``None`` for a claim that is a number and nothing more. The
+#: wording of each rule is the ``rule`` column of ``data/paper_claims.csv``. No rule widens a
+#: number into a band (the old "within a factor of two" rules are gone): numbers are judged by the
+#: two numeric verdicts only.
+CLAIM_RULES: dict[str, DirectionRule | None] = {
+    "human_gq": None,
+    "intuitive_2n_gq": _below_human("intuitive_2n_gq"),
+    "random_weaker_pct": _above("mc_weaker_than_human_mean_pct", 0.0),
+    "mc_median_n1": _below_human("mc_median_N+1"),
+    "mc_median_n2": _below_human("mc_median_N+2"),
+    "mc_median_n3": _below_human("mc_median_N+3"),
+    "mc_median_2n": _below_human("mc_median_2N"),
+    "mc_best": _below_human("mc_best_gq"),
+    "step1_range": _below_human("step1_max"),
+    "step1_below_human": None,
+    "step1_below_human_mean": None,
+    "step2_over_step1": _above("step2_over_step1_mean_pct", 0.0),
+    "step2_range": _above_human("step2_min"),
+    "step2_median": _above_human("step2_median"),
+    "step2_above_human": None,
+    "over_intuitive": DirectionRule(("step2_max", "intuitive_2n_gq"), lambda v: v["step2_max"] > v["intuitive_2n_gq"]),
+    "best_design_1": _above_human("best_design_1_gq"),
+    "best_design_2": _above_human("best_design_2_gq"),
+    "conv1_final": DirectionRule(("conv1_joints_spread_over_0.2",), lambda v: v["conv1_joints_spread_over_0.2"] <= 1),
+    "conv1_range_pct": None,
+    "conv1_gain_50": _above("conv1_gain_at_50_mean_pct", 50.0),
+    "conv2_range_pct": None,
+    "conv2_gain_50": _above("conv2_gain_at_50_mean_pct", 50.0),
+    "naive_2n_asb12": _below_human("intuitive_2n_asb12_gq"),
+    "human_index_vs_thumb_ffs": _above("human_index_over_thumb_volume", 2.0),
+    "optimised_thumb_vs_index_ffs": _above("best_thumb_over_index_volume_min", 1.0),
+    "optimised_thumb_vs_human_thumb": _above("best_thumb_over_human_thumb_volume_min", 2.0),
+    "jmd_count_n1": None,
+    "jmd_count_n2": None,
+    "jmd_count_2n": None,
 }
+
+#: The paper's central claim (its title): the best optimised hand exceeds the human hand.
+CENTRAL_CLAIM = "best_design_1"
+#: Share of the toleranced claims our reported seed must reproduce for the label [Re].
+RE_SHARE = 0.75
+#: Below this share of direction claims holding, the label is [¬Re].
+NOT_RE_SHARE = 0.5
+#: The rule choosing the one-line verdict, in the words the methods chapter prints.
+LABEL_RULE = (f"[Re] (reproduced) when every direction claim holds and our reported seed reproduces at least "
+              f"{RE_SHARE:.0%} of the claims that have a tolerance; [¬Re] (not reproduced) when the paper's "
+              f"central claim (its best optimised design exceeds the human hand) fails or fewer than "
+              f"{NOT_RE_SHARE:.0%} of the direction claims hold; [~Re] (partially reproduced) otherwise")
 
 
 @dataclass(frozen=True)
@@ -141,6 +190,9 @@ def claims(data_dir: str | Path | None = None) -> pd.DataFrame:
         if (tol.kind == "none") != (r["kind"] == "Q"):
             raise DataFileError(f"paper_claims.csv: row {i + 2}: claim {r['id']!r}: only qualitative claims "
                                 "(kind Q) have tolerance 'none'")
+        if r["kind"] == "Q" and CLAIM_RULES[r["id"]] is None:
+            raise DataFileError(f"paper_claims.csv: row {i + 2}: qualitative claim {r['id']!r} needs a direction "
+                                "rule in handgrasp.summary.CLAIM_RULES (it has no number to compare)")
     return df
 
 
@@ -194,6 +246,7 @@ def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, 
     v["step2_above_human_min_pct"] = _pct_above(v["step2_min"], human_gq)
     v["step2_above_human_max_pct"] = _pct_above(v["step2_max"], human_gq)
     v["step2_over_intuitive_max_pct"] = _pct_above(v["step2_max"], intuitive_2n_gq)
+    v["n_step2_above_human"] = float(np.count_nonzero(s2 > human_gq))
     best = np.sort(s2)[::-1]
     v["best_design_1_gq"] = float(best[0])
     v["best_design_2_gq"] = float(best[1]) if len(best) > 1 else float("nan")
@@ -249,16 +302,94 @@ def _overlaps(band: tuple[float, float], interval: tuple[float, float]) -> bool:
     return _finite(band[0]) and band[0] <= interval[1] and interval[0] <= band[1]
 
 
-def _holds(rule: Callable[[Mapping[str, float]], bool], values: Mapping[str, float]) -> bool:
+def _holds(rule: DirectionRule, values: Mapping[str, float]) -> bool:
     try:
-        return bool(rule(values))
+        return bool(rule.test(values))
     except (KeyError, ZeroDivisionError, TypeError):
         return False
 
 
+def _num(x: float, unit: str) -> str:
+    """A number in a failure reason: as the table prints it, with its unit."""
+    text = _fmt(x, unit)
+    return f"{text} %" if unit == "%" else (f"{text} {unit}" if unit in ("N",) else text)
+
+
+def _ends(ranged: bool) -> list[str]:
+    return ["low end", "high end"] if ranged else [""]
+
+
+def _reproduced_reasons(paper, ours, tol, unit, ranged) -> list[str]:
+    """What fails in "our reported seed is within tolerance": one phrase per end outside it."""
+    out = []
+    for end, p, o in zip(_ends(ranged), paper, ours):
+        lo, hi = tol.interval(p)
+        if not (_finite(o) and lo <= o <= hi):
+            where = f"{end}: " if end else ""
+            allowed = _num(p, unit) if tol.kind == "exact" else f"{_fmt(lo, unit)}–{_num(hi, unit)}"
+            out.append(f"{where}ours {_num(o, unit)} is outside {allowed} (the paper's {_num(p, unit)} "
+                       f"{'exactly' if tol.kind == 'exact' else '± the tolerance'})")
+    return out
+
+
+def _consistent_reasons(paper, bands, tol, unit, ranged) -> list[str]:
+    """What fails in "the paper's value lies in our seed band widened by the tolerance"."""
+    out = []
+    for end, p, b in zip(_ends(ranged), paper, bands):
+        lo, hi = tol.interval(p)
+        if not _overlaps(b, (lo, hi)):
+            where = f"{end}: " if end else ""
+            t = hi - p
+            band = _span(b[0], b[1], unit) + (" %" if unit == "%" else f" {unit}" if unit == "N" else "")
+            widened = ("nothing (exact)" if not t else f"{t:g} points" if unit == "%" else _num(t, unit))
+            out.append(f"{where}the paper's {_num(p, unit)} is outside our seed band {band} widened by {widened}")
+    return out
+
+
+def label(counts: Mapping[str, Any], central_holds: bool | None) -> tuple[str, str]:
+    """The one-line verdict in the style of ReScience C, by :data:`LABEL_RULE`.
+
+    Parameters
+    ----------
+    counts : mapping
+        ``with_tolerance``, ``reproduced``, ``with_direction``, ``direction_holds`` (of :func:`verdict`).
+    central_holds : bool or None
+        Whether the direction of :data:`CENTRAL_CLAIM` holds (None: not in the claims file).
+
+    Returns
+    -------
+    label, reason : str
+        ``"[Re]"``, ``"[~Re]"`` or ``"[¬Re]"``, and the sentence saying which part of the rule decided.
+    """
+    n_tol, k = counts["with_tolerance"], counts["reproduced"]
+    n_dir, d = counts["with_direction"], counts["direction_holds"]
+    share_dir = d / n_dir if n_dir else 1.0
+    share_rep = k / n_tol if n_tol else 1.0
+    if central_holds is False:
+        return "[¬Re]", "the paper's central claim (its best optimised design exceeds the human hand) fails"
+    if share_dir < NOT_RE_SHARE:
+        return "[¬Re]", f"only {d} of {n_dir} direction claims hold (fewer than {NOT_RE_SHARE:.0%})"
+    if d == n_dir and share_rep >= RE_SHARE:
+        return "[Re]", (f"every direction claim holds and our reported seed reproduces {k} of {n_tol} "
+                        f"toleranced claims (at least {RE_SHARE:.0%})")
+    why = []
+    if d < n_dir:
+        why.append(f"{n_dir - d} of {n_dir} direction claims fail")
+    if share_rep < RE_SHARE:
+        why.append(f"our reported seed reproduces only {k} of {n_tol} toleranced claims (fewer than {RE_SHARE:.0%})")
+    return "[~Re]", (f"the central claim holds, but {' and '.join(why)}")
+
+
 def verdict(values: Mapping[str, float], seeds: Sequence[Mapping[str, float]] = (),
             claims_df: pd.DataFrame | None = None) -> tuple[dict[str, Any], pd.DataFrame]:
-    """Both verdicts of every claim: within tolerance (of our seed band) and holds (qualitatively).
+    """Three verdicts of every claim, each honest on its own, and the one-line label.
+
+    * **reproduced** — our *reported* seed's value is within the claim's tolerance of the paper's
+      (a range: both ends); ``None`` for a claim without a tolerance;
+    * **consistent with seed variation** — the paper's value lies inside our band over the root
+      seeds widened by the tolerance (a weaker statement, never called "within tolerance");
+    * **direction holds** — the claim's sign, order or ranking (:data:`CLAIM_RULES`) is true for our
+      reported seed; ``None`` for a claim that is a number only.
 
     Parameters
     ----------
@@ -272,11 +403,13 @@ def verdict(values: Mapping[str, float], seeds: Sequence[Mapping[str, float]] = 
     Returns
     -------
     verdict : dict
-        ``claims_total``, ``with_tolerance`` (claims that have one), ``within_tolerance``,
-        ``qualitative_holds``, ``seeds`` (how many root seeds the band spans) and ``claims``: per claim
-        ``id``, ``quantity``, ``unit``, ``paper``, ``ours``, ``band_lo``, ``band_hi`` (scalars, or
-        ``[low, high]`` lists for ranges), ``tolerance``, ``within_tolerance`` (None when the claim
-        has no tolerance), ``holds``, ``holds_fraction`` (over the seeds), ``rule``, ``claim``.
+        Counts ``claims_total``, ``with_tolerance``, ``reproduced``, ``consistent``,
+        ``with_direction``, ``direction_holds``, ``seeds`` (root seeds in the band), ``label``,
+        ``label_reason``, ``label_rule`` and ``claims``: per claim ``id``, ``quantity``, ``unit``,
+        ``paper``, ``ours``, ``band_lo``, ``band_hi`` (scalars, or ``[low, high]`` lists for
+        ranges), ``tolerance``, ``reproduced``, ``consistent``, ``direction`` (each True, False or
+        None when it does not apply), ``direction_fraction`` (over the seeds), ``rule``, ``claim``
+        and ``failed``: one phrase per failing part of its rules (empty when nothing fails).
     table : DataFrame
         The same, one row per claim, flat (``*_low``/``*_high`` columns for ranges).
     """
@@ -287,7 +420,8 @@ def verdict(values: Mapping[str, float], seeds: Sequence[Mapping[str, float]] = 
         tol = Tolerance.parse(r["tolerance"])
         rule = CLAIM_RULES[r["id"]]
         ranged = isinstance(r["key_low"], str)
-        base = {"id": r["id"], "target": r["target"], "quantity": r["quantity"], "unit": r["unit"],
+        unit = r["unit"]
+        base = {"id": r["id"], "target": r["target"], "quantity": r["quantity"], "unit": unit,
                 "kind": r["kind"], "where": r["where"], "claim": r["claim"], "rule": r["rule"], "tolerance": str(tol)}
         if ranged:
             keys, paper = [r["key_low"], r["key_high"]], [float(r["paper_low"]), float(r["paper_high"])]
@@ -295,18 +429,30 @@ def verdict(values: Mapping[str, float], seeds: Sequence[Mapping[str, float]] = 
             keys, paper = [r["key"]], [float(r["paper_value"])] if _finite(r["paper_value"]) else [float("nan")]
         ours = [float(values.get(k, float("nan"))) for k in keys]
         bands = [_band(k, every) for k in keys]
+        failed: list[str] = []
         if tol.kind == "none":
-            within = None
+            reproduced = consistent = None
         else:
-            within = all(_overlaps(b, tol.interval(p)) for b, p in zip(bands, paper))
-        holds = _holds(rule, values)
-        frac = float(np.mean([_holds(rule, s) for s in every]))
+            why_rep = _reproduced_reasons(paper, ours, tol, unit, ranged)
+            why_con = _consistent_reasons(paper, bands, tol, unit, ranged)
+            reproduced, consistent = not why_rep, not why_con
+            failed += [f"not reproduced: {t}" for t in why_rep]
+            failed += [f"not consistent with seed variation: {t}" for t in why_con]
+        if rule is None:
+            direction, frac = None, None
+        else:
+            direction = _holds(rule, values)
+            frac = float(np.mean([_holds(rule, s) for s in every]))
+            if not direction:
+                measured = ", ".join(f"{k} = {values.get(k, float('nan')):.4g}" for k in rule.keys)
+                failed.append(f"direction fails: {r['rule']} (measured {measured})")
         one = (lambda x: x) if ranged else (lambda x: x[0])
         rec = {**base, "paper": one(paper), "ours": one(ours), "band_lo": one([b[0] for b in bands]),
-               "band_hi": one([b[1] for b in bands]), "within_tolerance": within, "holds": holds,
-               "holds_fraction": frac}
+               "band_hi": one([b[1] for b in bands]), "reproduced": reproduced, "consistent": consistent,
+               "direction": direction, "direction_fraction": frac, "failed": failed}
         out_claims.append(rec)
-        flat = dict(base, within_tolerance=within, holds=holds, holds_fraction=frac)
+        flat = dict(base, reproduced=reproduced, consistent=consistent, direction=direction,
+                    direction_fraction=frac, failed="; ".join(failed))
         for name, vals in (("paper", paper), ("ours", ours), ("band_lo", [b[0] for b in bands]),
                            ("band_hi", [b[1] for b in bands])):
             if ranged:
@@ -316,10 +462,15 @@ def verdict(values: Mapping[str, float], seeds: Sequence[Mapping[str, float]] = 
                 flat[name] = vals[0]
                 flat[f"{name}_low"] = flat[f"{name}_high"] = float("nan")
         rows.append(flat)
-    with_tol = [c for c in out_claims if c["within_tolerance"] is not None]
-    summary = {"claims_total": len(out_claims), "with_tolerance": len(with_tol),
-               "within_tolerance": sum(bool(c["within_tolerance"]) for c in with_tol),
-               "qualitative_holds": sum(bool(c["holds"]) for c in out_claims), "seeds": len(every),
+    with_tol = [c for c in out_claims if c["reproduced"] is not None]
+    with_dir = [c for c in out_claims if c["direction"] is not None]
+    counts = {"claims_total": len(out_claims), "with_tolerance": len(with_tol),
+              "reproduced": sum(bool(c["reproduced"]) for c in with_tol),
+              "consistent": sum(bool(c["consistent"]) for c in with_tol),
+              "with_direction": len(with_dir), "direction_holds": sum(bool(c["direction"]) for c in with_dir)}
+    central = next((c["direction"] for c in out_claims if c["id"] == CENTRAL_CLAIM), None)
+    lab, reason = label(counts, central)
+    summary = {**counts, "seeds": len(every), "label": lab, "label_reason": reason, "label_rule": LABEL_RULE,
                "claims": [_json_clean(c) for c in out_claims]}
     return summary, pd.DataFrame(rows)
 
@@ -409,12 +560,25 @@ def _span(lo: Any, hi: Any, unit: str) -> str:
     return f"{a} to {b}" if a.startswith("-") or b.startswith("-") else f"{a}–{b}"
 
 
+def _yes_no(x: Any) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    return "yes" if bool(x) else "no"
+
+
+#: Column names of :func:`format_table` (the book's tables use these words).
+REPRODUCED = "reproduced"
+CONSISTENT = "consistent with seed variation"
+DIRECTION = "direction holds"
+
+
 def format_table(table: pd.DataFrame, n_seeds: int | None = None) -> pd.DataFrame:
     """The reproduction table as display strings, one row per claim.
 
-    Columns: quantity, paper, ours (this seed), seed band (min–max over the root seeds; for a range,
-    the band of each end), tolerance, within tolerance, qualitative rule, holds (with the share of
-    seeds where it holds, when not all), where printed.
+    Columns: quantity, paper, ours (the reported seed), seed band (min–max over the root seeds; for
+    a range, the band of each end), tolerance, reproduced, consistent with seed variation, direction
+    rule, direction holds (with the share of seeds where it holds, when not all), what failed, where
+    printed. A verdict that does not apply to a claim is "–".
     """
     rows = []
     for _, r in table.iterrows():
@@ -427,16 +591,16 @@ def format_table(table: pd.DataFrame, n_seeds: int | None = None) -> pd.DataFram
                     f"high end {_span(r['band_lo_high'], r['band_hi_high'], u)}")
         else:
             paper, ours, band = _fmt(r["paper"], u), _fmt(r["ours"], u), _span(r["band_lo"], r["band_hi"], u)
-        within = r["within_tolerance"]
-        within_text = "–" if within is None or (isinstance(within, float) and math.isnan(within)) else (
-            "yes" if bool(within) else "no")
-        frac = float(r["holds_fraction"])
-        holds = "yes" if bool(r["holds"]) else "no"
-        if n_seeds and 0.0 < frac < 1.0:
-            holds += f" ({round(frac * n_seeds)}/{n_seeds} seeds)"
+        direction = _yes_no(r["direction"])
+        frac = r["direction_fraction"]
+        if n_seeds and direction != "–" and _finite(frac) and 0.0 < float(frac) < 1.0:
+            direction += f" ({round(float(frac) * n_seeds)}/{n_seeds} seeds)"
+        has_rule = direction != "–"
         rows.append({"quantity": f"{r['quantity']} ({u})", "paper": paper, "ours": ours, "seed band": band,
-                     "tolerance": _tolerance_text(r["tolerance"], u), "within tolerance": within_text,
-                     "holds": holds, "qualitative rule": r["rule"], "where printed": r["where"]})
+                     "tolerance": _tolerance_text(r["tolerance"], u), REPRODUCED: _yes_no(r["reproduced"]),
+                     CONSISTENT: _yes_no(r["consistent"]),
+                     "direction rule": r["rule"] if has_rule else "–", DIRECTION: direction,
+                     "what failed": r["failed"] or "–", "where printed": r["where"]})
     return pd.DataFrame(rows)
 
 
@@ -466,8 +630,8 @@ def compare_readings(readings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
     -------
     DataFrame
         One row per claim (the order of the claims file): ``id``, ``quantity``, ``unit``, ``paper``
-        (text), and per label ``<label>: ours`` (text, with the seed band), ``<label>: within``
-        ("yes" / "no" / "–") and ``<label>: holds``.
+        (text), and per label ``<label>: ours`` (text, with the seed band), ``<label>: reproduced``,
+        ``<label>: consistent`` and ``<label>: direction`` ("yes" / "no" / "–").
     """
     labels = list(readings)
     first = readings[labels[0]]["verdict"]["claims"]
@@ -482,9 +646,9 @@ def compare_readings(readings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
                 raise ParameterError(f"reading {lab!r} has no claim {c['id']!r}: studies of other claim files")
             band = _band_text(d["band_lo"], d["band_hi"], u)
             row[f"{lab}: ours"] = _claim_text(d["ours"], u) + (f" (band {band})" if band else "")
-            w = d["within_tolerance"]
-            row[f"{lab}: within"] = "–" if w is None else ("yes" if w else "no")
-            row[f"{lab}: holds"] = "yes" if d["holds"] else "no"
+            row[f"{lab}: reproduced"] = _yes_no(d["reproduced"])
+            row[f"{lab}: consistent"] = _yes_no(d["consistent"])
+            row[f"{lab}: direction"] = _yes_no(d["direction"])
         rows.append(row)
     return pd.DataFrame(rows)
 

@@ -63,15 +63,55 @@ def test_verdict_counts_are_a_recount_of_the_rows():
     v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
     verd, table = summary.verdict(v)
     assert verd["claims_total"] == len(table) == len(summary.claims()) == len(verd["claims"])
-    assert verd["qualitative_holds"] == int(table["holds"].sum())
-    tol = [c for c in verd["claims"] if c["within_tolerance"] is not None]
+    tol = [c for c in verd["claims"] if c["reproduced"] is not None]
     assert verd["with_tolerance"] == len(tol) == int((table["tolerance"] != "none").sum())
-    assert verd["within_tolerance"] == sum(c["within_tolerance"] for c in tol)
+    assert verd["reproduced"] == sum(c["reproduced"] for c in tol)
+    assert verd["consistent"] == sum(c["consistent"] for c in tol)
+    directed = [c for c in verd["claims"] if c["direction"] is not None]
+    assert verd["with_direction"] == len(directed) == sum(r is not None for r in summary.CLAIM_RULES.values())
+    assert verd["direction_holds"] == sum(c["direction"] for c in directed)
     for c in verd["claims"]:
-        assert {"paper", "ours", "band_lo", "band_hi", "tolerance", "within_tolerance", "holds"} <= set(c)
+        assert {"paper", "ours", "band_lo", "band_hi", "tolerance", "reproduced", "consistent", "direction",
+                "failed"} <= set(c)
+        assert not any(k in c for k in ("within_tolerance", "holds")), "the old, flattering verdict names are gone"
     by = {c["id"]: c for c in verd["claims"]}
-    assert by["best_design_1"]["within_tolerance"] and by["best_design_1"]["holds"]  # 34.8 = 34.8
+    assert by["best_design_1"]["reproduced"] and by["best_design_1"]["direction"]  # 34.8 = 34.8
     assert by["step1_range"]["paper"] == [19.3, 20.8] and by["step1_range"]["ours"] == [19.3, 20.0]
+
+
+def test_the_far_end_of_the_seed_band_is_not_called_reproduced():
+    # issue 17: the reported seed's best design is 26.78 N, another seed's 33.76 N, the paper's 34.8 N.
+    # 26.78 is 23 % below 34.8 (tolerance 10 %): not reproduced; 33.76 is within 10 %: consistent with
+    # seed variation, and that is all it may be called.
+    v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
+    ours = {**v, "best_design_1_gq": 26.78}
+    other = {**v, "best_design_1_gq": 33.76}
+    by = {c["id"]: c for c in summary.verdict(ours, [other])[0]["claims"]}
+    c = by["best_design_1"]
+    assert c["reproduced"] is False and c["consistent"] is True
+    assert c["direction"] is True  # 26.78 N is above the human's 24 N: the direction holds
+    assert c["failed"] and c["failed"][0].startswith("not reproduced: ours 26.78 N is outside 31.32–38.28 N")
+    shown = summary.format_table(summary.verdict(ours, [other])[1], 2).set_index("quantity")
+    row = shown.loc["Best design (Result #1) (N)"]
+    assert (row[summary.REPRODUCED], row[summary.CONSISTENT]) == ("no", "yes")
+    assert "within tolerance" not in " ".join(shown.columns)
+
+
+def test_a_numeric_claim_gets_no_factor_of_two_rule():
+    # issue 17: the human 24.0 N "held" anywhere in 12-48 N, a step-1 shortfall of 33 % "held" against
+    # the paper's 13-20 %. A number is judged by the numeric verdicts only.
+    df = summary.claims().set_index("id")
+    assert not df["rule"].str.contains("factor of 2").any(), df.loc[df["rule"].str.contains("factor"), "rule"]
+    mc, cross, s1, s2, conv = synthetic()
+    s1 = {"designs": [{"gq": 16.0 * f} for f in (1.0, 1.0, 1.0)]}  # 33 % below a 24 N human
+    v = _extra(summary.numbers(mc, cross, s1, s2, conv, human_gq=24.0, intuitive_2n_gq=6.5,
+                               intuitive_2n_asb12_gq=6.0))
+    by = {c["id"]: c for c in summary.verdict({**v, "human_gq": 13.0})[0]["claims"]}
+    assert by["human_gq"]["direction"] is None and by["human_gq"]["reproduced"] is False
+    by = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}
+    for cid in ("step1_below_human", "step1_below_human_mean"):
+        assert by[cid]["direction"] is None and by[cid]["reproduced"] is False and by[cid]["consistent"] is False
+    assert by["step1_range"]["direction"]  # every step-1 design below the human: the order holds
 
 
 def test_a_flattering_rule_is_not_held():
@@ -83,8 +123,8 @@ def test_a_flattering_rule_is_not_held():
     assert v["step1_below_human_min_pct"] == pytest.approx(47.0)
     verd, _ = summary.verdict(v)
     by = {c["id"]: c for c in verd["claims"]}
-    assert not by["step1_below_human"]["holds"] and not by["step1_below_human"]["within_tolerance"]
-    assert by["step1_range"]["holds"]  # still below the human, which is all that claim says
+    assert not by["step1_below_human"]["reproduced"] and not by["step1_below_human"]["consistent"]
+    assert by["step1_range"]["direction"]  # still below the human, which is all that claim says
 
 
 def test_every_optimised_design_must_beat_the_human():
@@ -93,26 +133,54 @@ def test_every_optimised_design_must_beat_the_human():
     v = _extra(summary.numbers(mc, cross, s1, s2, conv, human_gq=24.0, intuitive_2n_gq=6.5,
                                intuitive_2n_asb12_gq=6.0))
     by = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}
-    assert not by["step2_above_human"]["holds"] and not by["step2_range"]["holds"]
-    assert by["best_design_1"]["holds"]
+    assert not by["step2_range"]["direction"]
+    assert "direction fails: every step-2 design is above our human GQ (measured step2_min = 23" in (
+        by["step2_range"]["failed"][-1])
+    assert by["best_design_1"]["direction"]
 
 
-def test_within_tolerance_uses_the_seed_band():
+def test_a_failing_claim_names_the_part_of_its_rule_that_failed():
+    # issue 17: step-1 convergence failed "because of the GQ range", but the range passed and the
+    # spread of the joint centres failed
+    v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
+    v = {**v, "conv1_final_min": 16.1, "conv1_final_max": 16.15, "conv1_joints_spread_over_0.2": 3.0}
+    c = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}["conv1_final"]
+    assert c["reproduced"] and c["consistent"] and c["direction"] is False
+    assert len(c["failed"]) == 1 and c["failed"][0].startswith("direction fails: the final joint centres agree")
+    assert "conv1_joints_spread_over_0.2 = 3" in c["failed"][0]
+
+
+def test_within_the_band_is_consistent_not_reproduced():
     v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
     far = {**v, "best_design_1_gq": 20.0}
     # our seed alone is far from 34.8 N; a second seed within 10 % brings the band to the paper
     alone = {c["id"]: c for c in summary.verdict(far)[0]["claims"]}
     banded = {c["id"]: c for c in summary.verdict(far, [{**v, "best_design_1_gq": 32.0}])[0]["claims"]}
-    assert not alone["best_design_1"]["within_tolerance"]
-    assert banded["best_design_1"]["within_tolerance"]
+    assert not alone["best_design_1"]["consistent"] and not alone["best_design_1"]["reproduced"]
+    assert banded["best_design_1"]["consistent"] and not banded["best_design_1"]["reproduced"]
     assert banded["best_design_1"]["band_lo"] == 20.0 and banded["best_design_1"]["band_hi"] == 32.0
-    assert banded["best_design_1"]["holds_fraction"] == 0.5  # 20 N is below the human 24 N, 32 N above
+    assert banded["best_design_1"]["direction_fraction"] == 0.5  # 20 N is below the human 24 N, 32 N above
 
 
 def test_a_failing_claim_is_reported():
     v = _extra(summary.numbers(*synthetic(), human_gq=40.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
     by = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}
-    assert not by["step2_range"]["holds"] and not by["human_gq"]["within_tolerance"]
+    assert not by["step2_range"]["direction"] and not by["human_gq"]["reproduced"]
+
+
+@pytest.mark.parametrize("counts, central, want", [
+    ({"with_tolerance": 27, "reproduced": 21, "with_direction": 21, "direction_holds": 21}, True, "[Re]"),
+    ({"with_tolerance": 27, "reproduced": 20, "with_direction": 21, "direction_holds": 21}, True, "[~Re]"),
+    ({"with_tolerance": 27, "reproduced": 27, "with_direction": 21, "direction_holds": 20}, True, "[~Re]"),
+    ({"with_tolerance": 27, "reproduced": 8, "with_direction": 21, "direction_holds": 19}, True, "[~Re]"),
+    ({"with_tolerance": 27, "reproduced": 27, "with_direction": 21, "direction_holds": 21}, False, "[¬Re]"),
+    ({"with_tolerance": 27, "reproduced": 27, "with_direction": 21, "direction_holds": 10}, True, "[¬Re]"),
+])
+def test_the_one_line_label_follows_its_written_rule(counts, central, want):
+    # 21/27 = 0.78 >= 3/4 and 20/27 = 0.74 < 3/4 (RE_SHARE); 10/21 < 1/2 (NOT_RE_SHARE)
+    lab, reason = summary.label(counts, central)
+    assert lab == want, reason
+    assert summary.RE_SHARE == 0.75 and summary.NOT_RE_SHARE == 0.5 and "75%" in summary.LABEL_RULE
 
 
 def test_tolerances_parse_and_reject():

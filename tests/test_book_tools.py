@@ -12,7 +12,6 @@ import json
 import tarfile
 from pathlib import Path
 
-import pandas as pd
 import pytest
 
 from handgrasp.book import archive as harchive
@@ -46,42 +45,131 @@ def test_paper_values_come_from_the_claims_file():
         prose.paper_value("no_such_claim")
 
 
+def test_counts_and_plurals_follow_the_numbers():
+    # issue 17: "1 perturbations", "9 of the nine"
+    assert prose.plural(1, "perturbation") == "1 perturbation" and prose.plural(2, "perturbation") == "2 perturbations"
+    assert prose.of(9, 9, "computed diameter") == "all 9 computed diameters"
+    assert prose.of(8, 9, "computed diameter") == "8 of 9 computed diameters"
+    assert prose.of(0, 400, "perturbed data set") == "none of the 400 perturbed data sets"
+
+
+def test_a_rounding_statement_is_checked_against_its_number():
+    # issue 17: the index MIV 2.8846 N was said to round to the printed 2.89 N; it rounds to 2.88
+    assert not prose.rounds_to(2.8846, "2.89", ".2f") and prose.rounds_to(2.8846, "2.88", ".2f")
+    assert prose.rounds_to(5.3702, "5.37", ".2f")
+
+
 # --------------------------------------------------------------------------- facts
 
 
-def _facts(within=(True, False), holds=(True, False)) -> dict:
-    claims = [
-        {"id": "human_gq", "quantity": "Human grasp quality", "unit": "N", "paper": 24.0, "ours": 23.05,
-         "band_lo": 23.0, "band_hi": 23.1, "tolerance": "rel 0.1", "within_tolerance": within[0],
-         "holds": holds[0], "holds_fraction": 1.0, "rule": "within a factor of 2"},
-        {"id": "best_design_1", "quantity": "Best design (Result #1)", "unit": "N", "paper": 34.8, "ours": 26.8,
-         "band_lo": 25.6, "band_hi": 27.0, "tolerance": "rel 0.1", "within_tolerance": within[1],
-         "holds": holds[1], "holds_fraction": 0.3, "rule": "above our human GQ"},
-    ]
-    rows = {"human_gq": {"paper": "24", "ours": "23.05", "seed band": "23–23.1", "tolerance": "±10 %",
-                         "within tolerance": "yes", "holds": "yes"},
-            "best_design_1": {"paper": "34.8", "ours": "26.8", "seed band": "25.6–27", "tolerance": "±10 %",
-                              "within tolerance": "no", "holds": "no (3/10 seeds)"}}
+def _facts(best=26.78, other_best=33.76, step2=(26.78, 30.0, 23.0)) -> dict:
+    """Facts of a synthetic study, made by the real verdict: the issue-17 case by default.
+
+    The reported seed's best design is 26.78 N, another seed's 33.76 N, the paper's 34.8 N; one of
+    three optimised designs (23 N) is below the 24 N human hand.
+    """
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_summary import _extra, synthetic
+
+    from handgrasp import summary
+
+    mc, cross, s1, _, conv = synthetic()
+    s2 = {"designs": [{"gq": g} for g in step2]}
+    v = _extra(summary.numbers(mc, cross, s1, s2, conv, human_gq=24.0, intuitive_2n_gq=6.5,
+                               intuitive_2n_asb12_gq=6.0))
+    v = {**v, "best_design_1_gq": best}
+    verd, table = summary.verdict(v, [{**v, "best_design_1_gq": other_best}])
+    shown = summary.format_table(table, verd["seeds"]).to_dict(orient="records")
+    rows = {r["id"]: dict(x, id=r["id"]) for r, x in zip(table.to_dict(orient="records"), shown)}
+    summ = {"numbers": v, "verdict": verd}
     return {"built": "2026-01-02T03:04:05+00:00", "commit": "abcdef1234567890", "dirty": False, "scenario": "paper",
-            "overrides": {}, "seed": 1, "rows": rows,
-            "verdict": {"claims_total": 2, "with_tolerance": 2, "within_tolerance": sum(within),
-                        "qualitative_holds": sum(holds), "seeds": 10, "claims": claims}}
+            "overrides": {}, "seed": 1, "rows": rows, "verdict": verd, "headline": facts.headline_numbers(summ),
+            "causes": [{"effect": "templates 'spread' instead of 'figures'", "largest_pct": -21.3},
+                       {"effect": "600 instead of 150 step-2 iterations", "largest_pct": 9.94},
+                       {"effect": "another of the 10 root seeds", "largest_pct": 4.0}],
+            "search": {"local_best": 36.0, "greedy_best": 27.0, "budget": 30300, "feasible": True}}
 
 
-def test_verdict_box_states_counts_and_each_failing_claim_with_its_measurement():
-    md = facts.verdict_markdown(_facts())
-    assert "**1 of 2 claims are within tolerance**" in md and "**1 of 2 hold" in md
-    assert "Best design (Result #1): the rule *above our human GQ* fails for ours (26.8 N); it holds for 3 of 10" in md
-    assert "paper 34.8 N, ours 26.8 N (seed band 25.6–27), -23 % against a tolerance of ±10 %" in md
-    assert "Human grasp quality (N) | 24 | 23.05" in md
-    ok = facts.verdict_markdown(_facts(within=(True, True), holds=(True, True)))
-    assert "do not hold" not in ok and "Outside tolerance" not in ok
+def test_verdict_box_opens_with_the_label_and_the_answer_then_the_three_verdicts():
+    f = _facts()
+    md = facts.verdict_markdown(f)
+    v = f["verdict"]
+    assert md.startswith(f"**{v['label']} — ")
+    assert v["label"] == "[~Re]"  # the central claim holds, not every direction does
+    assert "**The answer:** 2 of 3 optimised designs beat our human hand (24.0 N), the best by 12 %" in md
+    assert "(paper: 13–45 %)" in md
+    lines = md.splitlines()
+    causes = [ln for ln in lines if ln.startswith("* ") and "on the best optimised design" in ln]
+    assert causes == ["* templates 'spread' instead of 'figures': -21.3 % on the best optimised design",
+                      "* 600 instead of 150 step-2 iterations: +9.9 % on the best optimised design",
+                      "* another of the 10 root seeds: +4.0 % on the best optimised design"]
+    assert "36.0 N meeting both MIV floors, against 27.0 N for the paper's greedy protocol (+33 %)" in md
+    assert "Caveat:" in md
+    assert f"*Reproduced* ({v['reproduced']} of {v['with_tolerance']})" in md
+    # the issue's case: the far end of the seed band is not called reproduced, and the box says why
+    row = next(ln for ln in lines if ln.startswith("| Best design (Result #1)"))
+    assert row.endswith("| no | yes | yes |"), row
+    assert ("Best design (Result #1) (seed band 26.78–33.76): ours 26.78 N is outside 31.32–38.28 N") in md
+    assert "Step-2 designs (tensions optimised): the direction rule fails: every step-2 design is above our " \
+           "human GQ (measured step2_min = 23, human_gq = 24)" in md
+    assert "within tolerance" not in md.lower()
+    assert "```{glue} " + facts.SUMMARY_FIGURE_KEY in md
+
+
+def test_headline_sentence_follows_the_numbers():
+    f = _facts(step2=(26.78, 30.0, 25.0))
+    assert "all 3 optimised designs beat our human hand" in facts.headline_sentence(f)
+    f["headline"].update(stage_ratio_lo=0.75, stage_ratio_hi=0.80)
+    assert "the study's stages sit 20–25 % below the paper's values" in facts.headline_sentence(f)
+    f["headline"].update(stage_ratio_lo=0.9, stage_ratio_hi=1.1)
+    assert "between 10 % below and 10 % above" in facts.headline_sentence(f)
+
+
+def test_verdict_title_gives_the_label_and_three_counts():
+    f = _facts()
+    v = f["verdict"]
+    assert facts.verdict_title(f) == (f"[~Re] partially reproduced: {v['reproduced']} of {v['with_tolerance']} "
+                                      f"claims reproduced, {v['consistent']} of {v['with_tolerance']} consistent "
+                                      f"with seed variation, {v['direction_holds']} of {v['with_direction']} "
+                                      "directions hold")
+
+
+def test_causes_are_read_from_the_executed_what_remains_page(tmp_path: Path):
+    ranking = [{"effect": "a", "largest_pct": -20.0}, {"effect": "b", "largest_pct": 9.0},
+               {"effect": "c", "largest_pct": 4.0}, {"effect": "d", "largest_pct": 1.0}]
+    text = json.dumps(ranking)
+    nb = {"cells": [{"cell_type": "code", "outputs": [
+        {"output_type": "display_data", "data": {"text/plain": repr(text)},
+         "metadata": {"scrapbook": {"name": facts.CAUSES_KEY, "mime_prefix": ""}}}]}]}
+    (tmp_path / "what_remains.ipynb").write_text(json.dumps(nb))
+    assert facts.measured_causes(tmp_path) == ranking[:3]
+    assert facts.measured_causes(tmp_path / "nowhere") == []
+
+
+def test_rerun_box_has_the_command_its_time_and_computed_experiments(tmp_path: Path):
+    times = tmp_path / "build_times.json"
+    times.write_text(json.dumps({"scenario": "quick", "notebooks": {"fig6_optimised": {"seconds": 31.1}}}))
+    box = facts.rerun_box("fig6_optimised", times)
+    assert box["command"] == "handgrasp build --only fig6_optimised" and box["seconds"] == 31.1
+    assert box["scenario"] == "quick"
+    # the experiments' results are glued by other pages; without those pages, none is invented
+    assert all(r for _, _, r in box["experiments"])
+    nb = {"cells": [{"cell_type": "code", "outputs": [
+        {"output_type": "display_data", "data": {"text/plain": v}, "metadata": {"scrapbook": {"name": k}}}
+        for k, v in (("gq600_max", "29.5"), ("gq150_max", "np.float64(26.78)"))]}]}
+    (tmp_path / "what_remains.ipynb").write_text(json.dumps(nb))
+    assert facts.glued("what_remains", "gq150_max", tmp_path) == 26.78
+    assert facts.glued("what_remains", "missing", tmp_path) is None
 
 
 def test_claim_role_text_and_errors():
     f = _facts()
     assert facts.claim_text(f, "best_design_1:paper") == "34.8 N"
-    assert facts.claim_text(f, "best_design_1:band") == "25.6–27 N"
+    assert facts.claim_text(f, "best_design_1:band") == "26.78–33.76 N"
+    assert facts.claim_text(f, "best_design_1:reproduced") == "no"
+    assert facts.claim_text(f, "best_design_1:consistent") == "yes"
     with pytest.raises(KeyError, match="no claim"):
         facts.claim_text(f, "nope:paper")
     with pytest.raises(KeyError, match="field"):
@@ -90,11 +178,20 @@ def test_claim_role_text_and_errors():
 
 def test_badges_are_read_from_the_facts_and_tied_to_the_build():
     f = _facts()
+    v = f["verdict"]
     html = facts.badges_html(f)
-    assert "abcdef1" in html and "1/2 claims" in html and "2026-01-02 03:04 UTC" in html
+    assert "abcdef1" in html and "2026-01-02 03:04 UTC" in html and "[~Re] partially reproduced" in html
+    for key, k, n in (("reproduced", v["reproduced"], v["with_tolerance"]),
+                      ("consistent with seed variation", v["consistent"], v["with_tolerance"]),
+                      ("direction holds", v["direction_holds"], v["with_direction"])):
+        assert f'{key}</span><span class="hg-badge-value">{k}/{n} claims' in html, key
     assert f'data-build="{facts.build_id(f)}"' in html and facts.TEST_STATUS_JS in html
+    # without a test result of this build the tests badge is absent, never "not run yet"
+    tests = html[html.index('id="hg-badge-tests"'):]
+    assert tests.split(">", 1)[0].endswith(" hidden") and "not run" not in html
     js = facts.test_status_js({"build": facts.build_id(f), "state": "passed", "text": "passed: 3/3"})
     assert facts.build_id(f) in js and "passed: 3/3" in js
+    assert "s.state !== 'passed' && s.state !== 'failed'" in js and "el.hidden = false" in js
 
 
 def test_read_facts_names_the_command_when_missing(tmp_path: Path):
@@ -105,26 +202,32 @@ def test_read_facts_names_the_command_when_missing(tmp_path: Path):
 
 
 def test_paper_vs_ours_table_selects_claims_in_order():
-    table = pd.DataFrame([
-        {"id": "a", "quantity": "A", "unit": "N", "paper": 1.0, "paper_low": float("nan"), "paper_high": float("nan"),
-         "ours": 1.05, "ours_low": float("nan"), "ours_high": float("nan"), "band_lo": 1.0, "band_hi": 1.1,
-         "band_lo_low": float("nan"), "band_hi_low": float("nan"), "band_lo_high": float("nan"),
-         "band_hi_high": float("nan"), "tolerance": "rel 0.1", "within_tolerance": True, "holds": True,
-         "holds_fraction": 1.0, "rule": "r", "where": "w"},
-        {"id": "b", "quantity": "B", "unit": "%", "paper": 50.0, "paper_low": float("nan"), "paper_high": float("nan"),
-         "ours": 80.0, "ours_low": float("nan"), "ours_high": float("nan"), "band_lo": 79.0, "band_hi": 81.0,
-         "band_lo_low": float("nan"), "band_hi_low": float("nan"), "band_lo_high": float("nan"),
-         "band_hi_high": float("nan"), "tolerance": "abs 5", "within_tolerance": False, "holds": False,
-         "holds_fraction": 0.0, "rule": "r", "where": "w"},
-    ])
-    stage = {"table": table, "summary": {"verdict": {"seeds": 10, "claims": [
-        {"id": "a", "within_tolerance": True, "holds": True}, {"id": "b", "within_tolerance": False, "holds": False}]}}}
-    out = facts.paper_vs_ours(stage, ["b", "a"])
-    assert list(out["claim"]) == ["B (%)", "A (N)"] and list(out["within tolerance"]) == ["no", "yes"]
-    assert facts.verdict_counts(stage, ["a", "b"]) == {"claims": 2, "with_tolerance": 2, "within_tolerance": 1,
-                                                       "holds": 1}
+    from handgrasp import summary
+
+    mc_ids = ["best_design_1", "human_gq"]
+    verd, stage_table = summary.verdict(*_verdict_inputs())
+    stage = {"table": stage_table, "summary": {"verdict": verd}}
+    out = facts.paper_vs_ours(stage, mc_ids)
+    assert list(out["claim"]) == ["Best design (Result #1) (N)", "Human grasp quality (N)"]
+    assert list(out[summary.REPRODUCED]) == ["no", "yes"] and list(out[summary.CONSISTENT]) == ["yes", "yes"]
+    assert list(out[summary.DIRECTION]) == ["yes", "–"]
+    counts = facts.verdict_counts(stage, mc_ids)
+    assert counts == {"claims": 2, "with_tolerance": 2, "reproduced": 1, "consistent": 2, "with_direction": 1,
+                      "direction_holds": 1}
     with pytest.raises(KeyError, match="no claim 'c'"):
         facts.paper_vs_ours(stage, ["c"])
+
+
+def _verdict_inputs():
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_summary import _extra, synthetic
+
+    from handgrasp import summary
+
+    v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
+    return {**v, "best_design_1_gq": 26.78}, [{**v, "best_design_1_gq": 33.76}]
 
 
 def test_rerun_commands_cover_every_page_with_its_parameter():

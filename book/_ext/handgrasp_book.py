@@ -2,19 +2,25 @@
 
 Everything it shows is read from files at build time, never typed into a page:
 
-* ``{verdict-box}`` (directive): our headline numbers beside the paper's, "k of n claims within
-  tolerance, m hold qualitatively", the failing claims with what we measured, and the data behind
-  them as downloads; from ``book/figures/book_facts.json``, which ``handgrasp build`` writes from the
-  study's ``summary.json`` (:mod:`handgrasp.book.facts`);
-* ``{badge-row}`` (directive): commit, build date, scenario, k/n within tolerance, and the test status
-  of this build (filled by ``_static/hg-test-status.js``, which the test run rewrites);
+* ``{verdict-box}`` (directive): the one-line label, the answer in one sentence, the summary figure,
+  the largest measured causes, the design search's result, the three verdicts' counts, the
+  headline claims beside the paper's, the failing claims with the part of the rule that failed,
+  and the data behind them as downloads; from ``book/figures/book_facts.json``, which
+  ``handgrasp build`` writes from the study's ``summary.json`` (:mod:`handgrasp.book.facts`);
+* ``{badge-row}`` (directive): commit, build date, scenario, the label and the three counts, and the
+  test status of this build (shown only once ``_static/hg-test-status.js``, which the test run
+  rewrites, holds its result);
 * ``{rerun-commands}`` (directive): the exact ``handgrasp build --only … -p …`` command of every page;
+* ``{verdict-rule}`` (directive): the rule choosing the one-line verdict, from ``handgrasp.summary``;
+* ``{setup-command}`` (directive): the README's one-command setup (the installation page);
 * ``{claim}`id:field``` (role): one value of the verdict in prose (``paper``, ``ours``, ``band``, …);
 * figure alt texts: ``handgrasp.plotting.show_figure`` stores a description in each PNG output's
   metadata; it replaces myst-nb's default alt text (the image's file name);
 * interactive 3-D views: pages that contain one (``class="hg-plotly"``) load plotly.js from the
   book's own ``_static/plotly/`` (one copy, from the locked ``plotly`` package), nothing from a CDN;
-* every notebook page ends with its notebook as downloads (source and executed copy);
+* every figure page ends with "Rerun this figure" (the command, its measured time, experiments
+  whose result the book computed) and with its notebook as downloads (source and executed copy);
+* figures enlarge on click (``_static/hg-enlarge.js``);
 * ``.nojekyll`` in the built site, so GitHub Pages serves the ``_static`` folders.
 """
 
@@ -68,11 +74,8 @@ class VerdictBox(_FactsDirective):
 
     def run(self):
         f = self.facts()
-        v = f.get("verdict", {})
         box = nodes.admonition(classes=["hg-verdict"])
-        box += nodes.title(text=f"Our verdict: {v.get('within_tolerance', 0)} of {v.get('with_tolerance', 0)} "
-                                f"claims within tolerance, {v.get('qualitative_holds', 0)} of "
-                                f"{v.get('claims_total', 0)} hold qualitatively")
+        box += nodes.title(text=hfacts.verdict_title(f))
         docdir = Path(self.env.doc2path(self.env.docname)).parent
         return [self.parse_markdown(hfacts.verdict_markdown(f, docdir=docdir), box)]
 
@@ -84,6 +87,49 @@ class BadgeRow(_FactsDirective):
         f = self.facts()
         html = hfacts.badges_html(f, root_rel=_root_rel(self.env.docname))
         return [nodes.raw("", html, format="html")]
+
+
+class VerdictRule(SphinxDirective):
+    """The rule choosing the one-line verdict, as :mod:`handgrasp.summary` applies it (never retyped)."""
+
+    has_content = False
+
+    def run(self):
+        from handgrasp import summary
+
+        para = nodes.paragraph(classes=["hg-verdict-rule"])
+        para += nodes.strong(text="The rule: ")
+        para += nodes.Text(summary.LABEL_RULE + ".")
+        return [para]
+
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+
+
+def setup_command(readme: Path = README) -> str:
+    """The one-command setup of the README (the first ``bash`` block under "## Set up")."""
+    import re
+
+    text = readme.read_text(encoding="utf-8")
+    m = re.search(r"^## Set up[^\n]*\n(.*?)^```bash\n(.*?)^```", text, re.S | re.M)
+    if not m:
+        raise ValueError(f"{readme}: no ```bash block under '## Set up'; the installation page shows that command")
+    return m.group(2).strip()
+
+
+class SetupCommand(SphinxDirective):
+    """The README's setup command as a code block (the installation page)."""
+
+    has_content = False
+
+    def run(self):
+        self.env.note_dependency(str(README))
+        try:
+            cmd = setup_command()
+        except (OSError, ValueError) as exc:
+            raise self.error(str(exc)) from None
+        block = nodes.literal_block(cmd, cmd, language="bash")
+        return [block]
 
 
 class RerunCommands(SphinxDirective):
@@ -115,19 +161,26 @@ def _alt_texts(app, doctree) -> None:
     if src.suffix != ".ipynb" or not src.is_file():
         return
     alts: dict[str, str] = {}
+    legends: dict[str, int] = {}
     for cell in json.loads(src.read_text(encoding="utf-8")).get("cells", []):
         for out in cell.get("outputs", []) or []:
             data, meta = out.get("data") or {}, out.get("metadata") or {}
-            alt = (meta.get("image/png") or {}).get("alt")
+            png_meta = meta.get("image/png") or {}
+            alt = png_meta.get("alt")
             if not alt or "image/png" not in data:
                 continue
             b64 = data["image/png"]
             raw = base64.b64decode("".join(b64) if isinstance(b64, list) else b64)
-            alts[hashlib.sha256(raw).hexdigest()] = str(alt)
+            key = hashlib.sha256(raw).hexdigest()
+            alts[key] = str(alt)
+            if png_meta.get("legend_pt") and png_meta.get("width_in"):
+                legends[key] = round(100 * float(png_meta["legend_pt"]) / float(png_meta["width_in"]))
     for img in doctree.findall(nodes.image):
         key = Path(str(img.get("uri", ""))).stem
         if key in alts:
             img["alt"] = alts[key]
+        if key in legends:  # legend points per inch of figure width, for the browser's legibility check
+            img["classes"] = [*img.get("classes", []), f"hg-legend-ptin-{legends[key]}"]
 
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
@@ -167,6 +220,59 @@ def _notebook_downloads(app, doctree) -> None:
     (top if top is not None else doctree).append(section)
 
 
+#: Cells that serve the build and the tests, not the reader: the notebook's own parameter cell (papermill
+#: shows the values actually used in its injected cell right after it) and the pinned key numbers.
+PLUMBING_TAGS = ("parameters", "nbval-check-output")
+
+
+def _hide_plumbing(app, doctree) -> None:
+    """Drop the parameter and key-numbers cells from the page (they stay in the notebook).
+
+    The notebooks also tag them ``remove-cell``; this covers a notebook that does not (yet).
+    """
+    for node in list(doctree.findall(nodes.container)):
+        if any(f"tag_{t}" in node.get("classes", []) for t in PLUMBING_TAGS) and node.parent is not None:
+            node.parent.remove(node)
+
+
+def _rerun_box(app, doctree) -> None:
+    """End every figure page with "Rerun this figure": the command, its measured time, experiments.
+
+    The time is this page's own in the build's timings (``book/figures/build_times.json``); each
+    experiment's result was computed elsewhere in the book (:data:`handgrasp.book.facts.EXPERIMENTS`).
+    Runs before the notebook downloads (priority 390 < 400), so those stay the page's last section.
+    """
+    src = Path(app.env.doc2path(app.env.docname))
+    if src.suffix != ".ipynb" or src.stem == "environment":
+        return
+    app.env.note_dependency(str(src.parent / "build_times.json"))
+    box = hfacts.rerun_box(src.stem)
+    section = nodes.section(ids=["rerun-this-figure"], names=["rerun this figure"], classes=["hg-rerun"])
+    section += nodes.title(text="Rerun this figure")
+    para = nodes.paragraph()
+    para += nodes.Text("From the repository's root, after the installation: ")
+    para += nodes.literal(text=box["command"])
+    if box["seconds"] is not None:
+        scen = box["scenario"] or "this"
+        para += nodes.Text(f" (this page took {box['seconds']:.0f} s in this build, scenario {scen}, with the "
+                           "study already computed).")
+    else:
+        para += nodes.Text(".")
+    section += para
+    if box["experiments"]:
+        section += nodes.paragraph(text="Worth trying, with the result this book already computed:")
+        items = nodes.bullet_list()
+        for what, cmd, result in box["experiments"]:
+            p = nodes.paragraph()
+            p += nodes.Text(f"{what}: ")
+            p += nodes.literal(text=cmd)
+            p += nodes.Text(f"; {result}.")
+            items += nodes.list_item("", p)
+        section += items
+    top = next(iter(doctree.findall(nodes.section)), None)
+    (top if top is not None else doctree).append(section)
+
+
 def _rel_posix(target: Path, start: Path) -> str:
     import os
 
@@ -202,12 +308,13 @@ def _finish(app, exception) -> None:
     v = f.get("verdict", {})
     info = {"build": hfacts.build_id(f), "built": f.get("built"), "commit": f.get("commit"), "dirty": f.get("dirty"),
             "scenario": f.get("scenario"), "overrides": f.get("overrides", {}),
-            "within_tolerance": v.get("within_tolerance"), "with_tolerance": v.get("with_tolerance"),
-            "qualitative_holds": v.get("qualitative_holds"), "claims_total": v.get("claims_total"),
+            "label": v.get("label"), "reproduced": v.get("reproduced"), "consistent": v.get("consistent"),
+            "with_tolerance": v.get("with_tolerance"), "direction_holds": v.get("direction_holds"),
+            "with_direction": v.get("with_direction"), "claims_total": v.get("claims_total"),
             "version": f.get("version")}
     (out / hfacts.BUILD_JSON).write_text(json.dumps(info, indent=1, sort_keys=True) + "\n")
-    hfacts.write_test_status(out, {"build": info["build"], "state": "untested",
-                                   "text": "not run on this build yet",
+    # "untested" leaves the tests badge hidden: it appears only with a result of this build's test run
+    hfacts.write_test_status(out, {"build": info["build"], "state": "untested", "text": "",
                                    "title": "run `pytest` after `handgrasp build`; it records its result here"})
 
 
@@ -221,9 +328,14 @@ def setup(app):
     app.add_directive("verdict-box", VerdictBox)
     app.add_directive("badge-row", BadgeRow)
     app.add_directive("rerun-commands", RerunCommands)
+    app.add_directive("verdict-rule", VerdictRule)
+    app.add_directive("setup-command", SetupCommand)
     app.add_role("claim", ClaimRole())
     app.connect("doctree-read", _alt_texts)
+    app.connect("doctree-read", _hide_plumbing)
+    app.connect("doctree-read", _rerun_box, priority=390)
     app.connect("doctree-read", _notebook_downloads, priority=400)
+    app.add_js_file("hg-enlarge.js")
     app.connect("html-page-context", _page_assets)
     app.connect("build-finished", _finish)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}

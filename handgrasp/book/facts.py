@@ -6,16 +6,20 @@ and the verdict of the study's ``summary`` stage (``summary.json``). The book's 
 (``book/_ext/handgrasp_book.py``) renders from that file only:
 
 * the **verdict box** at the top of the introduction and of the results chapter
-  (:func:`verdict_markdown`): our headline numbers beside the paper's, "k of n claims within
-  tolerance, m hold qualitatively", and each failing claim with the measured reason;
-* the **badge row** on the first page (:func:`badges_html`): commit, build date, k/n within
-  tolerance and the test status of this build;
-* the **rerun commands** of the own-parameters page (:func:`commands_markdown`);
+  (:func:`verdict_markdown`): the one-line label ([Re] / [~Re] / [¬Re], computed by
+  :func:`handgrasp.summary.label`), the answer in one sentence from the computed numbers, the
+  summary figure, the three largest measured causes (the ranking of the *what remains* page, read
+  from its executed notebook), the design search's result with its caveat, the three verdicts'
+  counts, the headline claims and each failing claim with the part of its rule that failed;
+* the **badge row** on the first page (:func:`badges_html`): commit, build date, scenario, the
+  label and the three counts, and the test status of this build;
+* the **rerun commands** of the own-parameters page (:func:`commands_markdown`) and the **rerun box**
+  at the end of each figure page (:func:`rerun_box_markdown`), with the build's measured times;
 * single claim values in prose, ``{claim}`best_design_1:paper```  (:func:`claim_text`).
 
 The test status cannot be known when the book is built (the tests run on the built book), so the
-badge reads it from ``_static/hg-test-status.js``: the build writes it as "not tested yet" and the
-test run overwrites it for the build it tested (:func:`write_test_status`).
+badge reads it from ``_static/hg-test-status.js``: the build writes it as "untested", which leaves
+the badge hidden, and the test run overwrites it for the build it tested (:func:`write_test_status`).
 """
 
 from __future__ import annotations
@@ -31,12 +35,15 @@ from typing import Any
 from ..paths import BOOK_DIR
 from ..provenance import git_state
 from ..storage import atomic_write_text
+from ..summary import CONSISTENT, DIRECTION, REPRODUCED
 from ..version import __version__
 
 __all__ = ["FACTS_FILE", "HEADLINE_CLAIMS", "collect", "write_facts", "read_facts", "build_id", "claim_rows",
            "claim_text", "failing_claims", "verdict_markdown", "badges_html", "commands_markdown",
            "TEST_STATUS_JS", "BUILD_JSON", "test_status_js", "write_test_status", "read_build_info",
-           "EXAMPLE_PARAMETER", "paper_vs_ours", "verdict_counts"]
+           "EXAMPLE_PARAMETER", "paper_vs_ours", "verdict_counts", "glued", "measured_causes",
+           "search_result", "headline_numbers", "headline_sentence", "verdict_title", "rerun_box", "EXPERIMENTS",
+           "SUMMARY_FIGURE_KEY"]
 
 #: Written by ``handgrasp build`` before the HTML; read by the book's extension.
 FACTS_FILE = BOOK_DIR / "figures" / "book_facts.json"
@@ -101,6 +108,9 @@ def collect(scenario: Any, *, built: str | None = None, overrides: Mapping[str, 
     shown = format_table(table, verdict.get("seeds")).to_dict(orient="records")
     rows = {r["id"]: dict(s, id=r["id"]) for r, s in zip(table.to_dict(orient="records"), shown)}
     return {
+        "headline": headline_numbers(summ),
+        "causes": measured_causes(),
+        "search": search_result(scen),
         "built": built or _now(),
         "commit": git["commit"],
         "dirty": git["dirty"],
@@ -115,6 +125,95 @@ def collect(scenario: Any, *, built: str | None = None, overrides: Mapping[str, 
         "summary_dir": str(sdir),
         "results_dir": str(study.results_root(scen)),
     }
+
+
+#: Glue key of the summary figure (ours ÷ paper per claim), drawn on the results table's page.
+SUMMARY_FIGURE_KEY = "summary_ratio_figure"
+#: Claims of the study's stages whose ours ÷ paper the headline sentence summarises (forces, N).
+STAGE_CLAIMS = ("mc_median_n1", "mc_median_n2", "mc_median_n3", "mc_median_2n", "step1_range", "step2_median",
+                "step2_range", "best_design_1", "best_design_2")
+#: The executed page whose ranking of measured causes the verdict box quotes, and the glue key holding it.
+CAUSES_NOTEBOOK, CAUSES_KEY = "what_remains", "causes_json"
+
+
+def headline_numbers(summ: Mapping[str, Any]) -> dict[str, Any]:
+    """The numbers of the headline sentence, from a study's ``summary`` (never typed).
+
+    Returns
+    -------
+    dict
+        ``n_optimised``, ``n_above_human``, ``human_gq``, ``best_gq``, ``best_above_pct`` (the best
+        optimised design over our human hand), ``paper_above`` (the paper's "13–45 %", a pair),
+        ``stage_ratio_lo``/``stage_ratio_hi`` (the smallest and largest ours ÷ paper over
+        :data:`STAGE_CLAIMS`, every end of a range counted).
+    """
+    n = summ.get("numbers") or {}
+    claims = {c["id"]: c for c in (summ.get("verdict") or {}).get("claims", [])}
+    ratios = []
+    for cid in STAGE_CLAIMS:
+        c = claims.get(cid)
+        if not c:
+            continue
+        pairs = zip(c["paper"], c["ours"]) if isinstance(c["paper"], list) else [(c["paper"], c["ours"])]
+        ratios += [o / p for p, o in pairs if _finite(p) and _finite(o) and p]
+    above = claims.get("step2_above_human", {}).get("paper")
+    return {"n_optimised": n.get("n_optimised"), "n_above_human": n.get("n_step2_above_human"),
+            "human_gq": n.get("human_gq"), "best_gq": n.get("best_design_1_gq"),
+            "best_above_pct": (100 * (n["best_design_1_gq"] / n["human_gq"] - 1)
+                               if _finite(n.get("best_design_1_gq")) and _finite(n.get("human_gq")) else None),
+            "paper_above": above if isinstance(above, list) else None,
+            "stage_ratio_lo": min(ratios) if ratios else None, "stage_ratio_hi": max(ratios) if ratios else None}
+
+
+def glued(notebook: str, key: str, figures_dir: str | os.PathLike | None = None) -> Any:
+    """A value a notebook glued (``myst_nb.glue``), read from its executed copy in ``book/figures/``.
+
+    Returns None when the page was not built or glued no such key. Numbers and strings come back as
+    Python values (numpy scalars as floats).
+    """
+    import ast
+    import re
+
+    path = Path(figures_dir or BOOK_DIR / "figures") / f"{notebook}.ipynb"
+    try:
+        nb = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    for cell in nb.get("cells", []):
+        for out in cell.get("outputs", []) or []:
+            if (out.get("metadata") or {}).get("scrapbook", {}).get("name") == key:
+                text = (out.get("data") or {}).get("text/plain", "")
+                text = "".join(text) if isinstance(text, list) else text
+                text = re.sub(r"^np\.\w+\((.*)\)$", r"\1", text.strip())
+                try:
+                    return ast.literal_eval(text)
+                except (ValueError, SyntaxError):
+                    return text
+    return None
+
+
+def measured_causes(figures_dir: str | os.PathLike | None = None, k: int = 3) -> list[dict[str, Any]]:
+    """The ``k`` largest measured causes, as the *what remains* page ranked them (its glued ranking).
+
+    Read from the executed notebook ``figures/what_remains.ipynb`` (glue key :data:`CAUSES_KEY`), so
+    the first page quotes the ranking the book computed and nothing else; ``[]`` when the page was
+    not built.
+    """
+    text = glued(CAUSES_NOTEBOOK, CAUSES_KEY, figures_dir)
+    return list(json.loads(text))[:k] if isinstance(text, str) else []
+
+
+def search_result(scenario: Any) -> dict[str, Any] | None:
+    """The design search's result (``search.json``) when it has been computed; None otherwise."""
+    try:
+        from ..search.runner import RESULT_FILE, search_dir
+
+        res = json.loads((search_dir(scenario) / RESULT_FILE).read_text())
+        opt = res["optimisers"]
+        return {"local_best": float(opt["local"]["best_gq"]), "greedy_best": float(opt["greedy"]["best_gq"]),
+                "budget": int(res["budget"]["per_optimiser"]), "feasible": bool(res["best"][0]["feasible"])}
+    except (OSError, ValueError, KeyError, IndexError, TypeError):
+        return None
 
 
 def write_facts(facts: Mapping[str, Any], path: str | os.PathLike = FACTS_FILE) -> Path:
@@ -148,7 +247,10 @@ def claim_rows(facts: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 
 
 def claim_text(facts: Mapping[str, Any], spec: str) -> str:
-    """The text of ``"<claim id>:<field>"``: ``paper``, ``ours``, ``band``, ``within``, ``holds``, ``quantity``.
+    """The text of ``"<claim id>:<field>"`` (one value of the verdict in prose).
+
+    Fields: ``paper``, ``ours``, ``band``, ``reproduced``, ``consistent``, ``direction``, ``quantity``
+    or ``tolerance``.
 
     Raises
     ------
@@ -162,8 +264,9 @@ def claim_text(facts: Mapping[str, Any], spec: str) -> str:
     shown = rows[cid]["shown"]
     unit = rows[cid].get("unit", "")
     fields = {"paper": shown.get("paper"), "ours": shown.get("ours"), "band": shown.get("seed band"),
-              "within": shown.get("within tolerance"), "holds": shown.get("holds"),
-              "quantity": rows[cid].get("quantity"), "tolerance": shown.get("tolerance")}
+              "reproduced": shown.get(REPRODUCED), "consistent": shown.get(CONSISTENT),
+              "direction": shown.get(DIRECTION), "quantity": rows[cid].get("quantity"),
+              "tolerance": shown.get("tolerance")}
     if field not in fields:
         raise KeyError(f"claim field {field!r}: expected one of {', '.join(fields)}")
     text = str(fields[field])
@@ -177,43 +280,100 @@ def _unit(unit: Any) -> str:
     return str(unit) if unit in ("N", "%", "N³", "mm") else ""
 
 
-def _deviation(c: Mapping[str, Any]) -> str:
-    """How far our value is from the paper's, in the claim's tolerance units."""
-    paper, ours, unit = c.get("paper"), c.get("ours"), _unit(c.get("unit", ""))
-    tol = str(c.get("tolerance", ""))
-    pairs = list(zip(paper, ours)) if isinstance(paper, list) else [(paper, ours)]
-    parts = []
-    for p, o in pairs:
-        if not (_finite(p) and _finite(o)):
-            continue
-        if tol.startswith("rel") and p != 0:
-            parts.append(f"{100 * (o / p - 1):+.0f} %")
-        else:
-            parts.append(f"{o - p:+.3g} {'points' if unit == '%' else unit}".rstrip())
-    return " / ".join(parts)
-
-
 def _with_unit(text: Any, unit: str) -> str:
     return f"{text} {unit}" if unit else str(text)
 
 
 def failing_claims(facts: Mapping[str, Any]) -> dict[str, list[str]]:
-    """Markdown lines for the claims that are outside tolerance and those that fail qualitatively."""
-    out: dict[str, list[str]] = {"tolerance": [], "qualitative": []}
+    """Markdown lines for the claims our reported seed does not reproduce and those whose direction fails.
+
+    Each line says which part of the claim's rule failed (the ``failed`` phrases of the verdict).
+    """
+    out: dict[str, list[str]] = {"reproduced": [], "direction": []}
     n_seeds = facts.get("verdict", {}).get("seeds") or 1
     for c in claim_rows(facts).values():
         s = c["shown"]
-        u = _unit(c.get("unit", ""))
-        paper, ours = _with_unit(s.get("paper"), u), _with_unit(s.get("ours"), u)
-        if c.get("within_tolerance") is False:
-            tol = "an exact match" if s.get("tolerance") == "exact" else f"a tolerance of {s.get('tolerance')}"
-            out["tolerance"].append(f"{c['quantity']}: paper {paper}, ours {ours} (seed band {s.get('seed band')}), "
-                                    f"{_deviation(c)} against {tol}")
-        if not c.get("holds"):
-            k = round(float(c.get("holds_fraction") or 0.0) * n_seeds)
-            out["qualitative"].append(f"{c['quantity']}: the rule *{c.get('rule')}* fails for ours ({ours}); "
-                                      f"it holds for {k} of {n_seeds} root seeds")
+        failed = c.get("failed") or []
+        if c.get("reproduced") is False:
+            parts = [t.removeprefix("not reproduced: ") for t in failed if t.startswith("not reproduced")]
+            seeds = ("; consistent with seed variation" if c.get("consistent") else
+                     "; not even consistent with seed variation")
+            out["reproduced"].append(f"{c['quantity']} (seed band {s.get('seed band')}): {'; '.join(parts)}{seeds}")
+        if c.get("direction") is False:
+            k = round(float(c.get("direction_fraction") or 0.0) * n_seeds)
+            parts = [t.removeprefix("direction fails: ") for t in failed if t.startswith("direction fails")]
+            out["direction"].append(f"{c['quantity']}: the direction rule fails: {'; '.join(parts)}; it holds for "
+                                    f"{k} of {n_seeds} root seeds")
     return out
+
+
+#: What each one-line label says in words.
+LABEL_WORDS = {"[Re]": "reproduced", "[~Re]": "partially reproduced", "[¬Re]": "not reproduced"}
+
+
+def verdict_title(facts: Mapping[str, Any]) -> str:
+    """The title of the verdict box: the one-line label and the three counts."""
+    v = facts.get("verdict", {})
+    lab = v.get("label", "?")
+    return (f"{lab} {LABEL_WORDS.get(lab, '')}: {v.get('reproduced', 0)} of {v.get('with_tolerance', 0)} claims "
+            f"reproduced, {v.get('consistent', 0)} of {v.get('with_tolerance', 0)} consistent with seed variation, "
+            f"{v.get('direction_holds', 0)} of {v.get('with_direction', 0)} directions hold")
+
+
+def headline_sentence(facts: Mapping[str, Any]) -> str:
+    """The answer in one sentence, from the computed numbers (the words follow the numbers' signs)."""
+    from .prose import of
+
+    h = facts.get("headline") or {}
+    if not all(_finite(h.get(k)) for k in ("n_optimised", "n_above_human", "human_gq", "best_gq")):
+        return ""
+    n, k = int(h["n_optimised"]), int(h["n_above_human"])
+    beat = f"{of(k, n, 'optimised design')} {'beats' if k == 1 and n == 1 else 'beat'} our human hand"
+    if k == 0:
+        beat = f"{of(k, n, 'optimised design')} beat our human hand"
+    pct = h.get("best_above_pct")
+    paper = h.get("paper_above")
+    best = (f"the best by {pct:.0f} %" if pct >= 0 else f"the best falls {-pct:.0f} % short") if _finite(pct) else ""
+    if best and paper:
+        best += f" (paper: {paper[0]:g}–{paper[1]:g} %)"
+    lo, hi = h.get("stage_ratio_lo"), h.get("stage_ratio_hi")
+    stages = ""
+    if _finite(lo) and _finite(hi):
+        a, b = 100 * (1 - hi), 100 * (1 - lo)  # shortfalls, smallest first
+        if a >= 0:
+            stages = f"the study's stages sit {a:.0f}–{b:.0f} % below the paper's values"
+        elif b <= 0:
+            stages = f"the study's stages sit {-b:.0f}–{-a:.0f} % above the paper's values"
+        else:
+            stages = f"the study's stages sit between {b:.0f} % below and {-a:.0f} % above the paper's values"
+    text = f"**The answer:** {beat} ({h['human_gq']:.1f} N)"
+    text += f", {best}" if best else ""
+    text += f"; {stages}." if stages else "."
+    return text
+
+
+def causes_markdown(facts: Mapping[str, Any]) -> list[str]:
+    """The three largest measured causes (the *what remains* ranking), as list lines."""
+    causes = facts.get("causes") or []
+    return [f"* {c['effect']}: {c['largest_pct']:+.1f} % on the best optimised design" for c in causes
+            if _finite(c.get("largest_pct"))]
+
+
+def search_markdown(facts: Mapping[str, Any]) -> str:
+    """The design search's result with its caveat (empty when the search was not computed)."""
+    r = facts.get("search")
+    h = facts.get("headline") or {}
+    if not r:
+        return ""
+    gain = 100 * (r["local_best"] / r["greedy_best"] - 1) if r["greedy_best"] else float("nan")
+    human = (f", {100 * (r['local_best'] / h['human_gq'] - 1):.0f} % above our human hand"
+             if _finite(h.get("human_gq")) else "")
+    floors = "meeting both MIV floors" if r["feasible"] else "which does not meet both MIV floors"
+    return (f"**Beyond the paper's search:** with the same budget ({r['budget']} grasp-quality evaluations per "
+            f"optimiser), a constrained local search found a design of {r['local_best']:.1f} N {floors}, "
+            f"against {r['greedy_best']:.1f} N for the paper's greedy protocol ({gain:+.0f} %){human}. "
+            "Caveat: it is a search within the paper's constraints, not the paper's procedure, and its exact "
+            "value depends on the BLAS kernel (the greedy result and the ordering do not).")
 
 
 def _rel(target: str | os.PathLike, docdir: Path) -> str:
@@ -221,7 +381,7 @@ def _rel(target: str | os.PathLike, docdir: Path) -> str:
 
 
 def verdict_markdown(facts: Mapping[str, Any], *, docdir: Path = BOOK_DIR, results_doc: str = "figures/results_table",
-                     headline: Sequence[str] = HEADLINE_CLAIMS) -> str:
+                     headline: Sequence[str] = HEADLINE_CLAIMS, figure: bool = True) -> str:
     """MyST Markdown of the verdict box (rendered inside an admonition by the book's extension).
 
     Parameters
@@ -234,37 +394,53 @@ def verdict_markdown(facts: Mapping[str, Any], *, docdir: Path = BOOK_DIR, resul
         Document of the full reproduction table, linked from the box.
     headline : sequence of str
         Claim ids of the headline table.
+    figure : bool
+        Include the summary figure (glued by the results table's notebook, key :data:`SUMMARY_FIGURE_KEY`).
     """
     v = facts.get("verdict", {})
     rows = claim_rows(facts)
-    n, n_tol = v.get("claims_total", 0), v.get("with_tolerance", 0)
-    k, m = v.get("within_tolerance", 0), v.get("qualitative_holds", 0)
+    n_tol, n_dir = v.get("with_tolerance", 0), v.get("with_direction", 0)
     seeds = v.get("seeds", 1)
-    lines = [
-        f"**{k} of {n_tol} claims are within tolerance** of the paper's values, and **{m} of {n} hold "
-        f"qualitatively** ({n - n_tol} claims have no numeric tolerance). \"Within tolerance\" means the "
-        f"paper's value lies within the claim's tolerance of our range over {seeds} root seeds; \"holds\" "
-        "applies the claim's stated rule to our main seed. Both rules were fixed before any number was "
-        f"computed; every claim is in {{doc}}`the reproduction table <{_doc_rel(results_doc, docdir)}>`.",
+    lab = v.get("label", "?")
+    lines = [f"**{lab} — {LABEL_WORDS.get(lab, '')}**: {v.get('label_reason', '')} (the rule is in "
+             "{doc}`the methods </methods>`).", ""]
+    sentence = headline_sentence(facts)
+    if sentence:
+        lines += [sentence, ""]
+    if figure:
+        lines += ["```{glue} " + SUMMARY_FIGURE_KEY, f":doc: {results_doc}", "```", ""]
+    causes = causes_markdown(facts)
+    if causes:
+        lines += ["**The largest measured causes** of what remains (ranked on "
+                  "{doc}`what remains </figures/what_remains>`):", ""] + causes + [""]
+    search = search_markdown(facts)
+    if search:
+        lines += [search, ""]
+    lines += [
+        f"**Three verdicts, each on its own.** *Reproduced* ({v.get('reproduced', 0)} of {n_tol}): our reported "
+        f"seed's value is within the claim's tolerance. *Consistent with seed variation* ({v.get('consistent', 0)} "
+        f"of {n_tol}): the paper's value lies in our range over {seeds} root seeds widened by the tolerance, a "
+        f"weaker statement. *Direction holds* ({v.get('direction_holds', 0)} of {n_dir}): the claim's sign, order "
+        f"or ranking is true for our reported seed; a claim that is only a number has no direction rule. "
+        f"Every claim is in {{doc}}`the reproduction table <{_doc_rel(results_doc, docdir)}>`.",
         "",
-        "| claim | paper | ours | seed band | within tolerance | holds |",
-        "|---|---|---|---|---|---|",
+        "| claim | paper | ours | seed band | reproduced | consistent with seeds | direction holds |",
+        "|---|---|---|---|---|---|---|",
     ]
     for cid in headline:
         if cid not in rows:
             continue
         s, u = rows[cid]["shown"], rows[cid].get("unit", "")
         lines.append(f"| {rows[cid]['quantity']} ({u}) | {s.get('paper')} | {s.get('ours')} | {s.get('seed band')} "
-                     f"| {s.get('within tolerance')} | {s.get('holds')} |")
+                     f"| {s.get(REPRODUCED)} | {s.get(CONSISTENT)} | {s.get(DIRECTION)} |")
     fails = failing_claims(facts)
-    if fails["qualitative"]:
-        lines += ["", f"**Claims that do not hold ({len(fails['qualitative'])})**, with what we measured:", ""]
-        lines += [f"* {t}" for t in fails["qualitative"]]
-    if fails["tolerance"]:
-        lines += ["", f"<details class=\"hg-details\"><summary><strong>Outside tolerance "
-                      f"({len(fails['tolerance'])})</strong>: ours against the paper's, with the deviation"
-                      "</summary>", ""]
-        lines += [f"* {t}" for t in fails["tolerance"]]
+    if fails["direction"]:
+        lines += ["", f"**Claims whose direction fails ({len(fails['direction'])})**, with what we measured:", ""]
+        lines += [f"* {t}" for t in fails["direction"]]
+    if fails["reproduced"]:
+        lines += ["", f"<details class=\"hg-details\"><summary><strong>Not reproduced by our reported seed "
+                      f"({len(fails['reproduced'])})</strong>: which end fails, and by how much</summary>", ""]
+        lines += [f"* {t}" for t in fails["reproduced"]]
         lines += ["", "</details>"]
     summary_dir = facts.get("summary_dir")
     if summary_dir and Path(summary_dir).is_dir():
@@ -293,8 +469,9 @@ def paper_vs_ours(summary_stage: Mapping[str, Any], ids: Sequence[str]):
     Returns
     -------
     DataFrame
-        Columns claim, paper, ours, seed band, tolerance, within tolerance, holds (display strings of
-        :func:`handgrasp.summary.format_table`; the unit is in the claim's name).
+        Columns claim, paper, ours, seed band, tolerance, reproduced, consistent with seed variation,
+        direction holds (display strings of :func:`handgrasp.summary.format_table`; the unit is in
+        the claim's name).
 
     Raises
     ------
@@ -315,17 +492,25 @@ def paper_vs_ours(summary_stage: Mapping[str, Any], ids: Sequence[str]):
         raise KeyError(f"no claim {missing[0]!r} in the study's verdict (known: {', '.join(sorted(known))})")
     rows = shown.set_index("id").loc[list(ids)].reset_index(drop=True)
     rows = rows.rename(columns={"quantity": "claim"})
-    return pd.DataFrame(rows[["claim", "paper", "ours", "seed band", "tolerance", "within tolerance", "holds"]])
+    return pd.DataFrame(rows[["claim", "paper", "ours", "seed band", "tolerance", REPRODUCED, CONSISTENT, DIRECTION]])
 
 
 def verdict_counts(summary_stage: Mapping[str, Any], ids: Sequence[str] | None = None) -> dict[str, int]:
-    """``{"claims", "with_tolerance", "within_tolerance", "holds"}`` over ``ids`` (default: every claim)."""
+    """The three verdicts' counts over ``ids`` (default: every claim).
+
+    Returns
+    -------
+    dict
+        ``claims``, ``with_tolerance``, ``reproduced``, ``consistent``, ``with_direction``,
+        ``direction_holds``.
+    """
     claims = (summary_stage["summary"].get("verdict") or {}).get("claims", [])
     chosen = [c for c in claims if ids is None or c["id"] in set(ids)]
-    tol = [c for c in chosen if c.get("within_tolerance") is not None]
-    return {"claims": len(chosen), "with_tolerance": len(tol), "within_tolerance": sum(bool(c["within_tolerance"])
-                                                                                       for c in tol),
-            "holds": sum(bool(c.get("holds")) for c in chosen)}
+    tol = [c for c in chosen if c.get("reproduced") is not None]
+    directed = [c for c in chosen if c.get("direction") is not None]
+    return {"claims": len(chosen), "with_tolerance": len(tol), "reproduced": sum(bool(c["reproduced"]) for c in tol),
+            "consistent": sum(bool(c["consistent"]) for c in tol), "with_direction": len(directed),
+            "direction_holds": sum(bool(c["direction"]) for c in directed)}
 
 
 # ------------------------------------------------------------------------------------------ badges
@@ -335,7 +520,10 @@ def _esc(text: Any) -> str:
 
 
 def badges_html(facts: Mapping[str, Any], *, root_rel: str = "") -> str:
-    """HTML of the badge row: commit, build date, k/n within tolerance, test status (filled by a script).
+    """HTML of the badge row: commit, build date, scenario, the label and three counts, test status.
+
+    The tests badge is shown only when ``_static/hg-test-status.js`` holds a result (passed or failed)
+    of a test run of this build; otherwise it stays hidden.
 
     ``root_rel`` is the relative path from the page to the book's root (``""`` on the first page).
     """
@@ -347,9 +535,9 @@ def badges_html(facts: Mapping[str, Any], *, root_rel: str = "") -> str:
         when = _dt.datetime.fromisoformat(built).strftime("%Y-%m-%d %H:%M UTC")
     except ValueError:
         when = built
-    k, n = v.get("within_tolerance", 0), v.get("with_tolerance", 0)
-    m, total = v.get("qualitative_holds", 0), v.get("claims_total", 0)
-    tol_class = "hg-ok" if n and k == n else "hg-warn"
+    n, n_dir = v.get("with_tolerance", 0), v.get("with_direction", 0)
+    k, c, d = v.get("reproduced", 0), v.get("consistent", 0), v.get("direction_holds", 0)
+    lab = v.get("label", "?")
     scen = facts.get("scenario", "?")
     extra = f", -p {', '.join(f'{a}={b}' for a, b in facts.get('overrides', {}).items())}" if facts.get(
         "overrides") else ""
@@ -357,14 +545,17 @@ def badges_html(facts: Mapping[str, Any], *, root_rel: str = "") -> str:
         ("commit", f"{commit}{dirty}", "hg-info" if not facts.get("dirty") else "hg-warn"),
         ("built", when, "hg-info"),
         ("scenario", f"{scen}{extra}", "hg-info" if scen == "paper" and not extra else "hg-warn"),
-        ("within tolerance", f"{k}/{n} claims", tol_class),
-        ("hold qualitatively", f"{m}/{total} claims", "hg-ok" if m == total else "hg-warn"),
+        ("verdict", f"{lab} {LABEL_WORDS.get(lab, '')}", "hg-ok" if lab == "[Re]" else "hg-warn"),
+        ("reproduced", f"{k}/{n} claims", "hg-ok" if n and k == n else "hg-warn"),
+        ("consistent with seed variation", f"{c}/{n} claims", "hg-ok" if n and c == n else "hg-warn"),
+        ("direction holds", f"{d}/{n_dir} claims", "hg-ok" if d == n_dir else "hg-warn"),
     ]
     spans = "".join(f'<span class="hg-badge {cls}"><span class="hg-badge-key">{_esc(key)}</span>'
                     f'<span class="hg-badge-value">{_esc(val)}</span></span>' for key, val, cls in badges)
-    tests = (f'<span class="hg-badge hg-unknown" id="hg-badge-tests" data-build="{_esc(build_id(facts))}">'
-             '<span class="hg-badge-key">tests</span><span class="hg-badge-value">not run on this build yet'
-             '</span></span>')
+    # hidden until the status script confirms a test run of this very build: a badge that only says
+    # "not run yet" tells a reader nothing, so without a result it is absent
+    tests = (f'<span class="hg-badge hg-unknown" id="hg-badge-tests" data-build="{_esc(build_id(facts))}" hidden>'
+             '<span class="hg-badge-key">tests</span><span class="hg-badge-value"></span></span>')
     return (f'<div class="hg-badges" role="list" aria-label="reproduction status of this build">{spans}{tests}</div>'
             f'<script src="{root_rel}{TEST_STATUS_JS}"></script>')
 
@@ -377,8 +568,10 @@ def test_status_js(status: Mapping[str, Any]) -> str:
             "(function () {\n"
             "  var s = window.HG_TEST_STATUS, el = document.getElementById('hg-badge-tests');\n"
             "  if (!el || !s || el.getAttribute('data-build') !== s.build) return;\n"
+            "  if (s.state !== 'passed' && s.state !== 'failed') return;\n"
             "  var v = el.querySelector('.hg-badge-value');\n"
             "  if (v && s.text) v.textContent = s.text;\n"
+            "  el.hidden = false;\n"
             "  if (s.title) el.title = s.title;\n"
             "  el.className = 'hg-badge ' + (s.state === 'passed' ? 'hg-ok' : s.state === 'failed' ? 'hg-bad' : "
             "'hg-unknown');\n"
@@ -430,3 +623,93 @@ def commands_markdown(order: Sequence[str] | None = None) -> str:
             shown = ", ".join(f"`{k}`" for k in keys) or "the scenario only"
         lines.append(f"* {{doc}}`/figures/{name}`: `{cmd}` (reads {shown})")
     return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------------------ rerun box
+
+#: Per figure page, experiments worth trying whose result the book already computed:
+#: ``(what to change, the command, the result as a template of glued values, the page that glued them)``;
+#: ``{name}`` in the first two is the parameter's value in ``params/paper.yaml``.
+EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
+    "fig1_human_hand": [
+        ("the friction pyramid around the cone instead of inside it", "handgrasp human --cone circumscribed",
+         "the human grasp quality becomes {gq8c:.2f} N (inscribed: {gq8i:.2f} N)", "human_sensitivity")],
+    "human_sensitivity": [
+        ("the cadaveric force vectors drawn within their standard errors", "handgrasp build --only what_remains",
+         "95 % of the non-degenerate draws give {sd_lo:.1f}–{sd_hi:.1f} N", "what_remains")],
+    "fig2_posture": [
+        ("every flexion angle of the robot moved (gap G1)", "handgrasp build --only assumptions",
+         "the intuitive 2N design scores {int_lo:.2f}–{int_hi:.2f} N over the postures", "assumptions")],
+    "fig3_procedure": [
+        ("the paper-literal SVD test of a positive null vector", "handgrasp build -p null_test svd",
+         "the small Monte Carlo median moves from {mc_lp:.2f} N to {mc_svd:.2f} N", "assumptions")],
+    "admissibility": [
+        ("the paper-literal SVD test of a positive null vector", "handgrasp build -p null_test svd",
+         "the small Monte Carlo median moves from {mc_lp:.2f} N to {mc_svd:.2f} N", "assumptions")],
+    "fig6a_monte_carlo": [
+        ("one or every flexion angle moved by the posture step (gap G1)",
+         "handgrasp build --only assumptions",
+         "the small Monte Carlo median moves by {post_lo_pct:+.1f} to {post_hi_pct:+.1f} %", "assumptions")],
+    "fig6_optimised": [
+        ("{diagnostic_iterations} tension iterations instead of the paper's {n_iter_tensions}",
+         "handgrasp build -p n_iter_tensions {diagnostic_iterations}",
+         "the best step-2 design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
+        ("the contact at 3/4 of the distal link", "handgrasp build -p contact_position 0.75",
+         "the best step-2 design reaches {contact_34_max:.2f} N", "what_remains")],
+    "fig8_convergence": [
+        ("the smaller step-2 steps of the authors' 2014 follow-up", "handgrasp build -p sigma_tensions {diagnostic_sigma_tensions}",
+         "the best design reaches {gqsmall_max:.2f} N (median {gqsmall_med:.2f} N)", "what_remains")],
+    "fig9_best_designs": [
+        ("{diagnostic_iterations} tension iterations instead of the paper's {n_iter_tensions}",
+         "handgrasp build -p n_iter_tensions {diagnostic_iterations}",
+         "the best design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
+        ("the paper's own Fig. 9 designs, as read from the figure", "handgrasp evaluate designs/fig9_result1.yaml",
+         "scored on the {evaluate} page", "")],
+    "results_table": [
+        ("the earlier reading of the unprinted templates", "handgrasp build -p terminations spread",
+         "the optimised designs span {b_s2min:.2f}–{b_s2max:.2f} N (default reading: {a_s2min:.2f}–{a_s2max:.2f} N)",
+         "what_remains")],
+}
+
+
+def _fill(template: str, notebook: str) -> str | None:
+    """``template`` with the glued values of ``notebook``; None when one of them is missing."""
+    import string
+
+    if not notebook:
+        return template.replace("{evaluate}", "Evaluate your own design")
+    values = {}
+    for _, key, _, _ in string.Formatter().parse(template):
+        if key:
+            values[key] = glued(notebook, key)
+            if not isinstance(values[key], (int, float)) or isinstance(values[key], bool):
+                return None
+    return template.format(**values)
+
+
+def rerun_box(name: str, times_path: str | os.PathLike | None = None) -> dict[str, Any]:
+    """What the "Rerun this figure" box of one figure page says.
+
+    Returns
+    -------
+    dict
+        ``command`` (exact), ``seconds`` and ``scenario`` of this page's last run in the build's own
+        timings (``book/figures/build_times.json``; None when absent) and ``experiments``: a list of
+        ``(what, command, result)`` whose results were computed elsewhere in the book (an
+        experiment whose result is missing is left out).
+    """
+    p = Path(times_path or BOOK_DIR / "figures" / "build_times.json")
+    try:
+        times = json.loads(p.read_text())
+    except (OSError, ValueError):
+        times = {}
+    rec = (times.get("notebooks") or {}).get(name) or {}
+    from .. import config
+
+    experiments = []
+    for what, cmd, template, source in EXPERIMENTS.get(name, []):
+        result = _fill(template, source)
+        if result is not None:
+            experiments.append((what.format(**config.PAPER), cmd.format(**config.PAPER), result))
+    return {"command": f"handgrasp build --only {name}", "seconds": rec.get("seconds"),
+            "scenario": times.get("scenario"), "experiments": experiments}

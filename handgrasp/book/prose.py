@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["number", "span", "pair", "paper_value", "paper_span"]
+__all__ = ["number", "span", "pair", "plural", "of", "rounds_to", "paper_value", "paper_span"]
 
 
 def number(value: Any, fmt: str = ".2f", unit: str = "") -> str:
@@ -72,6 +72,56 @@ def pair(first: Any, second: Any, fmt: str = ".2f", unit: str = "", *, word: str
     """
     a, b = number(first, fmt, unit), number(second, fmt, unit)
     return f"{a} (both)" if a == b else f"{a} {word} {b}"
+
+
+def plural(n: Any, word: str, many: str | None = None) -> str:
+    """``"1 perturbation"``, ``"3 perturbations"``: a count with its noun in the right number.
+
+    Examples
+    --------
+    >>> plural(1, "perturbation")
+    '1 perturbation'
+    >>> plural(2, "study", "studies")
+    '2 studies'
+    """
+    k = int(n)
+    return f"{k} {word if k == 1 else (many or word + 's')}"
+
+
+def of(k: Any, n: Any, word: str = "", many: str | None = None) -> str:
+    """``"9 of 9 designs"``, or ``"all 9 designs"`` / ``"none of the 9 designs"`` at the ends.
+
+    Examples
+    --------
+    >>> of(8, 10, "design")
+    '8 of 10 designs'
+    >>> of(9, 9, "diameter")
+    'all 9 diameters'
+    >>> of(1, 1, "design")
+    'the one design'
+    """
+    k, n = int(k), int(n)
+    noun = "" if not word else " " + (word if n == 1 else (many or word + "s"))
+    if n == 1 and k == 1:
+        return f"the one{noun}"
+    if k == n:
+        return f"all {n}{noun}"
+    if k == 0:
+        return f"none of the {n}{noun}"
+    return f"{k} of {n}{noun}"
+
+
+def rounds_to(value: float, shown: str, fmt: str) -> bool:
+    """Whether ``value`` printed with ``fmt`` reads ``shown`` (a rounding statement, checked).
+
+    Examples
+    --------
+    >>> rounds_to(2.8846, "2.89", ".2f")
+    False
+    >>> rounds_to(2.8846, "2.88", ".2f")
+    True
+    """
+    return format(float(value), fmt) == shown
 
 
 def paper_value(claim_id: str) -> float | tuple[float, float]:

@@ -229,8 +229,15 @@ def show_figure(
     description = alt_text(caption, alt, notebook)
     stamp_figure(fig, rec)
     png = figure_png(fig, rec)
+    # the smallest legend type and the figure's width: the browser check computes from them how large
+    # the legend reads once the figure is shrunk to a phone's width
+    sizes = [t.get_fontsize() for leg in [*fig.legends, *(a.get_legend() for a in fig.axes)] if leg is not None
+             for t in leg.get_texts()]
+    meta = {"alt": description, "width_in": round(float(fig.get_figwidth()), 3)}
+    if sizes:
+        meta["legend_pt"] = float(min(sizes))
     plt.close(fig)
-    display(Image(data=png, metadata={"alt": description}))
+    display(Image(data=png, metadata=meta))
     display(Markdown(provenance_line(rec, notebook=notebook, caption=caption, computed_by=computed_by,
                                      drawn_by=drawn_by)))
     return rec

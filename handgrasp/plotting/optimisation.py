@@ -284,7 +284,7 @@ def grasp_quality_boxes_figure(mc: pd.DataFrame, step1: Sequence[float], step2: 
     ax.set_ylim(0, ymax)
     ax.text(0.5 + len(classes) / 2, ymax * 0.98, "random designs (Monte Carlo)", fontsize=8, va="top", ha="center")
     ax.text(len(classes) + 1.5, ymax * 0.98, "optimised, in series", fontsize=8, va="top", ha="center")
-    ax.legend(handles=handles, fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+    ax.legend(handles=handles, fontsize=12, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
               frameon=False)
     fig.tight_layout()
     return fig
@@ -433,7 +433,10 @@ def tensions_figure(tensions: Sequence[Mapping[str, np.ndarray]], titles: Sequen
     """
     from matplotlib.patches import Patch
 
-    fig, axes = plt.subplots(2, len(tensions), figsize=(4.4 * len(tensions), 6.4), squeeze=False)
+    # one row per design, the two fingers side by side: a figure 8 inches wide keeps its bars and labels
+    # readable on a phone (three designs side by side were 13 inches, shrunk to a third)
+    fig, axes_t = plt.subplots(len(tensions), 2, figsize=(8.0, 3.1 * len(tensions) + 0.6), squeeze=False)
+    axes = axes_t.T
     ymax = max(float(np.max(t[f])) for t in tensions for f in ("index", "thumb"))
     if paper is not None:
         ymax = max(ymax, float(paper["tension_N"].max()))
@@ -465,20 +468,21 @@ def tensions_figure(tensions: Sequence[Mapping[str, np.ndarray]], titles: Sequen
                 ax.bar(range(len(F)), F, color=color)
             n_ticks = max(len(F), 0 if pb is None or human else len(pb))
             if human:
-                ax.set_xticks(range(len(F)), muscle_names[finger], rotation=60, fontsize=7)
+                ax.set_xticks(range(len(F)), muscle_names[finger], rotation=60, fontsize=9)
             else:
-                ax.set_xticks(range(n_ticks), [str(k + 1) for k in range(n_ticks)], fontsize=8)
+                ax.set_xticks(range(n_ticks), [str(k + 1) for k in range(n_ticks)], fontsize=10)
+            ax.tick_params(axis="y", labelsize=10)
             ax.set_ylim(0, ymax)
-            ax.set_title(f"{title}: {finger}, Σ = {F.sum():.0f} N", fontsize=9)
-            if j == 0:
-                ax.set_ylabel("maximal tension (N)")
+            ax.set_title(f"{title}: {finger}, Σ = {F.sum():.0f} N", fontsize=11)
+            if i == 0:
+                ax.set_ylabel("maximal tension (N)", fontsize=10)
     if any_paper:
         fig.legend(handles=[Patch(facecolor=INDEX_COLOR, label="ours, index"),
                             Patch(facecolor=THUMB_COLOR, label="ours, thumb"),
                             Patch(facecolor="none", edgecolor="k", hatch="////",
                                   label="paper, digitised Fig. 9 (optimised designs: the paper's own tendons)")],
-                   loc="lower left", ncol=3, fontsize=8, frameon=False, bbox_to_anchor=(0.01, 0.0))
-        fig.tight_layout(rect=(0, 0.06, 1, 1))
+                   loc="lower left", ncol=2, fontsize=10, frameon=False, bbox_to_anchor=(0.01, 0.0))
+        fig.tight_layout(rect=(0, 0.9 / fig.get_figheight(), 1, 1))
     else:
         fig.tight_layout()
     return fig

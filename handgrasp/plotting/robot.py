@@ -279,7 +279,7 @@ def plot_gq_boxes(gq_by_class, *, human_gq=None, intuitive_gq=None, paper=None, 
     if paper is not None and "whisker_high_N" in paper:
         top = max(top, float(np.nanmax(paper["whisker_high_N"].to_numpy(float))))
     ax.set_ylim(0, top * 1.08)
-    ax.legend(handles=handles, fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
+    ax.legend(handles=handles, fontsize=12, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
               frameon=False)
     fig.tight_layout()
     return fig

@@ -7,9 +7,11 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
 
-__all__ = ["ratio_figure"]
+__all__ = ["ratio_figure", "summary_figure"]
 
 _COLOURS = ("#1f5fa6", "#d9782d", "#3a8f4b", "#8a4fa0")
 
@@ -67,4 +69,74 @@ def ratio_figure(readings: Mapping[str, Mapping[str, Any]], *, tolerance: float 
     ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=1, fontsize=8, frameon=False)
     ax.grid(axis="x", which="both", color="0.92", lw=0.6)
     fig.tight_layout()
+    return fig
+
+
+def _tolerance_ratio(claim: Mapping[str, Any], paper: float) -> tuple[float, float]:
+    """The claim's tolerance around the paper's value, as ours / paper (rel: 1 ± t; abs: 1 ± t / paper)."""
+    kind, _, val = str(claim["tolerance"]).partition(" ")
+    if kind == "rel":
+        t = float(val)
+    elif kind == "abs" and paper:
+        t = float(val) / abs(paper)
+    else:
+        t = 0.0
+    return 1.0 - t, 1.0 + t
+
+
+def summary_figure(summary: Mapping[str, Any]) -> Any:
+    """The verdict at a glance: ours ÷ paper for every numeric claim, with our seed band and its tolerance.
+
+    One row per claim (a range: one row per end). The dot is our reported seed, the line our band
+    over the root seeds, the grey bar the claim's tolerance; a filled green dot is *reproduced*, an
+    orange ring *consistent with seed variation* only, a red cross neither.
+
+    Parameters
+    ----------
+    summary : mapping
+        The ``summary`` object of a study's ``summary.json``.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    claims = [c for c in summary["verdict"]["claims"] if c["reproduced"] is not None]
+    rows = []
+    for c in claims:
+        for suffix, r, lo, hi in _points(c):
+            paper = c["paper"][0 if "low" in suffix else 1] if isinstance(c["paper"], list) else c["paper"]
+            rows.append((c, f"{c['quantity']}{suffix}", r, lo, hi, _tolerance_ratio(c, paper)))
+    fig, ax = plt.subplots(figsize=(7.2, 0.3 * len(rows) + 1.9))
+    y = np.arange(len(rows))[::-1]
+    for yi, (c, _, r, lo, hi, (t0, t1)) in zip(y, rows):
+        ax.barh(yi, t1 - t0, left=t0, height=0.7, color="0.87", zorder=0)
+        ax.hlines(yi, lo, hi, color="#1f5fa6", lw=2.4, alpha=0.6, zorder=2)
+        if c["reproduced"]:
+            ax.plot(r, yi, "o", color="#2e7d32", ms=6, zorder=3)
+        elif c["consistent"]:
+            ax.plot(r, yi, "o", mfc="white", mec="#d9782d", mew=1.8, ms=6, zorder=3)
+        else:
+            ax.plot(r, yi, "x", color="#c62828", mew=2.0, ms=6, zorder=3)
+    ax.axvline(1.0, color="0.35", lw=0.9, zorder=1)
+    ax.set_yticks(y, [q for _, q, *_ in rows], fontsize=8)
+    ax.set_xscale("log")
+    vals = [v for _, _, r, lo, hi, _ in rows for v in (r, lo, hi) if np.isfinite(v) and v > 0]
+    lo_all = min(0.25, min(vals) / 1.15) if vals else 0.25
+    hi_all = max(2.0, max(vals) * 1.15) if vals else 2.0
+    ax.set_xlim(lo_all, hi_all)
+    ticks = [t for t in (0.02, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0) if lo_all <= t <= hi_all]
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_formatter(FixedFormatter([f"{t:g}" for t in ticks]))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.set_xlabel("ours ÷ paper (log scale; 1 = the paper's value)", fontsize=10)
+    handles = [Line2D([], [], marker="o", ls="", color="#2e7d32", ms=7, label="reproduced (our reported seed)"),
+               Line2D([], [], marker="o", ls="", mfc="white", mec="#d9782d", mew=1.8, ms=7,
+                      label="consistent with seed variation only"),
+               Line2D([], [], marker="x", ls="", color="#c62828", mew=2, ms=7, label="neither"),
+               Line2D([], [], color="#1f5fa6", lw=2.4, alpha=0.6, label="our band over the root seeds"),
+               Patch(color="0.87", label="the claim's tolerance")]
+    # the legend spans the figure, not the axes: the long claim names take the left half of it
+    fig.legend(handles=handles, loc="upper center", ncol=2, fontsize=9, frameon=False)
+    ax.grid(axis="x", which="both", color="0.92", lw=0.6)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 1.0 / fig.get_figheight()))
     return fig

@@ -47,6 +47,7 @@ chapters:
 - file: assumptions_intro
   sections:
   - file: figures/assumptions
+- file: installation
 - file: own_parameters
 - file: environment
   sections:

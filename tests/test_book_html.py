@@ -401,6 +401,16 @@ def _facts() -> dict:
     return hfacts.read_facts()
 
 
+def _summary_json() -> dict:
+    facts = _facts()
+    with open(Path(facts["summary_dir"]) / "summary.json") as fh:
+        return json.load(fh)
+
+
+def _plain(html: str) -> str:
+    return re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", html))
+
+
 @pytest.mark.parametrize("page", ["intro", "results"])
 def test_verdict_box_opens_the_page_with_the_numbers_of_summary_json(built_book: Path, page: str):
     text = (built_book / f"{page}.html").read_text(encoding="utf-8")
@@ -411,19 +421,55 @@ def test_verdict_box_opens_the_page_with_the_numbers_of_summary_json(built_book:
     first_h2 = text.find("<h2", article)
     assert article != -1 and m.start() > article, f"{page}: the box is not in the page's article"
     assert first_h2 == -1 or m.start() < first_h2, f"{page}: the box is not at the top (it follows a section heading)"
-    facts = _facts()
-    v = facts["verdict"]
-    with open(Path(facts["summary_dir"]) / "summary.json") as fh:
-        summary = json.load(fh)
-    sv = summary["verdict"]
-    assert (v["within_tolerance"], v["with_tolerance"]) == (sv["within_tolerance"], sv["with_tolerance"])
-    head = re.sub(r"<[^>]+>", " ", body[:4000])
-    assert f"{sv['within_tolerance']} of {sv['with_tolerance']} claims" in head
-    assert f"{sv['qualitative_holds']} of {sv['claims_total']}" in head
-    failing = [c for c in sv["claims"] if c["within_tolerance"] is False or not c["holds"]]
-    plain = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", body))
-    for c in failing:
-        assert c["quantity"] in plain, f"{page}: failing claim {c['id']} is not listed in the box"
+    sv = _summary_json()["verdict"]
+    title = _plain(body[:1500])
+    # the one-line label first, then the three verdicts' counts, each under its own name
+    assert sv["label"] in ("[Re]", "[~Re]", "[¬Re]")
+    assert f"{sv['label']} " in title.split(":")[0], title[:200]
+    for words in (f"{sv['reproduced']} of {sv['with_tolerance']} claims reproduced",
+                  f"{sv['consistent']} of {sv['with_tolerance']} consistent with seed variation",
+                  f"{sv['direction_holds']} of {sv['with_direction']} directions hold"):
+        assert words in title, f"{page}: the box's title does not say {words!r}"
+    plain = _plain(body)
+    assert sv["label_reason"] in plain, f"{page}: the box does not say why the label is {sv['label']}"
+    assert "within tolerance" not in plain.lower(), f"{page}: the box still speaks of 'within tolerance'"
+    for c in sv["claims"]:
+        if c["reproduced"] is False or c["direction"] is False:
+            assert c["quantity"] in plain, f"{page}: failing claim {c['id']} is not listed in the box"
+    for c in sv["claims"]:  # every failing part is said, in the words the verdict records
+        for reason in c["failed"]:
+            if reason.startswith("direction fails: "):
+                assert reason.removeprefix("direction fails: ") in plain, f"{page}: {c['id']}: {reason!r}"
+
+
+@pytest.mark.parametrize("page", ["intro", "results"])
+def test_the_answer_comes_first_with_figure_causes_and_search(built_book: Path, page: str):
+    text = (built_book / f"{page}.html").read_text(encoding="utf-8")
+    box = text[text.index("hg-verdict"):]
+    box = box[:box.index("</details>") if "</details>" in box else len(box)]
+    plain = _plain(box)
+    n = _summary_json()["numbers"]
+    k, m = int(n["n_step2_above_human"]), int(n["n_optimised"])
+    counted = f"{k} of {m} optimised designs" if 0 < k < m else (f"all {m} optimised designs" if k == m else
+                                                                  f"none of the {m} optimised designs")
+    assert f"The answer: {counted} beat our human hand ({n['human_gq']:.1f} N)" in plain, plain[:600]
+    assert re.search(r'<img[^>]+src="[^"]+"', box[:box.find("The largest measured causes")]), \
+        f"{page}: no summary figure between the answer and the causes"
+    ranking = hfacts.measured_causes()
+    assert len(ranking) == 3, "the what-remains page glued no ranking of causes"
+    at = [plain.find(f"{c['effect']}: {c['largest_pct']:+.1f} %") for c in ranking]
+    assert all(i >= 0 for i in at) and at == sorted(at), f"{page}: the three largest causes, in the page's order"
+    if _facts().get("search"):
+        assert "Beyond the paper's search:" in plain and "Caveat:" in plain
+
+
+def test_the_intro_lists_the_search_chapter_and_the_installation_page(built_book: Path):
+    text = (built_book / "intro.html").read_text(encoding="utf-8")
+    assert 'href="design_search.html"' in text and 'href="installation.html"' in text
+    inst = text_scan(built_book / "installation.html").visible
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    cmd = re.search(r"^## Set up.*?^```bash\n(.*?)^```", readme, re.S | re.M).group(1).strip()
+    assert re.sub(r"\s+", " ", cmd) in inst, "the installation page does not show the README's setup command"
 
 
 def test_intro_does_not_type_numbers_or_present_the_papers_result_as_ours():
@@ -439,12 +485,17 @@ def test_badge_row_is_read_from_the_build_files(built_book: Path):
     assert 'class="hg-badges"' in text, "intro.html has no badge row"
     info = hfacts.read_build_info(built_book)
     assert info, "the build wrote no _static/hg-build.json"
-    badges = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", text[text.index('class="hg-badges"'):][:3000]))
+    badges = _plain(text[text.index('class="hg-badges"'):][:3000])
     assert str(info["commit"])[:7] in badges
-    assert f"{info['within_tolerance']}/{info['with_tolerance']} claims" in badges
+    for key, k, n in (("reproduced", "reproduced", "with_tolerance"),
+                      ("consistent with seed variation", "consistent", "with_tolerance"),
+                      ("direction holds", "direction_holds", "with_direction")):
+        assert f"{key} {info[k]}/{info[n]} claims" in badges, f"badge {key!r} missing"
+    assert info["label"] in badges
     m = re.search(r'id="hg-badge-tests" data-build="([^"]+)"', text)
     assert m and m.group(1) == info["build"], "the tests badge is not tied to this build"
     assert (built_book / hfacts.TEST_STATUS_JS).is_file(), "no test-status script in the build"
+    assert "not run on this build yet" not in text
 
 
 # --------------------------------------------------------------------------- glossary
@@ -595,3 +646,167 @@ def test_sign_matrices_are_shown_verbatim(built_book: Path):
     for design in ("fig7a", "fig7b"):
         signs = structure.signs_to_string(published.routing_signs(design, "index"))
         assert signs in text, f"fig7_routings: the paper's {design} sign matrix {signs} is not shown verbatim"
+
+
+# --------------------------------------------------------------------------- issue 17: the reader's path
+
+#: Python in the reader's text: reprs of lists of strings, numpy scalars and arrays, private names,
+#: and the test plumbing (nbval pins, the key-numbers call).
+REPRS = [re.compile(p) for p in (
+    r"\[\s*'[^'\]]*'\s*(?:,\s*'[^'\]]*'\s*)+\]", r"\bnp\.(?:float|int)\d*\(", r"\barray\(\[", r"\bdtype[=:]",
+    r"(?<![\w.])_[a-z][a-z0-9]*_[a-z0-9_]+\b", r"\bHPSM_ABS_TOL\b", r"\brow_signs\b", r"\bpositive_null_vector\b",
+    r"\bnbval\b", r"\bkey_numbers\(")]
+#: A bare Python value printed as a cell output.
+BARE_OUTPUT = re.compile(r'<div class="output (?:text_plain|stream)[^"]*">\s*<div class="highlight[^"]*"><pre>'
+                         r"(?:<span></span>)?\s*(True|False|None)\s*</pre>")
+
+
+class ReaderText(TextScan):
+    """The text a reader reads: :class:`TextScan` without code cells' (collapsed) source."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._code_depth = 0  # > 0 inside a cell_input div
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "div" and (self._code_depth or "cell_input" in (dict(attrs).get("class") or "").split()):
+            self._code_depth += 1
+        super().handle_starttag(tag, attrs)
+
+    def handle_endtag(self, tag):
+        if tag == "div" and self._code_depth:
+            self._code_depth -= 1
+        super().handle_endtag(tag)
+
+    def handle_data(self, data):
+        if not self._code_depth:
+            super().handle_data(data)
+
+
+def reader_text(path: Path) -> str:
+    t = ReaderText()
+    t.feed(path.read_text(encoding="utf-8", errors="replace"))
+    return t.visible
+
+
+def test_no_python_reprs_private_names_or_test_plumbing_in_the_pages(built_book: Path):
+    bad = []
+    for page in content_pages(built_book):
+        html = page.read_text(encoding="utf-8", errors="replace")
+        text = MATH.sub(" ", reader_text(page))
+        for pat in REPRS:
+            bad += [f"{page.relative_to(built_book)}: {m.group(0)[:60]!r}" for m in pat.finditer(text)]
+        bad += [f"{page.relative_to(built_book)}: a bare {m.group(1)} output" for m in BARE_OUTPUT.finditer(html)]
+    assert not bad, "Python or test plumbing in the reader's text:\n" + "\n".join(sorted(set(bad))[:60])
+
+
+def test_repr_patterns_can_fail():
+    text = "x = ['2', '2', '1'] and np.float64(2.5); _positive_span_ok and HPSM_ABS_TOL; row_signs, compared by nbval"
+    assert sum(bool(p.search(text)) for p in REPRS) >= 6
+    assert BARE_OUTPUT.search('<div class="output text_plain"><div class="highlight-myst-ansi notranslate">'
+                              '<div class="highlight"><pre><span></span>False\n</pre>'.replace(
+                                  '<div class="highlight-myst-ansi notranslate">', ""))
+    assert not any(p.search("the tendon index 2 of x_1; the u_i of joint i") for p in REPRS)
+
+
+def test_parameter_cells_are_shown_once(built_book: Path):
+    twice = []
+    for f in figure_notebook_pages():
+        html = (built_book / f"{f}.html").read_text(encoding="utf-8")
+        if len(re.findall(r'<span class="n">scenario</span>\s*<span class="o">=</span>', html)) > 1:
+            twice.append(f)
+    assert not twice, f"pages showing their parameter cell more than once: {twice}"
+
+
+ROUNDS = re.compile(r"(\d+\.\d+) N rounds to (?:the printed )?(\d+\.(\d+)) N")
+
+
+def test_rounding_statements_match_the_numbers_they_describe(built_book: Path):
+    bad = []
+    for page in content_pages(built_book):
+        text = text_scan(page).visible
+        if re.search(r"round(?:s)? to the same", text):
+            bad.append(f"{page.name}: an unchecked rounding claim ('round to the same …')")
+        for m in ROUNDS.finditer(text):
+            if format(float(m.group(1)), f".{len(m.group(3))}f") != m.group(2):
+                bad.append(f"{page.name}: {m.group(0)!r} is false")
+    fig1 = text_scan(built_book / "figures/fig1_human_hand.html").visible
+    from handgrasp import human
+
+    miv = float(human.index_forceset().miv)
+    paper = f"{human.PAPER['index_miv']:.2f}"
+    if format(miv, ".2f") != paper:  # the case of issue 17 (2.8846 N against 2.89 N): the page must say so
+        assert f"{miv:.4f} N rounds to {miv:.2f} N" in fig1, "fig1 does not say where the index MIV rounds to"
+    assert not bad, "\n".join(bad)
+
+
+CAUSAL = re.compile(r"\b(?:because of|due to|caused by|explained by|expected from|blamed? on|the reason for)\b", re.I)
+CAUSES = re.compile(r"\b(?:posture|template|contact|iteration|step size|seed|cone|torsion|rounding)s?\b", re.I)
+
+
+def test_causal_sentences_name_only_measured_causes(built_book: Path):
+    ranked = [c["effect"] for c in hfacts.measured_causes(k=100)]
+    bad = []
+    for page in content_pages(built_book):
+        for sentence in re.split(r"(?<=[.;])\s+", reader_text(page)):
+            if "paper" in sentence and CAUSAL.search(sentence) and CAUSES.search(sentence):
+                if not any(r in sentence for r in ranked):
+                    bad.append(f"{page.name}: {sentence[:160]!r}")
+    assert not bad, "a cause of the gap to the paper named without its measurement:\n" + "\n".join(bad)
+
+
+COUNT_WORDS = "one two three four five six seven eight nine ten eleven twelve".split()
+PLURAL_AFTER_ONE = re.compile(r"(?<![\d.,−-])(?<!Table )(?<!Fig\. )(?<!Figure )\b1 (perturbations|designs|proposals|seeds|draws|joints|starts|runs|"
+                              r"tendons|claims|chains|iterations|variants|restarts|fingers|vertices|patterns|"
+                              r"diameters|matrices|sets|shifts|pages)\b")
+
+
+def test_counts_and_plurals_read_right(built_book: Path):
+    bad = []
+    for page in content_pages(built_book):
+        text = reader_text(page)
+        bad += [f"{page.name}: {m.group(0)!r}" for m in PLURAL_AFTER_ONE.finditer(text)]
+        bad += [f"{page.name}: {m.group(0)!r}" for m in
+                re.finditer(r"\b\d+ of the (?:" + "|".join(COUNT_WORDS) + r")\b", text)]
+        bad += [f"{page.name}: {m.group(0)!r}" for m in re.finditer(r"\(all equal\) \(", text)]
+    assert not bad, "counts and plurals that do not follow the numbers:\n" + "\n".join(bad)
+
+
+def test_fig9_says_whether_ours_show_the_papers_thumbs(built_book: Path):
+    n = _summary_json()["numbers"]
+    larger = [n[f"best_design_{i}_thumb_volume"] > n[f"best_design_{i}_index_volume"] for i in (1, 2)]
+    want = ("Ours agree" if all(larger) else "Ours show the reverse" if not any(larger) else "Ours are split")
+    text = text_scan(built_book / "figures/fig9_best_designs.html").visible
+    assert want in text, f"fig9 does not say {want!r} about the thumbs' force sets"
+
+
+def test_fig8_table_has_a_caption_with_its_unit(built_book: Path):
+    html = (built_book / "figures/fig8_convergence.html").read_text(encoding="utf-8")
+    tables = re.findall(r"<table.*?</table>", html, re.S)
+    assert tables, "fig8 shows no table"
+    for t in tables:
+        cap = re.search(r"<caption>(.*?)</caption>", t, re.S)
+        assert cap and "unit" in cap.group(1), "a fig8 table without a caption that gives its unit"
+
+
+def test_every_figure_page_ends_with_a_rerun_box(built_book: Path):
+    times = json.loads((BOOK_DIR / "figures" / "build_times.json").read_text())["notebooks"]
+    missing = []
+    for f in figure_notebook_pages():
+        name = Path(f).name
+        html = (built_book / f"{f}.html").read_text(encoding="utf-8")
+        at = html.find('id="rerun-this-figure"')
+        if at == -1:
+            missing.append(f"{name}: no box")
+            continue
+        box = _plain(html[at:html.find("</section>", at)])
+        if f"handgrasp build --only {name}" not in box:
+            missing.append(f"{name}: no command")
+        if name in times and f"took {times[name]['seconds']:.0f} s" not in box:
+            missing.append(f"{name}: not the build's measured time {times[name]['seconds']} s")
+        if html.find('id="this-page-s-notebook"') < at:
+            missing.append(f"{name}: the box is not near the end")
+    assert not missing, "\n".join(missing)
+    with_experiments = [f for f in figure_notebook_pages() if "Worth trying, with the result" in
+                        (built_book / f"{f}.html").read_text(encoding="utf-8")]
+    assert len(with_experiments) >= 8, with_experiments

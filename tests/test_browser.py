@@ -175,6 +175,11 @@ LAYOUT_PROBLEMS = """() => {
     const limit = host ? host.getBoundingClientRect().right : main.getBoundingClientRect().right;
     if (!host && box.right > limit + 2)
       out.push(`a table is cut off: its right edge ${Math.round(box.right)}px > ${Math.round(limit)}px, nothing scrolls it`);
+    // a table that only fits by scrolling hides its last columns from most readers (issue 17)
+    if (host && box.right > host.getBoundingClientRect().right + 2) {
+      const head = [...t.querySelectorAll('th')].map(h => h.textContent.trim()).filter(x => x).slice(0, 3).join(' | ');
+      out.push(`a table hides columns behind a scroll bar: ${Math.round(box.width)}px in ${Math.round(host.clientWidth)}px (${head.slice(0, 60)})`);
+    }
     for (const cell of [...t.querySelectorAll('td, th')].slice(0, 400)) {
       const s = getComputedStyle(cell);
       const pad = parseFloat(s.paddingLeft) + parseFloat(s.paddingRight);
@@ -279,9 +284,111 @@ def test_tests_badge_is_filled_by_the_status_script(built_book: Path, server: st
     page.goto(f"{server}/intro.html", wait_until="load")
     badge = page.evaluate("""() => { const el = document.getElementById('hg-badge-tests');
         return el && {build: el.getAttribute('data-build'), status: window.HG_TEST_STATUS || null,
-                      text: el.textContent}; }""")
+                      text: el.textContent, visible: !el.hidden && el.getBoundingClientRect().width > 0}; }""")
     context.close()
     assert not problems, problems
     assert badge and badge["status"], "the tests badge or its status script is missing"
     assert badge["status"]["build"] == badge["build"], "the status script belongs to another build"
-    assert badge["status"]["text"] in badge["text"]
+    # the badge shows the result of this build's test run, or nothing: never "not run yet"
+    if badge["status"].get("state") in ("passed", "failed"):
+        assert badge["visible"] and badge["status"]["text"] in badge["text"]
+    else:
+        assert not badge["visible"], f"the tests badge is shown without a test result: {badge['text']!r}"
+
+
+# --------------------------------------------------------------------------- issue 17: figures and 3-D titles
+
+#: Smallest legend type a reader can read on a phone, in CSS pixels, before enlarging the figure.
+MIN_LEGEND_PX = 6.0
+
+FIGURE_CHECKS = """() => {
+  const out = [];
+  for (const img of document.querySelectorAll('.bd-article .cell_output img')) {
+    const cls = [...img.classList].find(c => c.startsWith('hg-legend-ptin-'));
+    if (cls) {
+      const ptPerIn = parseInt(cls.slice('hg-legend-ptin-'.length)) / 100;
+      const px = ptPerIn * img.getBoundingClientRect().width / 72;
+      if (px < %(min)s) out.push(`legend type ${px.toFixed(1)}px high on screen: ${img.alt.slice(0, 50)}`);
+    }
+    if (!img.classList.contains('hg-zoomable')) out.push(`a figure that does not enlarge on click: ${img.alt.slice(0, 50)}`);
+  }
+  return out;
+}""" % {"min": MIN_LEGEND_PX}
+
+ZOOM = """async () => {
+  const img = [...document.querySelectorAll('.bd-article .cell_output img.hg-zoomable')]
+    .find(i => i.naturalWidth > i.getBoundingClientRect().width + 20);
+  if (!img) return null;
+  const shown = img.getBoundingClientRect().width;
+  img.click();
+  await new Promise(r => setTimeout(r, 100));
+  const big = document.querySelector('.hg-zoom-overlay img');
+  const res = {shown, natural: img.naturalWidth, zoomed: big ? big.getBoundingClientRect().width : 0};
+  document.querySelector('.hg-zoom-overlay')?.click();
+  res.closed = !document.querySelector('.hg-zoom-overlay');
+  return res;
+}"""
+
+TITLE_OVERLAPS = """async () => {
+  const t0 = Date.now();
+  while (Date.now() - t0 < 15000 && !document.querySelector('.hg-plotly .annotation-text')) {
+    await new Promise(r => setTimeout(r, 200));
+  }
+  const out = [];
+  for (const view of document.querySelectorAll('.hg-plotly')) {
+    const boxes = [...view.querySelectorAll('.annotation-text')].map(e => e.getBoundingClientRect())
+      .filter(b => b.width > 0);
+    for (let i = 0; i < boxes.length; i++) for (let j = i + 1; j < boxes.length; j++) {
+      const a = boxes[i], b = boxes[j];
+      if (a.left < b.right - 1 && b.left < a.right - 1 && a.top < b.bottom - 1 && b.top < a.bottom - 1)
+        out.push(`3-D scene titles overlap (${Math.round(a.left)}-${Math.round(a.right)} and ${Math.round(b.left)}-${Math.round(b.right)} px)`);
+    }
+    const vw = view.getBoundingClientRect();
+    for (const b of boxes) if (b.left < vw.left - 1 || b.right > vw.right + 1) out.push('a 3-D scene title runs out of its view');
+  }
+  return out;
+}"""
+
+
+def test_figures_enlarge_and_legends_read_on_a_phone(built_book: Path, server: str, browser):
+    problems: list[str] = []
+    pages = [p for p in book_pages(built_book) if "cell_output" in (built_book / p).read_text(errors="replace")]
+    context = _offline_context(browser, server, 400, problems)
+    page = context.new_page()
+    zoomed = 0
+    for rel in pages:
+        page.goto(f"{server}/{rel}", wait_until="load")
+        page.evaluate(BROKEN_IMAGES)
+        problems += [f"400px {rel}: {p}" for p in page.evaluate(FIGURE_CHECKS)]
+        z = page.evaluate(ZOOM)
+        if z is not None:
+            zoomed += 1
+            if z["zoomed"] < min(z["natural"], 400) - 2 or z["zoomed"] <= z["shown"] or not z["closed"]:
+                problems.append(f"400px {rel}: clicking the figure does not enlarge it (or does not close): {z}")
+    context.close()
+    assert zoomed >= 5, f"only {zoomed} pages had a shrunk figure to enlarge"
+    assert not problems, "\n".join(problems[:60])
+
+
+def test_3d_titles_do_not_overlap(built_book: Path, server: str, browser):
+    pages = [p for p in book_pages(built_book) if 'class="hg-plotly"' in (built_book / p).read_text(errors="replace")]
+    assert pages
+    problems: list[str] = []
+    for width in WIDTHS:
+        context = _offline_context(browser, server, width, problems)
+        page = context.new_page()
+        for rel in pages:
+            page.goto(f"{server}/{rel}", wait_until="load")
+            problems += [f"{width}px {rel}: {p}" for p in page.evaluate(TITLE_OVERLAPS)]
+        context.close()
+    assert not problems, "\n".join(problems)
+
+
+def test_figure_checks_can_fail(browser):
+    page = browser.new_page(viewport={"width": 400, "height": 600})
+    page.set_content("<article class='bd-article'><div class='cell_output'>"
+                     "<img class='hg-legend-ptin-100' alt='a wide figure' style='width:353px' "
+                     "src='data:image/gif;base64,R0lGODlhAQABAAAAACw='></div></article>")
+    found = page.evaluate(FIGURE_CHECKS)
+    page.close()
+    assert any("legend type 4.9px" in p for p in found) and any("does not enlarge" in p for p in found), found

@@ -810,3 +810,13 @@ def test_every_figure_page_ends_with_a_rerun_box(built_book: Path):
     with_experiments = [f for f in figure_notebook_pages() if "Worth trying, with the result" in
                         (built_book / f"{f}.html").read_text(encoding="utf-8")]
     assert len(with_experiments) >= 8, with_experiments
+
+
+def test_pins_and_parameter_cells_stay_in_the_notebooks_not_on_the_pages(built_book: Path):
+    shown = []
+    for f in figure_notebook_pages():
+        html = (built_book / f"{f}.html").read_text(encoding="utf-8")
+        shown += [f"{f}: {tag}" for tag in ("tag_nbval-check-output", "tag_parameters") if tag in html]
+        if "compared by `pytest" in html or "pytest --nbval" in html:
+            shown.append(f"{f}: test plumbing in the prose")
+    assert not shown, "cells for the tests and the build shown to the reader:\n" + "\n".join(shown)

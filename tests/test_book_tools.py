@@ -122,7 +122,7 @@ def test_headline_sentence_follows_the_numbers():
     f = _facts(step2=(26.78, 30.0, 25.0))
     assert "all 3 optimised designs beat our human hand" in facts.headline_sentence(f)
     f["headline"].update(stage_ratio_lo=0.75, stage_ratio_hi=0.80)
-    assert "the study's stages sit 20–25 % below the paper's values" in facts.headline_sentence(f)
+    assert "the optimised designs of both steps sit 20–25 % below the paper's" in facts.headline_sentence(f)
     f["headline"].update(stage_ratio_lo=0.9, stage_ratio_hi=1.1)
     assert "between 10 % below and 10 % above" in facts.headline_sentence(f)
 

@@ -129,9 +129,8 @@ def collect(scenario: Any, *, built: str | None = None, overrides: Mapping[str, 
 
 #: Glue key of the summary figure (ours ÷ paper per claim), drawn on the results table's page.
 SUMMARY_FIGURE_KEY = "summary_ratio_figure"
-#: Claims of the study's stages whose ours ÷ paper the headline sentence summarises (forces, N).
-STAGE_CLAIMS = ("mc_median_n1", "mc_median_n2", "mc_median_n3", "mc_median_2n", "step1_range", "step2_median",
-                "step2_range", "best_design_1", "best_design_2")
+#: Claims of the optimisation stages whose ours ÷ paper the headline sentence summarises (forces, N).
+STAGE_CLAIMS = ("step1_range", "step2_median", "step2_range", "best_design_1", "best_design_2")
 #: The executed page whose ranking of measured causes the verdict box quotes, and the glue key holding it.
 CAUSES_NOTEBOOK, CAUSES_KEY = "what_remains", "causes_json"
 
@@ -341,11 +340,11 @@ def headline_sentence(facts: Mapping[str, Any]) -> str:
     if _finite(lo) and _finite(hi):
         a, b = 100 * (1 - hi), 100 * (1 - lo)  # shortfalls, smallest first
         if a >= 0:
-            stages = f"the study's stages sit {a:.0f}–{b:.0f} % below the paper's values"
+            stages = f"the optimised designs of both steps sit {a:.0f}–{b:.0f} % below the paper's"
         elif b <= 0:
-            stages = f"the study's stages sit {-b:.0f}–{-a:.0f} % above the paper's values"
+            stages = f"the optimised designs of both steps sit {-b:.0f}–{-a:.0f} % above the paper's"
         else:
-            stages = f"the study's stages sit between {b:.0f} % below and {-a:.0f} % above the paper's values"
+            stages = f"the optimised designs of both steps sit between {b:.0f} % below and {-a:.0f} % above the paper's"
     text = f"**The answer:** {beat} ({h['human_gq']:.1f} N)"
     text += f", {best}" if best else ""
     text += f"; {stages}." if stages else "."

@@ -20,7 +20,8 @@ Everything it shows is read from files at build time, never typed into a page:
   book's own ``_static/plotly/`` (one copy, from the locked ``plotly`` package), nothing from a CDN;
 * every figure page ends with "Rerun this figure" (the command, its measured time, experiments
   whose result the book computed) and with its notebook as downloads (source and executed copy);
-* figures enlarge on click (``_static/hg-enlarge.js``);
+* figures enlarge on click (``_static/hg-enlarge.js``); a table too wide for its column, even with
+  wrapped cells, is shown as one card per row (``_static/hg-tables.js``), so no column hides;
 * ``.nojekyll`` in the built site, so GitHub Pages serves the ``_static`` folders.
 """
 
@@ -336,6 +337,7 @@ def setup(app):
     app.connect("doctree-read", _rerun_box, priority=390)
     app.connect("doctree-read", _notebook_downloads, priority=400)
     app.add_js_file("hg-enlarge.js")
+    app.add_js_file("hg-tables.js")
     app.connect("html-page-context", _page_assets)
     app.connect("build-finished", _finish)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}

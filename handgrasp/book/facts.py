@@ -656,14 +656,16 @@ EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
         ("the contact at 3/4 of the distal link", "handgrasp build -p contact_position 0.75",
          "the best step-2 design reaches {contact_34_max:.2f} N", "what_remains")],
     "fig8_convergence": [
-        ("the smaller step-2 steps of the authors' 2014 follow-up", "handgrasp build -p sigma_tensions {diagnostic_sigma_tensions}",
+        ("the smaller step-2 steps of the authors' 2014 follow-up",
+         "handgrasp build -p sigma_tensions {diagnostic_sigma_tensions}",
          "the best design reaches {gqsmall_max:.2f} N (median {gqsmall_med:.2f} N)", "what_remains")],
     "fig9_best_designs": [
         ("{diagnostic_iterations} tension iterations instead of the paper's {n_iter_tensions}",
          "handgrasp build -p n_iter_tensions {diagnostic_iterations}",
          "the best design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
         ("the paper's own Fig. 9 designs, as read from the figure", "handgrasp evaluate designs/fig9_result1.yaml",
-         "scored on the {evaluate} page", "")],
+         "they score {fig9_result1_gq:.2f} N (Result #1) and {fig9_result2_gq:.2f} N (Result #2) here",
+         "evaluate_design")],
     "results_table": [
         ("the earlier reading of the unprinted templates", "handgrasp build -p terminations spread",
          "the optimised designs span {b_s2min:.2f}–{b_s2max:.2f} N (default reading: {a_s2min:.2f}–{a_s2max:.2f} N)",
@@ -675,8 +677,6 @@ def _fill(template: str, notebook: str) -> str | None:
     """``template`` with the glued values of ``notebook``; None when one of them is missing."""
     import string
 
-    if not notebook:
-        return template.replace("{evaluate}", "Evaluate your own design")
     values = {}
     for _, key, _, _ in string.Formatter().parse(template):
         if key:

@@ -28,9 +28,6 @@ from typing import Any
 
 from . import config, human, study
 from . import design as hand_design
-from .book import pinning as book_pin
-from .book.build import build as build_book
-from .book.runner import BuildError, parse_value
 from .errors import HandgraspError, ParameterError
 from .executor import (
     DEFAULT_WORKER_TIMEOUT,
@@ -41,8 +38,25 @@ from .executor import (
     terminate_on_sigterm,
     worker_timeout,
 )
+from .params import describe_value, parse_value
+from .paths import require_checkout
 from .provenance import record
 from .study.schema import STAGES
+
+try:  # the book's tools need papermill and nbformat (the `paper` extra); only build, archive and pin use them
+    from .book import pinning as book_pin
+    from .book.build import build as build_book
+    from .book.runner import BuildError
+except ImportError as _missing:  # an install without the extra: every other command still works
+    _BOOK_TOOLS_MISSING: ImportError | None = _missing
+
+    class BuildError(RuntimeError):  # type: ignore[no-redef]
+        """Stands in for :class:`handgrasp.book.runner.BuildError`, which cannot be raised without the tools."""
+else:
+    _BOOK_TOOLS_MISSING = None
+
+#: Subcommands that work on the repository itself (notebooks, book), not on an installed package alone.
+NEEDS_CHECKOUT = ("build", "archive", "pin")
 
 __all__ = ["main", "build_parser"]
 
@@ -390,7 +404,8 @@ def _cmd_params(args: argparse.Namespace) -> int:
         return 0
     for r in rows:
         unit = f" {r['unit']}" if r["unit"] else ""
-        value = f" (here: {r['value']})" if "value" in r and r["value"] != r["default"] else ""
+        shown = describe_value(r["value"]) if "value" in r else None  # the default is shown the same way
+        value = f" (here: {shown})" if shown is not None and shown != r["default"] else ""
         print(f"{r['parameter']:<30} {r['default']}{unit}{value}\n    {r['meaning']}; allowed: {r['allowed']}")
     return 0
 
@@ -428,11 +443,23 @@ def _quiet_stdout() -> None:
         pass
 
 
+def _check_book_tools(args: argparse.Namespace) -> None:
+    """``build``, ``archive`` and ``pin`` need the checkout and the book's tools: one line if either is missing."""
+    if not (args.command == "archive" and args.verify):  # checking a downloaded archive needs no checkout
+        require_checkout(f"handgrasp {args.command}")
+    if _BOOK_TOOLS_MISSING is not None:
+        missing = _BOOK_TOOLS_MISSING.name or str(_BOOK_TOOLS_MISSING)
+        raise HandgraspError(f"handgrasp {args.command} needs the book's tools ({missing} is not installed): "
+                             "pip install 'handgrasp[paper]', or set up the checkout as its README says")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``handgrasp`` command; returns its exit status."""
     args = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
     terminate_on_sigterm()
     try:
+        if args.command in NEEDS_CHECKOUT:
+            _check_book_tools(args)
         rc = int(args.func(args) or 0)
         sys.stdout.flush()
         return rc

@@ -65,7 +65,7 @@ from . import config, human, kinematics, robot, structure
 from .errors import DesignFileError, HandgraspError
 from .forceset import ForceSet
 from .params import Choice, Real, Rule, Str
-from .paths import ROOT
+from .paths import DESIGNS_DIR
 from .quality import GraspQuality, grasp_quality
 from .yamlio import Span, Spans, YAMLInputError, dump_yaml, kind_of, load_yaml
 
@@ -290,14 +290,16 @@ def _parses_as_float(text: str) -> bool:
 
 
 def _resolve(path: str | Path) -> Path:
-    """A design file: as given (relative to the current folder), else relative to the repository root.
+    """A design file: as given (relative to the current folder), else among the package's files.
 
-    The fallback lets ``design = "designs/x.yaml"`` work from a notebook run in ``notebooks/``.
+    ``designs/x.yaml`` not found from the current folder is looked up next to the shipped examples'
+    folder (the repository root in a checkout, the package data in an install), so the examples are
+    found from anywhere and ``design = "designs/x.yaml"`` works from a notebook run in ``notebooks/``.
     """
     p = Path(path)
     if p.exists() or p.is_absolute():
         return p
-    alt = ROOT / p
+    alt = DESIGNS_DIR.parent / p  # the repository root, or handgrasp/_resources in an install
     return alt if alt.exists() else p
 
 
@@ -308,7 +310,8 @@ def load_design(path: str | Path) -> Design:
     ----------
     path : str or Path
         A YAML design file (the format of this module's docstring). A relative path is taken from
-        the current folder, else from the repository root.
+        the current folder, else from the folder holding ``designs/`` (``designs/human.yaml`` is a
+        shipped example wherever the package is installed).
 
     Returns
     -------
@@ -325,8 +328,8 @@ def load_design(path: str | Path) -> Design:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise DesignFileError(f"design file {path} does not exist (examples: "
-                              f"{', '.join(sorted(q.name for q in (ROOT / 'designs').glob('*.yaml')))} in "
-                              f"{ROOT / 'designs'})") from None
+                              f"{', '.join(sorted(q.name for q in DESIGNS_DIR.glob('*.yaml')))} in "
+                              f"{DESIGNS_DIR})") from None
     except IsADirectoryError:
         raise DesignFileError(f"design file {path} is a folder, expected a YAML file") from None
     except (OSError, UnicodeDecodeError) as exc:

@@ -26,7 +26,7 @@ import numpy as np
 from .errors import ParameterError
 
 __all__ = ["Rule", "Real", "Int", "Choice", "Bool", "Str", "validate", "check_value", "describe_value",
-           "real_array"]
+           "real_array", "parse_value"]
 
 
 class Rule:
@@ -225,3 +225,30 @@ def real_array(name: str, value: Any) -> np.ndarray:
         return np.array(raw, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"{name} must be an array of real numbers, got {value!r}") from exc
+
+
+def parse_value(text: str) -> Any:
+    """Parse a ``-p NAME VALUE`` value as papermill's command line does.
+
+    ``True``/``False`` → bool, ``None`` → None, then int, then float, else the string itself. It lives
+    here, not with the book's tools, so that ``handgrasp study -p`` works without papermill installed.
+
+    Examples
+    --------
+    >>> [parse_value(t) for t in ("True", "None", "8", "5e-1", "inscribed")]
+    [True, None, 8, 0.5, 'inscribed']
+    """
+    if text == "True":
+        return True
+    if text == "False":
+        return False
+    if text == "None":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text

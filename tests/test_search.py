@@ -532,3 +532,16 @@ def test_a_scheduler_lost_mid_search_is_one_error_and_a_rerun_resumes(reference,
     runner.run_search(TEST, out=out, workers=1, progress=False, log=lines.append)
     assert any("resuming: 1 of 4 tasks done" in line for line in lines), lines
     assert content(out) == content(reference[0])
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_the_study_on_a_cluster_without_workers_waits_visibly_too(lonely_scheduler, tmp_path):
+    address, _, _ = lonely_scheduler
+    proc = subprocess.run([sys.executable, "-m", "handgrasp", "study", "--config", "test", "--out", str(tmp_path / "st"),
+                           "--scheduler", address, "--worker-timeout", "3", "--no-progress"],
+                          capture_output=True, text=True, timeout=170)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines[-1].startswith(f"error: no worker connected to the Dask scheduler at {address} within 3 s"), lines
+    assert lines[:-1] and set(lines[:-1]) == {f"waiting for workers at {address}: 0 connected"}, lines

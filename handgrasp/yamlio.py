@@ -70,8 +70,9 @@ class StrictLoader(yaml.SafeLoader):
     yaml_implicit_resolvers: dict[Any, Any] = {}  # filled below with the core schema only
 
 
-for _tag, (_regexp, _first) in _CORE.items():
-    StrictLoader.add_implicit_resolver(_tag, re.compile(rf"^(?:{_regexp})$"), _first)
+_IMPLICIT = {tag: re.compile(rf"^(?:{regexp})$") for tag, (regexp, _) in _CORE.items()}
+for _tag, (_, _first) in _CORE.items():
+    StrictLoader.add_implicit_resolver(_tag, _IMPLICIT[_tag], _first)
 
 
 def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
@@ -181,8 +182,7 @@ class _StrictDumper(yaml.SafeDumper):
 def _represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.ScalarNode:
     # PyYAML quotes what YAML 1.1 would misread ("yes", "1.5"); "1e-9" it writes bare, and the core
     # schema then reads a number: quote whatever the strict reader resolves to a non-string
-    tag = StrictLoader.resolve(StrictLoader, yaml.ScalarNode, value, (True, False))
-    if tag != "tag:yaml.org,2002:str":
+    if any(regexp.match(value) for regexp in _IMPLICIT.values()):
         return dumper.represent_scalar("tag:yaml.org,2002:str", value, style="'")
     return dumper.represent_str(value)
 

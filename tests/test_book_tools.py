@@ -141,8 +141,8 @@ def test_causes_are_read_from_the_executed_what_remains_page(tmp_path: Path):
                {"effect": "c", "largest_pct": 4.0}, {"effect": "d", "largest_pct": 1.0}]
     text = json.dumps(ranking)
     nb = {"cells": [{"cell_type": "code", "outputs": [
-        {"output_type": "display_data", "data": {"text/plain": repr(text)},
-         "metadata": {"scrapbook": {"name": facts.CAUSES_KEY, "mime_prefix": ""}}}]}]}
+        {"output_type": "display_data", "data": {"application/papermill.record/text/plain": repr(text)},
+         "metadata": {"scrapbook": {"name": facts.CAUSES_KEY, "mime_prefix": "application/papermill.record/"}}}]}]}
     (tmp_path / "what_remains.ipynb").write_text(json.dumps(nb))
     assert facts.measured_causes(tmp_path) == ranking[:3]
     assert facts.measured_causes(tmp_path / "nowhere") == []

@@ -180,8 +180,10 @@ def glued(notebook: str, key: str, figures_dir: str | os.PathLike | None = None)
         return None
     for cell in nb.get("cells", []):
         for out in cell.get("outputs", []) or []:
-            if (out.get("metadata") or {}).get("scrapbook", {}).get("name") == key:
-                text = (out.get("data") or {}).get("text/plain", "")
+            book = (out.get("metadata") or {}).get("scrapbook", {})
+            if book.get("name") == key:
+                # glue(..., display=False) stores it under papermill's record prefix
+                text = (out.get("data") or {}).get(f"{book.get('mime_prefix', '')}text/plain", "")
                 text = "".join(text) if isinstance(text, list) else text
                 text = re.sub(r"^np\.\w+\((.*)\)$", r"\1", text.strip())
                 try:

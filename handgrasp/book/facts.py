@@ -409,7 +409,7 @@ def verdict_markdown(facts: Mapping[str, Any], *, docdir: Path = BOOK_DIR, resul
     if sentence:
         lines += [sentence, ""]
     if figure:
-        lines += ["```{glue} " + SUMMARY_FIGURE_KEY, f":doc: {results_doc}", "```", ""]
+        lines += ["```{glue} " + SUMMARY_FIGURE_KEY, f":doc: /{results_doc}.ipynb", "```", ""]
     causes = causes_markdown(facts)
     if causes:
         lines += ["**The largest measured causes** of what remains (ranked on "

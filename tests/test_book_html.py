@@ -408,7 +408,10 @@ def _summary_json() -> dict:
 
 
 def _plain(html: str) -> str:
-    return re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", html))
+    """Text of an HTML fragment, with Sphinx's typographic apostrophes as typed."""
+    import html as html_lib
+
+    return re.sub(r"\s+", " ", html_lib.unescape(re.sub(r"<[^>]+>", " ", html))).replace("\u2019", "'")
 
 
 @pytest.mark.parametrize("page", ["intro", "results"])
@@ -466,10 +469,12 @@ def test_the_answer_comes_first_with_figure_causes_and_search(built_book: Path, 
 def test_the_intro_lists_the_search_chapter_and_the_installation_page(built_book: Path):
     text = (built_book / "intro.html").read_text(encoding="utf-8")
     assert 'href="design_search.html"' in text and 'href="installation.html"' in text
-    inst = text_scan(built_book / "installation.html").visible
+    import html as html_lib
+
+    inst = html_lib.unescape(re.sub(r"<[^>]+>", "", (built_book / "installation.html").read_text(encoding="utf-8")))
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     cmd = re.search(r"^## Set up.*?^```bash\n(.*?)^```", readme, re.S | re.M).group(1).strip()
-    assert re.sub(r"\s+", " ", cmd) in inst, "the installation page does not show the README's setup command"
+    assert cmd in inst, "the installation page does not show the README's setup command"
 
 
 def test_intro_does_not_type_numbers_or_present_the_papers_result_as_ours():

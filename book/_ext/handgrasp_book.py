@@ -244,7 +244,7 @@ def _rerun_box(app, doctree) -> None:
     Runs before the notebook downloads (priority 390 < 400), so those stay the page's last section.
     """
     src = Path(app.env.doc2path(app.env.docname))
-    if src.suffix != ".ipynb" or src.stem == "environment":
+    if src.suffix != ".ipynb":
         return
     app.env.note_dependency(str(src.parent / "build_times.json"))
     box = hfacts.rerun_box(src.stem)

@@ -194,6 +194,7 @@ def show_figure(
     alt: str | None = None,
     computed_by: Sequence[Any] = (),
     drawn_by: Any = None,
+    glue_as: str | None = None,
     **extra: Any,
 ) -> dict[str, Any]:
     """Stamp, display and close ``fig`` in a notebook; return its provenance record.
@@ -220,6 +221,9 @@ def show_figure(
         The library functions whose results the figure shows.
     drawn_by : function or dotted name, optional
         The plotting function that drew it.
+    glue_as : str, optional
+        Also glue the same stamped PNG under this key (``myst_nb.glue``, not displayed), so another
+        page of the book can show it.
     **extra
         Further provenance fields (``stage=...``, ``stage_key=...``).
     """
@@ -238,6 +242,10 @@ def show_figure(
         meta["legend_pt"] = float(min(sizes))
     plt.close(fig)
     display(Image(data=png, metadata=meta))
+    if glue_as:
+        from myst_nb import glue
+
+        glue(glue_as, Image(data=png, metadata=meta), display=False)
     display(Markdown(provenance_line(rec, notebook=notebook, caption=caption, computed_by=computed_by,
                                      drawn_by=drawn_by)))
     return rec

@@ -411,7 +411,8 @@ def _plain(html: str) -> str:
     """Text of an HTML fragment, with Sphinx's typographic apostrophes as typed."""
     import html as html_lib
 
-    return re.sub(r"\s+", " ", html_lib.unescape(re.sub(r"<[^>]+>", " ", html))).replace("\u2019", "'")
+    text = re.sub(r"\s+", " ", html_lib.unescape(re.sub(r"<[^>]+>", " ", html)))
+    return text.replace("\u2019", "'").replace("\u201c", "\"").replace("\u201d", "\"")
 
 
 @pytest.mark.parametrize("page", ["intro", "results"])

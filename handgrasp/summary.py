@@ -125,6 +125,30 @@ CLAIM_RULES: dict[str, DirectionRule | None] = {
     "jmd_count_2n": None,
 }
 
+#: The numbers the direction rules read, in words (a failing rule says what it measured, in prose).
+MEASURED_WORDS = {
+    "human_gq": "our human GQ", "intuitive_2n_gq": "the intuitive 2N design",
+    "intuitive_2n_asb12_gq": "the naive 2N design",
+    "mc_weaker_than_human_mean_pct": "the mean random design's shortfall", "mc_median_N+1": "the N+1 median",
+    "mc_median_N+2": "the N+2 median", "mc_median_N+3": "the N+3 median", "mc_median_2N": "the 2N median",
+    "mc_best_gq": "the best random design", "step1_max": "the best step-1 design",
+    "step2_over_step1_mean_pct": "the mean step-2 gain", "step2_min": "the weakest step-2 design",
+    "step2_median": "the median step-2 design", "step2_max": "the best step-2 design",
+    "best_design_1_gq": "the best design", "best_design_2_gq": "the second-best design",
+    "conv1_joints_spread_over_0.2": "joints whose final centres spread more than 0.2",
+    "conv1_gain_at_50_mean_pct": "the share by iteration 50", "conv2_gain_at_50_mean_pct": "the share by iteration 50",
+    "human_index_over_thumb_volume": "the ratio", "best_thumb_over_index_volume_min": "the smaller ratio",
+    "best_thumb_over_human_thumb_volume_min": "the smaller ratio",
+}
+
+
+def _measured(key: str, value: float) -> str:
+    """``"the weakest step-2 design 23 N"``: a measured number in words, with its unit."""
+    forces = key.endswith(("_gq", "_min", "_max", "_median")) or key.startswith("mc_median")
+    unit = " %" if key.endswith("_pct") else " N" if forces else ""
+    return f"{MEASURED_WORDS.get(key, key)} {value:.4g}{unit}"
+
+
 #: The paper's central claim (its title): the best optimised hand exceeds the human hand.
 CENTRAL_CLAIM = "best_design_1"
 #: Share of the toleranced claims our reported seed must reproduce for the label [Re].
@@ -444,8 +468,8 @@ def verdict(values: Mapping[str, float], seeds: Sequence[Mapping[str, float]] = 
             direction = _holds(rule, values)
             frac = float(np.mean([_holds(rule, s) for s in every]))
             if not direction:
-                measured = ", ".join(f"{k} = {values.get(k, float('nan')):.4g}" for k in rule.keys)
-                failed.append(f"direction fails: {r['rule']} (measured {measured})")
+                measured = ", ".join(_measured(k, values.get(k, float("nan"))) for k in rule.keys)
+                failed.append(f"direction fails: {r['rule']} (measured: {measured})")
         one = (lambda x: x) if ranged else (lambda x: x[0])
         rec = {**base, "paper": one(paper), "ours": one(ours), "band_lo": one([b[0] for b in bands]),
                "band_hi": one([b[1] for b in bands]), "reproduced": reproduced, "consistent": consistent,
@@ -552,6 +576,12 @@ def _fmt(x, unit):
     return f"{x:.1f}" if unit == "%" else f"{x:.4g}"
 
 
+def _ends_text(lo: Any, hi: Any, unit: str) -> str:
+    """The two ends of a published range (both shown, even when equal); "to" between negative ends."""
+    a, b = _fmt(lo, unit), _fmt(hi, unit)
+    return f"{a} to {b}" if a.startswith("-") or b.startswith("-") else f"{a}–{b}"
+
+
 def _span(lo: Any, hi: Any, unit: str) -> str:
     a, b = _fmt(lo, unit), _fmt(hi, unit)
     if a == b:
@@ -585,8 +615,8 @@ def format_table(table: pd.DataFrame, n_seeds: int | None = None) -> pd.DataFram
         u = r["unit"]
         ranged = not _finite(r["paper"]) and _finite(r["paper_low"])
         if ranged:
-            paper = f"{_fmt(r['paper_low'], u)}–{_fmt(r['paper_high'], u)}"
-            ours = f"{_fmt(r['ours_low'], u)}–{_fmt(r['ours_high'], u)}"
+            paper = _ends_text(r["paper_low"], r["paper_high"], u)
+            ours = _ends_text(r["ours_low"], r["ours_high"], u)
             band = (f"low end {_span(r['band_lo_low'], r['band_hi_low'], u)}; "
                     f"high end {_span(r['band_lo_high'], r['band_hi_high'], u)}")
         else:

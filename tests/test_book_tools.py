@@ -113,7 +113,7 @@ def test_verdict_box_opens_with_the_label_and_the_answer_then_the_three_verdicts
     assert row.endswith("| no | yes | yes |"), row
     assert ("Best design (Result #1) (seed band 26.78–33.76): ours 26.78 N is outside 31.32–38.28 N") in md
     assert "Step-2 designs (tensions optimised): the direction rule fails: every step-2 design is above our " \
-           "human GQ (measured step2_min = 23, human_gq = 24)" in md
+           "human GQ (measured: the weakest step-2 design 23 N, our human GQ 24 N)" in md
     assert "within tolerance" not in md.lower()
     assert "```{glue} " + facts.SUMMARY_FIGURE_KEY in md
 

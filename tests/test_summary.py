@@ -134,8 +134,8 @@ def test_every_optimised_design_must_beat_the_human():
                                intuitive_2n_asb12_gq=6.0))
     by = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}
     assert not by["step2_range"]["direction"]
-    assert "direction fails: every step-2 design is above our human GQ (measured step2_min = 23" in (
-        by["step2_range"]["failed"][-1])
+    assert by["step2_range"]["failed"][-1] == ("direction fails: every step-2 design is above our human GQ (measured: "
+                                              "the weakest step-2 design 23 N, our human GQ 24 N)")
     assert by["best_design_1"]["direction"]
 
 
@@ -147,7 +147,7 @@ def test_a_failing_claim_names_the_part_of_its_rule_that_failed():
     c = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}["conv1_final"]
     assert c["reproduced"] and c["consistent"] and c["direction"] is False
     assert len(c["failed"]) == 1 and c["failed"][0].startswith("direction fails: the final joint centres agree")
-    assert "conv1_joints_spread_over_0.2 = 3" in c["failed"][0]
+    assert c["failed"][0].endswith("(measured: joints whose final centres spread more than 0.2 3)")
 
 
 def test_within_the_band_is_consistent_not_reproduced():

@@ -24,7 +24,8 @@ from ..paths import BOOK_DIR, NOTEBOOKS_DIR
 from ..provenance import footer, record
 
 __all__ = ["stamp_figure", "figure_png", "show_figure", "provenance_line", "notebook_link", "alt_text",
-           "cell_library_calls", "key_numbers", "format_number", "equal_3d", "polytope"]
+           "cell_library_calls", "key_numbers", "format_number", "equal_3d", "polytope", "legible_legends",
+           "LEGEND_PT_PER_IN"]
 
 
 def stamp_figure(fig: "matplotlib.figure.Figure", rec: Mapping[str, Any]) -> None:
@@ -231,6 +232,7 @@ def show_figure(
         params = params.subset(config.NOTEBOOKS.get(notebook, tuple(params)))
     rec = record(params, seed=seed, notebook=notebook, **extra)
     description = alt_text(caption, alt, notebook)
+    legible_legends(fig)
     stamp_figure(fig, rec)
     png = figure_png(fig, rec)
     # the smallest legend type and the figure's width: the browser check computes from them how large
@@ -249,6 +251,25 @@ def show_figure(
     display(Markdown(provenance_line(rec, notebook=notebook, caption=caption, computed_by=computed_by,
                                      drawn_by=drawn_by)))
     return rec
+
+
+#: Legend type per inch of figure width: a figure shrunk to a phone's 353 px column shows its legend
+#: at ``pt_per_in * 353 / 72`` px, so 1.25 keeps it at about 6 px (and 13 px in a 784 px laptop column).
+LEGEND_PT_PER_IN = 1.25
+
+
+def legible_legends(fig: "matplotlib.figure.Figure", pt_per_in: float = LEGEND_PT_PER_IN) -> float:
+    """Raise every legend's type to at least ``pt_per_in`` × the figure's width (in); return that size."""
+    least = pt_per_in * float(fig.get_figwidth())
+    for leg in [*fig.legends, *(a.get_legend() for a in fig.axes)]:
+        if leg is None:
+            continue
+        for t in leg.get_texts():
+            if t.get_fontsize() < least:
+                t.set_fontsize(least)
+        if leg.get_title().get_text() and leg.get_title().get_fontsize() < least:
+            leg.get_title().set_fontsize(least)
+    return least
 
 
 def format_number(value: Any) -> str:

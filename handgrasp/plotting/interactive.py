@@ -82,8 +82,8 @@ def force_sets_3d(sets: Sequence[Mapping[str, np.ndarray]], titles: Sequence[str
         # one short line per part ("Result #1 (ours)" / "GQ 26.8 N"): side by side on a 400 px phone
         # each scene is about 190 px wide, and one long line ran into its neighbour's title
         fig.add_annotation(text="<br>".join(p.strip() for p in title.split(":")), x=(j + 0.5) * width, y=1.0,
-                           xref="paper", yref="paper", yanchor="bottom", showarrow=False, font=dict(size=12),
-                           width=max(80, int(0.9 * 380 * width)))
+                           xref="paper", yref="paper", xanchor="center", yanchor="bottom", showarrow=False,
+                           font=dict(size=12))
     fig.update_layout(height=height, margin=dict(l=10, r=10, t=52, b=10), legend=dict(orientation="h", x=0.5,
                       xanchor="center", y=0.02), paper_bgcolor="white", **layout)
     return fig

@@ -84,6 +84,10 @@ def _tolerance_ratio(claim: Mapping[str, Any], paper: float) -> tuple[float, flo
     return 1.0 - t, 1.0 + t
 
 
+#: The ratio range drawn by :func:`summary_figure` (a claim beyond it sits at the edge, labelled).
+XLIM = (0.2, 5.0)
+
+
 def summary_figure(summary: Mapping[str, Any]) -> Any:
     """The verdict at a glance: ours ÷ paper for every numeric claim, with our seed band and its tolerance.
 
@@ -106,29 +110,37 @@ def summary_figure(summary: Mapping[str, Any]) -> Any:
         for suffix, r, lo, hi in _points(c):
             paper = c["paper"][0 if "low" in suffix else 1] if isinstance(c["paper"], list) else c["paper"]
             rows.append((c, f"{c['quantity']}{suffix}", r, lo, hi, _tolerance_ratio(c, paper)))
-    fig, ax = plt.subplots(figsize=(7.2, 0.3 * len(rows) + 1.9))
+    fig, ax = plt.subplots(figsize=(7.2, 0.26 * len(rows) + 1.7))
     y = np.arange(len(rows))[::-1]
+    lo_x, hi_x = XLIM
+
+    def clip(v):
+        return float(np.clip(v, lo_x, hi_x)) if np.isfinite(v) and v > 0 else lo_x
+
     for yi, (c, _, r, lo, hi, (t0, t1)) in zip(y, rows):
-        ax.barh(yi, t1 - t0, left=t0, height=0.7, color="0.87", zorder=0)
-        ax.hlines(yi, lo, hi, color="#1f5fa6", lw=2.4, alpha=0.6, zorder=2)
+        ax.barh(yi, clip(t1) - clip(t0), left=clip(t0), height=0.7, color="0.87", zorder=0)
+        ax.hlines(yi, clip(lo), clip(hi), color="#1f5fa6", lw=2.4, alpha=0.6, zorder=2)
+        x = clip(r)
+        if x != r:  # off the scale: drawn at its edge, with its value
+            ax.annotate(f"{r:.2g}", (x, yi), xytext=(-4 if x == hi_x else 4, 0), textcoords="offset points",
+                        ha="right" if x == hi_x else "left", va="center", fontsize=7, color="0.3")
         if c["reproduced"]:
-            ax.plot(r, yi, "o", color="#2e7d32", ms=6, zorder=3)
+            ax.plot(x, yi, "o", color="#2e7d32", ms=6, zorder=3, clip_on=False)
         elif c["consistent"]:
-            ax.plot(r, yi, "o", mfc="white", mec="#d9782d", mew=1.8, ms=6, zorder=3)
+            ax.plot(x, yi, "o", mfc="white", mec="#d9782d", mew=1.8, ms=6, zorder=3, clip_on=False)
         else:
-            ax.plot(r, yi, "x", color="#c62828", mew=2.0, ms=6, zorder=3)
+            ax.plot(x, yi, "x", color="#c62828", mew=2.0, ms=6, zorder=3, clip_on=False)
     ax.axvline(1.0, color="0.35", lw=0.9, zorder=1)
     ax.set_yticks(y, [q for _, q, *_ in rows], fontsize=8)
+    ax.set_ylim(-0.7, len(rows) - 0.3)
     ax.set_xscale("log")
-    vals = [v for _, _, r, lo, hi, _ in rows for v in (r, lo, hi) if np.isfinite(v) and v > 0]
-    lo_all = min(0.25, min(vals) / 1.15) if vals else 0.25
-    hi_all = max(2.0, max(vals) * 1.15) if vals else 2.0
-    ax.set_xlim(lo_all, hi_all)
-    ticks = [t for t in (0.02, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0) if lo_all <= t <= hi_all]
+    ax.set_xlim(lo_x, hi_x)
+    ticks = [0.25, 0.5, 1.0, 2.0, 4.0]
     ax.xaxis.set_major_locator(FixedLocator(ticks))
     ax.xaxis.set_major_formatter(FixedFormatter([f"{t:g}" for t in ticks]))
     ax.xaxis.set_minor_locator(NullLocator())
-    ax.set_xlabel("ours ÷ paper (log scale; 1 = the paper's value)", fontsize=10)
+    ax.set_xlabel("ours ÷ paper (log scale; 1 = the paper's value; off the scale: at the edge, with its value)",
+                  fontsize=9)
     handles = [Line2D([], [], marker="o", ls="", color="#2e7d32", ms=7, label="reproduced (our reported seed)"),
                Line2D([], [], marker="o", ls="", mfc="white", mec="#d9782d", mew=1.8, ms=7,
                       label="consistent with seed variation only"),

@@ -640,7 +640,7 @@ def _tolerance_text(tol: str, unit: str) -> str:
         return f"±{100 * t.value:g} %"
     if t.kind == "abs":
         return f"±{t.value:g} {'points' if unit == '%' else unit}"
-    return {"exact": "exact", "none": "none (qualitative)"}[t.kind]
+    return {"exact": "exact", "none": "none"}[t.kind]  # "none": a qualitative claim (its direction rule decides)
 
 
 def best_designs(designs: list[Mapping[str, Any]], k: int = 2) -> list[Mapping[str, Any]]:

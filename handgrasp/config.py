@@ -341,6 +341,10 @@ SPEC: dict[str, Param] = {
                             "N", "search"),
     "search_t_end": Param(Real(0.0, 1e3, open_low=True), "routing annealing: last temperature (≤ "
                           "search_t_start)", "N", "search"),
+    "search_solver": Param(Choice("direct", "cobyla"), "local search: solver of the continuous part (tensions and "
+                           "centres under the MIV floors): 'direct', a derivative-free direct search in plain Python "
+                           "floats (no BLAS: the same bits on every CPU); 'cobyla', scipy's COBYLA (its result "
+                           "depends on the BLAS kernel; kept for comparisons)", "", "search"),
     "search_rhobeg": Param(Real(0.0, 10.0, open_low=True), "local search: first trust-region radius of COBYLA "
                            "(log-tension and joint-centre units)", "", "search"),
     "search_top": Param(Int(1, 1000), "best designs (distinct routings) kept in search.json", "", "search"),

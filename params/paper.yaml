@@ -113,6 +113,7 @@ search_anneal_share: 0.45      # local search: share annealing over routings (on
 search_flip_evals: 150         # local search: evaluations of the local solve after one flip
 search_t_start: 1.0            # N, routing annealing: first temperature
 search_t_end: 0.05             # N, routing annealing: last temperature
+search_solver: direct          # local search: BLAS-free direct search (cobyla: scipy's, kernel-dependent)
 search_rhobeg: 0.3             # COBYLA's first trust-region radius (log tensions, joint centres)
 search_top: 10                 # best designs (distinct routings) kept in search.json
 search_curve_points: 200       # points of each GQ-versus-evaluations curve

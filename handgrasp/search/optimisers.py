@@ -46,6 +46,7 @@ from .. import config, crossover, mcmc, montecarlo, structure
 from ..errors import SearchError
 from ..mcmc import Evaluation
 from ..study.schema import FINGER_CODE, STREAMS
+from . import direct
 from .evaluate import Budget, BudgetExhaustedError
 from .space import DesignSpace, Hand, bounds, decode, encode, feasible, hand_record, merit
 
@@ -226,14 +227,28 @@ class _AllotmentSpentError(Exception):
     """A local solve has spent its allotment."""
 
 
+#: The local solvers of the continuous part (parameter ``search_solver``).
+SOLVERS = ("direct", "cobyla")
+
+
 def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation | None, allot: int, *,
-                rhobeg: float, min_gain: float, rng: np.random.Generator) -> tuple[Hand, Evaluation, int]:
+                rhobeg: float, min_gain: float, rng: np.random.Generator, solver: str = "direct"
+                ) -> tuple[Hand, Evaluation, int]:
     """Constrained local search of a hand's continuous part (tensions and centres of both fingers).
 
-    Maximises GQ subject to both MIV floors with COBYLA (box bounds of :func:`space.bounds`),
-    restarted from the best point found while the allotment lasts (from a point perturbed by
-    ``N(0, (rhobeg/4)²)`` when a solve ended without a new evaluation). COBYLA and the comparisons
-    see GQ and the MIVs rounded to :data:`DECISION_DIGITS` significant digits.
+    Maximises GQ subject to both MIV floors within the box bounds of :func:`space.bounds`, with
+
+    * ``solver="direct"`` (the default): :func:`handgrasp.search.direct.maximise`, a direct search
+      with seeded random polling directions, the floors as an extreme barrier, restarted from its
+      best point whenever its step has shrunk below its resolution. Plain Python floats, no BLAS:
+      the same bits on every CPU. Spends exactly ``allot`` evaluations.
+    * ``solver="cobyla"`` (the earlier solver, kept selectable for comparisons): scipy's COBYLA with
+      the floors as inequality constraints, restarted from the best point found while the allotment
+      lasts (from a point perturbed by ``N(0, (rhobeg/4)²)`` when a solve ended without a new
+      evaluation). Its linear algebra goes through BLAS, so its path depends on the BLAS kernel.
+
+    Both solvers and the comparisons see GQ and the MIVs rounded to :data:`DECISION_DIGITS`
+    significant digits.
 
     Parameters
     ----------
@@ -247,18 +262,26 @@ def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation |
     allot : int
         Evaluations this solve may spend.
     rhobeg : float
-        COBYLA's first trust-region radius.
+        The first step (``direct``) or trust-region radius (``cobyla``).
     min_gain : float
         Relative merit rise that counts as an improvement.
     rng : numpy.random.Generator
-        For the perturbed restarts.
+        The direct search's directions, COBYLA's perturbed restarts.
+    solver : {"direct", "cobyla"}
 
     Returns
     -------
     hand, evaluation, unused
         The best design (by :func:`~handgrasp.search.space.merit`), its evaluation, and the
-        evaluations left unspent (only when three solves in a row found nothing new).
+        evaluations left unspent (``cobyla`` only, when three solves in a row found nothing new).
+
+    Raises
+    ------
+    SearchError
+        An unknown ``solver``.
     """
+    if solver not in SOLVERS:
+        raise SearchError(f"search_solver {solver!r} is not allowed: expected one of {', '.join(SOLVERS)}")
     x0 = encode(hand)
     memo: dict[bytes, Evaluation] = {}
     best: list[Any] = [None, None, -math.inf]  # x, evaluation, merit
@@ -286,20 +309,30 @@ def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation |
         return memo[key]
 
     floors = space.floors
-    cons = [{"type": "ineq", "fun": lambda x: decided(evaluate(x).miv_index) / floors[0] - 1.0},
-            {"type": "ineq", "fun": lambda x: decided(evaluate(x).miv_thumb) / floors[1] - 1.0}]
-    start, stalls = x0, 0
-    while used[0] < allot and stalls < 3:
-        before = used[0]
-        try:
-            minimize(lambda x: -decided(evaluate(x).value), start, method="COBYLA", bounds=box, constraints=cons,
-                     options={"rhobeg": float(rhobeg), "maxiter": int(allot) + 100})
-        except _AllotmentSpentError:
-            break
-        stalls = stalls + 1 if used[0] == before else 0
-        start = best[0] if best[0] is not None else x0
-        if stalls:
-            start = np.clip(start + rng.normal(0.0, rhobeg / 4, size=start.shape), lo, hi)
+    if solver == "direct":
+        def score(e: Evaluation) -> tuple[float, tuple[float, float]]:
+            # the floors as g >= 0, relative; rounding to DECISION_DIGITS keeps the sign, so the solver's
+            # feasibility is the merit's
+            return decided(e.value), (decided(e.miv_index / floors[0] - 1.0), decided(e.miv_thumb / floors[1] - 1.0))
+
+        direct.maximise(lambda x: score(evaluate(np.array(x, dtype=float))), x0.tolist(), lo.tolist(),
+                        hi.tolist(), min(int(allot), budget.left), step=float(rhobeg), rng=rng, min_gain=min_gain,
+                        f0=None if ev is None else score(ev))
+    else:
+        cons = [{"type": "ineq", "fun": lambda x: decided(evaluate(x).miv_index) / floors[0] - 1.0},
+                {"type": "ineq", "fun": lambda x: decided(evaluate(x).miv_thumb) / floors[1] - 1.0}]
+        start, stalls = x0, 0
+        while used[0] < allot and stalls < 3:
+            before = used[0]
+            try:
+                minimize(lambda x: -decided(evaluate(x).value), start, method="COBYLA", bounds=box,
+                         constraints=cons, options={"rhobeg": float(rhobeg), "maxiter": int(allot) + 100})
+            except _AllotmentSpentError:
+                break
+            stalls = stalls + 1 if used[0] == before else 0
+            start = best[0] if best[0] is not None else x0
+            if stalls:
+                start = np.clip(start + rng.normal(0.0, rhobeg / 4, size=start.shape), lo, hi)
     if best[0] is None:  # nothing evaluated (allotment 0 and no known start)
         return hand, ev if ev is not None else Evaluation(0.0, 0.0, 0.0), allot - used[0]
     return decode(best[0], hand, space), best[1], allot - used[0]
@@ -362,7 +395,8 @@ def local_search(cfg: Mapping[str, Any], restart: int, budget: Budget) -> dict[s
     plan = local_plan(cfg, budget.limit)
     gain, rhobeg = cfg["min_relative_gain"], cfg["search_rhobeg"]
     solve: Callable[..., tuple[Hand, Evaluation, int]] = partial(local_solve, space, budget, rhobeg=rhobeg,
-                                                                 min_gain=gain, rng=rng)
+                                                                 min_gain=gain, rng=rng,
+                                                                 solver=cfg["search_solver"])
     # 1. screen random admissible routings (each finger's class uniform), in blocks
     screened: list[tuple[Hand, Evaluation]] = []
     while len(screened) < plan["screen"]:

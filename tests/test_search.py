@@ -21,7 +21,7 @@ from handgrasp import design as hand_design
 from handgrasp.errors import ParameterError, SchedulerError, SearchError
 from handgrasp.executor import map_ordered
 from handgrasp.mcmc import Evaluation
-from handgrasp.search import evaluate, optimisers, runner, space
+from handgrasp.search import direct, evaluate, optimisers, runner, space
 from handgrasp.storage import read_json
 
 TEST = config.load("test")
@@ -221,6 +221,178 @@ def test_greedy_restart_zero_is_the_study(tmp_path):
         tuple({k: d[f][k] for k in ("signs", "centres", "tensions")} for f in ("index", "thumb"))
         for d in out["designs"]]
     np.testing.assert_allclose([d["gq"] for d in out["designs"]], [d["gq"] for d in want], rtol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------- the local solver
+
+# A concave quadratic in the box [-1, 1]^6 with one linear floor, whose optimum the KKT conditions give in
+# closed form: maximise -Σ w_k (x_k - c_k)² subject to x_1 + … + x_5 ≥ B. The floor is active (Σ c_k < B),
+# so x_k = c_k + λ / (2 w_k) for k ≤ 5 with λ = 2 (B - Σ c_k) / Σ 1/w_k; x_6 has its unconstrained
+# optimum c_6 = 1.5 outside the box, so it ends on its bound 1.
+QUAD_C = (0.1, -0.2, 0.3, 0.0, -0.4, 1.5)
+QUAD_W = (1.0, 2.0, 4.0, 0.5, 1.0, 1.0)
+QUAD_B = 1.5
+_LAMBDA = 2 * (QUAD_B - sum(QUAD_C[:5])) / sum(1 / w for w in QUAD_W[:5])
+QUAD_X = tuple(c + _LAMBDA / (2 * w) for c, w in zip(QUAD_C[:5], QUAD_W[:5])) + (1.0,)
+LO, HI = [-1.0] * 6, [1.0] * 6
+
+
+def quad(x):
+    value = -sum(w * (v - c) ** 2 for v, c, w in zip(x, QUAD_C, QUAD_W))
+    return value, (sum(x[:5]) - QUAD_B,)
+
+
+QUAD_F = quad(QUAD_X)[0]
+
+
+class Recorder:
+    """``quad`` that remembers every point it was asked about."""
+
+    def __init__(self):
+        self.points = []
+
+    def __call__(self, x):
+        self.points.append(list(x))
+        return quad(x)
+
+
+def test_the_known_optimum_lies_where_the_closed_form_says():
+    """The test problem itself: the point is feasible, on the floor, inside the box and a KKT point."""
+    assert max(abs(v) for v in QUAD_X) <= 1.0 and sum(QUAD_X[:5]) == pytest.approx(QUAD_B, abs=1e-15)
+    grad = [-2 * w * (v - c) for v, c, w in zip(QUAD_X, QUAD_C, QUAD_W)]
+    assert grad[:5] == pytest.approx([-_LAMBDA] * 5, rel=1e-12)  # ∇f = -λ ∇g on the active floor
+    assert grad[5] > 0  # pushes against the upper bound
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_direct_search_reaches_the_constrained_optimum(seed):
+    """From an infeasible start (x = 0 misses the floor by 1.5), 3000 evaluations in six dimensions."""
+    res = direct.maximise(quad, [0.0] * 6, LO, HI, 3000, step=0.3, rng=np.random.default_rng(seed))
+    assert res.violation == 0.0 and res.constraints[0] >= 0.0
+    # the solver stops refining at min_step = 0.3 / 1024 ≈ 3e-4: the point to that resolution, the
+    # value (curvature ≤ 8 along the floor) to a few 1e-4
+    assert max(abs(a - b) for a, b in zip(res.x, QUAD_X)) < 3e-4
+    assert QUAD_F - 3e-4 < res.value <= QUAD_F
+    assert res.x[5] == 1.0  # on its bound, not beyond
+
+
+@pytest.mark.parametrize("budget", [0, 1, 2, 7, 50, 400])
+@pytest.mark.parametrize("known_start", [False, True])
+def test_the_direct_search_spends_exactly_its_budget_inside_the_box(budget, known_start):
+    rec = Recorder()
+    x0 = [0.9, 0.9, 0.9, -0.9, 0.9, 0.0]  # feasible (sum 2.7 ≥ 1.5), near a corner: many steps clip
+    res = direct.maximise(rec, x0, LO, HI, budget, step=0.5, rng=np.random.default_rng(1),
+                          f0=quad(x0) if known_start else None)
+    assert len(rec.points) == res.evaluations == budget
+    assert len({tuple(p) for p in rec.points}) == budget  # every evaluation a new point
+    assert all(-1.0 <= v <= 1.0 for p in rec.points for v in p)
+    assert all(-1.0 <= v <= 1.0 for v in res.x)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_direct_search_never_returns_an_infeasible_point_once_it_saw_a_feasible_one(seed):
+    rng = np.random.default_rng(100 + seed)
+    x0 = [float(v) for v in rng.uniform(-1.0, 1.0, 6)]
+    rec = Recorder()
+    res = direct.maximise(rec, x0, LO, HI, 150, step=0.3, rng=np.random.default_rng(seed))
+    values = [quad(p) for p in rec.points]
+    feasible_seen = [v for v, g in values if g[0] >= 0.0]
+    if feasible_seen:
+        assert res.violation == 0.0 and quad(res.x)[1][0] >= 0.0
+        assert res.value == max(feasible_seen)  # the best feasible point it evaluated
+    else:  # only infeasible points: the least violating one
+        assert res.violation == min(-g[0] for _, g in values)
+
+
+def test_the_direct_search_is_a_function_of_its_seed():
+    run = lambda seed: direct.maximise(quad, [0.0] * 6, LO, HI, 200, step=0.3, rng=np.random.default_rng(seed))
+    a, b, c = run(7), run(7), run(8)
+    assert a == b  # every field, bit for bit
+    assert a.x != c.x  # and the seed matters
+
+
+def test_the_direct_search_touches_no_blas(monkeypatch):
+    """Neither its source nor a solve uses a matrix product, numpy.linalg or scipy.optimize."""
+    import ast
+    import inspect
+
+    tree = ast.parse(inspect.getsource(direct))
+    assert not [n for n in ast.walk(tree) if isinstance(n, (ast.BinOp, ast.AugAssign))
+                and isinstance(n.op, ast.MatMult)], "a matrix product (@) in handgrasp.search.direct"
+    names = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+    names |= {a.name for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom)) for a in n.names}
+    names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    assert not names & {"linalg", "dot", "matmul", "vdot", "inner", "einsum", "tensordot", "scipy", "optimize"}
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("BLAS/LAPACK or scipy.optimize called during a direct search")
+
+    import scipy.optimize
+
+    with monkeypatch.context() as m:
+        for name in ("dot", "matmul", "vdot", "inner", "einsum", "tensordot", "outer"):
+            m.setattr(np, name, forbidden)
+        for name in ("solve", "lstsq", "norm", "qr", "svd", "eig", "eigh", "cholesky", "inv", "pinv", "det"):
+            m.setattr(np.linalg, name, forbidden)
+        m.setattr(scipy.optimize, "minimize", forbidden)
+        res = direct.maximise(quad, [0.0] * 6, LO, HI, 300, step=0.3, rng=np.random.default_rng(0))
+    assert res.evaluations == 300 and res.violation == 0.0
+    # and the local search's solve of a real design goes through it, not through COBYLA (the grasp
+    # quality itself uses LAPACK, bit-identically under every kernel: only the solver is checked here)
+    monkeypatch.setattr(optimisers, "minimize", forbidden)
+    s = space.DesignSpace.from_config(TEST)
+    hand = s.equal_hand({f: s.random_routing(f, "N+3", np.random.default_rng(9)) for f in ("index", "thumb")})
+    budget = evaluate.Budget(dict(TEST), 40)
+    _, ev, unused = optimisers.local_solve(s, budget, hand, None, 40, rhobeg=0.3, min_gain=1e-9,
+                                           rng=np.random.default_rng(0), solver="direct")
+    assert budget.used == 40 and unused == 0
+
+
+def test_the_local_solve_spends_its_allotment_and_keeps_the_best_design():
+    s = space.DesignSpace.from_config(TEST)
+    hand = s.equal_hand({f: s.random_routing(f, "N+2", np.random.default_rng(11)) for f in ("index", "thumb")})
+    ev0 = evaluate.evaluate_hands(dict(TEST), [hand])[0]
+    out = {}
+    for solver in optimisers.SOLVERS:
+        budget = evaluate.Budget(dict(TEST), 60)
+        h, ev, unused = optimisers.local_solve(s, budget, hand, ev0, 60, rhobeg=0.3, min_gain=1e-9,
+                                               rng=np.random.default_rng(3), solver=solver)
+        assert budget.used + unused == 60
+        assert space.merit(ev, s.floors) >= space.merit(ev0, s.floors)
+        assert evaluate.evaluate_hands(dict(TEST), [h])[0] == ev  # the returned design is the evaluated one
+        out[solver] = (ev, unused)
+    assert out["direct"][1] == 0  # the direct search spends all of it
+    with pytest.raises(SearchError, match="search_solver 'nelder-mead' is not allowed: expected one of direct, cobyla"):
+        optimisers.local_solve(s, evaluate.Budget(dict(TEST), 5), hand, ev0, 5, rhobeg=0.3, min_gain=0.0,
+                               rng=np.random.default_rng(0), solver="nelder-mead")
+
+
+def test_the_solver_is_a_named_parameter():
+    assert config.load("paper")["search_solver"] == "direct"
+    assert "search_solver" in runner.SEARCH_KEYS  # part of the search's cache key
+    with pytest.raises(ParameterError, match="search_solver"):
+        config.load("test", search_solver="simplex")
+    cfg = dict(TEST.replace(search_solver="cobyla"))
+    out = optimisers.run_task({"cfg": cfg, "optimiser": "local", "restart": 0, "budget": 150, "name": "c"})
+    assert out["used"] == 150
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"step": 0.0}, "step = 0.0; allowed: a finite number > 0"),
+    ({"step": float("nan")}, "step = nan"),
+    ({"budget": -1}, "budget = -1; allowed: ≥ 0"),
+    ({"lo": [1.5] * 6}, "lower bound exceeds its upper bound"),
+    ({"lo": HI}, "the box is a single point"),
+    ({"hi": [1.0] * 5}, "lengths 6, 6, 5"),
+])
+def test_bad_direct_search_arguments_are_named_errors(kwargs, message):
+    args = {"fun": quad, "x0": [0.0] * 6, "lo": LO, "hi": HI, "budget": 10, "step": 0.3,
+            "rng": np.random.default_rng(0), **kwargs}
+    with pytest.raises(SearchError, match=message.replace("(", r"\(")):
+        direct.maximise(**args)
+    with pytest.raises(SearchError, match="not NaN"):
+        direct.maximise(lambda x: (float("nan"), (0.0,)), [0.0] * 6, LO, HI, 3, step=0.3,
+                        rng=np.random.default_rng(0))
 
 
 # ---------------------------------------------------------------------------------------------- errors

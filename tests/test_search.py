@@ -216,11 +216,12 @@ def test_greedy_restart_zero_is_the_study(tmp_path):
     out = optimisers.run_task({"cfg": dict(TEST), "optimiser": "greedy", "restart": 0, "budget": b, "name": "g"})
     want = sorted(s2, key=lambda r: -r["gq"])
     # the same accepted steps, hence the same designs bit for bit; GQ to the kernels' agreement (the
-    # search evaluates the lock-stepped chains in one batch, the study one hand at a time)
+    # search evaluates the lock-stepped chains in one batch, the study one hand at a time) and to the
+    # search's recorded digits (RECORD_DIGITS = 10: at most 5e-10 relative)
     assert [(d["index"], d["thumb"]) for d in want] == [
         tuple({k: d[f][k] for k in ("signs", "centres", "tensions")} for f in ("index", "thumb"))
         for d in out["designs"]]
-    np.testing.assert_allclose([d["gq"] for d in out["designs"]], [d["gq"] for d in want], rtol=1e-12)
+    np.testing.assert_allclose([d["gq"] for d in out["designs"]], [d["gq"] for d in want], rtol=1e-9)
 
 
 # ---------------------------------------------------------------------------------------------- the local solver
@@ -375,6 +376,10 @@ def test_the_solver_is_a_named_parameter():
     cfg = dict(TEST.replace(search_solver="cobyla"))
     out = optimisers.run_task({"cfg": cfg, "optimiser": "local", "restart": 0, "budget": 150, "name": "c"})
     assert out["used"] == 150
+    # a task records GQ and MIVs to RECORD_DIGITS significant digits (the same file under every BLAS kernel)
+    values = [d[k] for d in out["designs"] for k in ("gq", "miv_index", "miv_thumb")]
+    values += [v for v in out["curve"] if v is not None]
+    assert values and all(float(f"{v:.10g}") == v for v in values)
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -51,7 +51,8 @@ from .evaluate import Budget, BudgetExhaustedError
 from .space import DesignSpace, Hand, bounds, decode, encode, feasible, hand_record, merit
 
 __all__ = ["OPTIMISERS", "OPTIMISER_CODE", "greedy_protocol", "local_search", "local_solve", "run_task",
-           "greedy_chain_share", "local_plan", "rank_key", "decided", "DECISION_DIGITS", "BLOCK"]
+           "greedy_chain_share", "local_plan", "rank_key", "decided", "recorded", "DECISION_DIGITS", "RECORD_DIGITS",
+           "BLOCK", "SOLVERS"]
 
 #: Random designs evaluated per call of the evaluation kernel.
 BLOCK = 64
@@ -70,6 +71,22 @@ RANK_DIGITS = 9
 #: boundary (about 1e-9 per evaluation), while 1e-6 relative stays far below the resolution of the
 #: search (its final trust region, 1e-4 in log-tension units, moves GQ by ~1e-3 N).
 DECISION_DIGITS = 6
+
+
+#: Significant digits of the grasp qualities and MIVs a task records (its curve and designs, hence
+#: search.json). The grasp-quality kernel agrees across BLAS kernels to a few 1e-15 relative, not bit for
+#: bit (its LAPACK calls round differently), while every decision of the search is already free of that
+#: (:data:`DECISION_DIGITS`); recorded to 10 digits (at most 5e-10 relative off), search.json is the same
+#: file under every kernel unless a value lies within that 1e-15 of a rounding boundary (about 1e-5 per value).
+RECORD_DIGITS = 10
+_RECORDED_KEYS = ("gq", "miv_index", "miv_thumb", "start_gq")
+
+
+def recorded(value: float | None) -> float | None:
+    """``value`` rounded to :data:`RECORD_DIGITS` significant digits (None and non-finite values kept)."""
+    if value is None or not math.isfinite(value):
+        return value
+    return float(f"{value:.{RECORD_DIGITS}g}")
 
 
 def decided(value: float) -> float:
@@ -486,6 +503,10 @@ def run_task(job: Mapping[str, Any]) -> dict[str, Any]:
         out = OPTIMISERS[job["optimiser"]](cfg, int(job["restart"]), budget)
     except BudgetExhaustedError as exc:  # an optimiser planned more than its budget: a bug, never a result
         raise SearchError(f"{job['name']}: {exc}") from None
-    curve = budget.curve(cfg["search_curve_points"])
+    curve = [recorded(v) for v in budget.curve(cfg["search_curve_points"])]
+    for rec in out["designs"]:
+        for key in _RECORDED_KEYS:
+            if key in rec:
+                rec[key] = recorded(rec[key])
     return {"name": job["name"], "optimiser": job["optimiser"], "restart": int(job["restart"]),
             "budget": int(job["budget"]), "used": int(budget.used), "curve": curve, **out}

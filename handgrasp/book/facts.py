@@ -630,7 +630,7 @@ def commands_markdown(order: Sequence[str] | None = None) -> str:
 
 #: Per figure page, experiments worth trying whose result the book already computed:
 #: ``(what to change, the command, the result as a template of glued values, the page that glued them)``;
-#: ``{name}`` in the first two is the parameter's value in ``params/paper.yaml``.
+#: a ``{name}`` the page did not glue is the parameter's value in ``params/paper.yaml``.
 EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
     "fig1_human_hand": [
         ("the friction pyramid around the cone instead of inside it", "handgrasp human --cone circumscribed",
@@ -640,7 +640,7 @@ EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
          "95 % of the non-degenerate draws give {sd_lo:.1f}–{sd_hi:.1f} N", "what_remains")],
     "fig2_posture": [
         ("every flexion angle of the robot moved (gap G1)", "handgrasp build --only assumptions",
-         "the intuitive 2N design scores {int_lo:.2f}–{int_hi:.2f} N over the postures", "assumptions")],
+         "the intuitive 2N design scores {int_span} over the postures", "assumptions")],
     "fig3_procedure": [
         ("the paper-literal SVD test of a positive null vector", "handgrasp build -p null_test svd",
          "the small Monte Carlo median moves from {mc_lp:.2f} N to {mc_svd:.2f} N", "assumptions")],
@@ -652,8 +652,8 @@ EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
          "handgrasp build --only assumptions",
          "the small Monte Carlo median moves by {post_lo_pct:+.1f} to {post_hi_pct:+.1f} %", "assumptions")],
     "fig6_optimised": [
-        ("{diagnostic_iterations} tension iterations instead of the paper's {n_iter_tensions}",
-         "handgrasp build -p n_iter_tensions {diagnostic_iterations}",
+        ("{it_long} tension iterations instead of the protocol's {it_paper}",
+         "handgrasp build -p n_iter_tensions {it_long}",
          "the best step-2 design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
         ("the contact at 3/4 of the distal link", "handgrasp build -p contact_position 0.75",
          "the best step-2 design reaches {contact_34_max:.2f} N", "what_remains")],
@@ -662,8 +662,8 @@ EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
          "handgrasp build -p sigma_tensions {diagnostic_sigma_tensions}",
          "the best design reaches {gqsmall_max:.2f} N (median {gqsmall_med:.2f} N)", "what_remains")],
     "fig9_best_designs": [
-        ("{diagnostic_iterations} tension iterations instead of the paper's {n_iter_tensions}",
-         "handgrasp build -p n_iter_tensions {diagnostic_iterations}",
+        ("{it_long} tension iterations instead of the protocol's {it_paper}",
+         "handgrasp build -p n_iter_tensions {it_long}",
          "the best design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
         ("the paper's own Fig. 9 designs, as read from the figure", "handgrasp evaluate designs/fig9_result1.yaml",
          "they score {fig9_result1_gq:.2f} N (Result #1) and {fig9_result2_gq:.2f} N (Result #2) here",
@@ -675,16 +675,18 @@ EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
 }
 
 
-def _fill(template: str, notebook: str) -> str | None:
-    """``template`` with the glued values of ``notebook``; None when one of them is missing."""
+def _fill(template: str, notebook: str, fallback: Mapping[str, Any]) -> str | None:
+    """``template`` with the values ``notebook`` glued (else ``fallback``'s); None when one is missing."""
     import string
 
     values = {}
     for _, key, _, _ in string.Formatter().parse(template):
         if key:
-            values[key] = glued(notebook, key)
-            if not isinstance(values[key], (int, float)) or isinstance(values[key], bool):
+            v = glued(notebook, key)
+            v = fallback.get(key) if v is None else v
+            if not isinstance(v, (int, float, str)) or isinstance(v, bool):
                 return None
+            values[key] = v
     return template.format(**values)
 
 
@@ -709,8 +711,8 @@ def rerun_box(name: str, times_path: str | os.PathLike | None = None) -> dict[st
 
     experiments = []
     for what, cmd, template, source in EXPERIMENTS.get(name, []):
-        result = _fill(template, source)
-        if result is not None:
-            experiments.append((what.format(**config.PAPER), cmd.format(**config.PAPER), result))
+        filled = [_fill(t, source, config.PAPER) for t in (what, cmd, template)]
+        if None not in filled:
+            experiments.append(tuple(filled))
     return {"command": f"handgrasp build --only {name}", "seconds": rec.get("seconds"),
             "scenario": times.get("scenario"), "experiments": experiments}

@@ -18,7 +18,8 @@
 #    --search-only;
 # 2. runs the design search (`handgrasp search`, scenario --search-config, default quick; one worker,
 #    results do not depend on it) from scratch into OUT/search-<config>/<kernel>/ and compares its
-#    search.json and its best designs (designs/*.yaml) byte for byte with the native kernel's.
+#    search.json and its best designs (designs/*.yaml) byte for byte with the native kernel's (not the
+#    provenance sidecars, which name the commit).
 #
 # The study part takes about 3 x 13 minutes with 2 workers (study 4, notebooks 9); the quick search
 # about 3 x 1 minute, the paper-scale one 3 x 5. Prints one verdict line per kernel and part; exit 1
@@ -98,12 +99,18 @@ r['optimisers']['greedy']['best_gq'])" "$search/search.json")
         ref="$OUT/search-$search_config/native"
         if [ ! -f "$ref/search.json" ]; then
             echo "$kernel: search not compared (the native search failed)"; status=1
-        elif cmp -s "$ref/search.json" "$search/search.json" && diff -r -q "$ref/designs" "$search/designs" \
-                > /dev/null; then
-            echo "$kernel: search.json and designs/ byte-identical to native"
         else
-            echo "$kernel: search DIFFERS from native: $(cmp "$ref/search.json" "$search/search.json" 2>&1 | head -n 1)"
-            status=1
+            # search.json and the design files; not their provenance sidecars (*.meta.json), which name
+            # the commit and the time
+            differ=""
+            for f in search.json $(cd "$ref" && ls designs/*.yaml) $(cd "$search" && ls designs/*.yaml); do
+                cmp -s "$ref/$f" "$search/$f" || differ="$differ $f"
+            done
+            if [ -z "$differ" ]; then
+                echo "$kernel: search.json and designs/*.yaml byte-identical to native"
+            else
+                echo "$kernel: search DIFFERS from native in:$differ"; status=1
+            fi
         fi
     fi
 done

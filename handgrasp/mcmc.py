@@ -25,7 +25,7 @@ cheap synthetic objectives and the study plugs in the hand model.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -39,6 +39,8 @@ from .errors import ParameterError
 __all__ = [
     "Evaluation",
     "Chain",
+    "ChainSpec",
+    "run_chains",
     "reflect",
     "project_sum",
     "propose_centres",
@@ -456,40 +458,131 @@ def run_chain(
     Returns
     -------
     Chain
+
+    Notes
+    -----
+    The chain of :func:`run_chains` with one member: the same proposals, evaluations and decisions.
     """
-    if int(n_iter) != n_iter or n_iter < 0:
-        raise ParameterError(f"n_iter={n_iter!r} is not allowed: expected an integer ≥ 0")
-    n_iter = int(n_iter)
-    if resume is not None:
-        saved = resume["rows"]
-        rows: dict[str, list[Any]] = {k: [(float("nan") if v is None else v) for v in saved[k]] for k in _ROW}
-        rows["proposal"] = [np.asarray(v, dtype=float) for v in saved["proposal"]]
-        rows["state"] = [np.asarray(v, dtype=float) for v in saved["state"]]
-        rng.bit_generator.state = resume["rng_state"]
-        start = int(resume["iteration"]) + 1
-        x = rows["state"][-1]
-        current = Evaluation(rows["value"][-1], rows["miv_index"][-1], rows["miv_thumb"][-1])
-    else:
-        x = np.asarray(x0, dtype=float).copy()
-        current = objective(x)
-        current = Evaluation(float(current.value), float(current.miv_index), float(current.miv_thumb))
-        rows = {k: [] for k in _ROW}
-        _append(rows, x, x, current, current, True, True)
-        start = 1
-    for it in range(start, n_iter + 1):
-        prop, valid = propose(x, rng)
-        prop = np.asarray(prop, dtype=float)
-        if valid:
-            cand = objective(prop)
-            cand = Evaluation(float(cand.value), float(cand.miv_index), float(cand.miv_thumb))
-            ok = accepts(cand, current, floors, min_gain)
+    return run_chains([ChainSpec(x0, propose, n_iter, rng, resume)], lambda states: [objective(x) for _, x in states],
+                      floors=floors, checkpoint=None if checkpoint is None else (lambda states: checkpoint(states[0])),
+                      checkpoint_every=checkpoint_every, min_gain=min_gain)[0]
+
+
+@dataclass(frozen=True, eq=False)
+class ChainSpec:
+    """One member of a lockstep run (:func:`run_chains`).
+
+    Attributes
+    ----------
+    x0 : array_like, shape (d,)
+        Starting state.
+    propose : callable
+        ``propose(x, rng) -> (proposal, valid)``.
+    n_iter : int
+        Number of proposals of this chain.
+    rng : numpy.random.Generator
+        The chain's own stream.
+    resume : mapping or None
+        A checkpoint of this chain to continue from (see :func:`run_chain`).
+    """
+
+    x0: npt.ArrayLike
+    propose: Callable[[np.ndarray, np.random.Generator], tuple[np.ndarray, bool]]
+    n_iter: int
+    rng: np.random.Generator
+    resume: Mapping[str, Any] | None = None
+
+
+def run_chains(
+    specs: Sequence[ChainSpec],
+    objective: Callable[[Sequence[tuple[int, np.ndarray]]], Sequence[Evaluation]],
+    *,
+    floors: tuple[float, float] = (config.MIV_FLOOR["index"], config.MIV_FLOOR["thumb"]),
+    checkpoint: Callable[[list[dict[str, Any]]], None] | None = None,
+    checkpoint_every: int = 0,
+    min_gain: float = 1e-9,
+) -> list[Chain]:
+    """Advance many independent greedy chains together, scoring each iteration's proposals in one call.
+
+    Parameters
+    ----------
+    specs : sequence of ChainSpec
+        The chains: start, proposal kernel, length, own random stream, optional resume point and
+        checkpoint sink of each.
+    objective : callable
+        ``objective([(c, x), ...]) -> [Evaluation, ...]``: GQ and MIVs of chain ``c``'s hand with
+        state ``x``, for several chains at once (one batch call per iteration).
+    checkpoint : callable, optional
+        Called every ``checkpoint_every`` iterations (before the longest chain's last) with the
+        checkpoints of *all* chains at once (a list in the order of ``specs``; a chain that has
+        already finished is saved finished), so that a group always resumes together from one
+        iteration: a resumed group then scores exactly the batches of an uninterrupted one.
+    floors, checkpoint_every, min_gain
+        As in :func:`run_chain`, shared by every chain.
+
+    Returns
+    -------
+    list of Chain
+        In the order of ``specs``.
+
+    Notes
+    -----
+    Chains stay independent: chain ``c`` draws only from its own ``rng``, in the order a lone chain
+    would (one proposal per iteration, none for an evaluation), and its acceptance depends only on
+    its own evaluations, so each chain equals :func:`run_chain` on its own whatever the other
+    members are; only the grouping of the evaluations into calls changes.
+    """
+    for s in specs:
+        if int(s.n_iter) != s.n_iter or s.n_iter < 0:
+            raise ParameterError(f"n_iter={s.n_iter!r} is not allowed: expected an integer ≥ 0")
+    n = len(specs)
+    rows: list[dict[str, list[Any]]] = [{k: [] for k in _ROW} for _ in range(n)]
+    x: list[np.ndarray] = [np.empty(0)] * n
+    current: list[Evaluation] = [Evaluation(float("nan"), float("nan"), float("nan"))] * n
+    start = [1] * n
+    fresh = []
+    for c, s in enumerate(specs):
+        if s.resume is not None:
+            saved = s.resume["rows"]
+            rows[c] = {k: [(float("nan") if v is None else v) for v in saved[k]] for k in _ROW}
+            rows[c]["proposal"] = [np.asarray(v, dtype=float) for v in saved["proposal"]]
+            rows[c]["state"] = [np.asarray(v, dtype=float) for v in saved["state"]]
+            s.rng.bit_generator.state = s.resume["rng_state"]
+            start[c] = int(s.resume["iteration"]) + 1
+            x[c] = rows[c]["state"][-1]
+            current[c] = Evaluation(rows[c]["value"][-1], rows[c]["miv_index"][-1], rows[c]["miv_thumb"][-1])
         else:
-            cand, ok = Evaluation(float("nan"), float("nan"), float("nan")), False
-        if ok:
-            x, current = prop, cand
-        _append(rows, prop, x, cand, current, ok, valid)
-        if checkpoint is not None and checkpoint_every and it % checkpoint_every == 0 and it < n_iter:
-            checkpoint(_checkpoint(rows, it, rng))
+            x[c] = np.asarray(s.x0, dtype=float).copy()
+            fresh.append(c)
+    for c, ev in zip(fresh, objective([(c, x[c]) for c in fresh]) if fresh else ()):
+        current[c] = Evaluation(float(ev.value), float(ev.miv_index), float(ev.miv_thumb))
+        _append(rows[c], x[c], x[c], current[c], current[c], True, True)
+    last = max((int(s.n_iter) for s in specs), default=0)
+    for it in range(min(start, default=1), last + 1):
+        active = [c for c in range(n) if start[c] <= it <= specs[c].n_iter]
+        props: dict[int, tuple[np.ndarray, bool]] = {}
+        for c in active:
+            prop, valid = specs[c].propose(x[c], specs[c].rng)
+            props[c] = (np.asarray(prop, dtype=float), bool(valid))
+        todo = [c for c in active if props[c][1]]
+        evals = dict(zip(todo, objective([(c, props[c][0]) for c in todo]))) if todo else {}
+        for c in active:
+            prop, valid = props[c]
+            if valid:
+                ev = evals[c]
+                cand = Evaluation(float(ev.value), float(ev.miv_index), float(ev.miv_thumb))
+                ok = accepts(cand, current[c], floors, min_gain)
+            else:
+                cand, ok = Evaluation(float("nan"), float("nan"), float("nan")), False
+            if ok:
+                x[c], current[c] = prop, cand
+            _append(rows[c], prop, x[c], cand, current[c], ok, valid)
+        if checkpoint is not None and checkpoint_every and it % checkpoint_every == 0 and it < last:
+            checkpoint([_checkpoint(rows[c], min(it, int(specs[c].n_iter)), specs[c].rng) for c in range(n)])
+    return [_chain_of(r) for r in rows]
+
+
+def _chain_of(rows: Mapping[str, list[Any]]) -> Chain:
     return Chain(
         proposal=np.vstack(rows["proposal"]),
         state=np.vstack(rows["state"]),

@@ -22,6 +22,7 @@ from handgrasp import cache, config, faults, study
 from handgrasp.errors import HandgraspError, ParameterError, ResultsFileError, StudyBusyError
 from handgrasp.paths import ROOT
 from handgrasp.storage import read_table
+from handgrasp.study import chains
 from handgrasp.study.stages import RUNNERS
 
 TEST = config.load("test")
@@ -403,7 +404,9 @@ def _descendants(pid: int) -> list[int]:
 def test_killing_the_study_leaves_no_worker_running(tmp_path, frozen_sources, sig):
     out = tmp_path / "k"
     release = tmp_path / "release"
-    proc = _child(SLOW, out, 2, frozen_sources, env={faults.PAUSE_ENV: f"step1/*.partial@{release}"})
+    # more designs than one lockstep group holds, so that step 1 runs its groups in two worker processes
+    wide = SLOW.replace(n_top=5, n_designs=chains.LOCKSTEP + 1)
+    proc = _child(wide, out, 2, frozen_sources, env={faults.PAUSE_ENV: f"step1/*.partial@{release}"})
     wait_for(lambda: Path(f"{release}.paused").exists() or proc.poll() is not None, "the pause in step 1")
     assert Path(f"{release}.paused").exists(), proc.stderr.read().decode()[-2000:]
     workers = _descendants(proc.pid)

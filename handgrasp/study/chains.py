@@ -14,7 +14,7 @@ worker processes or the order in which jobs finish.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -23,18 +23,33 @@ import numpy as np
 import pandas as pd
 
 from .. import cache, config, robot, structure
+from ..batch import grasp_quality_batch
 from ..errors import HandgraspError
-from ..mcmc import Chain, Evaluation, centre_sigma, propose_centres, propose_tensions, run_chain, tension_sigma
-from ..quality import grasp_quality
+from ..forceset import ForceSet
+from ..mcmc import (
+    Chain,
+    ChainSpec,
+    Evaluation,
+    centre_sigma,
+    propose_centres,
+    propose_tensions,
+    run_chains,
+    tension_sigma,
+)
 from .schema import FINGER_CODE, STREAMS
 
 __all__ = ["grasp", "floors", "postures", "finger_design", "finger_record", "equal_design", "hand_from_selected",
-           "crossover_evaluate", "optimise_job", "convergence_job"]
+           "crossover_evaluate", "optimise_job", "convergence_job", "lockstep_groups", "LOCKSTEP"]
 
 
 grasp = config.grasp_of
 floors = config.floors_of
 postures = config.postures_of
+
+#: Chains advanced together in one lockstep group: each iteration's proposals of a group are scored
+#: in one batch call. Fixed, never derived from the number of workers: which chains share a batch
+#: must not depend on how many processes run the groups, so that no bit of a result does.
+LOCKSTEP = 16
 
 
 def finger_design(rec: Mapping[str, Any], finger: str) -> robot.FingerDesign:
@@ -77,25 +92,40 @@ def hand_from_selected(selected: pd.DataFrame, cfg: Mapping[str, Any]) -> list[d
     return hands
 
 
-def _objective(hand: dict, finger: str, field: str, cfg: Mapping[str, Any]) -> Callable[[np.ndarray], Evaluation]:
-    """GQ of ``hand`` with ``finger``'s ``field`` ("centres" or "tensions") set to the chain state.
+class _Objective:
+    """GQ of several chains' hands, each with its moving finger's ``field`` set to the chain state.
 
-    The other finger does not move during the chain: its force set is built once, so the grasp
-    quality reuses its per-finger work (the same bits as :func:`handgrasp.robot.hand_quality`).
+    Member ``c`` is ``(hand, finger, field)``: the other finger of ``hand`` does not move during the
+    chain, so its force set is built once; the proposals of one call are scored by one call of
+    :func:`handgrasp.batch.grasp_quality_batch`.
     """
-    post, settings = postures(cfg), grasp(cfg)
-    contact = {k: post[k] for k in config.CONTACT_KEYS}
-    other = "thumb" if finger == "index" else "index"
-    other_fs = robot.finger_forceset(finger_design(hand, other), posture=post[f"{other}_posture"], **contact)
-    moving = finger_design(hand, finger)
 
-    def objective(x):
-        fs = robot.finger_forceset(moving.replace(**{field: x}), posture=post[f"{finger}_posture"], **contact)
-        fi, ft = (fs, other_fs) if finger == "index" else (other_fs, fs)
-        q = grasp_quality(fi, ft, **settings)
-        return Evaluation(float(q.value), float(fi.miv), float(ft.miv))
+    def __init__(self, members: Sequence[tuple[Mapping[str, Any], str, str]], cfg: Mapping[str, Any]):
+        post = postures(cfg)
+        self._settings = grasp(cfg)
+        self._contact = {k: post[k] for k in config.CONTACT_KEYS}
+        self._posture = {f: post[f"{f}_posture"] for f in ("index", "thumb")}
+        self._members = []
+        for hand, finger, field in members:
+            other = "thumb" if finger == "index" else "index"
+            other_fs = robot.finger_forceset(finger_design(hand, other), posture=self._posture[other], **self._contact)
+            self._members.append((finger, field, finger_design(hand, finger), other_fs))
 
-    return objective
+    def __call__(self, states: Sequence[tuple[int, np.ndarray]]) -> list[Evaluation]:
+        moved: dict[str, list[tuple[int, robot.FingerDesign]]] = {"index": [], "thumb": []}
+        for k, (c, x) in enumerate(states):
+            finger, field, moving, _ = self._members[c]
+            moved[finger].append((k, moving.replace(**{field: x})))
+        built: dict[int, ForceSet] = {}
+        for finger, items in moved.items():
+            sets = robot.finger_forcesets([d for _, d in items], posture=self._posture[finger], **self._contact)
+            built.update((k, fs) for (k, _), fs in zip(items, sets))
+        pairs = []
+        for k, (c, _) in enumerate(states):
+            finger, _, _, other_fs = self._members[c]
+            pairs.append((built[k], other_fs) if finger == "index" else (other_fs, built[k]))
+        qs = grasp_quality_batch(pairs, **self._settings)
+        return [Evaluation(float(q.value), float(fi.miv), float(ft.miv)) for q, (fi, ft) in zip(qs, pairs)]
 
 
 def _proposal(field: str, hand: dict, finger: str, cfg: Mapping[str, Any]):
@@ -119,70 +149,112 @@ def _chain_from_json(obj: Mapping[str, list]) -> Chain:
     return Chain.from_frame(pd.DataFrame({k: pd.array(v, dtype=object) for k, v in obj.items()}))
 
 
-def _checkpointed_chain(ckpt: cache.Checkpoints, name: str, x0, objective, propose, n_iter, rng, floors_,
-                        every: int, min_gain: float) -> Chain:
-    """Run (or resume, or reload) one chain; the finished chain is saved atomically as ``name``."""
-    done = ckpt.load(name)
-    if done is None:
-        partial_state = ckpt.load(name + ".partial")
-        chain = run_chain(x0, objective, propose, n_iter, rng, floors=floors_, resume=partial_state,
-                          checkpoint=lambda s: ckpt.save(name + ".partial", s), checkpoint_every=every,
-                          min_gain=min_gain)
-        ckpt.save(name, _chain_to_json(chain))
-        ckpt.discard(name + ".partial")
-        done = ckpt.require(name)
+def _checkpointed_chains(ckpt: cache.Checkpoints, names: Sequence[str], x0s: Sequence[Any], objective: _Objective,
+                         proposes: Sequence[Callable], n_iters: Sequence[int], rngs: Sequence[np.random.Generator],
+                         floors_: tuple[float, float], every: int, min_gain: float) -> list[Chain]:
+    """Run (or resume, or reload) one lockstep group of chains; member ``i`` of ``objective`` is ``names[i]``.
+
+    The group is checkpointed and saved as one unit (``<first name>+<size>``, atomically), so an
+    interrupted group resumes with every chain at the same iteration and scores the same batches as
+    an uninterrupted run: the same bits.
+    """
+    group = f"{names[0]}+{len(names)}"
+    if ckpt.load(group) is None:
+        saved = ckpt.load(group + ".partial")
+        specs = [ChainSpec(x0s[i], proposes[i], n_iters[i], rngs[i], None if saved is None else saved[names[i]])
+                 for i in range(len(names))]
+        done = run_chains(specs, objective, floors=floors_, checkpoint_every=every, min_gain=min_gain,
+                          checkpoint=lambda states: ckpt.save(group + ".partial", dict(zip(names, states))))
+        ckpt.save(group, {n: _chain_to_json(chain) for n, chain in zip(names, done)})
+        ckpt.discard(group + ".partial")
     # always continue from the JSON round trip, so fresh and resumed runs take the same path
-    return _chain_from_json(done)
+    finished = ckpt.require(group)
+    return [_chain_from_json(finished[n]) for n in names]
+
+
+def lockstep_groups(items: Sequence[Any], size: int | None = None) -> list[list[Any]]:
+    """``items`` cut into consecutive groups of :data:`LOCKSTEP` (the last may be shorter)."""
+    size = LOCKSTEP if size is None else int(size)
+    return [list(items[i:i + size]) for i in range(0, len(items), size)]
 
 
 def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
-    """Optimise one hand design, finger after finger (step 1: centres; step 2: tensions)."""
-    cfg, hand, field = job["cfg"], json.loads(json.dumps(job["hand"])), job["field"]
+    """Optimise a group of hand designs in lockstep, finger after finger (step 1: centres; step 2: tensions).
+
+    ``job["hands"]`` is a list of ``{"design": d, "hand": record}``; the result's ``"hands"`` lists,
+    in the same order, ``{"design", "hand", "chains"}`` with the optimised record and its chains.
+    """
+    cfg, field = job["cfg"], job["field"]
+    members = [{"design": int(m["design"]), "hand": json.loads(json.dumps(m["hand"]))} for m in job["hands"]]
     ckpt = cache.Checkpoints(Path(job["stage_dir"]), job["key"])
     n_iter = cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"]
-    frames = []
     prefix = job.get("prefix", "")
+    # the stream is the stage's own, or (diagnostics) the one of the chains being extended or varied
+    stream = STREAMS[job.get("stream", job["stage"])]
+    frames: list[list[pd.DataFrame]] = [[] for _ in members]
     for finger in cfg["finger_order"].split(","):
-        # the stream is the stage's own, or (diagnostics) the one of the chains being extended or varied
-        rng = _rng(cfg["seed"], STREAMS[job.get("stream", job["stage"])], job["design"], FINGER_CODE[finger])
-        x0 = np.asarray(hand[finger][field], float)
-        chain = _checkpointed_chain(ckpt, f"{prefix}design{job['design']:03d}_{finger}", x0,
-                                    _objective(hand, finger, field, cfg), _proposal(field, hand, finger, cfg),
-                                    n_iter, rng, floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
-        hand[finger][field] = [float(v) for v in chain.final_state]
-        frames.append(chain.to_frame(design=job["design"], finger=finger))
-        hand["gq"], hand["miv_index"], hand["miv_thumb"] = chain.final
-    return {"design": job["design"], "hand": hand, "chains": frames}
+        chains_ = _checkpointed_chains(
+            ckpt, [f"{prefix}design{m['design']:03d}_{finger}" for m in members],
+            [np.asarray(m["hand"][finger][field], float) for m in members],
+            _Objective([(m["hand"], finger, field) for m in members], cfg),
+            [_proposal(field, m["hand"], finger, cfg) for m in members], [n_iter] * len(members),
+            [_rng(cfg["seed"], stream, m["design"], FINGER_CODE[finger]) for m in members],
+            floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
+        for m, fr, chain in zip(members, frames, chains_):
+            m["hand"][finger][field] = [float(v) for v in chain.final_state]
+            fr.append(chain.to_frame(design=m["design"], finger=finger))
+            m["hand"]["gq"], m["hand"]["miv_index"], m["hand"]["miv_thumb"] = chain.final
+    return {"hands": [{"design": m["design"], "hand": m["hand"], "chains": fr} for m, fr in zip(members, frames)]}
+
+
+def _convergence_start(cfg: Mapping[str, Any], hand: Mapping[str, Any], n: int) -> np.ndarray:
+    """Start ``n`` of the step-1 convergence runs (0: the centre; else uniform in the hypercube).
+
+    A uniform start is redrawn while an MIV floor fails (IJRR §3.2).
+    """
+    size = len(hand["index"]["centres"])
+    if n == 0:
+        return np.zeros(size)
+    objective = _Objective([(hand, "index", "centres")], cfg)
+    srng = _rng(cfg["seed"], STREAMS["convergence_starts"], n)
+    for _ in range(cfg["max_redraws"]):
+        x0 = srng.uniform(-1.0, 1.0, size=size)
+        ev = objective([(0, x0)])[0]
+        if ev.miv_index >= cfg["miv_floor_index"] and ev.miv_thumb >= cfg["miv_floor_thumb"]:
+            return x0
+    raise HandgraspError(f"convergence start {n}: no start meeting the MIV floors in "
+                         f"{cfg['max_redraws']} draws (raise max_redraws)")
 
 
 def convergence_job(job: Mapping[str, Any]) -> dict[str, Any]:
-    """One convergence chain of the index finger (step 1 from a start, or step 2 with a seed)."""
-    cfg, hand, field = job["cfg"], json.loads(json.dumps(job["hand"])), job["field"]
+    """A group of convergence chains of the index finger in lockstep (step 1 from a start, step 2 with a seed).
+
+    ``job["runs"]`` is a list of ``{"hand", "field", "run"}``; the result's ``"chains"`` lists one
+    ``{"field", "run", "chain"}`` per run, in the same order.
+    """
+    cfg = job["cfg"]
     ckpt = cache.Checkpoints(Path(job["stage_dir"]), job["key"])
-    objective = _objective(hand, "index", field, cfg)
-    n = job["run"]
-    if field == "centres":
-        n_iter = cfg["n_iter_centres"]
-        if n == 0:  # the centre start
-            x0 = np.zeros(len(hand["index"]["centres"]))
-        else:  # uniform in the hypercube, redrawn while an MIV floor fails (IJRR §3.2)
-            srng = _rng(cfg["seed"], STREAMS["convergence_starts"], n)
-            for _ in range(cfg["max_redraws"]):
-                x0 = srng.uniform(-1.0, 1.0, size=len(hand["index"]["centres"]))
-                ev = objective(x0)
-                if ev.miv_index >= cfg["miv_floor_index"] and ev.miv_thumb >= cfg["miv_floor_thumb"]:
-                    break
-            else:
-                raise HandgraspError(f"convergence start {n}: no start meeting the MIV floors in "
-                                     f"{cfg['max_redraws']} draws (raise max_redraws)")
-        stream = STREAMS["convergence_step1"]
-    else:
-        n_iter = cfg["n_iter_tensions"]
-        x0 = np.asarray(hand["index"]["tensions"], float)
-        stream = STREAMS["convergence_step2"]
-    rng = _rng(cfg["seed"], stream, n)
-    chain = _checkpointed_chain(ckpt, f"{field}_run{n:03d}", x0, objective, _proposal(field, hand, "index", cfg),
-                                n_iter, rng, floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
-    return {"field": field, "run": n, "chain": chain.to_frame(step=1 if field == "centres" else 2, run=n,
-                                                              start="centre" if (field == "centres" and n == 0)
-                                                              else ("random" if field == "centres" else "seed"))}
+    runs = [{**r, "hand": json.loads(json.dumps(r["hand"]))} for r in job["runs"]]
+    names, x0s, proposes, n_iters, rngs = [], [], [], [], []
+    for r in runs:
+        field, n, hand = r["field"], r["run"], r["hand"]
+        names.append(f"{field}_run{n:03d}")
+        proposes.append(_proposal(field, hand, "index", cfg))
+        if field == "centres":
+            x0s.append(_convergence_start(cfg, hand, n))
+            n_iters.append(cfg["n_iter_centres"])
+            rngs.append(_rng(cfg["seed"], STREAMS["convergence_step1"], n))
+        else:
+            x0s.append(np.asarray(hand["index"]["tensions"], float))
+            n_iters.append(cfg["n_iter_tensions"])
+            rngs.append(_rng(cfg["seed"], STREAMS["convergence_step2"], n))
+    objective = _Objective([(r["hand"], "index", r["field"]) for r in runs], cfg)
+    done = _checkpointed_chains(ckpt, names, x0s, objective, proposes, n_iters, rngs, floors(cfg),
+                                cfg["checkpoint_every"], cfg["min_relative_gain"])
+    out = []
+    for r, chain in zip(runs, done):
+        field, n = r["field"], r["run"]
+        start = "centre" if (field == "centres" and n == 0) else ("random" if field == "centres" else "seed")
+        out.append({"field": field, "run": n,
+                    "chain": chain.to_frame(step=1 if field == "centres" else 2, run=n, start=start)})
+    return {"chains": out}

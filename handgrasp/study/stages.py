@@ -107,10 +107,11 @@ def _crossover(ctx: StageContext) -> dict[str, Any]:
 
 
 def _optimise(ctx: StageContext, stage: str, field: str, hands: list[Mapping[str, Any]]) -> dict[str, Any]:
-    jobs = [{"cfg": ctx.cfg, "hand": {k: h[k] for k in ("index", "thumb")}, "field": field, "design": h["design"],
-             "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key} for h in hands]
-    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc=stage,
-                      scheduler=ctx.scheduler)
+    base = {"cfg": ctx.cfg, "field": field, "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key}
+    members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}} for h in hands]
+    jobs = [{**base, "hands": g} for g in chains.lockstep_groups(members)]
+    res = [m for r in map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc=stage,
+                                  scheduler=ctx.scheduler) for m in r["hands"]]
     frames = pd.concat([f for r in res for f in r["chains"]], ignore_index=True)
     out = []
     for h, r in zip(hands, res):
@@ -135,14 +136,14 @@ def _convergence(ctx: StageContext) -> dict[str, Any]:
     start_hand = chains.hand_from_selected(ctx.upstream["crossover"]["selected"], cfg)[d]
     # step 2: the same design after step 1 (optimised centres, equal tensions)
     s1 = ctx.upstream["step1"]["designs"][d]
-    jobs = [{"cfg": cfg, "hand": {"index": start_hand["index"], "thumb": start_hand["thumb"]}, "field": "centres",
-             "run": n} for n in range(cfg["n_random_starts"] + 1)]
-    jobs += [{"cfg": cfg, "hand": {"index": s1["index"], "thumb": s1["thumb"]}, "field": "tensions", "run": n}
+    runs = [{"hand": {"index": start_hand["index"], "thumb": start_hand["thumb"]}, "field": "centres", "run": n}
+            for n in range(cfg["n_random_starts"] + 1)]
+    runs += [{"hand": {"index": s1["index"], "thumb": s1["thumb"]}, "field": "tensions", "run": n}
              for n in range(cfg["n_tension_seeds"])]
-    for j in jobs:
-        j.update(stage_dir=str(ctx.ckpt.stage_dir), key=ctx.ckpt.key)
-    res = map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="convergence",
-                      scheduler=ctx.scheduler)
+    jobs = [{"cfg": cfg, "runs": g, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key}
+            for g in chains.lockstep_groups(runs)]
+    res = [c for r in map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress,
+                                  desc="convergence", scheduler=ctx.scheduler) for c in r["chains"]]
     c1 = pd.concat([r["chain"] for r in res if r["field"] == "centres"], ignore_index=True)
     c2 = pd.concat([r["chain"] for r in res if r["field"] == "tensions"], ignore_index=True)
     stats = mcmc.convergence_stats(c1, c2, gain_iteration=cfg["gain_iteration"])
@@ -193,15 +194,17 @@ def _diagnostics(ctx: StageContext) -> dict[str, Any]:
     main = ctx.upstream["step2"]["chains"]
     variants = {"long": {**cfg, "n_iter_tensions": cfg["diagnostic_iterations"]},
                 "small_steps": {**cfg, "sigma_tensions": cfg["diagnostic_sigma_tensions"]}}
-    jobs = [{"cfg": vcfg, "hand": {k: h[k] for k in ("index", "thumb")}, "field": "tensions", "design": h["design"],
-             "stage": "diagnostics", "stream": "step2", "prefix": f"{name}_", "stage_dir": str(ctx.ckpt.stage_dir),
-             "key": ctx.ckpt.key} for name, vcfg in variants.items() for h in hands]
+    members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}} for h in hands]
+    jobs = [{"cfg": vcfg, "hands": g, "field": "tensions", "stage": "diagnostics", "stream": "step2",
+             "prefix": f"{name}_", "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key}
+            for name, vcfg in variants.items() for g in chains.lockstep_groups(members)]
     res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="diagnostics",
                       scheduler=ctx.scheduler)
     frames = []
     for job, r in zip(jobs, res):
-        for f in r["chains"]:
-            frames.append(f.assign(variant=job["prefix"].rstrip("_")))
+        for m in r["hands"]:
+            for f in m["chains"]:
+                frames.append(f.assign(variant=job["prefix"].rstrip("_")))
     table = pd.concat(frames, ignore_index=True)
     floors, gain = config.floors_of(cfg), cfg["min_relative_gain"]
     last = cfg["finger_order"].split(",")[-1]

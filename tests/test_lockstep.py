@@ -1,0 +1,196 @@
+"""Lockstep chains and batched force sets give the results of the one-at-a-time paths.
+
+The study advances all chains of a stage together and scores each iteration's proposals in one
+batch call (:func:`handgrasp.mcmc.run_chains`, :mod:`handgrasp.study.chains`), and builds many
+finger force sets at once (:func:`handgrasp.forceset.forcesets_from_basis`). These tests compare
+both with the independent per-chain, per-finger paths (:func:`handgrasp.mcmc.run_chain` with one
+:func:`handgrasp.grasp_quality` call per proposal, :meth:`ForceSet.from_basis` per finger).
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+import pytest
+
+from handgrasp import config, mcmc, robot, structure, study
+from handgrasp.errors import ParameterError
+from handgrasp.forceset import ForceSet, forcesets_from_basis
+from handgrasp.montecarlo import draw_admissible
+from handgrasp.quality import grasp_quality
+from handgrasp.study import chains
+from handgrasp.study.schema import FINGER_CODE, STREAMS
+
+TEST = config.load("test")
+
+
+# ------------------------------------------------------------------------------ run_chains
+
+
+def _toy(k: int, x: np.ndarray) -> mcmc.Evaluation:
+    # a chain-specific concave objective with plateaus below the floors, MIVs that move with x
+    v = -float(np.sum((x - 0.3 * (k + 1)) ** 2))
+    return mcmc.Evaluation(v, 3.0 + float(x[0]), 6.0 - float(x[-1]))
+
+
+def _specs(n: int, seed: int = 7) -> list[mcmc.ChainSpec]:
+    out = []
+    for k in range(n):
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
+        out.append(mcmc.ChainSpec(np.zeros(3 + k % 2), partial(mcmc.propose_centres, sigma=0.2), 20 + 7 * k, rng))
+    return out
+
+
+def test_lockstep_chains_equal_lone_chains_bit_for_bit():
+    specs = _specs(4)
+    together = mcmc.run_chains(specs, lambda states: [_toy(k, x) for k, x in states], floors=(2.5, 5.5))
+    for k, chain in enumerate(together):
+        rng = np.random.default_rng(np.random.SeedSequence(7, spawn_key=(k,)))
+        alone = mcmc.run_chain(np.zeros(3 + k % 2), partial(_toy, k), partial(mcmc.propose_centres, sigma=0.2),
+                               20 + 7 * k, rng, floors=(2.5, 5.5))
+        assert chain.n_iter == 20 + 7 * k
+        for field in ("proposal", "state", "value", "value_proposal", "miv_index", "accepted", "valid"):
+            np.testing.assert_array_equal(getattr(chain, field), getattr(alone, field), err_msg=field)
+    assert any(c.accepted[1:].any() for c in together) and not all(c.accepted[1:].all() for c in together)
+
+
+def test_one_batch_call_per_iteration():
+    calls = []
+
+    def objective(states):
+        calls.append(len(states))
+        return [_toy(k, x) for k, x in states]
+
+    mcmc.run_chains(_specs(3), objective)
+    # the starts, then one call per iteration of the longest chain (20, 27, 34 iterations)
+    assert len(calls) == 1 + 34 and calls[0] == 3 and calls[1] == 3 and calls[-1] == 1
+
+
+def test_group_checkpoint_resumes_every_chain_bit_identically():
+    saved = []
+    full = mcmc.run_chains(_specs(3), lambda s: [_toy(k, x) for k, x in s], checkpoint=saved.append,
+                           checkpoint_every=10)
+    assert [len(g) for g in saved] == [3, 3, 3]  # iterations 10, 20, 30 of the longest (34) chain
+    assert [c["iteration"] for c in saved[1]] == [20, 20, 20]  # chain 0 (20 iterations) saved finished
+    specs = [mcmc.ChainSpec(s.x0, s.propose, s.n_iter, s.rng, resume=saved[1][k]) for k, s in enumerate(_specs(3))]
+    resumed = mcmc.run_chains(specs, lambda s: [_toy(k, x) for k, x in s])
+    for a, b in zip(full, resumed):
+        np.testing.assert_array_equal(a.state, b.state)
+        np.testing.assert_array_equal(a.value, b.value)
+
+
+def test_bad_chain_length_is_named():
+    spec = _specs(1)[0]
+    with pytest.raises(ParameterError, match="n_iter"):
+        mcmc.run_chains([mcmc.ChainSpec(spec.x0, spec.propose, 2.5, spec.rng)], lambda s: [])
+
+
+# ------------------------------------------------------------------------------ batched force sets
+
+
+def _random_fingers(n: int, seed: int = 3, spread: float = 0.15):
+    rng = np.random.default_rng(seed)
+    post = config.postures_of(TEST)
+    contact = {k: post[k] for k in config.CONTACT_KEYS}
+    out = []
+    for k in range(n):
+        finger = ("index", "thumb")[k % 2]
+        N = robot.N_JOINTS[finger]
+        T = structure.template_from_termination(TEST.terminations()[finger][structure.CLASSES[k % 4]], N)
+        signs, _ = draw_admissible(T, rng)
+        d = robot.FingerDesign.equal_tensions(finger, signs, total=TEST[f"tension_sum_{finger}"])
+        d = d.replace(centres=np.clip(rng.normal(0.0, spread, N), -1, 1))
+        out.append((finger, d, post[f"{finger}_posture"], contact))
+    return out
+
+
+@pytest.mark.parametrize("spread", [0.1, 1.0])  # near the centre, and far out (many degenerate sets)
+def test_batched_force_sets_are_the_single_ones_bit_for_bit(spread):
+    fingers = _random_fingers(60, spread=spread)
+    for finger in ("index", "thumb"):
+        mine = [f for f in fingers if f[0] == finger]
+        post, contact = mine[0][2], mine[0][3]
+        many = robot.finger_forcesets([d for _, d, _, _ in mine], posture=post, **contact)
+        for (_, d, _, _), b in zip(mine, many):
+            a = robot.finger_forceset(d, posture=post, **contact)
+            assert a.miv == b.miv and a.degenerate == b.degenerate
+            np.testing.assert_array_equal(a.normals, b.normals)
+            np.testing.assert_array_equal(a.offsets, b.offsets)
+            np.testing.assert_array_equal(a.constraints, b.constraints)
+            assert (a.interior_point is None) == (b.interior_point is None)
+
+
+def test_batched_force_sets_fall_back_for_flat_and_bad_input():
+    A = np.array([[1.0, -1.0, 0.0, 0.0], [0.0, 0.0, 1.0, -1.0], [0.0, 0.0, 0.0, 0.0]])  # flat: z = 0
+    C = np.array([[1.0, 1.0, 1.0, 1.0]])
+    (flat,) = forcesets_from_basis([A], [C])
+    ref = ForceSet.from_basis(A, C)
+    assert flat.degenerate == ref.degenerate and flat.degenerate.startswith("empty interior")
+    with pytest.raises(ParameterError, match="finite"):
+        forcesets_from_basis([A * np.nan], [C])
+    with pytest.raises(ParameterError, match="same length"):
+        forcesets_from_basis([A], [])
+
+
+def test_fast_replace_validates_the_changed_field():
+    d = robot.intuitive_2n("index")
+    e = d.replace(centres=[0.1, -0.2, 0.0, 0.3])
+    assert e.signs is d.signs and not e.centres.flags.writeable
+    np.testing.assert_array_equal(e.centres, [0.1, -0.2, 0.0, 0.3])
+    with pytest.raises(ParameterError, match=r"in \[-1, 1\]"):
+        d.replace(centres=[0.0, 0.0, 0.0, 1.5])
+    with pytest.raises(ParameterError, match="> 0"):
+        d.replace(tensions=np.r_[-1.0, d.tensions[1:]])
+
+
+# ------------------------------------------------------------------------------ the study's chains
+
+
+def _per_chain_step(cfg, hands, field, stage):
+    """Steps 1/2 the one-at-a-time way: one run_chain per finger, one grasp_quality call per proposal."""
+    post, settings = chains.postures(cfg), chains.grasp(cfg)
+    contact = {k: post[k] for k in config.CONTACT_KEYS}
+    n_iter = cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"]
+    out = []
+    for h in hands:
+        hand = {k: {**h[k]} for k in ("index", "thumb")}
+        for finger in cfg["finger_order"].split(","):
+            other = "thumb" if finger == "index" else "index"
+            other_fs = robot.finger_forceset(chains.finger_design(hand, other), posture=post[f"{other}_posture"],
+                                             **contact)
+            moving = chains.finger_design(hand, finger)
+
+            def objective(x, finger=finger, moving=moving, other_fs=other_fs):
+                fs = robot.finger_forceset(moving.replace(**{field: x}), posture=post[f"{finger}_posture"],
+                                           **contact)
+                fi, ft = (fs, other_fs) if finger == "index" else (other_fs, fs)
+                return mcmc.Evaluation(float(grasp_quality(fi, ft, **settings).value), float(fi.miv), float(ft.miv))
+
+            rng = np.random.default_rng(np.random.SeedSequence(cfg["seed"], spawn_key=(
+                STREAMS[stage], h["design"], FINGER_CODE[finger])))
+            chain = mcmc.run_chain(np.asarray(hand[finger][field], float), objective,
+                                   chains._proposal(field, hand, finger, cfg), n_iter, rng,
+                                   floors=config.floors_of(cfg), min_gain=cfg["min_relative_gain"])
+            hand[finger] = {**hand[finger], field: [float(v) for v in chain.final_state]}
+            out.append((h["design"], finger, chain))
+    return out
+
+
+@pytest.mark.slow
+def test_study_chains_equal_the_per_chain_path(tmp_path):
+    cfg = dict(TEST)
+    root = study.run_study(TEST, out=tmp_path / "s", workers=1, progress=False, log=None, stages=["step2"])
+    sel = study.load_stage("crossover", TEST, out=root)["selected"]
+    s1 = study.load_stage("step1", TEST, out=root)
+    s2 = study.load_stage("step2", TEST, out=root)
+    for stage, field, hands, got in (("step1", "centres", chains.hand_from_selected(sel, cfg), s1),
+                                     ("step2", "tensions", list(s1["designs"]), s2)):
+        table = got["chains"]
+        for design, finger, chain in _per_chain_step(cfg, hands, field, stage):
+            rows = table[(table["design"] == design) & (table["finger"] == finger)]
+            mine = mcmc.Chain.from_frame(rows.dropna(axis=1, how="all"))  # the other finger's extra columns
+            np.testing.assert_array_equal(mine.accepted, chain.accepted)  # every decision the same
+            np.testing.assert_array_equal(mine.valid, chain.valid)
+            for f in ("proposal", "state", "value", "value_proposal", "miv_index", "miv_thumb"):
+                np.testing.assert_allclose(getattr(mine, f), getattr(chain, f), rtol=1e-12, atol=0, err_msg=f)

@@ -163,13 +163,25 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             if id(fs) not in slot:
                 slot[id(fs)] = len(fingers)
                 fingers.append(fs)
-    if _QHULL_FREE_S3:
-        hulls: list[s3batch.S3Hull | None] = s3batch.contact_sets(fingers, friction_pyramid(mu, K, cone))
-    else:
-        hulls = [None] * len(fingers)
-    full = _full_rank(hulls)
-    errors: dict[int, Exception] = {}
+    # a finger's S3 is a function of the finger and the pyramid alone: computed once per ForceSet
+    # object and kept on it (ForceSets are immutable), so a chain's fixed finger is not redone
+    memo_key = (mu, K, cone)
+    hulls: list[s3batch.S3Hull | None] = [None] * len(fingers)
+    full = np.zeros(len(fingers), dtype=bool)
+    fresh = []
     for n, fs in enumerate(fingers):
+        kept = _s3_memo(fs).get(memo_key)
+        if kept is None:
+            fresh.append(n)
+        else:
+            hulls[n], full[n] = kept
+    if fresh and _QHULL_FREE_S3:
+        for n, h in zip(fresh, s3batch.contact_sets([fingers[n] for n in fresh], friction_pyramid(mu, K, cone))):
+            hulls[n] = h
+        full[fresh] = _full_rank([hulls[n] for n in fresh])
+    errors: dict[int, Exception] = {}
+    for n in fresh:
+        fs = fingers[n]
         # Qhull (exactly grasp_quality's S3) where the vectorised S3 was not certified, and where
         # it has no interior, so that the degenerate reason or the Qhull error is grasp_quality's
         if hulls[n] is None or not full[n]:
@@ -179,6 +191,8 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             except Exception as exc:  # raised below only where grasp_quality would raise it
                 errors[n] = exc
                 hulls[n] = None
+                continue
+        _s3_memo(fs)[memo_key] = (hulls[n], bool(full[n]))
     ok_pairs: list[tuple[int, int, int]] = []
     for k in todo:
         si, st = slot[id(items[k][0])], slot[id(items[k][1])]
@@ -213,6 +227,15 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             else:
                 result(k, float(rb[n]), float(vol[n]), wd[n], None)
     return cast("list[GraspQuality]", out)
+
+
+def _s3_memo(fs: ForceSet) -> dict[tuple[float, int, str], tuple[s3batch.S3Hull | None, bool]]:
+    """The S3 hulls already computed for ``fs``, by (mu, cone sides, cone kind)."""
+    memo = fs.__dict__.get("_s3_memo")
+    if memo is None:
+        memo = {}
+        object.__setattr__(fs, "_s3_memo", memo)  # a cache, not a field: the ForceSet stays immutable
+    return memo
 
 
 #: Largest number of pairs evaluated in one padded chunk, and the largest ratio of boundary

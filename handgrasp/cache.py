@@ -90,10 +90,13 @@ class _StripDocstrings(ast.NodeTransformer):
     visit_Module = visit_FunctionDef = visit_AsyncFunctionDef = visit_ClassDef = _strip
 
 
+@lru_cache(maxsize=None)
 def source_hash(text: str) -> str:
     """SHA-256 of Python source by meaning: its syntax tree without docstrings.
 
     Comments and layout never enter a syntax tree, so documentation edits do not change it.
+    Cached by the text itself (a pure function of it): every stage key of a study hashes the
+    same modules, and parsing them dominated the cost of computing a key.
     """
     tree = _StripDocstrings().visit(ast.parse(textwrap.dedent(text)))
     return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()

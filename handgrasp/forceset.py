@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import functools
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -34,7 +35,7 @@ from scipy.spatial import ConvexHull
 from .errors import ParameterError
 from .params import real_array
 
-__all__ = ["ForceSet", "hpsm", "slice_vertices", "numerical_rank"]
+__all__ = ["ForceSet", "forcesets_from_basis", "hpsm", "slice_vertices", "numerical_rank"]
 
 #: HPSM cross products below ABS_TOL * (max |g|)^(n-1) are round-off, not normals (book § numerics-thresholds).
 HPSM_ABS_TOL = 1e-10
@@ -539,6 +540,118 @@ class ForceSet:
             raise ParameterError(f"points must have shape (3,) or (P, 3), got {np.shape(points)}")
         ok = np.all(p @ self.normals.T - self.offsets <= tol, axis=1)
         return bool(ok[0]) if single else ok
+
+
+def forcesets_from_basis(As: Sequence[npt.ArrayLike], Cs: Sequence[npt.ArrayLike | None]) -> list[ForceSet]:
+    r"""Many :meth:`ForceSet.from_basis` at once: each result equals ``ForceSet.from_basis(A, C)``.
+
+    Parameters
+    ----------
+    As : sequence of (3, m) array_like
+        Force basis of each finger (N); ``m`` may differ between fingers.
+    Cs : sequence of (k, m) array_like or None
+        Slice constraints of each finger (same length as ``As``).
+
+    Returns
+    -------
+    list of ForceSet
+        In input order.
+
+    Raises
+    ------
+    ParameterError (a ValueError)
+        As :meth:`ForceSet.from_basis` for the first bad finger (``As`` and ``Cs`` of different
+        lengths named as such).
+
+    Notes
+    -----
+    Fingers of the same shape are stacked and their singular value decompositions and HPSM minors
+    computed by one stacked LAPACK call each, which factors every matrix on its own exactly as the
+    single call does; every remaining step runs per finger with the code of
+    :meth:`ForceSet.from_basis`, so each result is bit for bit the single-finger one. A finger whose
+    force set is not of full dimension with the origin interior, or whose constraint rows are
+    dependent, or whose input is malformed, is built by :meth:`ForceSet.from_basis` itself (the
+    exact path, with its errors and degenerate-set handling): never a silently different set.
+    """
+    if len(As) != len(Cs):
+        raise ParameterError(f"As and Cs must have the same length, got {len(As)} and {len(Cs)}")
+    out: list[ForceSet | None] = [None] * len(As)
+    groups: dict[tuple[int, int], list[int]] = {}
+    arrays: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(As)
+    for i, (A, C) in enumerate(zip(As, Cs)):
+        a = np.asarray(A)
+        c = None if C is None else np.asarray(C)
+        if (a.dtype != np.float64 or a.ndim != 2 or a.shape[0] != 3 or a.shape[1] < 1 or c is None
+                or c.dtype != np.float64 or c.ndim != 2 or c.shape[0] < 1 or c.shape[1] != a.shape[1]):
+            out[i] = ForceSet.from_basis(A, C)  # the exact path validates and handles every other case
+            continue
+        arrays[i] = (a, c)
+        groups.setdefault((a.shape[1], c.shape[0]), []).append(i)
+    for (m, kc), idx in groups.items():
+        A3 = np.stack([arrays[i][0] for i in idx])  # type: ignore[index]
+        C3 = np.stack([arrays[i][1] for i in idx])  # type: ignore[index]
+        fine = np.all(np.isfinite(A3), axis=(1, 2)) & np.all(np.isfinite(C3), axis=(1, 2))
+        amax = np.max(np.abs(A3), axis=(1, 2))
+        fine &= amax > 0.0
+        # _independent_rows: SVD of C, kept rows above RANK_RTOL of the largest singular value
+        _, sC, VtC = np.linalg.svd(np.where(fine[:, None, None], C3, 1.0), full_matrices=False)
+        fine &= (sC[:, 0] != 0.0) & np.all(sC > RANK_RTOL * sC[:, :1], axis=1)  # rank C = kc
+        Ceff3 = sC[:, :, None] * VtC
+        Cunit3 = np.linalg.svd(Ceff3, full_matrices=False)[2][:, :kc]
+        # ``svd`` of a stack factors each matrix on its own: the same bits as the single call
+        for j, i in enumerate(idx):
+            if not fine[j]:
+                out[i] = ForceSet.from_basis(As[i], Cs[i])
+                continue
+            A, C = A3[j], C3[j]
+            big = float(amax[j]) * float(np.max(np.linalg.norm(A / float(amax[j]), axis=0)))
+            if not FORCE_RANGE[0] <= big <= FORCE_RANGE[1]:
+                out[i] = ForceSet.from_basis(As[i], Cs[i])  # raises the range error
+                continue
+        todo = [(j, i) for j, i in enumerate(idx) if out[i] is None]
+        if not todo:
+            continue
+        js = np.array([j for j, _ in todo])
+        colmax = np.max(np.linalg.norm(A3[js], axis=1), axis=1)  # largest force column per finger
+        G3 = np.concatenate([A3[js], Cunit3[js] * colmax[:, None, None]], axis=1)  # (T, 3 + kc, m)
+        sv = np.linalg.svd(G3, compute_uv=False)
+        full = (sv[:, 0] != 0.0) & (np.count_nonzero(sv > RANK_RTOL * sv[:, :1], axis=1) == 3 + kc)
+        n = 3 + kc
+        subsets, rows, signs = _hpsm_indices(n, m)
+        big3 = np.max(np.abs(G3), axis=(1, 2))
+        Gs3 = np.ldexp(G3, -np.frexp(big3)[1][:, None, None])
+        minors = np.transpose(Gs3[:, rows][:, :, :, subsets], (0, 1, 3, 2, 4))  # (T, n, S, n-1, n-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dets = np.linalg.det(minors)  # (T, n, S)
+        for t, (j, i) in enumerate(todo):
+            fscale = float(np.linalg.norm(A3[j], axis=0).sum())
+            if not full[t] or subsets.size == 0:
+                out[i] = ForceSet.from_basis(As[i], Cs[i])
+                continue
+            G, Gs = G3[t], Gs3[t]
+            c = (dets[t] * signs[:, None]).T
+            gmax = np.max(np.linalg.norm(Gs, axis=0))
+            norm = np.linalg.norm(c, axis=1)
+            keep = norm > HPSM_ABS_TOL * gmax ** (n - 1)
+            c = c[keep] / norm[keep, None]
+            c = np.vstack([c, -c])
+            h = np.maximum(c @ G, 0.0).sum(axis=1)
+            cf = c[:, :3]
+            nf = np.linalg.norm(cf, axis=1)
+            if nf.size == 0 or nf.max() == 0.0:
+                out[i] = ForceSet.from_basis(As[i], Cs[i])
+                continue
+            keep = nf > 1e-12 * nf.max()
+            normals = cf[keep] / nf[keep, None]
+            offsets = h[keep] / nf[keep]
+            miv = float(offsets.min())
+            if not miv > 1e-12 * fscale:
+                out[i] = ForceSet.from_basis(As[i], Cs[i])  # origin on the boundary or flat: exact path
+                continue
+            Ceff = Ceff3[j]
+            out[i] = ForceSet(_readonly(A3[j]), _readonly(C3[j]), _readonly(normals), _readonly(offsets), miv, None,
+                              _readonly(np.zeros(3)), _readonly(Ceff))
+    return cast("list[ForceSet]", out)
 
 
 def _chebyshev_center(normals: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, float]:

@@ -120,23 +120,21 @@ def design_streams(seed: int, class_index: int, k: int) -> tuple[np.random.SeedS
 
 
 def _draw_design(seed: int, ci: int, k: int, model: Mapping[str, Any]) -> tuple[dict[str, Any], tuple]:
-    """Design k of class ci: its table row so far and its two finger force sets."""
+    """Design k of class ci: its table row so far and its two finger designs (index, thumb)."""
     cls = structure.CLASSES[ci]
     row: dict[str, Any] = {"class": cls, "design": k}
-    fs = []
+    designs = []
     for finger, ss in zip(("index", "thumb"), design_streams(seed, ci, k)):
         T = structure.template_from_termination(model["terminations"][finger][cls], robot.N_JOINTS[finger])
         signs, draws = draw_admissible(T, np.random.default_rng(ss), null_test=model["null_test"],
                                        max_draws=model["max_draws"])
         if model["null_test"] == "lp":  # the FingerDesign check is this same test: skip repeating it
             robot.note_admissible(signs)
-        d = robot.FingerDesign.equal_tensions(finger, signs, total=model[f"tension_sum_{finger}"])
-        fs.append(robot.finger_forceset(d, posture=model[f"{finger}_posture"],
-                                        **{key: model[key] for key in config.CONTACT_KEYS}))
+        designs.append(robot.FingerDesign.equal_tensions(finger, signs, total=model[f"tension_sum_{finger}"]))
         row[f"n_tendons_{finger}"] = int(signs.shape[1])
         row[f"{finger}_signs"] = structure.signs_to_string(signs)
         row[f"{finger}_draws"] = draws
-    return row, (fs[0], fs[1])
+    return row, (designs[0], designs[1])
 
 
 def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -144,9 +142,14 @@ def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -
     # so the batch composition, hence every bit, is the same for any number of workers)
     seed, tasks, model = args
     drawn = [_draw_design(seed, ci, k, model) for ci, k in tasks]
-    quals = grasp_quality_batch([pair for _, pair in drawn], **{key: model[key] for key in config.GRASP_KEYS})
+    contact = {key: model[key] for key in config.CONTACT_KEYS}
+    # the chunk's force sets of each finger in one call (bit for bit robot.finger_forceset)
+    sets = [robot.finger_forcesets([pair[f] for _, pair in drawn], posture=model[f"{finger}_posture"], **contact)
+            for f, finger in enumerate(("index", "thumb"))]
+    pairs = list(zip(*sets))
+    quals = grasp_quality_batch(pairs, **{key: model[key] for key in config.GRASP_KEYS})
     rows = []
-    for (row, (fi, ft)), gq in zip(drawn, quals):
+    for (row, _), (fi, ft), gq in zip(drawn, pairs, quals):
         miv_i, miv_t = fi.miv, ft.miv
         row.update(index_miv=float(miv_i), thumb_miv=float(miv_t),
                    index_meets_floor=bool(miv_i >= model["miv_floor_index"]),

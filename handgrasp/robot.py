@@ -16,6 +16,7 @@ forces are in N in the finger's contact frame (:mod:`handgrasp.kinematics`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, cast
@@ -25,7 +26,7 @@ import numpy.typing as npt
 
 from . import config, human, kinematics, structure
 from .errors import ParameterError
-from .forceset import ForceSet
+from .forceset import ForceSet, forcesets_from_basis
 from .params import real_array
 from .quality import GraspQuality, grasp_quality
 
@@ -40,6 +41,7 @@ __all__ = [
     "moment_arm_matrix",
     "finger_jacobian",
     "finger_forceset",
+    "finger_forcesets",
     "hand_quality",
     "intuitive_2n",
     "note_admissible",
@@ -172,7 +174,26 @@ class FingerDesign:
         return cls(finger, cast(np.ndarray, signs), cast(np.ndarray, centres), np.full(m, total / max(m, 1)))
 
     def replace(self, **changes: Any) -> FingerDesign:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Changing only ``centres`` and/or ``tensions`` (a chain's proposal) validates just those:
+        the routing, already checked, is shared.
+        """
+        if changes and set(changes) <= {"centres", "tensions"}:
+            n, m = self.signs.shape
+            new = object.__new__(FingerDesign)
+            for name, arr in (("finger", self.finger), ("signs", self.signs)):
+                object.__setattr__(new, name, arr)
+            u = real_array(f"{self.finger} centres", changes.get("centres", self.centres)).reshape(-1)
+            if u.shape != (n,) or not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1.0):
+                raise ParameterError(f"{self.finger} centres must be {n} values in [-1, 1], got {changes['centres']!r}")
+            F = real_array(f"{self.finger} tensions", changes.get("tensions", self.tensions)).reshape(-1)
+            if F.shape != (m,) or not np.all(np.isfinite(F)) or np.any(F <= 0):
+                raise ParameterError(f"tensions must be {m} finite values > 0 (N), got {changes['tensions']!r}")
+            for name, arr in (("centres", u), ("tensions", F)):
+                arr.setflags(write=False)  # real_array returned a fresh copy
+                object.__setattr__(new, name, arr)
+            return new
         kw: dict[str, Any] = dict(finger=self.finger, signs=self.signs, centres=self.centres, tensions=self.tensions)
         kw.update(changes)
         return FingerDesign(**kw)
@@ -259,6 +280,49 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
                                contact_tilt_deg=contact_tilt_deg, links=links)
     RF = design.moment_arms(diameters_mm) * design.tensions[None, :]  # (N, m), N m per unit activation
     return ForceSet.from_basis(P @ RF, Nl.T @ RF)
+
+
+def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike | None = None,
+                     diameters_mm: npt.ArrayLike | None = None, contact_position: float = 1.0,
+                     contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None) -> list[ForceSet]:
+    """Finger force sets of many designs of one finger in one posture, each equal to :func:`finger_forceset`.
+
+    Parameters
+    ----------
+    designs : sequence of FingerDesign
+        Designs of the same finger (any routings and tendon counts).
+    posture, diameters_mm, contact_position, contact_tilt_deg, links
+        Shared by every design, as in :func:`finger_forceset`.
+
+    Returns
+    -------
+    list of ForceSet
+        In input order, bit for bit the results of :func:`finger_forceset`
+        (:func:`handgrasp.forceset.forcesets_from_basis`).
+
+    Raises
+    ------
+    ParameterError
+        A design that is not a FingerDesign, or designs of different fingers.
+    PostureError
+        Posture outside the joint limits or singular.
+    """
+    if not designs:
+        return []
+    for k, d in enumerate(designs):
+        if not isinstance(d, FingerDesign):
+            raise ParameterError(f"designs[{k}] must be a FingerDesign, got {type(d).__name__}")
+    finger = designs[0].finger
+    if any(d.finger != finger for d in designs):
+        raise ParameterError(f"designs must all be of one finger, got {sorted({d.finger for d in designs})}")
+    _, P, Nl = finger_jacobian(finger, posture, contact_position=contact_position,
+                               contact_tilt_deg=contact_tilt_deg, links=links)
+    As, Cs = [], []
+    for d in designs:
+        RF = d.moment_arms(diameters_mm) * d.tensions[None, :]  # (N, m), N m per unit activation
+        As.append(P @ RF)
+        Cs.append(Nl.T @ RF)
+    return forcesets_from_basis(As, Cs)
 
 
 def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,

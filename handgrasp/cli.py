@@ -67,7 +67,8 @@ def _scenario_source(args: argparse.Namespace, quick_name: str = "quick") -> str
 def _cmd_build(args: argparse.Namespace) -> int:
     try:
         build_book(scenario=_scenario_source(args), overrides=dict(args.param), only=args.only or None,
-                   workers=args.workers, html=not args.no_html, pin_after=args.pin, archive=args.archive)
+                   workers=args.workers, jobs=args.jobs, html=not args.no_html, pin_after=args.pin,
+                   archive=args.archive)
     except BuildError as exc:
         print(f"handgrasp build FAILED: {exc}", file=sys.stderr)
         if exc.figures_updated:
@@ -87,6 +88,8 @@ def _add_build(sub: Any) -> None:
     _add_param_options(p)
     p.add_argument("--only", nargs="+", metavar="NAME", default=[], help="run only these notebooks (and environment)")
     p.add_argument("--workers", type=int, default=None, help="worker processes for the study (default: all cores)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N", help="notebooks executed at the same time "
+                   "(default: all cores; the book is the same for any N)")
     p.add_argument("--no-html", action="store_true", help="run the notebooks but do not build the book")
     p.add_argument("--pin", action="store_true", help="afterwards re-pin every notebook's key numbers "
                    "(full paper-scale build only)")

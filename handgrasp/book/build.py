@@ -9,12 +9,13 @@ from typing import Any
 
 from .. import config, study
 from ..errors import HandgraspError
+from ..executor import default_workers
 from . import facts as hfacts
 from .html import build_html
 from .pinning import FIGURES_DIR, pin_all
 from .runner import ENVIRONMENT_NOTEBOOK, BuildError, notebook_order, run_notebooks, toc_notebooks, write_json_atomic
 
-__all__ = ["build", "scenario_parameter"]
+__all__ = ["build", "prerequisites", "scenario_parameter"]
 
 
 def scenario_parameter(source: str | Path) -> str:
@@ -25,12 +26,34 @@ def scenario_parameter(source: str | Path) -> str:
     return str(source)
 
 
+def prerequisites(scen: config.Scenario, names: Sequence[str], workers: int | None
+                  ) -> dict[str, Callable[[], Any]]:
+    """The computations behind the notebooks ``names`` beyond the study itself, by label (each cached).
+
+    ``what_remains`` reads the study under the other template reading and the contact variants
+    (which ``assumptions`` shares); ``search`` reads the design search.
+    """
+    from .. import search
+
+    out: dict[str, Callable[[], Any]] = {}
+    if "what_remains" in names:
+        other = scen.replace(terminations=scen["other_reading"])
+        out["study, other template reading"] = lambda: study.run_study(other, workers=workers, log=None,
+                                                                         progress=False)
+    if "what_remains" in names or "assumptions" in names:
+        out["study, contact variants"] = lambda: study.run_variants(scen, study.CONTACT_VARIANTS, workers=workers)
+    if "search" in names:
+        out["design search"] = lambda: search.load_search(scen)
+    return out
+
+
 def build(
     *,
     scenario: str | Path = "paper",
     overrides: Mapping[str, Any] | None = None,
     only: Sequence[str] | None = None,
     workers: int | None = None,
+    jobs: int | None = None,
     html: bool = True,
     pin_after: bool = False,
     archive: bool = False,
@@ -48,7 +71,10 @@ def build(
         Run only these notebooks (plus ``environment``, which documents the run); the other
         notebooks' previous outputs in ``book/figures/`` are kept.
     workers : int, optional
-        Worker processes for the study (notebooks run one after another).
+        Worker processes for the study and the results the notebooks read (default: all cores).
+    jobs : int, optional
+        Notebooks executed at the same time (default: all cores); the executed notebooks are the
+        same for any number.
     html : bool
         Build the HTML book after the notebooks.
     pin_after : bool
@@ -102,10 +128,28 @@ def build(
     study_info = {"ran": True, "scenario": scen.name, "workers": workers,
                   "seconds": round(time.perf_counter() - t0, 2)}
     log(f"  study ({scen.name}, cached results reused when present) {study_info['seconds']:7.1f} s")
+    # every other result a notebook reads, computed here once (each cached): a notebook then only
+    # reads results, so notebooks can run side by side and none starts a computation of its own
+    pre: dict[str, float] = {}
+    for label, compute in prerequisites(scen, names, workers).items():
+        t1 = time.perf_counter()
+        try:
+            compute()
+        except HandgraspError:
+            raise
+        except (OSError, RuntimeError) as exc:
+            raise BuildError(f"{label} ({scen.name}) failed: {type(exc).__name__}: {exc}") from exc
+        pre[label] = round(time.perf_counter() - t1, 2)
+        log(f"  {label:<44} {pre[label]:7.1f} s")
+    study_info["prerequisites"] = pre
     parameters = {"scenario": scenario_parameter(scenario), **overrides}
-    info = run_notebooks(names, parameters=parameters, replace_all=not only,
+    jobs = default_workers() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise BuildError(f"--jobs {jobs} is not allowed: expected an integer ≥ 1")
+    info = run_notebooks(names, parameters=parameters, replace_all=not only, jobs=jobs,
                          extra_info={"scenario": scen.name, "scenario_source": str(scenario),
-                                     "overrides": overrides, "study": study_info, "workers": workers}, log=log)
+                                     "overrides": overrides, "study": study_info, "workers": workers,
+                                     "jobs": jobs}, log=log)
     try:  # the verdict box and badges of the book are read from this file, never typed
         hfacts.write_facts(hfacts.collect(scen, overrides=overrides))
     except (OSError, KeyError, ValueError, HandgraspError) as exc:

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import multiprocessing
 import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +29,7 @@ from ..storage import atomic_write_text
 from .pinning import FIGURES_DIR
 
 __all__ = ["BuildError", "BUILD_TIMES_ENV", "ENVIRONMENT_NOTEBOOK", "parse_value", "toc_notebooks",
-           "notebook_order", "run_notebooks", "now", "write_json_atomic"]
+           "notebook_order", "run_notebooks", "previous_times", "now", "write_json_atomic"]
 
 #: Environment variable through which the build tells the ``environment`` notebook where this
 #: build's timings are (they are still in the staging folder when it runs).
@@ -142,6 +144,56 @@ def _execute(name: str, params: Mapping[str, Any], out_dir: Path, notebooks_dir:
     return time.perf_counter() - t0
 
 
+def previous_times(figures_dir: str | os.PathLike = FIGURES_DIR) -> dict[str, float]:
+    """Seconds per notebook of the last build (``build_times.json``), ``{}`` if there is none."""
+    try:
+        rec = json.loads((Path(figures_dir) / "build_times.json").read_text())
+        return {k: float(v["seconds"]) for k, v in rec.get("notebooks", {}).items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}
+
+
+class _Estimate:
+    """Time left of a notebook run, from the last build's per-notebook times (unknown ones: their median)."""
+
+    def __init__(self, names: Sequence[str], previous: Mapping[str, float], jobs: int):
+        known = sorted(previous[n] for n in names if n in previous)
+        typical = known[len(known) // 2] if known else None
+        self.todo = {n: previous.get(n, typical) for n in names}
+        self.jobs = max(1, int(jobs))
+
+    def left(self, finished: str) -> str:
+        self.todo.pop(finished, None)
+        if not self.todo:
+            return ""
+        if any(v is None for v in self.todo.values()):
+            return f"  ({len(self.todo)} left)"
+        return f"  ({len(self.todo)} left, about {sum(self.todo.values()) / self.jobs:.0f} s by the last build)"
+
+
+def _execute_job(args: tuple[str, Mapping[str, Any], Path, Path]) -> tuple[str, float]:
+    return args[0], _execute(*args)
+
+
+def _execute_all(names: Sequence[str], parameters: Mapping[str, Any], out_dir: Path, notebooks_dir: Path,
+                 jobs: int) -> Iterator[tuple[str, float]]:
+    """``(name, seconds)`` of each notebook as it finishes, ``jobs`` at a time; the first failure stops all."""
+    if jobs <= 1 or len(names) <= 1:
+        for name in names:
+            yield name, _execute(name, parameters, out_dir, notebooks_dir)
+        return
+    ctx = multiprocessing.get_context("fork")  # the parent's environment (BUILD_TIMES_ENV) and imports
+    with ProcessPoolExecutor(max_workers=min(jobs, len(names)), mp_context=ctx) as pool:
+        futures = [pool.submit(_execute_job, (n, dict(parameters), out_dir, notebooks_dir)) for n in names]
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
 def run_notebooks(
     names: Sequence[str],
     *,
@@ -150,6 +202,7 @@ def run_notebooks(
     figures_dir: str | os.PathLike = FIGURES_DIR,
     replace_all: bool = True,
     extra_info: Mapping[str, Any] | None = None,
+    jobs: int = 1,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Execute notebooks into a staging folder; only if all succeed, move them into ``figures_dir``.
@@ -168,6 +221,9 @@ def run_notebooks(
         entries in ``build_times.json`` stay.
     extra_info : mapping, optional
         Extra fields for ``build_times.json`` (scenario, the study step's timing).
+    jobs : int
+        Notebooks executed at the same time (each on its own kernel); ``environment`` always runs
+        alone, last. The executed notebooks do not depend on it.
 
     Returns
     -------
@@ -198,14 +254,25 @@ def run_notebooks(
     times_path = staging / "build_times.json"
     old_env = os.environ.get(BUILD_TIMES_ENV)
     os.environ[BUILD_TIMES_ENV] = str(times_path)
+    shown = " ".join(f"-p {k} {v!r}" for k, v in parameters.items())
+    log(f"  notebooks: {len(names)}, {jobs} at a time{(', parameters ' + shown) if shown else ''}")
+    eta = _Estimate(names, previous_times(figures_dir), jobs)
+
+    def done(name: str, seconds: float) -> None:
+        info["notebooks"][name] = {"seconds": round(seconds, 2), "parameters": dict(parameters), "finished": now()}
+        log(f"  [{len(info['notebooks']) - len(kept):>2}/{len(names)}] {name:<28} {seconds:7.1f} s{eta.left(name)}")
+
+    kept = set(info["notebooks"])
     try:
-        for name in names:
+        # every notebook but the last (``environment``, which reports this run's timings) runs on its
+        # own kernel, ``jobs`` at a time: a notebook only reads results, so the order does not matter
+        alone = [n for n in names if n == ENVIRONMENT_NOTEBOOK]
+        first, last = [n for n in names if n != ENVIRONMENT_NOTEBOOK], alone
+        for name, seconds in _execute_all(first, parameters, staging, notebooks_dir, jobs):
+            done(name, seconds)
+        for name in last:
             write_json_atomic(info, times_path)  # so `environment` sees every notebook before it
-            shown = " ".join(f"-p {k} {v!r}" for k, v in parameters.items())
-            log(f"  running {name} {shown}".rstrip())
-            seconds = _execute(name, parameters, staging, notebooks_dir)
-            info["notebooks"][name] = {"seconds": round(seconds, 2), "parameters": dict(parameters), "finished": now()}
-            log(f"  {name:<32} {seconds:7.1f} s")
+            done(name, _execute(name, parameters, staging, notebooks_dir))
         info["finished"] = now()
         write_json_atomic(info, times_path)
     except BaseException:

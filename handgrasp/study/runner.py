@@ -302,6 +302,8 @@ def load_stage(stage: str, scenario: Any = "paper", out: Path | str | None = Non
     if stage not in STAGES:
         raise ParameterError(f"stage {stage!r} is not allowed: expected one of {', '.join(STAGES)}")
     run_kwargs.setdefault("log", None)
+    # a reader (a notebook, while others run beside it) waits for a study another process is running
+    run_kwargs.setdefault("wait", True)
     root = run_study(scenario, out=out, stages=[stage], **run_kwargs)
     res = read_outputs(root / stage, stage, dict(scenario_of(scenario)))
     return res["designs"] if stage == "montecarlo" else res

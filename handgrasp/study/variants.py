@@ -75,7 +75,7 @@ def run_variants(base: Any, variants: Mapping[str, Mapping[str, Any]], *, out: P
             scen, folder = variant_scenario(base, changes), root / _slug(label)
         else:  # the base study itself (its numbers do not depend on its band)
             scen, folder = scenario_of(base), base_root
-        run_study(scen, out=folder, workers=workers, progress=False, stages=["summary"], log=log)
+        run_study(scen, out=folder, workers=workers, progress=False, stages=["summary"], log=log, wait=True)
         numbers = read_outputs(folder / "summary", "summary", dict(scen))["summary"]["numbers"]
         rows.append({"variant": label, "changes": ", ".join(f"{k} = {v}" for k, v in changes.items()) or "–",
                      **numbers})

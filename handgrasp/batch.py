@@ -31,6 +31,7 @@ weakest direction attaining the same r_ball.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Iterable, Sequence
 from typing import Any, cast
 
@@ -163,8 +164,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             if id(fs) not in slot:
                 slot[id(fs)] = len(fingers)
                 fingers.append(fs)
-    # a finger's S3 is a function of the finger and the pyramid alone: computed once per ForceSet
-    # object and kept on it (ForceSets are immutable), so a chain's fixed finger is not redone
+    # a finger's S3 is computed once per ForceSet (_S3_MEMO), so a chain's fixed finger is not redone
     memo_key = (mu, K, cone)
     hulls: list[s3batch.S3Hull | None] = [None] * len(fingers)
     full = np.zeros(len(fingers), dtype=bool)
@@ -229,12 +229,18 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
     return cast("list[GraspQuality]", out)
 
 
+#: The S3 hulls already computed per finger force set, by (mu, cone sides, cone kind): a function of the
+#: finger and the pyramid alone (ForceSets are immutable), kept while the ForceSet lives, as
+#: :data:`handgrasp.quality._BLOCKS` keeps the per-pair path's blocks.
+_S3_MEMO: weakref.WeakKeyDictionary[ForceSet, dict[tuple[float, int, str], tuple[s3batch.S3Hull | None, bool]]] = \
+    weakref.WeakKeyDictionary()
+
+
 def _s3_memo(fs: ForceSet) -> dict[tuple[float, int, str], tuple[s3batch.S3Hull | None, bool]]:
-    """The S3 hulls already computed for ``fs``, by (mu, cone sides, cone kind)."""
-    memo = fs.__dict__.get("_s3_memo")
+    """The S3 hulls already computed for ``fs``."""
+    memo = _S3_MEMO.get(fs)
     if memo is None:
-        memo = {}
-        object.__setattr__(fs, "_s3_memo", memo)  # a cache, not a field: the ForceSet stays immutable
+        memo = _S3_MEMO[fs] = {}
     return memo
 
 

@@ -314,6 +314,7 @@ def test_thumb_contact_set_without_interior(human_pair, designs, monkeypatch):
     monkeypatch.setattr(quality, "_BLOCKS", weakref.WeakKeyDictionary())  # blocks cached with the real hull
     monkeypatch.setattr(B, "contact_hull", flattened)
     monkeypatch.setattr(B, "_QHULL_FREE_S3", False)  # S3 by contact_hull for every finger
+    monkeypatch.setattr(B, "_S3_MEMO", weakref.WeakKeyDictionary())  # S3 kept from the real hull
     pairs = [(index, thumb), designs[0], (thumb, index)]
     got = B.grasp_quality_batch(pairs)
     assert_same(pairs, got)

@@ -194,3 +194,9 @@ def test_study_chains_equal_the_per_chain_path(tmp_path):
             np.testing.assert_array_equal(mine.valid, chain.valid)
             for f in ("proposal", "state", "value", "value_proposal", "miv_index", "miv_thumb"):
                 np.testing.assert_allclose(getattr(mine, f), getattr(chain, f), rtol=1e-12, atol=0, err_msg=f)
+
+
+def test_lockstep_groups_depend_on_the_count_alone():
+    sizes = {n: [len(g) for g in chains.lockstep_groups(list(range(n)), size=16)] for n in (0, 1, 10, 16, 17, 21, 90)}
+    assert sizes == {0: [], 1: [1], 10: [10], 16: [16], 17: [8, 9], 21: [10, 11], 90: [15] * 6}
+    assert [x for g in chains.lockstep_groups(list(range(21)), size=16) for x in g] == list(range(21))

@@ -98,6 +98,9 @@ def build(
     t_all = time.perf_counter()
     overrides = dict(overrides or {})
     scen = config.load(scenario, **overrides)  # a bad file or -p fails here, before any work
+    jobs = default_workers() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise BuildError(f"--jobs {jobs} is not allowed: expected an integer ≥ 1")
     if pin_after and (scen.name != "paper" or only or overrides):
         raise BuildError("--pin needs a full paper-scale build (no --quick, -f, --only or -p)")
     if archive and not html:
@@ -143,9 +146,6 @@ def build(
         log(f"  {label:<44} {pre[label]:7.1f} s")
     study_info["prerequisites"] = pre
     parameters = {"scenario": scenario_parameter(scenario), **overrides}
-    jobs = default_workers() if jobs is None else int(jobs)
-    if jobs < 1:
-        raise BuildError(f"--jobs {jobs} is not allowed: expected an integer ≥ 1")
     info = run_notebooks(names, parameters=parameters, replace_all=not only, jobs=jobs,
                          extra_info={"scenario": scen.name, "scenario_source": str(scenario),
                                      "overrides": overrides, "study": study_info, "workers": workers,

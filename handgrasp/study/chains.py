@@ -173,31 +173,39 @@ def _checkpointed_chains(ckpt: cache.Checkpoints, names: Sequence[str], x0s: Seq
 
 
 def lockstep_groups(items: Sequence[Any], size: int | None = None) -> list[list[Any]]:
-    """``items`` cut into consecutive groups of :data:`LOCKSTEP` (the last may be shorter)."""
+    """``items`` cut into the fewest consecutive groups of at most ``size`` (:data:`LOCKSTEP`), as equal as can be.
+
+    A function of ``len(items)`` alone: e.g. 10 chains are one group, 20 are two of 10, 21 are 11 and 10.
+    """
     size = LOCKSTEP if size is None else int(size)
-    return [list(items[i:i + size]) for i in range(0, len(items), size)]
+    n = len(items)
+    k = -(-n // size) if n else 0
+    bounds = [round(i * n / k) for i in range(k + 1)] if k else [0]
+    return [list(items[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
     """Optimise a group of hand designs in lockstep, finger after finger (step 1: centres; step 2: tensions).
 
-    ``job["hands"]`` is a list of ``{"design": d, "hand": record}``; the result's ``"hands"`` lists,
-    in the same order, ``{"design", "hand", "chains"}`` with the optimised record and its chains.
+    ``job["hands"]`` is a list of ``{"design": d, "hand": record}``, each optionally with its own
+    ``"cfg"`` (chain length and proposal width; the grasp model is the job's) and ``"prefix"`` of its
+    checkpoint names (the diagnostics' variants share one group); the result's ``"hands"`` lists, in
+    the same order, ``{"design", "hand", "chains"}`` with the optimised record and its chains.
     """
     cfg, field = job["cfg"], job["field"]
-    members = [{"design": int(m["design"]), "hand": json.loads(json.dumps(m["hand"]))} for m in job["hands"]]
+    members = [{"design": int(m["design"]), "hand": json.loads(json.dumps(m["hand"])), "cfg": m.get("cfg", cfg),
+                "prefix": m.get("prefix", job.get("prefix", ""))} for m in job["hands"]]
     ckpt = cache.Checkpoints(Path(job["stage_dir"]), job["key"])
-    n_iter = cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"]
-    prefix = job.get("prefix", "")
+    length = "n_iter_centres" if field == "centres" else "n_iter_tensions"
     # the stream is the stage's own, or (diagnostics) the one of the chains being extended or varied
     stream = STREAMS[job.get("stream", job["stage"])]
     frames: list[list[pd.DataFrame]] = [[] for _ in members]
     for finger in cfg["finger_order"].split(","):
         chains_ = _checkpointed_chains(
-            ckpt, [f"{prefix}design{m['design']:03d}_{finger}" for m in members],
+            ckpt, [f"{m['prefix']}design{m['design']:03d}_{finger}" for m in members],
             [np.asarray(m["hand"][finger][field], float) for m in members],
             _Objective([(m["hand"], finger, field) for m in members], cfg),
-            [_proposal(field, m["hand"], finger, cfg) for m in members], [n_iter] * len(members),
+            [_proposal(field, m["hand"], finger, m["cfg"]) for m in members], [m["cfg"][length] for m in members],
             [_rng(cfg["seed"], stream, m["design"], FINGER_CODE[finger]) for m in members],
             floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
         for m, fr, chain in zip(members, frames, chains_):

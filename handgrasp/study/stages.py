@@ -194,17 +194,17 @@ def _diagnostics(ctx: StageContext) -> dict[str, Any]:
     main = ctx.upstream["step2"]["chains"]
     variants = {"long": {**cfg, "n_iter_tensions": cfg["diagnostic_iterations"]},
                 "small_steps": {**cfg, "sigma_tensions": cfg["diagnostic_sigma_tensions"]}}
-    members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}} for h in hands]
-    jobs = [{"cfg": vcfg, "hands": g, "field": "tensions", "stage": "diagnostics", "stream": "step2",
-             "prefix": f"{name}_", "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key}
-            for name, vcfg in variants.items() for g in chains.lockstep_groups(members)]
-    res = map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc="diagnostics",
-                      scheduler=ctx.scheduler)
+    # both variants' chains in the same lockstep groups (each chain with its own length and width)
+    members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}, "cfg": vcfg,
+                "prefix": f"{name}_"} for name, vcfg in variants.items() for h in hands]
+    jobs = [{"cfg": cfg, "hands": g, "field": "tensions", "stage": "diagnostics", "stream": "step2",
+             "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key} for g in chains.lockstep_groups(members)]
+    res = [m for r in map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress,
+                                  desc="diagnostics", scheduler=ctx.scheduler) for m in r["hands"]]
     frames = []
-    for job, r in zip(jobs, res):
-        for m in r["hands"]:
-            for f in m["chains"]:
-                frames.append(f.assign(variant=job["prefix"].rstrip("_")))
+    for member, r in zip(members, res):
+        for f in r["chains"]:
+            frames.append(f.assign(variant=member["prefix"].rstrip("_")))
     table = pd.concat(frames, ignore_index=True)
     floors, gain = config.floors_of(cfg), cfg["min_relative_gain"]
     last = cfg["finger_order"].split(",")[-1]

@@ -24,6 +24,7 @@ import papermill as pm
 import yaml
 from papermill.exceptions import PapermillExecutionError
 
+from ..params import parse_value  # re-exported: the book tools parse -p values the same way
 from ..paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT
 from ..storage import atomic_write_text
 from .pinning import FIGURES_DIR
@@ -48,27 +49,6 @@ class BuildError(RuntimeError):
     def __init__(self, message: str, figures_updated: bool = False):
         super().__init__(message)
         self.figures_updated = figures_updated
-
-
-def parse_value(text: str) -> Any:
-    """Parse a ``-p NAME VALUE`` value as papermill's command line does.
-
-    ``True``/``False`` → bool, ``None`` → None, then int, then float, else the string itself.
-    """
-    if text == "True":
-        return True
-    if text == "False":
-        return False
-    if text == "None":
-        return None
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
 
 
 def now() -> str:

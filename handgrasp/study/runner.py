@@ -154,10 +154,15 @@ def _stage_sources(stage: str) -> dict[str, str]:
     return dict(sorted(out.items()))
 
 
+#: Data files no stage reads (a reading of a figure for the book and the presets built from it).
+_NO_STAGE_DATA = ("fig2_posture",)
+
+
 def _stage_inputs(stage: str, cfg: Mapping[str, Any], keys: Mapping[str, str], data: Mapping[str, str]) -> dict:
     # what the papers print (claims, digitised figures) only feeds the summary: editing it must not
     # rerun the MCMC
-    sdata = {k: h for k, h in data.items() if stage in ("summary", "bands") or not k.startswith(_SUMMARY_ONLY_DATA)}
+    sdata = {k: h for k, h in data.items() if not k.startswith(_NO_STAGE_DATA)
+             and (stage in ("summary", "bands") or not k.startswith(_SUMMARY_ONLY_DATA))}
     return cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
                         _stage_sources(stage), sdata)
 

@@ -501,6 +501,7 @@ def run_chains(
     checkpoint: Callable[[list[dict[str, Any]]], None] | None = None,
     checkpoint_every: int = 0,
     min_gain: float = 1e-9,
+    progress: Callable[[int], None] | None = None,
 ) -> list[Chain]:
     """Advance many independent greedy chains together, scoring each iteration's proposals in one call.
 
@@ -519,6 +520,8 @@ def run_chains(
         iteration: a resumed group then scores exactly the batches of an uninterrupted one.
     floors, checkpoint_every, min_gain
         As in :func:`run_chain`, shared by every chain.
+    progress : callable, optional
+        Called with the iteration number after each iteration (e.g. a progress bar's ``update``).
 
     Returns
     -------
@@ -579,6 +582,8 @@ def run_chains(
             _append(rows[c], prop, x[c], cand, current[c], ok, valid)
         if checkpoint is not None and checkpoint_every and it % checkpoint_every == 0 and it < last:
             checkpoint([_checkpoint(rows[c], min(it, int(specs[c].n_iter)), specs[c].rng) for c in range(n)])
+        if progress is not None:
+            progress(it)
     return [_chain_of(r) for r in rows]
 
 

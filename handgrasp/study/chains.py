@@ -14,6 +14,7 @@ worker processes or the order in which jobs finish.
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
@@ -21,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from .. import cache, config, robot, structure
 from ..batch import grasp_quality_batch
@@ -151,20 +153,24 @@ def _chain_from_json(obj: Mapping[str, list]) -> Chain:
 
 def _checkpointed_chains(ckpt: cache.Checkpoints, names: Sequence[str], x0s: Sequence[Any], objective: _Objective,
                          proposes: Sequence[Callable], n_iters: Sequence[int], rngs: Sequence[np.random.Generator],
-                         floors_: tuple[float, float], every: int, min_gain: float) -> list[Chain]:
+                         floors_: tuple[float, float], every: int, min_gain: float, bar: str | None = None
+                         ) -> list[Chain]:
     """Run (or resume, or reload) one lockstep group of chains; member ``i`` of ``objective`` is ``names[i]``.
 
     The group is checkpointed and saved as one unit (``<first name>+<size>``, atomically), so an
     interrupted group resumes with every chain at the same iteration and scores the same batches as
-    an uninterrupted run: the same bits.
+    an uninterrupted run: the same bits. ``bar``: the label of a progress bar on stderr (None: none).
     """
     group = f"{names[0]}+{len(names)}"
     if ckpt.load(group) is None:
         saved = ckpt.load(group + ".partial")
         specs = [ChainSpec(x0s[i], proposes[i], n_iters[i], rngs[i], None if saved is None else saved[names[i]])
                  for i in range(len(names))]
-        done = run_chains(specs, objective, floors=floors_, checkpoint_every=every, min_gain=min_gain,
-                          checkpoint=lambda states: ckpt.save(group + ".partial", dict(zip(names, states))))
+        total = max(int(n) for n in n_iters)
+        with tqdm(total=total, desc=bar, unit="it", leave=False, disable=bar is None, file=sys.stderr) as pbar:
+            done = run_chains(specs, objective, floors=floors_, checkpoint_every=every, min_gain=min_gain,
+                              checkpoint=lambda states: ckpt.save(group + ".partial", dict(zip(names, states))),
+                              progress=lambda it: pbar.update(it - pbar.n))
         ckpt.save(group, {n: _chain_to_json(chain) for n, chain in zip(names, done)})
         ckpt.discard(group + ".partial")
     # always continue from the JSON round trip, so fresh and resumed runs take the same path
@@ -207,7 +213,8 @@ def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
             _Objective([(m["hand"], finger, field) for m in members], cfg),
             [_proposal(field, m["hand"], finger, m["cfg"]) for m in members], [m["cfg"][length] for m in members],
             [_rng(cfg["seed"], stream, m["design"], FINGER_CODE[finger]) for m in members],
-            floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"])
+            floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"],
+            bar=f"{job['stage']} {finger} ({len(members)} chains)" if job.get("progress") else None)
         for m, fr, chain in zip(members, frames, chains_):
             m["hand"][finger][field] = [float(v) for v in chain.final_state]
             fr.append(chain.to_frame(design=m["design"], finger=finger))
@@ -258,7 +265,8 @@ def convergence_job(job: Mapping[str, Any]) -> dict[str, Any]:
             rngs.append(_rng(cfg["seed"], STREAMS["convergence_step2"], n))
     objective = _Objective([(r["hand"], "index", r["field"]) for r in runs], cfg)
     done = _checkpointed_chains(ckpt, names, x0s, objective, proposes, n_iters, rngs, floors(cfg),
-                                cfg["checkpoint_every"], cfg["min_relative_gain"])
+                                cfg["checkpoint_every"], cfg["min_relative_gain"],
+                                bar=f"convergence ({len(names)} chains)" if job.get("progress") else None)
     out = []
     for r, chain in zip(runs, done):
         field, n = r["field"], r["run"]

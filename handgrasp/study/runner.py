@@ -273,8 +273,10 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             why = "forced (--force)" if fresh else why
             ckpt = cache.Checkpoints(sdir, key, log=say)
             resumed = ckpt.dir.exists() and any(ckpt.dir.iterdir())
+            last = timing.get(stage, {}).get("seconds") if isinstance(timing.get(stage), dict) else None
             say(f"{stage}: {'computing' if why == 'no results yet' else 'recomputing: ' + why}"
-                f"{' (resuming from checkpoints)' if resumed else ''}")
+                f"{' (resuming from checkpoints)' if resumed else ''}"
+                f"{f' (last time {last:.0f} s)' if isinstance(last, (int, float)) else ''}")
             # a kill during an atomic write can leave its temporary file behind: never part of the results
             for tmp in sdir.glob(".*.tmp") if sdir.is_dir() else ():
                 tmp.unlink(missing_ok=True)

@@ -107,7 +107,8 @@ def _crossover(ctx: StageContext) -> dict[str, Any]:
 
 
 def _optimise(ctx: StageContext, stage: str, field: str, hands: list[Mapping[str, Any]]) -> dict[str, Any]:
-    base = {"cfg": ctx.cfg, "field": field, "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key}
+    base = {"cfg": ctx.cfg, "field": field, "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key,
+            "progress": ctx.progress}
     members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}} for h in hands]
     jobs = [{**base, "hands": g} for g in chains.lockstep_groups(members)]
     res = [m for r in map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc=stage,
@@ -140,8 +141,8 @@ def _convergence(ctx: StageContext) -> dict[str, Any]:
             for n in range(cfg["n_random_starts"] + 1)]
     runs += [{"hand": {"index": s1["index"], "thumb": s1["thumb"]}, "field": "tensions", "run": n}
              for n in range(cfg["n_tension_seeds"])]
-    jobs = [{"cfg": cfg, "runs": g, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key}
-            for g in chains.lockstep_groups(runs)]
+    jobs = [{"cfg": cfg, "runs": g, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key,
+             "progress": ctx.progress} for g in chains.lockstep_groups(runs)]
     res = [c for r in map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress,
                                   desc="convergence", scheduler=ctx.scheduler) for c in r["chains"]]
     c1 = pd.concat([r["chain"] for r in res if r["field"] == "centres"], ignore_index=True)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -34,6 +34,7 @@ __all__ = [
     "MODEL_KEYS",
     "COLUMNS",
     "draw_admissible",
+    "draw_admissible_many",
     "design_streams",
     "run_monte_carlo",
     "signs_from_string",
@@ -114,34 +115,117 @@ def draw_admissible(template: np.ndarray, rng: np.random.Generator, *, null_test
     raise ParameterError(f"no admissible fill of template {template.tolist()} in {max_draws} draws")
 
 
+def draw_admissible_many(templates: Sequence[np.ndarray], rngs: Sequence[np.random.Generator], *,
+                         null_test: str = "lp", max_draws: int = 1_000_000) -> list[tuple[np.ndarray, int]]:
+    """:func:`draw_admissible` of many (template, stream) pairs at once: each result is its own draw's.
+
+    Every pair draws its blocks of 64 fills from its own stream exactly as :func:`draw_admissible`
+    does (a next block only while no fill of the current one is admissible), and the first admissible
+    fill in draw order is found by the same tests; only the tests of different pairs share calls
+    (stacked by shape), so each result is that of :func:`draw_admissible` on its own.
+
+    Parameters
+    ----------
+    templates : sequence of (N, m) 0/1 arrays
+    rngs : sequence of numpy.random.Generator
+        One stream per template.
+    null_test, max_draws
+        As in :func:`draw_admissible`.
+
+    Returns
+    -------
+    list of (signs, draws)
+        In input order.
+    """
+    if len(templates) != len(rngs):
+        raise ParameterError(f"templates and rngs must have the same length, got {len(templates)} and {len(rngs)}")
+    Ts = [structure.check_template(T) for T in templates]
+    for r in rngs:
+        if not isinstance(r, np.random.Generator):
+            raise ParameterError(f"rng must be a numpy.random.Generator, got {type(r).__name__}")
+    out: list[tuple[np.ndarray, int] | None] = [None] * len(Ts)
+    drawn = [0] * len(Ts)
+    todo = list(range(len(Ts)))
+    while todo:
+        blocks = {i: structure.fill_signs(Ts[i], rngs[i], size=_BLOCK) for i in todo}
+        cands: dict[int, np.ndarray] = {}
+        for idx in _by_shape(todo, Ts):
+            stack = np.concatenate([blocks[i] for i in idx])  # (G * 64, N, m)
+            ok = structure.row_signs_ok(stack)
+            ok[ok] = structure.no_ternary_separator(stack[ok])
+            for g, i in enumerate(idx):
+                cands[i] = np.flatnonzero(ok[g * _BLOCK:(g + 1) * _BLOCK])
+        # the full test on the survivors in draw order, a few at a time (as draw_admissible), all pairs per call
+        start, size = {i: 0 for i in todo}, _SUB
+        open_ = [i for i in todo if cands[i].size]
+        while open_:
+            for idx in _by_shape(open_, Ts):
+                subs = [cands[i][start[i]:start[i] + size] for i in idx]
+                hit = structure.is_admissible_batch(np.concatenate([blocks[i][sub] for i, sub in zip(idx, subs)]),
+                                                    null_test=null_test)
+                pos = 0
+                for i, sub in zip(idx, subs):
+                    h = sub[hit[pos:pos + len(sub)]]
+                    pos += len(sub)
+                    if h.size:
+                        out[i] = (blocks[i][h[0]], drawn[i] + int(h[0]) + 1)
+            for i in open_:
+                start[i] += size
+            size *= 2
+            open_ = [i for i in open_ if out[i] is None and start[i] < cands[i].size]
+        for i in todo:
+            drawn[i] += _BLOCK
+        todo = [i for i in todo if out[i] is None]
+        for i in todo:
+            if drawn[i] >= max_draws:
+                raise ParameterError(f"no admissible fill of template {Ts[i].tolist()} in {max_draws} draws")
+    return cast("list[tuple[np.ndarray, int]]", out)
+
+
+def _by_shape(items: Sequence[int], Ts: Sequence[np.ndarray]) -> list[list[int]]:
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for i in items:
+        groups.setdefault(Ts[i].shape, []).append(i)
+    return list(groups.values())
+
+
 def design_streams(seed: int, class_index: int, k: int) -> tuple[np.random.SeedSequence, ...]:
     """``(index_ss, thumb_ss)``: the two SeedSequences of design ``k`` of class ``class_index``."""
     return tuple(np.random.SeedSequence(seed, spawn_key=(int(class_index), int(k))).spawn(2))
 
 
-def _draw_design(seed: int, ci: int, k: int, model: Mapping[str, Any]) -> tuple[dict[str, Any], tuple]:
-    """Design k of class ci: its table row so far and its two finger designs (index, thumb)."""
-    cls = structure.CLASSES[ci]
-    row: dict[str, Any] = {"class": cls, "design": k}
-    designs = []
-    for finger, ss in zip(("index", "thumb"), design_streams(seed, ci, k)):
-        T = structure.template_from_termination(model["terminations"][finger][cls], robot.N_JOINTS[finger])
-        signs, draws = draw_admissible(T, np.random.default_rng(ss), null_test=model["null_test"],
-                                       max_draws=model["max_draws"])
-        if model["null_test"] == "lp":  # the FingerDesign check is this same test: skip repeating it
-            robot.note_admissible(signs)
-        designs.append(robot.FingerDesign.equal_tensions(finger, signs, total=model[f"tension_sum_{finger}"]))
-        row[f"n_tendons_{finger}"] = int(signs.shape[1])
-        row[f"{finger}_signs"] = structure.signs_to_string(signs)
-        row[f"{finger}_draws"] = draws
-    return row, (designs[0], designs[1])
+def _draw_designs(seed: int, tasks: Sequence[tuple[int, int]], model: Mapping[str, Any]
+                  ) -> list[tuple[dict[str, Any], tuple[robot.FingerDesign, robot.FingerDesign]]]:
+    """Designs ``(ci, k)``: each one's table row so far and its two finger designs (index, thumb)."""
+    templates, rngs = [], []
+    for ci, k in tasks:
+        for finger, ss in zip(("index", "thumb"), design_streams(seed, ci, k)):
+            T = structure.template_from_termination(model["terminations"][finger][structure.CLASSES[ci]],
+                                                    robot.N_JOINTS[finger])
+            templates.append(T)
+            rngs.append(np.random.default_rng(ss))
+    draws = iter(draw_admissible_many(templates, rngs, null_test=model["null_test"], max_draws=model["max_draws"]))
+    out = []
+    for ci, k in tasks:
+        row: dict[str, Any] = {"class": structure.CLASSES[ci], "design": k}
+        designs = []
+        for finger in ("index", "thumb"):
+            signs, n = next(draws)
+            if model["null_test"] == "lp":  # the FingerDesign check is this same test: skip repeating it
+                robot.note_admissible(signs)
+            designs.append(robot.FingerDesign.equal_tensions(finger, signs, total=model[f"tension_sum_{finger}"]))
+            row[f"n_tendons_{finger}"] = int(signs.shape[1])
+            row[f"{finger}_signs"] = structure.signs_to_string(signs)
+            row[f"{finger}_draws"] = n
+        out.append((row, (designs[0], designs[1])))
+    return out
 
 
 def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -> list[dict[str, Any]]:
     # one batch evaluation per chunk (the chunks are fixed by chunk_size, not by the worker count,
     # so the batch composition, hence every bit, is the same for any number of workers)
     seed, tasks, model = args
-    drawn = [_draw_design(seed, ci, k, model) for ci, k in tasks]
+    drawn = _draw_designs(seed, tasks, model)
     contact = {key: model[key] for key in config.CONTACT_KEYS}
     # the chunk's force sets of each finger in one call (bit for bit robot.finger_forceset)
     sets = [robot.finger_forcesets([pair[f] for _, pair in drawn], posture=model[f"{finger}_posture"], **contact)

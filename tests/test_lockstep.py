@@ -14,10 +14,9 @@ from functools import partial
 import numpy as np
 import pytest
 
-from handgrasp import config, mcmc, robot, structure, study
+from handgrasp import config, mcmc, montecarlo, robot, structure, study
 from handgrasp.errors import ParameterError
 from handgrasp.forceset import ForceSet, forcesets_from_basis
-from handgrasp.montecarlo import draw_admissible
 from handgrasp.quality import grasp_quality
 from handgrasp.study import chains
 from handgrasp.study.schema import FINGER_CODE, STREAMS
@@ -26,6 +25,45 @@ TEST = config.load("test")
 
 
 # ------------------------------------------------------------------------------ run_chains
+
+
+def _reference_chain(x0, objective, propose, n_iter, rng, floors, min_gain=1e-9):
+    """The greedy chain written out plainly (IJRR §2.3), independent of the lockstep code.
+
+    Returns (proposals, states, proposal values, state values, accepted, valid) arrays.
+    """
+    x = np.asarray(x0, float)
+    cur = objective(x)
+    props, states, pv, sv, acc, val = [x], [x], [cur.value], [cur.value], [True], [True]
+    for _ in range(n_iter):
+        prop, valid = propose(x, rng)
+        prop = np.asarray(prop, float)
+        ok = False
+        cand = None
+        if valid:
+            cand = objective(prop)
+            ok = (cand.value > cur.value + min_gain * abs(cur.value) and cand.miv_index >= floors[0]
+                  and cand.miv_thumb >= floors[1])
+        if ok:
+            x, cur = prop, cand
+        props.append(prop)
+        states.append(x)
+        pv.append(cand.value if valid else np.nan)
+        sv.append(cur.value)
+        acc.append(ok)
+        val.append(valid)
+    return tuple(np.array(a) for a in (props, states, pv, sv, acc, val))
+
+
+def _assert_chain(chain, ref, rtol=0.0):
+    props, states, pv, sv, acc, val = ref
+    np.testing.assert_array_equal(chain.accepted, acc)  # every decision the same
+    np.testing.assert_array_equal(chain.valid, val)
+    for got, want in ((chain.proposal, props), (chain.state, states), (chain.value_proposal, pv), (chain.value, sv)):
+        if rtol:
+            np.testing.assert_allclose(got, want, rtol=rtol, atol=0)
+        else:
+            np.testing.assert_array_equal(got, want)
 
 
 def _toy(k: int, x: np.ndarray) -> mcmc.Evaluation:
@@ -47,11 +85,15 @@ def test_lockstep_chains_equal_lone_chains_bit_for_bit():
     together = mcmc.run_chains(specs, lambda states: [_toy(k, x) for k, x in states], floors=(2.5, 5.5))
     for k, chain in enumerate(together):
         rng = np.random.default_rng(np.random.SeedSequence(7, spawn_key=(k,)))
-        alone = mcmc.run_chain(np.zeros(3 + k % 2), partial(_toy, k), partial(mcmc.propose_centres, sigma=0.2),
+        ref = _reference_chain(np.zeros(3 + k % 2), partial(_toy, k), partial(mcmc.propose_centres, sigma=0.2),
                                20 + 7 * k, rng, floors=(2.5, 5.5))
         assert chain.n_iter == 20 + 7 * k
-        for field in ("proposal", "state", "value", "value_proposal", "miv_index", "accepted", "valid"):
-            np.testing.assert_array_equal(getattr(chain, field), getattr(alone, field), err_msg=field)
+        _assert_chain(chain, ref)
+        # and run_chain, the one-member lockstep run
+        rng = np.random.default_rng(np.random.SeedSequence(7, spawn_key=(k,)))
+        alone = mcmc.run_chain(np.zeros(3 + k % 2), partial(_toy, k), partial(mcmc.propose_centres, sigma=0.2),
+                               20 + 7 * k, rng, floors=(2.5, 5.5))
+        _assert_chain(alone, ref)
     assert any(c.accepted[1:].any() for c in together) and not all(c.accepted[1:].all() for c in together)
 
 
@@ -98,7 +140,7 @@ def _random_fingers(n: int, seed: int = 3, spread: float = 0.15):
         finger = ("index", "thumb")[k % 2]
         N = robot.N_JOINTS[finger]
         T = structure.template_from_termination(TEST.terminations()[finger][structure.CLASSES[k % 4]], N)
-        signs, _ = draw_admissible(T, rng)
+        signs, _ = montecarlo.draw_admissible(T, rng)
         d = robot.FingerDesign.equal_tensions(finger, signs, total=TEST[f"tension_sum_{finger}"])
         d = d.replace(centres=np.clip(rng.normal(0.0, spread, N), -1, 1))
         out.append((finger, d, post[f"{finger}_posture"], contact))
@@ -169,11 +211,11 @@ def _per_chain_step(cfg, hands, field, stage):
 
             rng = np.random.default_rng(np.random.SeedSequence(cfg["seed"], spawn_key=(
                 STREAMS[stage], h["design"], FINGER_CODE[finger])))
-            chain = mcmc.run_chain(np.asarray(hand[finger][field], float), objective,
+            ref = _reference_chain(np.asarray(hand[finger][field], float), objective,
                                    chains._proposal(field, hand, finger, cfg), n_iter, rng,
                                    floors=config.floors_of(cfg), min_gain=cfg["min_relative_gain"])
-            hand[finger] = {**hand[finger], field: [float(v) for v in chain.final_state]}
-            out.append((h["design"], finger, chain))
+            hand[finger] = {**hand[finger], field: [float(v) for v in ref[1][-1]]}
+            out.append((h["design"], finger, ref))
     return out
 
 
@@ -187,16 +229,37 @@ def test_study_chains_equal_the_per_chain_path(tmp_path):
     for stage, field, hands, got in (("step1", "centres", chains.hand_from_selected(sel, cfg), s1),
                                      ("step2", "tensions", list(s1["designs"]), s2)):
         table = got["chains"]
-        for design, finger, chain in _per_chain_step(cfg, hands, field, stage):
+        for design, finger, ref in _per_chain_step(cfg, hands, field, stage):
             rows = table[(table["design"] == design) & (table["finger"] == finger)]
             mine = mcmc.Chain.from_frame(rows.dropna(axis=1, how="all"))  # the other finger's extra columns
-            np.testing.assert_array_equal(mine.accepted, chain.accepted)  # every decision the same
-            np.testing.assert_array_equal(mine.valid, chain.valid)
-            for f in ("proposal", "state", "value", "value_proposal", "miv_index", "miv_thumb"):
-                np.testing.assert_allclose(getattr(mine, f), getattr(chain, f), rtol=1e-12, atol=0, err_msg=f)
+            _assert_chain(mine, ref, rtol=1e-12)  # batch against per-pair grasp quality: round-off only
 
 
 def test_lockstep_groups_depend_on_the_count_alone():
     sizes = {n: [len(g) for g in chains.lockstep_groups(list(range(n)), size=16)] for n in (0, 1, 10, 16, 17, 21, 90)}
     assert sizes == {0: [], 1: [1], 10: [10], 16: [16], 17: [8, 9], 21: [10, 11], 90: [15] * 6}
     assert [x for g in chains.lockstep_groups(list(range(21)), size=16) for x in g] == list(range(21))
+
+
+@pytest.mark.parametrize("null_test", ["lp", "svd"])
+def test_batched_admissible_draws_are_the_single_ones(null_test):
+    terms = TEST.terminations()
+    templates, seeds = [], []
+    for k in range(24):
+        finger, cls = ("index", "thumb")[k % 2], structure.CLASSES[(k // 2) % 4]
+        templates.append(structure.template_from_termination(terms[finger][cls], robot.N_JOINTS[finger]))
+        seeds.append(np.random.SeedSequence(5, spawn_key=(k,)))
+    many = montecarlo.draw_admissible_many(templates, [np.random.default_rng(s) for s in seeds], null_test=null_test)
+    for T, ss, (signs, n) in zip(templates, seeds, many):
+        ref, n_ref = montecarlo.draw_admissible(T, np.random.default_rng(ss), null_test=null_test)
+        np.testing.assert_array_equal(signs, ref)
+        assert n == n_ref
+    assert max(n for _, n in many) > 64  # some pair needed more than one block
+
+
+def test_batched_admissible_draws_give_up_like_the_single_one():
+    T = np.array([[1, 0, 0], [0, 1, 1]])  # row 0 can never have both signs
+    with pytest.raises(ParameterError, match="no admissible fill .* in 100 draws"):
+        montecarlo.draw_admissible_many([T], [np.random.default_rng(0)], max_draws=100)
+    with pytest.raises(ParameterError, match="same length"):
+        montecarlo.draw_admissible_many([T], [])

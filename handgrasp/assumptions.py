@@ -28,6 +28,7 @@ them qualitatively. Nothing here draws; :mod:`handgrasp.plotting.assumptions` dr
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -141,7 +142,8 @@ def torsion_readings(mu: float = _G["mu"], ratio: float = _G["torsion_ratio"],
     return pd.DataFrame(rows)
 
 
-def sensitivity_table(*, cone_sides=SENSITIVITY_CONE_SIDES, data_dir=None, **grasp) -> pd.DataFrame:
+def sensitivity_table(*, cone_sides: Sequence[int] = SENSITIVITY_CONE_SIDES, data_dir: str | Path | None = None,
+                      **grasp: Any) -> pd.DataFrame:
     """Human GQ, r_ball and CL versus the friction-pyramid linearisation.
 
     Parameters
@@ -170,7 +172,7 @@ def sensitivity_table(*, cone_sides=SENSITIVITY_CONE_SIDES, data_dir=None, **gra
     return pd.DataFrame(rows)
 
 
-def torsion_sensitivity(*, data_dir=None, **grasp) -> pd.DataFrame:
+def torsion_sensitivity(*, data_dir: str | Path | None = None, **grasp: Any) -> pd.DataFrame:
     """Human r_ball, CL and GQ for each reading of the torsion ratio (:func:`torsion_readings`).
 
     Returns
@@ -192,7 +194,7 @@ def torsion_sensitivity(*, data_dir=None, **grasp) -> pd.DataFrame:
 
 
 def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = config.PAPER["rounding_seed"], *,
-                   data_dir=None, **grasp_kwargs) -> pd.DataFrame:
+                   data_dir: str | Path | None = None, **grasp_kwargs: Any) -> pd.DataFrame:
     """How much the published 2-significant-figure rounding can move the human numbers.
 
     Each draw adds to every printed mean an independent uniform error within half a unit of its
@@ -233,7 +235,8 @@ def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = co
                                        "characteristic_length_N", "grasp_quality_N"])
 
 
-def sd_study(n_draws: int, seed: int, *, kind: str = "specimen", data_dir=None, **grasp_kwargs) -> pd.DataFrame:
+def sd_study(n_draws: int, seed: int | np.random.SeedSequence, *, kind: str = "specimen",
+             data_dir: str | Path | None = None, **grasp_kwargs: Any) -> pd.DataFrame:
     """The human grasp quality when the cadaveric basis vectors vary as their published SDs say.
 
     Index (VC00 Fig. 3): every component fx, fy, fz, tau_y of every muscle is drawn independently
@@ -245,7 +248,7 @@ def sd_study(n_draws: int, seed: int, *, kind: str = "specimen", data_dir=None, 
     ----------
     n_draws : int
         Number of perturbed hands (>= 0).
-    seed : int
+    seed : int or numpy.random.SeedSequence
         Seed of ``numpy.random.default_rng``.
     kind : {"specimen", "mean"}
         ``"specimen"``: the printed between-specimen SDs (how much one cadaveric hand may differ
@@ -283,7 +286,7 @@ def sd_study(n_draws: int, seed: int, *, kind: str = "specimen", data_dir=None, 
                                        "grasp_quality_N"])
 
 
-def _fmt_posture(p) -> str:
+def _fmt_posture(p: Sequence[float]) -> str:
     return "(" + ", ".join(f"{a:g}" for a in p) + ")"
 
 
@@ -343,7 +346,7 @@ def _medians(mc: pd.DataFrame) -> dict[str, float]:
 
 def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_class: int = _N, seed: int = _SEED,
                    workers: int = 1,
-                   **grasp_kwargs) -> pd.DataFrame:
+                   **grasp_kwargs: Any) -> pd.DataFrame:
     """G1: intuitive-2N GQ and Monte Carlo medians at each posture of :func:`posture_variants`.
 
     Every posture uses the same seed, hence the same random sign matrices (admissibility does not
@@ -460,7 +463,7 @@ def crossing_effect(templates: pd.DataFrame) -> pd.DataFrame:
 
 
 def null_test_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int = 1,
-                     **grasp_kwargs) -> pd.DataFrame:
+                     **grasp_kwargs: Any) -> pd.DataFrame:
     """G4: Monte Carlo medians with the LP (default) and the paper-literal SVD positive-null test.
 
     Returns
@@ -476,7 +479,7 @@ def null_test_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int =
     return pd.DataFrame(rows)
 
 
-def intuitive_variants(**grasp_kwargs) -> dict[str, float]:
+def intuitive_variants(**grasp_kwargs: Any) -> dict[str, float]:
     """G5: GQ (N) of the intuitive 2N hand, ``{"ijrr": ..., "asb12": ...}`` (:func:`robot.intuitive_2n`)."""
     out = {}
     for v in robot.INTUITIVE_VARIANTS:
@@ -485,7 +488,7 @@ def intuitive_variants(**grasp_kwargs) -> dict[str, float]:
     return out
 
 
-def torsion_effect(**grasp) -> pd.DataFrame:
+def torsion_effect(**grasp: Any) -> pd.DataFrame:
     """G6: human r_ball, CL, GQ for each reading of the torsion ratio (default reading first).
 
     :func:`torsion_sensitivity` with the given (default: the paper's) grasp settings.
@@ -493,7 +496,7 @@ def torsion_effect(**grasp) -> pd.DataFrame:
     return torsion_sensitivity(**grasp)
 
 
-def cone_effect(*, sides=(8, 32), **grasp) -> pd.DataFrame:
+def cone_effect(*, sides: Sequence[int] = (8, 32), **grasp: Any) -> pd.DataFrame:
     """G7: human GQ for each pyramid in ``sides`` x (inscribed, circumscribed).
 
     ``cone_sides`` and ``cone`` name the default pyramid (flagged in column ``default``). The pyramid
@@ -512,7 +515,7 @@ def cone_effect(*, sides=(8, 32), **grasp) -> pd.DataFrame:
 
 
 def rounding_effect(n_draws: int = config.PAPER["rounding_draws"], seed: int = config.PAPER["rounding_seed"],
-                    **grasp_kwargs) -> dict[str, float]:
+                    **grasp_kwargs: Any) -> dict[str, float]:
     """G9: spread of the human GQ over perturbed cadaveric means (:func:`rounding_study`).
 
     Returns
@@ -604,7 +607,7 @@ def _posture_text() -> str:
             + "); contact normal = palmar direction of the distal phalanx")
 
 
-def _torsion_text(settings) -> str:
+def _torsion_text(settings: Mapping[str, Any]) -> str:
     r = torsion_readings(mu=settings["mu"], ratio=settings["torsion_ratio"], ball_radius=settings["ball_radius"])
     return (f"mu_rot = mu/{settings['torsion_ratio']:g} in the scaled wrench space, i.e. a physical torsion "
             f"coefficient of {r['gamma_mm'].iloc[0]:.2f} mm")
@@ -613,7 +616,7 @@ def _torsion_text(settings) -> str:
 #: The fifteen gaps: what the paper leaves open and the default used here.
 #: ``effect`` is the qualitative statement of a gap that is not quantified; quantified gaps get
 #: their effect from :func:`gap_table`.
-GAPS = (
+GAPS: tuple[dict[str, Any], ...] = (
     {"gap": "G1", "open": "The robot's grasp posture: joint angles of the Shadow index and thumb holding the ball, "
                           "hence the Jacobians and the contact normals", "default": None},
     {"gap": "G2", "open": "Which Shadow joint is which thumb joint, and the row order of R",
@@ -659,7 +662,7 @@ GAPS = (
 )
 
 
-def _lo_hi(x) -> str:
+def _lo_hi(x: Any) -> str:
     return f"{float(np.min(x)):.2f}–{float(np.max(x)):.2f} N"
 
 

@@ -40,7 +40,7 @@ import types
 from collections.abc import Callable, Mapping
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import pandas as pd
 
@@ -79,11 +79,11 @@ def _sha(path: Path) -> str:
 
 
 class _StripDocstrings(ast.NodeTransformer):
-    def _strip(self, node):
+    def _strip(self, node: Any) -> Any:
         self.generic_visit(node)
-        body = getattr(node, "body", None)
-        if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
-                and isinstance(body[0].value.value, str):
+        body = getattr(node, "body", None) or []
+        first = body[0] if body else None
+        if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
             node.body = body[1:] or [ast.Pass()]
         return node
 
@@ -167,8 +167,8 @@ def _names(fn: Callable) -> set[str]:
     tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
     node = tree.body[0]
     body = node.body if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) else [node]
-    defaults = node.args.defaults + node.args.kw_defaults if isinstance(node, (ast.FunctionDef,
-                                                                                ast.AsyncFunctionDef)) else []
+    defaults: list[ast.expr | None] = ([*node.args.defaults, *node.args.kw_defaults]
+                                       if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) else [])
     return {n.id for part in list(body) + [d for d in defaults if d is not None] for n in ast.walk(part)
             if isinstance(n, ast.Name)}
 
@@ -197,7 +197,8 @@ def code_sources(fn: Callable) -> dict[str, str]:
         if f in seen:
             continue
         seen.add(f)
-        path = Path(inspect.getsourcefile(f)).resolve()
+        # a function of the package always has a source file (getsourcefile is None only for builtins)
+        path = Path(cast(str, inspect.getsourcefile(f))).resolve()
         out[f"{_rel(path)}:{f.__qualname__}"] = source_hash(inspect.getsource(f))
         for name in _names(f):
             obj = f.__globals__.get(name)
@@ -210,9 +211,9 @@ def code_sources(fn: Callable) -> dict[str, str]:
                 else:
                     modules.add(obj.__module__)
     for name in sorted({c for m in modules for c in module_closure(m)} - set(NOT_CODE)):
-        path = _module_file(name)
-        if path is not None:
-            out[_rel(path)] = source_hash(path.read_text(encoding="utf-8"))
+        mpath = _module_file(name)
+        if mpath is not None:
+            out[_rel(mpath)] = source_hash(mpath.read_text(encoding="utf-8"))
     return dict(sorted(out.items()))
 
 
@@ -315,7 +316,7 @@ class Checkpoints:
         The stage key; checkpoints live in ``stage_dir/.checkpoints/<key[:16]>/``.
     """
 
-    def __init__(self, stage_dir: Path, key: str, log=None):
+    def __init__(self, stage_dir: Path, key: str, log: Callable[[str], None] | None = None):
         self.stage_dir = Path(stage_dir)
         self.stage = self.stage_dir.name
         self.root = Path(stage_dir) / ".checkpoints"

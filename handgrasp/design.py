@@ -168,6 +168,7 @@ class FingerSpec:
         """The :class:`handgrasp.robot.FingerDesign` (signs, centres, tensions), or None with moment arms."""
         if self.signs is None:
             return None
+        assert self.centres is not None  # validated together with signs (read_design)
         return robot.FingerDesign(self.finger, self.signs, self.centres, self.tensions_N)
 
 
@@ -542,13 +543,12 @@ def _finger(rd: _Reader, finger: str, value: Any) -> FingerSpec:
                               links=links)
     except HandgraspError as exc:  # singular or nearly singular posture for this geometry
         raise rd.fail(f"{f}.posture_deg", f"{exc} (posture, links_m and contact geometry together)") from None
-    arrays = dict(links_m=links, posture_deg=posture, moment_arms_mm=arms, tensions_N=tensions, signs=signs,
-                  centres=centres, joint_diameters_mm=diameters)
-    for a in arrays.values():
+    for a in (links, posture, arms, tensions, signs, centres, diameters):
         if a is not None:
             a.setflags(write=False)
-    return FingerSpec(finger=f, contact_position=float(contact_position), contact_tilt_deg=float(contact_tilt),
-                      **arrays)
+    return FingerSpec(finger=f, links_m=links, posture_deg=posture, moment_arms_mm=arms, tensions_N=tensions,
+                      contact_position=float(contact_position), contact_tilt_deg=float(contact_tilt),
+                      signs=signs, centres=centres, joint_diameters_mm=diameters)
 
 
 # --------------------------------------------------------------------------------------------
@@ -642,11 +642,11 @@ def dump_design(design: Design, header: str | None = None) -> str:
 
 
 def _robot_forceset(spec: FingerSpec) -> ForceSet:
-    geometry = dict(posture=spec.posture_deg, contact_position=spec.contact_position,
-                    contact_tilt_deg=spec.contact_tilt_deg, links=spec.links_m)
     d = spec.robot_design()
     if d is not None:  # the library's own path, so equal designs give bit-identical numbers
-        return robot.finger_forceset(d, diameters_mm=spec.joint_diameters_mm, **geometry)
+        return robot.finger_forceset(d, diameters_mm=spec.joint_diameters_mm, posture=spec.posture_deg,
+                                     contact_position=spec.contact_position,
+                                     contact_tilt_deg=spec.contact_tilt_deg, links=spec.links_m)
     # moment arms given directly: the same construction as robot.finger_forceset with R read from the file
     _, P, Nl = robot.finger_jacobian(spec.finger, spec.posture_deg, contact_position=spec.contact_position,
                                      contact_tilt_deg=spec.contact_tilt_deg, links=spec.links_m)
@@ -686,7 +686,7 @@ def describe_direction(direction: npt.ArrayLike | None) -> str:
         return "none (degenerate grasp)"
     u = np.asarray(direction, dtype=float).reshape(-1)
     order = np.argsort(-np.abs(u))
-    parts = []
+    parts: list[str] = []
     for k in order:
         if abs(u[k]) < 0.3 and parts:  # name only the components that carry a real share of the direction
             break

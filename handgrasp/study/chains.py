@@ -130,7 +130,7 @@ class _Objective:
         return [Evaluation(float(q.value), float(fi.miv), float(ft.miv)) for q, (fi, ft) in zip(qs, pairs)]
 
 
-def _proposal(field: str, hand: dict, finger: str, cfg: Mapping[str, Any]):
+def _proposal(field: str, hand: dict, finger: str, cfg: Mapping[str, Any]) -> Callable[..., Any]:
     if field == "centres":
         return partial(propose_centres, sigma=centre_sigma(cfg["sigma_centres"]))
     total = float(np.sum(hand[finger]["tensions"]))

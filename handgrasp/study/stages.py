@@ -25,7 +25,7 @@ command line never reruns it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
 from typing import Any
@@ -106,7 +106,7 @@ def _crossover(ctx: StageContext) -> dict[str, Any]:
     return {"top_index": ti, "top_thumb": tt, "crossed": crossed, "selected": chosen}
 
 
-def _optimise(ctx: StageContext, stage: str, field: str, hands: list[Mapping[str, Any]]) -> dict[str, Any]:
+def _optimise(ctx: StageContext, stage: str, field: str, hands: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     base = {"cfg": ctx.cfg, "field": field, "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key,
             "progress": ctx.progress}
     members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}} for h in hands]

@@ -26,6 +26,7 @@ of Fig. 1e in :mod:`handgrasp.grasp`, its command line in :mod:`handgrasp.cli`.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -34,7 +35,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from . import datafiles
+from . import config, datafiles, published
 from .errors import DataFileError
 from .forceset import ForceSet
 from .quality import GraspQuality, grasp_quality
@@ -44,13 +45,11 @@ __all__ = [
     "THUMB_MUSCLES",
     "INDEX_SCALE",
     "THUMB_SCALE",
-    "INDEX_TENSION_SUM",
     "INDEX_SPECIMENS",
     "THUMB_SPECIMENS",
-    "THUMB_TENSION_SUM",
     "INDEX_JOINTS",
     "THUMB_JOINTS",
-    "PAPER",
+    "PAPER",  # noqa: F822 (module __getattr__ at the end: read on first use)
     "index_basis",
     "thumb_basis",
     "index_basis_sd",
@@ -86,12 +85,9 @@ THUMB_MUSCLES = ("AbPB", "AbPL", "ADDo", "ADDt", "DIO", "EPB", "EPL", "FPB", "FP
 INDEX_SCALE = 4.0
 #: P04 Table 1 gives vectors at F_MAX = 1/3 of maximal tension.
 THUMB_SCALE = 3.0
-#: Sum of maximal tensions (N): IJRR section 2.2 (764 N; 478 N, i.e. 477.9 N from P04).
-INDEX_TENSION_SUM = 764.0
 #: Cadaveric specimens behind the published means (VC00: 11 forefingers; P04: 13 thumbs).
 INDEX_SPECIMENS = 11
 THUMB_SPECIMENS = 13
-THUMB_TENSION_SUM = 477.9
 
 
 #: Joints in IJRR Table 1 order (rows of the robot's structure matrices).
@@ -113,10 +109,6 @@ THUMB_MOMENT_ROWS = (
     ("IP", ("FPL", "EPL")),
 )
 
-#: The paper's published human numbers (IJRR section 2.2, Fig. 9).
-PAPER = {"index_miv": 2.89, "thumb_miv": 5.37, "grasp_quality": 24.0,
-         "index_tension_sum": 764.0, "thumb_tension_sum": 478.0}
-
 #: ||(PLM, ULN, PRX)|| must agree with the printed ||F|| to this (N): the components are rounded to
 #: 0.1 N and the magnitudes averaged separately (largest printed difference: ADDt, 0.087 N).
 THUMB_NORM_TOL = 0.1
@@ -128,14 +120,22 @@ def _load(name: str, data_dir: str | Path | None) -> tuple[pd.DataFrame, dict[st
     return datafiles.load_table(name, data_dir)
 
 
-def _check_sum(path: Path, rec: Mapping[str, Any], tensions: np.ndarray, expected: float) -> None:
+def _check_sum(path: Path, rec: Mapping[str, Any], tensions: np.ndarray, finger: str) -> None:
+    """The file's maximal tensions add up to its provenance record's sum, and that to the IJRR's.
+
+    The IJRR prints the sums in whole newtons (764 N; 478 N for P04's 477.9 N), and the paper's
+    scenario uses them as the robot's tension sums (``tension_sum_<finger>`` of ``params/paper.yaml``,
+    :data:`handgrasp.config.TENSION_SUM`): the record's sum must round to that value.
+    """
     total = float(np.sum(tensions))
     declared = rec.get("tension_sum_N")
-    if not isinstance(declared, (int, float)) or not math.isclose(float(declared), expected, rel_tol=1e-12):
-        raise DataFileError(f"{path.name}: provenance tension_sum_N is {declared!r}; expected {expected} N")
-    if not math.isclose(total, expected, rel_tol=1e-9):
+    printed = float(config.TENSION_SUM[finger])
+    if not isinstance(declared, (int, float)) or round(float(declared)) != round(printed):
+        raise DataFileError(f"{path.name}: provenance tension_sum_N is {declared!r}; expected the IJRR's "
+                            f"{printed:g} N (tension_sum_{finger} of params/paper.yaml) to the newton")
+    if not math.isclose(total, float(declared), rel_tol=1e-9):
         raise DataFileError(f"{path.name}: maximal tensions sum to {total:.6g} N; the provenance record "
-                            f"and the IJRR say {expected} N")
+                            f"says {declared} N")
 
 
 def _check_scale(path: Path, rec: Mapping[str, Any], expected: float) -> None:
@@ -150,7 +150,7 @@ def _index_table(data_dir: str | Path | None = None) -> pd.DataFrame:
     path = datafiles.data_dir(data_dir) / "human_index_basis.csv"
     if tuple(df["alias"]) != INDEX_ALIASES:
         raise DataFileError(f"{path.name}: aliases are {list(df['alias'])}; expected {list(INDEX_ALIASES)}")
-    _check_sum(path, rec, df["F_max_N"].to_numpy(), INDEX_TENSION_SUM)
+    _check_sum(path, rec, df["F_max_N"].to_numpy(), "index")
     _check_scale(path, rec, INDEX_SCALE)
     return df
 
@@ -158,7 +158,7 @@ def _index_table(data_dir: str | Path | None = None) -> pd.DataFrame:
 def _thumb_table(data_dir: str | Path | None = None) -> pd.DataFrame:
     df, rec = _load("human_thumb_basis.csv", data_dir)
     path = datafiles.data_dir(data_dir) / "human_thumb_basis.csv"
-    _check_sum(path, rec, THUMB_SCALE * df["F_max_test_N"].to_numpy(), THUMB_TENSION_SUM)
+    _check_sum(path, rec, THUMB_SCALE * df["F_max_test_N"].to_numpy(), "thumb")
     _check_scale(path, rec, THUMB_SCALE)
     comp = np.linalg.norm(df[["plm_N", "uln_N", "prx_N"]].to_numpy(), axis=1)
     diff = np.abs(comp - df["norm_N"].to_numpy())
@@ -559,3 +559,31 @@ def rounding_half_units(data_dir: str | Path | None = None) -> tuple[np.ndarray,
     hi = np.array([[_half_unit(x) for x in it[c]] for c in ("fx_N", "fy_N", "fz_N", "tau_y_Nm")])
     ht = np.array([[_half_unit(x) for x in tt[c]] for c in ("plm_N", "uln_N", "prx_N")])
     return hi, ht
+
+
+# --------------------------------------------------------------------------------------------
+# The paper's human numbers, by the names the notebooks use.
+
+@functools.cache
+def _paper() -> dict[str, float]:
+    """The paper's human numbers, each read from its one home (nothing typed here).
+
+    The grasp quality (IJRR Fig. 9: 24.0 N) is the claim ``human_gq`` of ``data/paper_claims.csv``
+    (:func:`handgrasp.published.paper_value`); the MIVs (IJRR section 2.2: 2.89 / 5.37 N) and the
+    tension sums (764 / 478 N) are the values the paper's scenario takes from the IJRR for the robot's
+    MIV floors and tension sums (``params/paper.yaml``: :data:`handgrasp.config.MIV_FLOOR`,
+    :data:`handgrasp.config.TENSION_SUM`).
+    """
+    gq = published.paper_value("human_gq")
+    assert isinstance(gq, float)  # a single published value, not a range
+    return {"index_miv": float(config.MIV_FLOOR["index"]), "thumb_miv": float(config.MIV_FLOOR["thumb"]),
+            "grasp_quality": gq, "index_tension_sum": float(config.TENSION_SUM["index"]),
+            "thumb_tension_sum": float(config.TENSION_SUM["thumb"])}
+
+
+def __getattr__(name: str) -> Any:
+    # PAPER is read on first use (not at import: reading data/ must not be a side effect of importing
+    # the human model); ``human.PAPER["grasp_quality"]`` and ``from handgrasp.human import PAPER`` work.
+    if name == "PAPER":
+        return _paper()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

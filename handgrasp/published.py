@@ -14,6 +14,7 @@ each value was read and what is uncertain):
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ import pandas as pd
 from . import config, datafiles
 from .errors import DataFileError
 
-__all__ = ["fig6", "claims", "routings", "routing_signs", "routing_designs", "design_terminations",
+__all__ = ["fig6", "claims", "paper_value", "routings", "routing_signs", "routing_designs", "design_terminations",
            "fig9_tensions", "jmd_templates", "jmd_naive_2n", "DESIGN_CLASSES"]
 
 #: Tendon class of each drawn design (Fig. 7a: "very good" N+3 index; Fig. 7b: a "very bad" N+1).
@@ -73,6 +74,28 @@ def claims(data_dir: str | Path | None = None) -> pd.DataFrame:
             raise DataFileError(f"paper_claims.csv: row {i + 2}: claim {r['id']!r} needs exactly one of "
                                 "paper_value+key, paper_low/high+key_low/high, or (kind Q) a key alone")
     return df
+
+
+def paper_value(claim_id: str, data_dir: str | Path | None = None) -> float | tuple[float, float]:
+    """The published value of one claim of ``data/paper_claims.csv``: a float, or ``(low, high)``.
+
+    The one reading of a claim's number for the package (the human grasp quality of
+    :data:`handgrasp.human.PAPER` is claim ``human_gq``).
+
+    Raises
+    ------
+    KeyError
+        An unknown claim id (the message lists the known ones), or a qualitative claim (no number).
+    """
+    c = claims(data_dir).set_index("id")
+    if claim_id not in c.index:
+        raise KeyError(f"no claim {claim_id!r} in data/paper_claims.csv (known: {', '.join(c.index)})")
+    r = c.loc[claim_id]
+    if math.isfinite(float(r["paper_value"])):
+        return float(r["paper_value"])
+    if math.isfinite(float(r["paper_low"])):
+        return float(r["paper_low"]), float(r["paper_high"])
+    raise KeyError(f"claim {claim_id!r} has no published number (it is qualitative)")
 
 
 def routings(data_dir: str | Path | None = None) -> pd.DataFrame:

@@ -87,9 +87,9 @@ def tie_groups(values: npt.ArrayLike, rtol: float = RANK_RTOL) -> np.ndarray:
 def top_structures(
     designs: pd.DataFrame,
     finger: str,
-    k: int = 10,
+    k: int | None = None,
     *,
-    unique: bool = True,
+    unique: bool | None = None,
     signs_column: str | None = None,
     miv_column: str | None = None,
 ) -> pd.DataFrame:
@@ -102,13 +102,13 @@ def top_structures(
         (column ``signs_column``, default ``"<finger>_signs"``) and its MIV in N (column
         ``miv_column``, default ``"<finger>_miv"``); an optional ``"class"`` column is kept.
     finger : {"index", "thumb"}
-    k : int
-        How many matrices (paper: 10).
-    unique : bool
+    k : int or None
+        How many matrices; ``None`` = the scenario's ``n_top`` (paper: 10).
+    unique : bool or None
         Count a matrix drawn more than once (in several hand designs), or drawn again with its
         tendons in another order (:func:`canonical_signs`), once. Its MIV is the same each time
         (centred joints, equal tensions), so without this a duplicate could take two of the
-        ``k`` places. Default True.
+        ``k`` places. ``None`` = the scenario's ``unique_structures`` (paper: True).
 
     Returns
     -------
@@ -118,6 +118,10 @@ def top_structures(
     """
     if finger not in ("index", "thumb"):
         raise ParameterError(f"finger={finger!r} is not allowed: expected 'index' or 'thumb'")
+    if k is None:
+        k = int(config.PAPER["n_top"])
+    if unique is None:
+        unique = bool(config.PAPER["unique_structures"])
     if int(k) != k or k < 1:
         raise ParameterError(f"k={k!r} is not allowed: expected an integer ≥ 1")
     sc = signs_column or f"{finger}_signs"
@@ -182,17 +186,18 @@ def cross(
     return pd.DataFrame(rows)
 
 
-def select(crossed: pd.DataFrame, k: int = 10, *, require_floors: bool = True) -> pd.DataFrame:
+def select(crossed: pd.DataFrame, k: int | None = None, *, require_floors: bool | None = None) -> pd.DataFrame:
     """The ``k`` crossed hand designs with the highest grasp quality.
 
     Parameters
     ----------
     crossed : DataFrame
         Output of :func:`cross`.
-    k : int
-        How many designs go on to the optimisation (paper: 10).
-    require_floors : bool
-        Rank designs meeting both MIV floors ahead of those that do not (default True). The
+    k : int or None
+        How many designs go on to the optimisation; ``None`` = the scenario's ``n_designs`` (paper: 10).
+    require_floors : bool or None
+        Rank designs meeting both MIV floors ahead of those that do not (``None`` = the scenario's
+        ``require_floors``: True). The
         greedy chains only accept floor-meeting states, so a start below a floor could stall;
         with top-MIV matrices this almost never changes the selection. False = rank by GQ only.
 
@@ -200,6 +205,10 @@ def select(crossed: pd.DataFrame, k: int = 10, *, require_floors: bool = True) -
     -------
     DataFrame, ``k`` rows, best first, with a ``design`` column 0 … k−1.
     """
+    if k is None:
+        k = int(config.PAPER["n_designs"])
+    if require_floors is None:
+        require_floors = bool(config.PAPER["require_floors"])
     if int(k) != k or k < 1 or k > len(crossed):
         raise ParameterError(f"k={k!r} is not allowed: expected an integer in [1, {len(crossed)}]")
     _need(crossed, ["gq", "floors_met"], "select")

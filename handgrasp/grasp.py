@@ -61,20 +61,20 @@ class Contact:
     rotation: np.ndarray
 
 
-def pinch_contacts(ball_radius: float = 0.03) -> tuple[Contact, Contact]:
+def pinch_contacts(ball_radius: float | None = None) -> tuple[Contact, Contact]:
     """Index and thumb contacts of the antipodal pinch.
 
     Parameters
     ----------
-    ball_radius : float
-        r (m).
+    ball_radius : float or None
+        r (m); ``None`` = the paper scenario's (``params/paper.yaml``).
 
     Returns
     -------
     (Contact, Contact)
         index, thumb.
     """
-    r = float(ball_radius)
+    r = float(config.PAPER["ball_radius"] if ball_radius is None else ball_radius)
     ex, ey, ez = np.eye(3)
     index = Contact("index", r * ez, -ez, np.column_stack([-ez, ey, ex]))
     thumb = Contact("thumb", -r * ez, ez, np.column_stack([ez, ey, ex]))

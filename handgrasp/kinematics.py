@@ -82,8 +82,9 @@ JOINT_LIMITS = config.JOINT_LIMITS
 #: Default grasp posture (deg): the paper scenario's (``params/paper.yaml``; the human cadaver
 #: postures, since the paper does not publish the robot's).
 DEFAULT_POSTURE = {f: config.posture(f) for f in FINGERS}
-#: Default contact geometry: the end of the distal link, normal perpendicular to it.
-CONTACT_DEFAULT = {"contact_position": 1.0, "contact_tilt_deg": 0.0}
+#: Default contact geometry: the paper scenario's (``params/paper.yaml``: the end of the distal link,
+#: normal perpendicular to it). Every ``contact_position`` / ``contact_tilt_deg`` of ``None`` means these.
+CONTACT_DEFAULT = {k: float(config.PAPER[k]) for k in config.CONTACT_KEYS}
 #: Largest accepted condition number sigma_max / sigma_min of J_v. Beyond it the finger force set
 #: becomes needle-like (forces of order 1e3 x the weakest direction) and the posture is called singular.
 MAX_CONDITION = 1.0e3
@@ -131,14 +132,22 @@ def check_posture(finger: str, posture: npt.ArrayLike | None = None) -> np.ndarr
     return q
 
 
-def check_contact(contact_position: float = 1.0, contact_tilt_deg: float = 0.0) -> tuple[float, float]:
+def check_contact(contact_position: float | None = None, contact_tilt_deg: float | None = None
+                  ) -> tuple[float, float]:
     """Validate a contact geometry: position in (0, 1] of the distal link, tilt in [-60, 60] deg.
+
+    ``None`` is the paper scenario's value (:data:`CONTACT_DEFAULT`); every function taking a contact
+    geometry resolves it here.
 
     Raises
     ------
     ParameterError
         A value outside its range, or not a finite number.
     """
+    if contact_position is None:
+        contact_position = CONTACT_DEFAULT["contact_position"]
+    if contact_tilt_deg is None:
+        contact_tilt_deg = CONTACT_DEFAULT["contact_tilt_deg"]
     try:
         s, t = float(contact_position), float(contact_tilt_deg)
     except (TypeError, ValueError):
@@ -214,8 +223,8 @@ class Chain:
     contact_frame: np.ndarray
 
 
-def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
-                       contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None) -> Chain:
+def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float | None = None,
+                       contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> Chain:
     r"""Joint positions, axes, contact point and contact frame of a finger.
 
     Parameters
@@ -223,11 +232,12 @@ def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, con
     finger : {"index", "thumb"}
     posture : (N,) array_like or None
         Joint angles (deg), proximal -> distal; ``None`` = the default (cadaver) posture.
-    contact_position : float
+    contact_position : float or None
         Where the contact lies along the distal link, as a fraction of its length from its joint
-        (1 = the end of the link).
-    contact_tilt_deg : float
-        The contact normal turned about the distal lateral axis, toward the tip for positive angles.
+        (1 = the end of the link); ``None`` = the paper scenario's (:data:`CONTACT_DEFAULT`).
+    contact_tilt_deg : float or None
+        The contact normal turned about the distal lateral axis, toward the tip for positive angles;
+        ``None`` = the paper scenario's.
     links : (N,) array_like or None
         Link lengths (m); default :data:`LINK_AFTER_JOINT`.
 
@@ -286,8 +296,8 @@ def _jacobian_cached(finger: str, posture_key: tuple[float, ...], max_condition:
     return J
 
 
-def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
-                     contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None,
+def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float | None = None,
+                     contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None,
                      max_condition: float = MAX_CONDITION) -> np.ndarray:
     r"""Translational fingertip Jacobian ``J_v`` in the finger's contact frame.
 
@@ -369,10 +379,13 @@ PINCH_ROTATION = {
 }
 
 
-def grasp_placement(finger: str, posture: npt.ArrayLike | None = None, ball_radius: float = 0.03, *,
-                    contact_position: float = 1.0, contact_tilt_deg: float = 0.0,
+def grasp_placement(finger: str, posture: npt.ArrayLike | None = None, ball_radius: float | None = None, *,
+                    contact_position: float | None = None, contact_tilt_deg: float | None = None,
                     links: npt.ArrayLike | None = None) -> np.ndarray:
     """A finger's chain placed on the ball, for drawing (object frame, m).
+
+    ``ball_radius`` (m), ``contact_position`` and ``contact_tilt_deg``: ``None`` = the paper
+    scenario's (``params/paper.yaml``).
 
     The contact frame is put at the pinch contact (index ``(0, 0, +r)``, thumb ``(0, 0, -r)``) with its
     x axis (palmar normal) pointing at the ball centre. Only this contact geometry enters the grasp
@@ -386,6 +399,7 @@ def grasp_placement(finger: str, posture: npt.ArrayLike | None = None, ball_radi
     chain = forward_kinematics(finger, posture, contact_position=contact_position,
                                contact_tilt_deg=contact_tilt_deg, links=links)
     Q = PINCH_ROTATION[finger]
-    contact = np.array([0.0, 0.0, ball_radius if finger == "index" else -ball_radius])
+    r = float(config.PAPER["ball_radius"]) if ball_radius is None else ball_radius
+    contact = np.array([0.0, 0.0, r if finger == "index" else -r])
     local = (chain.points - chain.tip) @ chain.contact_frame  # rows in contact coordinates
     return contact + local @ Q.T

@@ -80,18 +80,22 @@ class Evaluation(NamedTuple):
     miv_thumb: float
 
 
-def centre_sigma(sigma_fraction: float = 0.02) -> float:
+def centre_sigma(sigma_fraction: float | None = None) -> float:
     """Step-size of the joint-centre proposal in normalised ``u`` units.
 
     The paper's σ is ``sigma_fraction`` of the joint diameter ``D``; ``u`` maps ``D`` onto
     the interval ``[−1, 1]`` of length 2, so ``σ_u = 2 · sigma_fraction`` whatever the joint.
+    ``None`` = the scenario's ``sigma_centres`` (``params/paper.yaml``: 0.02).
     """
-    return 2.0 * float(sigma_fraction)
+    return 2.0 * float(config.PAPER["sigma_centres"] if sigma_fraction is None else sigma_fraction)
 
 
-def tension_sigma(total: float, sigma_fraction: float = 0.02) -> float:
-    """Step-size (N) of the tension proposal: ``sigma_fraction`` of the tension sum ``S`` (N)."""
-    return float(sigma_fraction) * float(total)
+def tension_sigma(total: float, sigma_fraction: float | None = None) -> float:
+    """Step-size (N) of the tension proposal: ``sigma_fraction`` of the tension sum ``S`` (N).
+
+    ``None`` = the scenario's ``sigma_tensions`` (``params/paper.yaml``: 0.02).
+    """
+    return float(config.PAPER["sigma_tensions"] if sigma_fraction is None else sigma_fraction) * float(total)
 
 
 def reflect(x: npt.ArrayLike, low: npt.ArrayLike, high: npt.ArrayLike) -> np.ndarray:
@@ -176,7 +180,7 @@ def project_sum(F: npt.ArrayLike, total: float) -> np.ndarray:
     return F - (F.sum() - float(total)) / F.size
 
 
-def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float = 0.04,
+def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float | None = None,
                     bounds: tuple[float, float] = CENTRE_BOUNDS) -> tuple[np.ndarray, bool]:
     r"""Step-1 proposal: all joint centres at once, ``u' = reflect(u + N(0, σ²))``.
 
@@ -186,8 +190,9 @@ def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float 
         Current normalised joint centres.
     rng : numpy.random.Generator
         The chain's own stream.
-    sigma : float
-        Standard deviation in ``u`` units (default 0.04 = 2 % of the joint diameter).
+    sigma : float or None
+        Standard deviation in ``u`` units; ``None`` = :func:`centre_sigma` of the scenario's
+        ``sigma_centres`` (0.04 = 2 % of the joint diameter).
     bounds : (float, float)
         Allowed interval of ``u``.
 
@@ -207,7 +212,7 @@ def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float 
     (:func:`reflect`; book § methods-mcmc).
     """
     u = np.asarray(u, dtype=float)
-    step = rng.normal(0.0, sigma, size=u.shape)
+    step = rng.normal(0.0, centre_sigma() if sigma is None else sigma, size=u.shape)
     return reflect(u + step, bounds[0], bounds[1]), True
 
 
@@ -217,8 +222,8 @@ def propose_tensions(
     *,
     total: float,
     sigma: float,
-    nonnegativity: str = "iterate",
-    max_rounds: int = 50,
+    nonnegativity: str | None = None,
+    max_rounds: int | None = None,
 ) -> tuple[np.ndarray, bool]:
     r"""Step-2 proposal: normal step, reflection into ``[0, S]^n``, projection onto ``Σ F = S``.
 
@@ -245,9 +250,11 @@ def propose_tensions(
         Tension sum ``S`` (N).
     sigma : float
         Standard deviation of each component's step (N), e.g. ``0.02 · S``.
-    nonnegativity : {"iterate", "reject"}
-    max_rounds : int
-        Cap on reflection/projection rounds for ``"iterate"``.
+    nonnegativity : {"iterate", "reject"} or None
+        ``None`` = the scenario's ``nonnegativity`` (``params/paper.yaml``: ``"iterate"``).
+    max_rounds : int or None
+        Cap on reflection/projection rounds for ``"iterate"``; ``None`` = the scenario's
+        ``max_rounds`` (50).
 
     Returns
     -------
@@ -269,6 +276,10 @@ def propose_tensions(
     :math:`F' \leftarrow \Pi(\operatorname{reflect}_{[0, S]^n}(F'))` up to ``max_rounds`` times
     until it is (book § methods-mcmc).
     """
+    if nonnegativity is None:
+        nonnegativity = str(config.PAPER["nonnegativity"])
+    if max_rounds is None:
+        max_rounds = int(config.PAPER["max_rounds"])
     if nonnegativity not in NONNEGATIVITY:
         raise ParameterError(f"nonnegativity={nonnegativity!r} is not allowed: expected one of {NONNEGATIVITY}")
     F = np.asarray(F, dtype=float)
@@ -287,7 +298,7 @@ def propose_tensions(
 
 
 def accepts(
-    candidate: Evaluation, current: Evaluation, floors: tuple[float, float], min_gain: float = 1e-9
+    candidate: Evaluation, current: Evaluation, floors: tuple[float, float], min_gain: float | None = None
 ) -> bool:
     r"""Greedy acceptance: GQ higher by more than ``min_gain`` (relative) and both MIV floors met.
 
@@ -296,7 +307,7 @@ def accepts(
     proposal on a plateau would be accepted or not by the last bit of round-off, so
     the whole chain would depend on floating-point details of the engine.  A
     relative threshold of 1e-9 is far above round-off (1e-15) and far below any
-    physically meaningful gain.
+    physically meaningful gain. ``None`` = the scenario's ``min_relative_gain``.
 
     Notes
     -----
@@ -311,6 +322,8 @@ def accepts(
         \ \wedge\ \mathrm{MIV}_{\mathrm{index}, c} \ge \underline m_{\mathrm{index}}
         \ \wedge\ \mathrm{MIV}_{\mathrm{thumb}, c} \ge \underline m_{\mathrm{thumb}}.
     """
+    if min_gain is None:
+        min_gain = float(config.PAPER["min_relative_gain"])
     return bool(
         candidate.value > current.value + min_gain * abs(current.value)
         and candidate.miv_index >= floors[0]
@@ -424,8 +437,8 @@ def run_chain(
     floors: tuple[float, float] = (config.MIV_FLOOR["index"], config.MIV_FLOOR["thumb"]),
     resume: Mapping[str, Any] | None = None,
     checkpoint: Callable[[dict[str, Any]], None] | None = None,
-    checkpoint_every: int = 0,
-    min_gain: float = 1e-9,
+    checkpoint_every: int | None = None,
+    min_gain: float | None = None,
 ) -> Chain:
     """Run one greedy MCMC chain and return its full trace.
 
@@ -450,10 +463,11 @@ def run_chain(
         bit-identical to an uninterrupted one.
     checkpoint : callable, optional
         Called with a JSON-serialisable dict every ``checkpoint_every`` iterations.
-    checkpoint_every : int
-        0 = never.
-    min_gain : float
-        Smallest relative GQ rise that counts as an improvement (see :func:`accepts`).
+    checkpoint_every : int or None
+        0 = never; ``None`` = the scenario's ``checkpoint_every`` (no effect on the results).
+    min_gain : float or None
+        Smallest relative GQ rise that counts as an improvement (see :func:`accepts`); ``None`` =
+        the scenario's ``min_relative_gain``.
 
     Returns
     -------
@@ -499,8 +513,8 @@ def run_chains(
     *,
     floors: tuple[float, float] = (config.MIV_FLOOR["index"], config.MIV_FLOOR["thumb"]),
     checkpoint: Callable[[list[dict[str, Any]]], None] | None = None,
-    checkpoint_every: int = 0,
-    min_gain: float = 1e-9,
+    checkpoint_every: int | None = None,
+    min_gain: float | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> list[Chain]:
     """Advance many independent greedy chains together, scoring each iteration's proposals in one call.
@@ -535,6 +549,10 @@ def run_chains(
     its own evaluations, so each chain equals :func:`run_chain` on its own whatever the other
     members are; only the grouping of the evaluations into calls changes.
     """
+    if checkpoint_every is None:
+        checkpoint_every = int(config.PAPER["checkpoint_every"])
+    if min_gain is None:
+        min_gain = float(config.PAPER["min_relative_gain"])
     for s in specs:
         if int(s.n_iter) != s.n_iter or s.n_iter < 0:
             raise ParameterError(f"n_iter={s.n_iter!r} is not allowed: expected an integer ≥ 0")
@@ -680,7 +698,7 @@ def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *,
     return out
 
 
-def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_gain: float = 1e-9,
+def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_gain: float | None = None,
                     by: tuple[str, ...] = ("design", "finger")) -> dict[str, Any]:
     r"""What the proposals of greedy chains met: acceptance, floor-only rejections, plateaus.
 
@@ -705,8 +723,8 @@ def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_ga
         value of ``by``.
     floors : (float, float)
         The MIV floors (N) the chains were run with.
-    min_gain : float
-        The chains' ``min_relative_gain``.
+    min_gain : float or None
+        The chains' ``min_relative_gain``; ``None`` = the scenario's.
     by : tuple of str
         Columns that identify one chain.
 
@@ -723,6 +741,8 @@ def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_ga
     ParameterError
         A column is missing or a chain's accepted flags disagree with its GQ trace.
     """
+    if min_gain is None:
+        min_gain = float(config.PAPER["min_relative_gain"])
     need = {"iteration", "accepted", "valid", "gq", "gq_proposal", "miv_index_proposal", "miv_thumb_proposal", *by}
     missing = sorted(need - set(chains.columns))
     if missing:
@@ -770,12 +790,12 @@ def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_ga
 
 def two_tendon_demo(
     *,
-    total: float = 100.0,
-    arms_mm: tuple[float, float] = (13.2, 7.77),
-    start: tuple[float, float] = (0.9, 0.1),
-    sigma_fraction: float = 0.1,
-    n_iter: int = 30,
-    seed: int = 5,
+    total: float | None = None,
+    arms_mm: tuple[float, float] | None = None,
+    start: tuple[float, float] | None = None,
+    sigma_fraction: float | None = None,
+    n_iter: int | None = None,
+    seed: int | None = None,
 ) -> tuple[Chain, np.ndarray]:
     """The step-2 chain on a two-tendon, one-joint example (IJRR Fig. 5), every sub-step recorded.
 
@@ -784,18 +804,23 @@ def two_tendon_demo(
     ``arms_mm`` (default the human MCP extremes, 13.2 and 7.77 mm). Its maximum on the sum line
     ``F_1 + F_2 = S`` is at ``F_1 = S r^- / (r^+ + r^-)``. No MIV floor applies.
 
+    Every parameter left ``None`` is the scenario's value of the Fig. 5 page (``params/paper.yaml``):
+    ``tension_demo_total``, ``tension_demo_flexor_arm_mm`` / ``tension_demo_extensor_arm_mm``,
+    ``(tension_demo_start, 1 - tension_demo_start)``, ``tension_demo_sigma``,
+    ``tension_demo_iterations`` and ``tension_demo_seed``.
+
     Parameters
     ----------
-    total : float
+    total : float or None
         Tension sum S (N).
-    arms_mm : (float, float)
+    arms_mm : (float, float) or None
         Flexor and extensor moment arms (mm).
-    start : (float, float)
+    start : (float, float) or None
         Starting tensions as fractions of S (summing to 1).
-    sigma_fraction : float
+    sigma_fraction : float or None
         Step size as a fraction of S (larger than the paper's 2 % so the steps are visible).
-    n_iter : int
-    seed : int
+    n_iter : int or None
+    seed : int or None
 
     Returns
     -------
@@ -805,6 +830,15 @@ def two_tendon_demo(
         For each iteration: the raw perturbed point, the point after reflection into
         ``[0, S]^2`` and after projection onto the sum line (= the chain's proposal).
     """
+    P = config.PAPER
+    total = float(P["tension_demo_total"]) if total is None else total
+    arms_mm = _demo_arms() if arms_mm is None else arms_mm
+    if start is None:
+        f0 = float(P["tension_demo_start"])
+        start = (f0, 1.0 - f0)
+    sigma_fraction = float(P["tension_demo_sigma"]) if sigma_fraction is None else sigma_fraction
+    n_iter = int(P["tension_demo_iterations"]) if n_iter is None else n_iter
+    seed = int(P["tension_demo_seed"]) if seed is None else seed
     r = np.asarray(arms_mm, dtype=float) * 1e-3
     recorded: list[np.ndarray] = []
 
@@ -823,8 +857,15 @@ def two_tendon_demo(
     return chain, np.array(recorded).reshape(n_iter, 3, 2)
 
 
-def two_tendon_optimum(total: float = 100.0, arms_mm: tuple[float, float] = (13.2, 7.77)) -> float:
+def _demo_arms() -> tuple[float, float]:
+    """The Fig. 5 example's flexor and extensor moment arms (mm), from the scenario."""
+    return (float(config.PAPER["tension_demo_flexor_arm_mm"]), float(config.PAPER["tension_demo_extensor_arm_mm"]))
+
+
+def two_tendon_optimum(total: float | None = None, arms_mm: tuple[float, float] | None = None) -> float:
     r"""F_1 (N) maximising ``min(F_1 r^+, F_2 r^-)`` on ``F_1 + F_2 = S`` (see :func:`two_tendon_demo`).
+
+    ``None`` = the scenario's ``tension_demo_total`` and moment arms, as in :func:`two_tendon_demo`.
 
     Notes
     -----
@@ -835,5 +876,7 @@ def two_tendon_optimum(total: float = 100.0, arms_mm: tuple[float, float] = (13.
         F_1^* = \operatorname*{arg\,max}_{0 \le F_1 \le S} \min\big(F_1 r^+,\ (S - F_1) r^-\big)
               = \frac{S\, r^-}{r^+ + r^-}.
     """
-    rp, rm = (float(a) for a in arms_mm)
+    if total is None:
+        total = float(config.PAPER["tension_demo_total"])
+    rp, rm = (float(a) for a in (_demo_arms() if arms_mm is None else arms_mm))
     return float(total) * rm / (rp + rm)

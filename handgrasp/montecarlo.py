@@ -60,7 +60,7 @@ _BLOCK = 64
 _SUB = 2
 
 
-def draw_admissible(template: np.ndarray, rng: np.random.Generator, *, null_test: str = "lp",
+def draw_admissible(template: np.ndarray, rng: np.random.Generator, *, null_test: str | None = None,
                     max_draws: int = 1_000_000) -> tuple[np.ndarray, int]:
     r"""Fill a template with random +-1 until the result is admissible.
 
@@ -68,7 +68,8 @@ def draw_admissible(template: np.ndarray, rng: np.random.Generator, *, null_test
     ----------
     template : (N, m) 0/1 array
     rng : numpy.random.Generator
-    null_test : {"lp", "linprog", "svd"}
+    null_test : {"lp", "linprog", "svd"} or None
+        ``None`` = the scenario's ``null_test`` (:func:`handgrasp.structure.is_admissible_batch`).
     max_draws : int
         Give up (ParameterError) after this many draws: the template admits (almost) nothing.
 
@@ -116,7 +117,7 @@ def draw_admissible(template: np.ndarray, rng: np.random.Generator, *, null_test
 
 
 def draw_admissible_many(templates: Sequence[np.ndarray], rngs: Sequence[np.random.Generator], *,
-                         null_test: str = "lp", max_draws: int = 1_000_000) -> list[tuple[np.ndarray, int]]:
+                         null_test: str | None = None, max_draws: int = 1_000_000) -> list[tuple[np.ndarray, int]]:
     """:func:`draw_admissible` of many (template, stream) pairs at once: each result is its own draw's.
 
     Every pair draws its blocks of 64 fills from its own stream exactly as :func:`draw_admissible`
@@ -329,7 +330,7 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
     return df
 
 
-def admissibility_trace(template: npt.ArrayLike, rng: np.random.Generator, *, null_test: str = "lp",
+def admissibility_trace(template: npt.ArrayLike, rng: np.random.Generator, *, null_test: str | None = None,
                         max_draws: int = 100_000) -> list[dict[str, Any]]:
     """Every draw of :func:`draw_admissible`'s sequence up to the first admissible one, with verdicts.
 

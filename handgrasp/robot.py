@@ -206,7 +206,7 @@ class FingerDesign:
 
 @lru_cache(maxsize=256)
 def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
-                    contact: tuple[float, float] = (1.0, 0.0),
+                    contact: tuple[float, float],
                     links: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key),
                                     contact_position=contact[0], contact_tilt_deg=contact[1], links=links)
@@ -217,12 +217,13 @@ def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
     return J, P, Nl
 
 
-def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
-                    contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None
+def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float | None = None,
+                    contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg), contact geometry and link lengths (m), cached.
 
-    ``links`` = None keeps the Shadow link lengths (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`).
+    ``links`` = None keeps the Shadow link lengths (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`);
+    ``contact_position`` / ``contact_tilt_deg`` = None the paper scenario's contact geometry.
     """
     key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
     # None stays None in the cache key, so the default path is exactly the one without links
@@ -231,8 +232,8 @@ def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contac
 
 
 def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = None,
-                    diameters_mm: npt.ArrayLike | None = None, contact_position: float = 1.0,
-                    contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None) -> ForceSet:
+                    diameters_mm: npt.ArrayLike | None = None, contact_position: float | None = None,
+                    contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> ForceSet:
     r"""Finger force set of a robotic finger design.
 
     Parameters
@@ -242,9 +243,10 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
         Joint angles (deg); default :data:`handgrasp.kinematics.DEFAULT_POSTURE`.
     diameters_mm : (N,) array_like or None
         Joint diameters (mm); default IJRR Table 1.
-    contact_position, contact_tilt_deg : float
-        Contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); default the end of the
-        distal link, normal perpendicular to it.
+    contact_position, contact_tilt_deg : float or None
+        Contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); ``None`` = the paper
+        scenario's (:data:`handgrasp.kinematics.CONTACT_DEFAULT`: the end of the distal link, normal
+        perpendicular to it).
     links : (N,) array_like or None
         Link lengths (m), one after each joint; default the Shadow lengths
         (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`).
@@ -283,8 +285,8 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
 
 
 def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike | None = None,
-                     diameters_mm: npt.ArrayLike | None = None, contact_position: float = 1.0,
-                     contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None) -> list[ForceSet]:
+                     diameters_mm: npt.ArrayLike | None = None, contact_position: float | None = None,
+                     contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> list[ForceSet]:
     """Finger force sets of many designs of one finger in one posture, each equal to :func:`finger_forceset`.
 
     Parameters
@@ -327,7 +329,7 @@ def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike 
 
 def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
                  index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
-                 contact_position: float = 1.0, contact_tilt_deg: float = 0.0,
+                 contact_position: float | None = None, contact_tilt_deg: float | None = None,
                  index_links: npt.ArrayLike | None = None, thumb_links: npt.ArrayLike | None = None,
                  **grasp_kwargs: Any) -> tuple[GraspQuality, float, float]:
     """Grasp quality of the index-thumb pinch of two robotic finger designs.
@@ -337,8 +339,8 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
     index_design, thumb_design : FingerDesign
     index_posture, thumb_posture : array_like or None
         Joint angles (deg); defaults are the cadaver postures.
-    contact_position, contact_tilt_deg : float
-        Contact geometry of both fingers (:func:`finger_forceset`).
+    contact_position, contact_tilt_deg : float or None
+        Contact geometry of both fingers (:func:`finger_forceset`); ``None`` = the paper scenario's.
     index_links, thumb_links : array_like or None
         Link lengths (m) of each finger (:func:`finger_forceset`); defaults are the Shadow lengths.
     **grasp_kwargs

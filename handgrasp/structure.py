@@ -571,18 +571,21 @@ def _svd_ok(R: npt.ArrayLike) -> bool:
     return bool(_svd_ok_batch(np.asarray(R, dtype=float)[None])[0])
 
 
-def is_admissible_batch(R: npt.ArrayLike, *, null_test: str = "lp") -> np.ndarray:
+def is_admissible_batch(R: npt.ArrayLike, *, null_test: str | None = None) -> np.ndarray:
     """Vectorised :func:`is_admissible` over a stack of matrices.
 
     Parameters
     ----------
     R : (B, N, m) or (N, m) array_like
-    null_test : {"lp", "linprog", "svd"}
+    null_test : {"lp", "linprog", "svd"} or None
+        ``None`` = the scenario's ``null_test`` (``params/paper.yaml``: ``"lp"``).
 
     Returns
     -------
     (B,) bool array
     """
+    if null_test is None:
+        null_test = str(config.PAPER["null_test"])
     if null_test not in NULL_TESTS:
         raise ParameterError(f"null_test must be one of {NULL_TESTS}, got {null_test!r}")
     A = _check_R(R)
@@ -601,17 +604,18 @@ def is_admissible_batch(R: npt.ArrayLike, *, null_test: str = "lp") -> np.ndarra
     return ok
 
 
-def is_admissible(R: npt.ArrayLike, *, null_test: str = "lp") -> bool:
+def is_admissible(R: npt.ArrayLike, *, null_test: str | None = None) -> bool:
     r"""Lee & Tsai admissibility of a structure (sign or moment-arm) matrix, numerically.
 
     Parameters
     ----------
     R : (N, m) array_like
         Sign matrix (-1/0/+1) or moment-arm matrix; rows = joints, columns = tendons.
-    null_test : {"lp", "linprog", "svd"}
-        Test of "a strictly positive null vector exists": ``"lp"`` (default) = feasibility of
-        ``{x >= 1, R x = 0}`` by the exact LP-free positive-spanning test; ``"linprog"`` = the same by
-        scipy ``linprog``; ``"svd"`` = the paper-literal "an SVD null-space basis vector has one sign".
+    null_test : {"lp", "linprog", "svd"} or None
+        Test of "a strictly positive null vector exists" (``None`` = the scenario's: ``"lp"``):
+        ``"lp"`` = feasibility of ``{x >= 1, R x = 0}`` by the exact LP-free positive-spanning test;
+        ``"linprog"`` = the same by scipy ``linprog``; ``"svd"`` = the paper-literal "an SVD
+        null-space basis vector has one sign".
 
     Returns
     -------
@@ -638,19 +642,22 @@ def is_admissible(R: npt.ArrayLike, *, null_test: str = "lp") -> bool:
     return bool(is_admissible_batch(A, null_test=null_test)[0])
 
 
-def admissibility_conditions(R: npt.ArrayLike, *, null_test: str = "lp") -> list[Condition]:
+def admissibility_conditions(R: npt.ArrayLike, *, null_test: str | None = None) -> list[Condition]:
     """The three Lee & Tsai conditions, each evaluated (numerically) with a detail message.
 
     Parameters
     ----------
     R : (N, m) array_like
-    null_test : {"lp", "linprog", "svd"}
+    null_test : {"lp", "linprog", "svd"} or None
+        ``None`` = the scenario's ``null_test``.
 
     Returns
     -------
     list of Condition
         ``rank``, ``row_signs``, ``positive_null_vector`` (in this order).
     """
+    if null_test is None:
+        null_test = str(config.PAPER["null_test"])
     A = _check_R(R)
     if A.shape[0] != 1:
         raise ParameterError("admissibility_conditions takes one (N, m) matrix")
@@ -678,7 +685,7 @@ def admissibility_conditions(R: npt.ArrayLike, *, null_test: str = "lp") -> list
     ]
 
 
-def check_admissible(R: npt.ArrayLike, *, null_test: str = "lp", what: str = "structure matrix") -> None:
+def check_admissible(R: npt.ArrayLike, *, null_test: str | None = None, what: str = "structure matrix") -> None:
     """Raise :class:`InadmissibleError` naming the failed condition(s) unless R is admissible.
 
     Returns

@@ -11,7 +11,11 @@ the command line (``-p NAME VALUE``), papermill (``-p``/``-f``) or a function ca
 The library takes its defaults from the paper's scenario, :data:`PAPER`: change
 ``params/paper.yaml`` and every default follows. Modules read them through the helpers below
 (:func:`grasp_defaults`, :data:`MIV_FLOOR`, :data:`TENSION_SUM`, :func:`posture`,
-:func:`terminations`) rather than typing numbers.
+:func:`terminations`) rather than typing numbers: a library parameter named after a scenario
+parameter defaults to ``None`` (= this scenario's value, resolved where the value is checked) or to
+a value read from here, never to a literal (``tests/test_single_source.py``). What the paper
+*prints* (its claims, figure statistics, routings) is read from ``data/`` through
+:mod:`handgrasp.published`.
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ repos:
         language: system
         types: [python]
       - id: mypy
-        name: mypy (the mathematical core, see [tool.mypy] in pyproject.toml)
+        name: mypy (the whole package, see [tool.mypy] in pyproject.toml)
         entry: .venv/bin/mypy
         language: system
         pass_filenames: false

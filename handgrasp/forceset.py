@@ -141,7 +141,15 @@ def hpsm(G: npt.ArrayLike, abs_tol: float = HPSM_ABS_TOL) -> tuple[np.ndarray, n
     # subsets in one stacked determinant call.
     minors = np.transpose(Gs[rows][:, :, subsets], (0, 2, 1, 3))  # (n, S, n-1, n-1)
     with np.errstate(divide="ignore", invalid="ignore"):  # singular minors give det 0: fine
-        c = (np.linalg.det(minors) * signs[:, None]).T  # (S, n)
+        dets = np.linalg.det(minors)  # (n, S)
+    return _hpsm_rows(dets, signs, G, Gs, abs_tol)
+
+
+def _hpsm_rows(dets: np.ndarray, signs: np.ndarray, G: np.ndarray, Gs: np.ndarray, abs_tol: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hpsm`'s normals and offsets from the signed minors ``dets`` (n, S) of the scaled ``Gs``."""
+    n = G.shape[0]
+    c = (dets * signs[:, None]).T  # (S, n)
     gmax = np.max(np.linalg.norm(Gs, axis=0))
     norm = np.linalg.norm(c, axis=1)
     keep = norm > abs_tol * gmax ** (n - 1)
@@ -149,6 +157,20 @@ def hpsm(G: npt.ArrayLike, abs_tol: float = HPSM_ABS_TOL) -> tuple[np.ndarray, n
     c = np.vstack([c, -c])
     h = np.maximum(c @ G, 0.0).sum(axis=1)
     return c, h
+
+
+def _slice_rows(c: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The force rows ``(normals, offsets)`` of the zonotope's H-representation ``(c, h)`` at ``z = (f, 0)``.
+
+    None when no row has a force part (a numerically flat force set). Rows with ``c_f = 0`` read
+    ``0 <= h(c)``, which always holds (``h >= 0``): dropped.
+    """
+    cf = c[:, :3]
+    nf = np.linalg.norm(cf, axis=1)
+    if nf.size == 0 or nf.max() == 0.0:
+        return None
+    keep = nf > 1e-12 * nf.max()
+    return cf[keep] / nf[keep, None], h[keep] / nf[keep]
 
 
 @functools.lru_cache(maxsize=64)
@@ -426,16 +448,11 @@ class ForceSet:
             reason = (f"empty interior: rank [A; C] = {rank} < {3 + k}, "
                       "the force set lies in a plane, line or point")
             return cls._flat(A, C, Ceff, reason, fscale)
-        c, h = hpsm(G)
-        cf = c[:, :3]
-        nf = np.linalg.norm(cf, axis=1)
-        if nf.size == 0 or nf.max() == 0.0:
+        rows_ = _slice_rows(*hpsm(G))
+        if rows_ is None:
             return cls._flat(A, C, Ceff, "empty interior: no facet normal survives the rank "
                              "threshold (numerically flat force set)", fscale)
-        # Rows with c_f = 0 read 0 <= h(c), which always holds (h >= 0): drop them.
-        keep = nf > 1e-12 * nf.max()
-        normals = cf[keep] / nf[keep, None]
-        offsets = h[keep] / nf[keep]
+        normals, offsets = rows_
         miv = float(offsets.min())
         if miv > 1e-12 * fscale:
             return cls(_readonly(A), None if C is None else _readonly(C), _readonly(normals),
@@ -628,22 +645,11 @@ def forcesets_from_basis(As: Sequence[npt.ArrayLike], Cs: Sequence[npt.ArrayLike
             if not full[t] or subsets.size == 0:
                 out[i] = ForceSet.from_basis(As[i], Cs[i])
                 continue
-            G, Gs = G3[t], Gs3[t]
-            c = (dets[t] * signs[:, None]).T
-            gmax = np.max(np.linalg.norm(Gs, axis=0))
-            norm = np.linalg.norm(c, axis=1)
-            keep = norm > HPSM_ABS_TOL * gmax ** (n - 1)
-            c = c[keep] / norm[keep, None]
-            c = np.vstack([c, -c])
-            h = np.maximum(c @ G, 0.0).sum(axis=1)
-            cf = c[:, :3]
-            nf = np.linalg.norm(cf, axis=1)
-            if nf.size == 0 or nf.max() == 0.0:
+            rows_ = _slice_rows(*_hpsm_rows(dets[t], signs, G3[t], Gs3[t], HPSM_ABS_TOL))
+            if rows_ is None:
                 out[i] = ForceSet.from_basis(As[i], Cs[i])
                 continue
-            keep = nf > 1e-12 * nf.max()
-            normals = cf[keep] / nf[keep, None]
-            offsets = h[keep] / nf[keep]
+            normals, offsets = rows_
             miv = float(offsets.min())
             if not miv > 1e-12 * fscale:
                 out[i] = ForceSet.from_basis(As[i], Cs[i])  # origin on the boundary or flat: exact path

@@ -31,6 +31,7 @@ weakest direction attaining the same r_ball.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Iterable, Sequence
 from typing import Any, cast
 
@@ -163,13 +164,24 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             if id(fs) not in slot:
                 slot[id(fs)] = len(fingers)
                 fingers.append(fs)
-    if _QHULL_FREE_S3:
-        hulls: list[s3batch.S3Hull | None] = s3batch.contact_sets(fingers, friction_pyramid(mu, K, cone))
-    else:
-        hulls = [None] * len(fingers)
-    full = _full_rank(hulls)
-    errors: dict[int, Exception] = {}
+    # a finger's S3 is computed once per ForceSet (_S3_MEMO), so a chain's fixed finger is not redone
+    memo_key = (mu, K, cone)
+    hulls: list[s3batch.S3Hull | None] = [None] * len(fingers)
+    full = np.zeros(len(fingers), dtype=bool)
+    fresh = []
     for n, fs in enumerate(fingers):
+        kept = _s3_memo(fs).get(memo_key)
+        if kept is None:
+            fresh.append(n)
+        else:
+            hulls[n], full[n] = kept
+    if fresh and _QHULL_FREE_S3:
+        for n, h in zip(fresh, s3batch.contact_sets([fingers[n] for n in fresh], friction_pyramid(mu, K, cone))):
+            hulls[n] = h
+        full[fresh] = _full_rank([hulls[n] for n in fresh])
+    errors: dict[int, Exception] = {}
+    for n in fresh:
+        fs = fingers[n]
         # Qhull (exactly grasp_quality's S3) where the vectorised S3 was not certified, and where
         # it has no interior, so that the degenerate reason or the Qhull error is grasp_quality's
         if hulls[n] is None or not full[n]:
@@ -179,6 +191,8 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             except Exception as exc:  # raised below only where grasp_quality would raise it
                 errors[n] = exc
                 hulls[n] = None
+                continue
+        _s3_memo(fs)[memo_key] = (hulls[n], bool(full[n]))
     ok_pairs: list[tuple[int, int, int]] = []
     for k in todo:
         si, st = slot[id(items[k][0])], slot[id(items[k][1])]
@@ -213,6 +227,21 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             else:
                 result(k, float(rb[n]), float(vol[n]), wd[n], None)
     return cast("list[GraspQuality]", out)
+
+
+#: The S3 hulls already computed per finger force set, by (mu, cone sides, cone kind): a function of the
+#: finger and the pyramid alone (ForceSets are immutable), kept while the ForceSet lives, as
+#: :data:`handgrasp.quality._BLOCKS` keeps the per-pair path's blocks.
+_S3_MEMO: weakref.WeakKeyDictionary[ForceSet, dict[tuple[float, int, str], tuple[s3batch.S3Hull | None, bool]]] = \
+    weakref.WeakKeyDictionary()
+
+
+def _s3_memo(fs: ForceSet) -> dict[tuple[float, int, str], tuple[s3batch.S3Hull | None, bool]]:
+    """The S3 hulls already computed for ``fs``."""
+    memo = _S3_MEMO.get(fs)
+    if memo is None:
+        memo = _S3_MEMO[fs] = {}
+    return memo
 
 
 #: Largest number of pairs evaluated in one padded chunk, and the largest ratio of boundary

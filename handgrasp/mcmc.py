@@ -25,7 +25,7 @@ cheap synthetic objectives and the study plugs in the hand model.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -39,6 +39,8 @@ from .errors import ParameterError
 __all__ = [
     "Evaluation",
     "Chain",
+    "ChainSpec",
+    "run_chains",
     "reflect",
     "project_sum",
     "propose_centres",
@@ -78,18 +80,22 @@ class Evaluation(NamedTuple):
     miv_thumb: float
 
 
-def centre_sigma(sigma_fraction: float = 0.02) -> float:
+def centre_sigma(sigma_fraction: float | None = None) -> float:
     """Step-size of the joint-centre proposal in normalised ``u`` units.
 
     The paper's σ is ``sigma_fraction`` of the joint diameter ``D``; ``u`` maps ``D`` onto
     the interval ``[−1, 1]`` of length 2, so ``σ_u = 2 · sigma_fraction`` whatever the joint.
+    ``None`` = the scenario's ``sigma_centres`` (``params/paper.yaml``: 0.02).
     """
-    return 2.0 * float(sigma_fraction)
+    return 2.0 * float(config.PAPER["sigma_centres"] if sigma_fraction is None else sigma_fraction)
 
 
-def tension_sigma(total: float, sigma_fraction: float = 0.02) -> float:
-    """Step-size (N) of the tension proposal: ``sigma_fraction`` of the tension sum ``S`` (N)."""
-    return float(sigma_fraction) * float(total)
+def tension_sigma(total: float, sigma_fraction: float | None = None) -> float:
+    """Step-size (N) of the tension proposal: ``sigma_fraction`` of the tension sum ``S`` (N).
+
+    ``None`` = the scenario's ``sigma_tensions`` (``params/paper.yaml``: 0.02).
+    """
+    return float(config.PAPER["sigma_tensions"] if sigma_fraction is None else sigma_fraction) * float(total)
 
 
 def reflect(x: npt.ArrayLike, low: npt.ArrayLike, high: npt.ArrayLike) -> np.ndarray:
@@ -174,7 +180,7 @@ def project_sum(F: npt.ArrayLike, total: float) -> np.ndarray:
     return F - (F.sum() - float(total)) / F.size
 
 
-def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float = 0.04,
+def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float | None = None,
                     bounds: tuple[float, float] = CENTRE_BOUNDS) -> tuple[np.ndarray, bool]:
     r"""Step-1 proposal: all joint centres at once, ``u' = reflect(u + N(0, σ²))``.
 
@@ -184,8 +190,9 @@ def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float 
         Current normalised joint centres.
     rng : numpy.random.Generator
         The chain's own stream.
-    sigma : float
-        Standard deviation in ``u`` units (default 0.04 = 2 % of the joint diameter).
+    sigma : float or None
+        Standard deviation in ``u`` units; ``None`` = :func:`centre_sigma` of the scenario's
+        ``sigma_centres`` (0.04 = 2 % of the joint diameter).
     bounds : (float, float)
         Allowed interval of ``u``.
 
@@ -205,7 +212,7 @@ def propose_centres(u: npt.ArrayLike, rng: np.random.Generator, *, sigma: float 
     (:func:`reflect`; book § methods-mcmc).
     """
     u = np.asarray(u, dtype=float)
-    step = rng.normal(0.0, sigma, size=u.shape)
+    step = rng.normal(0.0, centre_sigma() if sigma is None else sigma, size=u.shape)
     return reflect(u + step, bounds[0], bounds[1]), True
 
 
@@ -215,8 +222,8 @@ def propose_tensions(
     *,
     total: float,
     sigma: float,
-    nonnegativity: str = "iterate",
-    max_rounds: int = 50,
+    nonnegativity: str | None = None,
+    max_rounds: int | None = None,
 ) -> tuple[np.ndarray, bool]:
     r"""Step-2 proposal: normal step, reflection into ``[0, S]^n``, projection onto ``Σ F = S``.
 
@@ -243,9 +250,11 @@ def propose_tensions(
         Tension sum ``S`` (N).
     sigma : float
         Standard deviation of each component's step (N), e.g. ``0.02 · S``.
-    nonnegativity : {"iterate", "reject"}
-    max_rounds : int
-        Cap on reflection/projection rounds for ``"iterate"``.
+    nonnegativity : {"iterate", "reject"} or None
+        ``None`` = the scenario's ``nonnegativity`` (``params/paper.yaml``: ``"iterate"``).
+    max_rounds : int or None
+        Cap on reflection/projection rounds for ``"iterate"``; ``None`` = the scenario's
+        ``max_rounds`` (50).
 
     Returns
     -------
@@ -267,6 +276,10 @@ def propose_tensions(
     :math:`F' \leftarrow \Pi(\operatorname{reflect}_{[0, S]^n}(F'))` up to ``max_rounds`` times
     until it is (book § methods-mcmc).
     """
+    if nonnegativity is None:
+        nonnegativity = str(config.PAPER["nonnegativity"])
+    if max_rounds is None:
+        max_rounds = int(config.PAPER["max_rounds"])
     if nonnegativity not in NONNEGATIVITY:
         raise ParameterError(f"nonnegativity={nonnegativity!r} is not allowed: expected one of {NONNEGATIVITY}")
     F = np.asarray(F, dtype=float)
@@ -285,7 +298,7 @@ def propose_tensions(
 
 
 def accepts(
-    candidate: Evaluation, current: Evaluation, floors: tuple[float, float], min_gain: float = 1e-9
+    candidate: Evaluation, current: Evaluation, floors: tuple[float, float], min_gain: float | None = None
 ) -> bool:
     r"""Greedy acceptance: GQ higher by more than ``min_gain`` (relative) and both MIV floors met.
 
@@ -294,7 +307,7 @@ def accepts(
     proposal on a plateau would be accepted or not by the last bit of round-off, so
     the whole chain would depend on floating-point details of the engine.  A
     relative threshold of 1e-9 is far above round-off (1e-15) and far below any
-    physically meaningful gain.
+    physically meaningful gain. ``None`` = the scenario's ``min_relative_gain``.
 
     Notes
     -----
@@ -309,6 +322,8 @@ def accepts(
         \ \wedge\ \mathrm{MIV}_{\mathrm{index}, c} \ge \underline m_{\mathrm{index}}
         \ \wedge\ \mathrm{MIV}_{\mathrm{thumb}, c} \ge \underline m_{\mathrm{thumb}}.
     """
+    if min_gain is None:
+        min_gain = float(config.PAPER["min_relative_gain"])
     return bool(
         candidate.value > current.value + min_gain * abs(current.value)
         and candidate.miv_index >= floors[0]
@@ -422,8 +437,8 @@ def run_chain(
     floors: tuple[float, float] = (config.MIV_FLOOR["index"], config.MIV_FLOOR["thumb"]),
     resume: Mapping[str, Any] | None = None,
     checkpoint: Callable[[dict[str, Any]], None] | None = None,
-    checkpoint_every: int = 0,
-    min_gain: float = 1e-9,
+    checkpoint_every: int | None = None,
+    min_gain: float | None = None,
 ) -> Chain:
     """Run one greedy MCMC chain and return its full trace.
 
@@ -448,48 +463,149 @@ def run_chain(
         bit-identical to an uninterrupted one.
     checkpoint : callable, optional
         Called with a JSON-serialisable dict every ``checkpoint_every`` iterations.
-    checkpoint_every : int
-        0 = never.
-    min_gain : float
-        Smallest relative GQ rise that counts as an improvement (see :func:`accepts`).
+    checkpoint_every : int or None
+        0 = never; ``None`` = the scenario's ``checkpoint_every`` (no effect on the results).
+    min_gain : float or None
+        Smallest relative GQ rise that counts as an improvement (see :func:`accepts`); ``None`` =
+        the scenario's ``min_relative_gain``.
 
     Returns
     -------
     Chain
+
+    Notes
+    -----
+    The chain of :func:`run_chains` with one member: the same proposals, evaluations and decisions.
     """
-    if int(n_iter) != n_iter or n_iter < 0:
-        raise ParameterError(f"n_iter={n_iter!r} is not allowed: expected an integer ≥ 0")
-    n_iter = int(n_iter)
-    if resume is not None:
-        saved = resume["rows"]
-        rows: dict[str, list[Any]] = {k: [(float("nan") if v is None else v) for v in saved[k]] for k in _ROW}
-        rows["proposal"] = [np.asarray(v, dtype=float) for v in saved["proposal"]]
-        rows["state"] = [np.asarray(v, dtype=float) for v in saved["state"]]
-        rng.bit_generator.state = resume["rng_state"]
-        start = int(resume["iteration"]) + 1
-        x = rows["state"][-1]
-        current = Evaluation(rows["value"][-1], rows["miv_index"][-1], rows["miv_thumb"][-1])
-    else:
-        x = np.asarray(x0, dtype=float).copy()
-        current = objective(x)
-        current = Evaluation(float(current.value), float(current.miv_index), float(current.miv_thumb))
-        rows = {k: [] for k in _ROW}
-        _append(rows, x, x, current, current, True, True)
-        start = 1
-    for it in range(start, n_iter + 1):
-        prop, valid = propose(x, rng)
-        prop = np.asarray(prop, dtype=float)
-        if valid:
-            cand = objective(prop)
-            cand = Evaluation(float(cand.value), float(cand.miv_index), float(cand.miv_thumb))
-            ok = accepts(cand, current, floors, min_gain)
+    return run_chains([ChainSpec(x0, propose, n_iter, rng, resume)], lambda states: [objective(x) for _, x in states],
+                      floors=floors, checkpoint=None if checkpoint is None else (lambda states: checkpoint(states[0])),
+                      checkpoint_every=checkpoint_every, min_gain=min_gain)[0]
+
+
+@dataclass(frozen=True, eq=False)
+class ChainSpec:
+    """One member of a lockstep run (:func:`run_chains`).
+
+    Attributes
+    ----------
+    x0 : array_like, shape (d,)
+        Starting state.
+    propose : callable
+        ``propose(x, rng) -> (proposal, valid)``.
+    n_iter : int
+        Number of proposals of this chain.
+    rng : numpy.random.Generator
+        The chain's own stream.
+    resume : mapping or None
+        A checkpoint of this chain to continue from (see :func:`run_chain`).
+    """
+
+    x0: npt.ArrayLike
+    propose: Callable[[np.ndarray, np.random.Generator], tuple[np.ndarray, bool]]
+    n_iter: int
+    rng: np.random.Generator
+    resume: Mapping[str, Any] | None = None
+
+
+def run_chains(
+    specs: Sequence[ChainSpec],
+    objective: Callable[[Sequence[tuple[int, np.ndarray]]], Sequence[Evaluation]],
+    *,
+    floors: tuple[float, float] = (config.MIV_FLOOR["index"], config.MIV_FLOOR["thumb"]),
+    checkpoint: Callable[[list[dict[str, Any]]], None] | None = None,
+    checkpoint_every: int | None = None,
+    min_gain: float | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> list[Chain]:
+    """Advance many independent greedy chains together, scoring each iteration's proposals in one call.
+
+    Parameters
+    ----------
+    specs : sequence of ChainSpec
+        The chains: start, proposal kernel, length, own random stream, optional resume point and
+        checkpoint sink of each.
+    objective : callable
+        ``objective([(c, x), ...]) -> [Evaluation, ...]``: GQ and MIVs of chain ``c``'s hand with
+        state ``x``, for several chains at once (one batch call per iteration).
+    checkpoint : callable, optional
+        Called every ``checkpoint_every`` iterations (before the longest chain's last) with the
+        checkpoints of *all* chains at once (a list in the order of ``specs``; a chain that has
+        already finished is saved finished), so that a group always resumes together from one
+        iteration: a resumed group then scores exactly the batches of an uninterrupted one.
+    floors, checkpoint_every, min_gain
+        As in :func:`run_chain`, shared by every chain.
+    progress : callable, optional
+        Called with the iteration number after each iteration (e.g. a progress bar's ``update``).
+
+    Returns
+    -------
+    list of Chain
+        In the order of ``specs``.
+
+    Notes
+    -----
+    Chains stay independent: chain ``c`` draws only from its own ``rng``, in the order a lone chain
+    would (one proposal per iteration, none for an evaluation), and its acceptance depends only on
+    its own evaluations, so each chain equals :func:`run_chain` on its own whatever the other
+    members are; only the grouping of the evaluations into calls changes.
+    """
+    if checkpoint_every is None:
+        checkpoint_every = int(config.PAPER["checkpoint_every"])
+    if min_gain is None:
+        min_gain = float(config.PAPER["min_relative_gain"])
+    for s in specs:
+        if int(s.n_iter) != s.n_iter or s.n_iter < 0:
+            raise ParameterError(f"n_iter={s.n_iter!r} is not allowed: expected an integer ≥ 0")
+    n = len(specs)
+    rows: list[dict[str, list[Any]]] = [{k: [] for k in _ROW} for _ in range(n)]
+    x: list[np.ndarray] = [np.empty(0)] * n
+    current: list[Evaluation] = [Evaluation(float("nan"), float("nan"), float("nan"))] * n
+    start = [1] * n
+    fresh = []
+    for c, s in enumerate(specs):
+        if s.resume is not None:
+            saved = s.resume["rows"]
+            rows[c] = {k: [(float("nan") if v is None else v) for v in saved[k]] for k in _ROW}
+            rows[c]["proposal"] = [np.asarray(v, dtype=float) for v in saved["proposal"]]
+            rows[c]["state"] = [np.asarray(v, dtype=float) for v in saved["state"]]
+            s.rng.bit_generator.state = s.resume["rng_state"]
+            start[c] = int(s.resume["iteration"]) + 1
+            x[c] = rows[c]["state"][-1]
+            current[c] = Evaluation(rows[c]["value"][-1], rows[c]["miv_index"][-1], rows[c]["miv_thumb"][-1])
         else:
-            cand, ok = Evaluation(float("nan"), float("nan"), float("nan")), False
-        if ok:
-            x, current = prop, cand
-        _append(rows, prop, x, cand, current, ok, valid)
-        if checkpoint is not None and checkpoint_every and it % checkpoint_every == 0 and it < n_iter:
-            checkpoint(_checkpoint(rows, it, rng))
+            x[c] = np.asarray(s.x0, dtype=float).copy()
+            fresh.append(c)
+    for c, ev in zip(fresh, objective([(c, x[c]) for c in fresh]) if fresh else ()):
+        current[c] = Evaluation(float(ev.value), float(ev.miv_index), float(ev.miv_thumb))
+        _append(rows[c], x[c], x[c], current[c], current[c], True, True)
+    last = max((int(s.n_iter) for s in specs), default=0)
+    for it in range(min(start, default=1), last + 1):
+        active = [c for c in range(n) if start[c] <= it <= specs[c].n_iter]
+        props: dict[int, tuple[np.ndarray, bool]] = {}
+        for c in active:
+            prop, valid = specs[c].propose(x[c], specs[c].rng)
+            props[c] = (np.asarray(prop, dtype=float), bool(valid))
+        todo = [c for c in active if props[c][1]]
+        evals = dict(zip(todo, objective([(c, props[c][0]) for c in todo]))) if todo else {}
+        for c in active:
+            prop, valid = props[c]
+            if valid:
+                ev = evals[c]
+                cand = Evaluation(float(ev.value), float(ev.miv_index), float(ev.miv_thumb))
+                ok = accepts(cand, current[c], floors, min_gain)
+            else:
+                cand, ok = Evaluation(float("nan"), float("nan"), float("nan")), False
+            if ok:
+                x[c], current[c] = prop, cand
+            _append(rows[c], prop, x[c], cand, current[c], ok, valid)
+        if checkpoint is not None and checkpoint_every and it % checkpoint_every == 0 and it < last:
+            checkpoint([_checkpoint(rows[c], min(it, int(specs[c].n_iter)), specs[c].rng) for c in range(n)])
+        if progress is not None:
+            progress(it)
+    return [_chain_of(r) for r in rows]
+
+
+def _chain_of(rows: Mapping[str, list[Any]]) -> Chain:
     return Chain(
         proposal=np.vstack(rows["proposal"]),
         state=np.vstack(rows["state"]),
@@ -582,7 +698,7 @@ def convergence_stats(step1_chains: pd.DataFrame, step2_chains: pd.DataFrame, *,
     return out
 
 
-def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_gain: float = 1e-9,
+def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_gain: float | None = None,
                     by: tuple[str, ...] = ("design", "finger")) -> dict[str, Any]:
     r"""What the proposals of greedy chains met: acceptance, floor-only rejections, plateaus.
 
@@ -607,8 +723,8 @@ def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_ga
         value of ``by``.
     floors : (float, float)
         The MIV floors (N) the chains were run with.
-    min_gain : float
-        The chains' ``min_relative_gain``.
+    min_gain : float or None
+        The chains' ``min_relative_gain``; ``None`` = the scenario's.
     by : tuple of str
         Columns that identify one chain.
 
@@ -625,6 +741,8 @@ def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_ga
     ParameterError
         A column is missing or a chain's accepted flags disagree with its GQ trace.
     """
+    if min_gain is None:
+        min_gain = float(config.PAPER["min_relative_gain"])
     need = {"iteration", "accepted", "valid", "gq", "gq_proposal", "miv_index_proposal", "miv_thumb_proposal", *by}
     missing = sorted(need - set(chains.columns))
     if missing:
@@ -672,12 +790,12 @@ def step_statistics(chains: pd.DataFrame, *, floors: tuple[float, float], min_ga
 
 def two_tendon_demo(
     *,
-    total: float = 100.0,
-    arms_mm: tuple[float, float] = (13.2, 7.77),
-    start: tuple[float, float] = (0.9, 0.1),
-    sigma_fraction: float = 0.1,
-    n_iter: int = 30,
-    seed: int = 5,
+    total: float | None = None,
+    arms_mm: tuple[float, float] | None = None,
+    start: tuple[float, float] | None = None,
+    sigma_fraction: float | None = None,
+    n_iter: int | None = None,
+    seed: int | None = None,
 ) -> tuple[Chain, np.ndarray]:
     """The step-2 chain on a two-tendon, one-joint example (IJRR Fig. 5), every sub-step recorded.
 
@@ -686,18 +804,23 @@ def two_tendon_demo(
     ``arms_mm`` (default the human MCP extremes, 13.2 and 7.77 mm). Its maximum on the sum line
     ``F_1 + F_2 = S`` is at ``F_1 = S r^- / (r^+ + r^-)``. No MIV floor applies.
 
+    Every parameter left ``None`` is the scenario's value of the Fig. 5 page (``params/paper.yaml``):
+    ``tension_demo_total``, ``tension_demo_flexor_arm_mm`` / ``tension_demo_extensor_arm_mm``,
+    ``(tension_demo_start, 1 - tension_demo_start)``, ``tension_demo_sigma``,
+    ``tension_demo_iterations`` and ``tension_demo_seed``.
+
     Parameters
     ----------
-    total : float
+    total : float or None
         Tension sum S (N).
-    arms_mm : (float, float)
+    arms_mm : (float, float) or None
         Flexor and extensor moment arms (mm).
-    start : (float, float)
+    start : (float, float) or None
         Starting tensions as fractions of S (summing to 1).
-    sigma_fraction : float
+    sigma_fraction : float or None
         Step size as a fraction of S (larger than the paper's 2 % so the steps are visible).
-    n_iter : int
-    seed : int
+    n_iter : int or None
+    seed : int or None
 
     Returns
     -------
@@ -707,6 +830,15 @@ def two_tendon_demo(
         For each iteration: the raw perturbed point, the point after reflection into
         ``[0, S]^2`` and after projection onto the sum line (= the chain's proposal).
     """
+    P = config.PAPER
+    total = float(P["tension_demo_total"]) if total is None else total
+    arms_mm = _demo_arms() if arms_mm is None else arms_mm
+    if start is None:
+        f0 = float(P["tension_demo_start"])
+        start = (f0, 1.0 - f0)
+    sigma_fraction = float(P["tension_demo_sigma"]) if sigma_fraction is None else sigma_fraction
+    n_iter = int(P["tension_demo_iterations"]) if n_iter is None else n_iter
+    seed = int(P["tension_demo_seed"]) if seed is None else seed
     r = np.asarray(arms_mm, dtype=float) * 1e-3
     recorded: list[np.ndarray] = []
 
@@ -725,8 +857,15 @@ def two_tendon_demo(
     return chain, np.array(recorded).reshape(n_iter, 3, 2)
 
 
-def two_tendon_optimum(total: float = 100.0, arms_mm: tuple[float, float] = (13.2, 7.77)) -> float:
+def _demo_arms() -> tuple[float, float]:
+    """The Fig. 5 example's flexor and extensor moment arms (mm), from the scenario."""
+    return (float(config.PAPER["tension_demo_flexor_arm_mm"]), float(config.PAPER["tension_demo_extensor_arm_mm"]))
+
+
+def two_tendon_optimum(total: float | None = None, arms_mm: tuple[float, float] | None = None) -> float:
     r"""F_1 (N) maximising ``min(F_1 r^+, F_2 r^-)`` on ``F_1 + F_2 = S`` (see :func:`two_tendon_demo`).
+
+    ``None`` = the scenario's ``tension_demo_total`` and moment arms, as in :func:`two_tendon_demo`.
 
     Notes
     -----
@@ -737,5 +876,7 @@ def two_tendon_optimum(total: float = 100.0, arms_mm: tuple[float, float] = (13.
         F_1^* = \operatorname*{arg\,max}_{0 \le F_1 \le S} \min\big(F_1 r^+,\ (S - F_1) r^-\big)
               = \frac{S\, r^-}{r^+ + r^-}.
     """
-    rp, rm = (float(a) for a in arms_mm)
+    if total is None:
+        total = float(config.PAPER["tension_demo_total"])
+    rp, rm = (float(a) for a in (_demo_arms() if arms_mm is None else arms_mm))
     return float(total) * rm / (rp + rm)

@@ -16,6 +16,7 @@ forces are in N in the finger's contact frame (:mod:`handgrasp.kinematics`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, cast
@@ -25,7 +26,7 @@ import numpy.typing as npt
 
 from . import config, human, kinematics, structure
 from .errors import ParameterError
-from .forceset import ForceSet
+from .forceset import ForceSet, forcesets_from_basis
 from .params import real_array
 from .quality import GraspQuality, grasp_quality
 
@@ -40,6 +41,7 @@ __all__ = [
     "moment_arm_matrix",
     "finger_jacobian",
     "finger_forceset",
+    "finger_forcesets",
     "hand_quality",
     "intuitive_2n",
     "note_admissible",
@@ -172,7 +174,26 @@ class FingerDesign:
         return cls(finger, cast(np.ndarray, signs), cast(np.ndarray, centres), np.full(m, total / max(m, 1)))
 
     def replace(self, **changes: Any) -> FingerDesign:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Changing only ``centres`` and/or ``tensions`` (a chain's proposal) validates just those:
+        the routing, already checked, is shared.
+        """
+        if changes and set(changes) <= {"centres", "tensions"}:
+            n, m = self.signs.shape
+            new = object.__new__(FingerDesign)
+            for name, arr in (("finger", self.finger), ("signs", self.signs)):
+                object.__setattr__(new, name, arr)
+            u = real_array(f"{self.finger} centres", changes.get("centres", self.centres)).reshape(-1)
+            if u.shape != (n,) or not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1.0):
+                raise ParameterError(f"{self.finger} centres must be {n} values in [-1, 1], got {changes['centres']!r}")
+            F = real_array(f"{self.finger} tensions", changes.get("tensions", self.tensions)).reshape(-1)
+            if F.shape != (m,) or not np.all(np.isfinite(F)) or np.any(F <= 0):
+                raise ParameterError(f"tensions must be {m} finite values > 0 (N), got {changes['tensions']!r}")
+            for name, arr in (("centres", u), ("tensions", F)):
+                arr.setflags(write=False)  # real_array returned a fresh copy
+                object.__setattr__(new, name, arr)
+            return new
         kw: dict[str, Any] = dict(finger=self.finger, signs=self.signs, centres=self.centres, tensions=self.tensions)
         kw.update(changes)
         return FingerDesign(**kw)
@@ -185,7 +206,7 @@ class FingerDesign:
 
 @lru_cache(maxsize=256)
 def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
-                    contact: tuple[float, float] = (1.0, 0.0),
+                    contact: tuple[float, float],
                     links: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key),
                                     contact_position=contact[0], contact_tilt_deg=contact[1], links=links)
@@ -196,12 +217,13 @@ def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
     return J, P, Nl
 
 
-def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float = 1.0,
-                    contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None
+def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float | None = None,
+                    contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg), contact geometry and link lengths (m), cached.
 
-    ``links`` = None keeps the Shadow link lengths (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`).
+    ``links`` = None keeps the Shadow link lengths (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`);
+    ``contact_position`` / ``contact_tilt_deg`` = None the paper scenario's contact geometry.
     """
     key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
     # None stays None in the cache key, so the default path is exactly the one without links
@@ -210,8 +232,8 @@ def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contac
 
 
 def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = None,
-                    diameters_mm: npt.ArrayLike | None = None, contact_position: float = 1.0,
-                    contact_tilt_deg: float = 0.0, links: npt.ArrayLike | None = None) -> ForceSet:
+                    diameters_mm: npt.ArrayLike | None = None, contact_position: float | None = None,
+                    contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> ForceSet:
     r"""Finger force set of a robotic finger design.
 
     Parameters
@@ -221,9 +243,10 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
         Joint angles (deg); default :data:`handgrasp.kinematics.DEFAULT_POSTURE`.
     diameters_mm : (N,) array_like or None
         Joint diameters (mm); default IJRR Table 1.
-    contact_position, contact_tilt_deg : float
-        Contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); default the end of the
-        distal link, normal perpendicular to it.
+    contact_position, contact_tilt_deg : float or None
+        Contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); ``None`` = the paper
+        scenario's (:data:`handgrasp.kinematics.CONTACT_DEFAULT`: the end of the distal link, normal
+        perpendicular to it).
     links : (N,) array_like or None
         Link lengths (m), one after each joint; default the Shadow lengths
         (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`).
@@ -261,9 +284,52 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
     return ForceSet.from_basis(P @ RF, Nl.T @ RF)
 
 
+def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike | None = None,
+                     diameters_mm: npt.ArrayLike | None = None, contact_position: float | None = None,
+                     contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> list[ForceSet]:
+    """Finger force sets of many designs of one finger in one posture, each equal to :func:`finger_forceset`.
+
+    Parameters
+    ----------
+    designs : sequence of FingerDesign
+        Designs of the same finger (any routings and tendon counts).
+    posture, diameters_mm, contact_position, contact_tilt_deg, links
+        Shared by every design, as in :func:`finger_forceset`.
+
+    Returns
+    -------
+    list of ForceSet
+        In input order, bit for bit the results of :func:`finger_forceset`
+        (:func:`handgrasp.forceset.forcesets_from_basis`).
+
+    Raises
+    ------
+    ParameterError
+        A design that is not a FingerDesign, or designs of different fingers.
+    PostureError
+        Posture outside the joint limits or singular.
+    """
+    if not designs:
+        return []
+    for k, d in enumerate(designs):
+        if not isinstance(d, FingerDesign):
+            raise ParameterError(f"designs[{k}] must be a FingerDesign, got {type(d).__name__}")
+    finger = designs[0].finger
+    if any(d.finger != finger for d in designs):
+        raise ParameterError(f"designs must all be of one finger, got {sorted({d.finger for d in designs})}")
+    _, P, Nl = finger_jacobian(finger, posture, contact_position=contact_position,
+                               contact_tilt_deg=contact_tilt_deg, links=links)
+    As, Cs = [], []
+    for d in designs:
+        RF = d.moment_arms(diameters_mm) * d.tensions[None, :]  # (N, m), N m per unit activation
+        As.append(P @ RF)
+        Cs.append(Nl.T @ RF)
+    return forcesets_from_basis(As, Cs)
+
+
 def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
                  index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
-                 contact_position: float = 1.0, contact_tilt_deg: float = 0.0,
+                 contact_position: float | None = None, contact_tilt_deg: float | None = None,
                  index_links: npt.ArrayLike | None = None, thumb_links: npt.ArrayLike | None = None,
                  **grasp_kwargs: Any) -> tuple[GraspQuality, float, float]:
     """Grasp quality of the index-thumb pinch of two robotic finger designs.
@@ -273,8 +339,8 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
     index_design, thumb_design : FingerDesign
     index_posture, thumb_posture : array_like or None
         Joint angles (deg); defaults are the cadaver postures.
-    contact_position, contact_tilt_deg : float
-        Contact geometry of both fingers (:func:`finger_forceset`).
+    contact_position, contact_tilt_deg : float or None
+        Contact geometry of both fingers (:func:`finger_forceset`); ``None`` = the paper scenario's.
     index_links, thumb_links : array_like or None
         Link lengths (m) of each finger (:func:`finger_forceset`); defaults are the Shadow lengths.
     **grasp_kwargs

@@ -154,10 +154,15 @@ def _stage_sources(stage: str) -> dict[str, str]:
     return dict(sorted(out.items()))
 
 
+#: Data files no stage reads (a reading of a figure for the book and the presets built from it).
+_NO_STAGE_DATA = ("fig2_posture",)
+
+
 def _stage_inputs(stage: str, cfg: Mapping[str, Any], keys: Mapping[str, str], data: Mapping[str, str]) -> dict:
     # what the papers print (claims, digitised figures) only feeds the summary: editing it must not
     # rerun the MCMC
-    sdata = {k: h for k, h in data.items() if stage in ("summary", "bands") or not k.startswith(_SUMMARY_ONLY_DATA)}
+    sdata = {k: h for k, h in data.items() if not k.startswith(_NO_STAGE_DATA)
+             and (stage in ("summary", "bands") or not k.startswith(_SUMMARY_ONLY_DATA))}
     return cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
                         _stage_sources(stage), sdata)
 
@@ -268,8 +273,10 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             why = "forced (--force)" if fresh else why
             ckpt = cache.Checkpoints(sdir, key, log=say)
             resumed = ckpt.dir.exists() and any(ckpt.dir.iterdir())
+            last = timing.get(stage, {}).get("seconds") if isinstance(timing.get(stage), dict) else None
             say(f"{stage}: {'computing' if why == 'no results yet' else 'recomputing: ' + why}"
-                f"{' (resuming from checkpoints)' if resumed else ''}")
+                f"{' (resuming from checkpoints)' if resumed else ''}"
+                f"{f' (last time {last:.0f} s)' if isinstance(last, (int, float)) else ''}")
             # a kill during an atomic write can leave its temporary file behind: never part of the results
             for tmp in sdir.glob(".*.tmp") if sdir.is_dir() else ():
                 tmp.unlink(missing_ok=True)
@@ -302,6 +309,8 @@ def load_stage(stage: str, scenario: Any = "paper", out: Path | str | None = Non
     if stage not in STAGES:
         raise ParameterError(f"stage {stage!r} is not allowed: expected one of {', '.join(STAGES)}")
     run_kwargs.setdefault("log", None)
+    # a reader (a notebook, while others run beside it) waits for a study another process is running
+    run_kwargs.setdefault("wait", True)
     root = run_study(scenario, out=out, stages=[stage], **run_kwargs)
     res = read_outputs(root / stage, stage, dict(scenario_of(scenario)))
     return res["designs"] if stage == "montecarlo" else res

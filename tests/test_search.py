@@ -268,7 +268,7 @@ def test_the_known_optimum_lies_where_the_closed_form_says():
 @pytest.mark.parametrize("seed", range(4))
 def test_the_direct_search_reaches_the_constrained_optimum(seed):
     """From an infeasible start (x = 0 misses the floor by 1.5), 3000 evaluations in six dimensions."""
-    res = direct.maximise(quad, [0.0] * 6, LO, HI, 3000, step=0.3, rng=np.random.default_rng(seed))
+    res = direct.maximise(quad, [0.0] * 6, LO, HI, 3000, step=0.3, rng=np.random.default_rng(seed), min_gain=0.0)
     assert res.violation == 0.0 and res.constraints[0] >= 0.0
     # the solver stops refining at min_step = 0.3 / 1024 ≈ 3e-4: the point to that resolution, the
     # value (curvature ≤ 8 along the floor) to a few 1e-4
@@ -282,7 +282,7 @@ def test_the_direct_search_reaches_the_constrained_optimum(seed):
 def test_the_direct_search_spends_exactly_its_budget_inside_the_box(budget, known_start):
     rec = Recorder()
     x0 = [0.9, 0.9, 0.9, -0.9, 0.9, 0.0]  # feasible (sum 2.7 ≥ 1.5), near a corner: many steps clip
-    res = direct.maximise(rec, x0, LO, HI, budget, step=0.5, rng=np.random.default_rng(1),
+    res = direct.maximise(rec, x0, LO, HI, budget, step=0.5, rng=np.random.default_rng(1), min_gain=0.0,
                           f0=quad(x0) if known_start else None)
     assert len(rec.points) == res.evaluations == budget
     assert len({tuple(p) for p in rec.points}) == budget  # every evaluation a new point
@@ -295,7 +295,7 @@ def test_the_direct_search_never_returns_an_infeasible_point_once_it_saw_a_feasi
     rng = np.random.default_rng(100 + seed)
     x0 = [float(v) for v in rng.uniform(-1.0, 1.0, 6)]
     rec = Recorder()
-    res = direct.maximise(rec, x0, LO, HI, 150, step=0.3, rng=np.random.default_rng(seed))
+    res = direct.maximise(rec, x0, LO, HI, 150, step=0.3, rng=np.random.default_rng(seed), min_gain=0.0)
     values = [quad(p) for p in rec.points]
     feasible_seen = [v for v, g in values if g[0] >= 0.0]
     if feasible_seen:
@@ -306,7 +306,7 @@ def test_the_direct_search_never_returns_an_infeasible_point_once_it_saw_a_feasi
 
 
 def test_the_direct_search_is_a_function_of_its_seed():
-    run = lambda seed: direct.maximise(quad, [0.0] * 6, LO, HI, 200, step=0.3, rng=np.random.default_rng(seed))
+    run = lambda seed: direct.maximise(quad, [0.0] * 6, LO, HI, 200, step=0.3, rng=np.random.default_rng(seed), min_gain=0.0)
     a, b, c = run(7), run(7), run(8)
     assert a == b  # every field, bit for bit
     assert a.x != c.x  # and the seed matters
@@ -336,7 +336,7 @@ def test_the_direct_search_touches_no_blas(monkeypatch):
         for name in ("solve", "lstsq", "norm", "qr", "svd", "eig", "eigh", "cholesky", "inv", "pinv", "det"):
             m.setattr(np.linalg, name, forbidden)
         m.setattr(scipy.optimize, "minimize", forbidden)
-        res = direct.maximise(quad, [0.0] * 6, LO, HI, 300, step=0.3, rng=np.random.default_rng(0))
+        res = direct.maximise(quad, [0.0] * 6, LO, HI, 300, step=0.3, rng=np.random.default_rng(0), min_gain=0.0)
     assert res.evaluations == 300 and res.violation == 0.0
     # and the local search's solve of a real design goes through it, not through COBYLA (the grasp
     # quality itself uses LAPACK, bit-identically under every kernel: only the solver is checked here)

@@ -170,7 +170,7 @@ SWEEPS = {("handgrasp.assumptions.sensitivity_table", "cone_sides"),
           ("handgrasp.assumptions.cone_effect", "sides")}
 #: Known literal defaults in modules outside this change's files (the figure code): each must still
 #: be there (so the list shrinks as they are fixed) and no other may appear.
-PENDING = {("handgrasp.plotting.robot.plot_posture", "ball_radius")}
+PENDING: set[tuple[str, str]] = set()
 
 
 def scenario_keys(name: str) -> tuple[str, ...]:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..published import paper_value  # the one reading of a claim's number, re-exported for the prose
+
 __all__ = ["number", "span", "pair", "plural", "of", "rounds_to", "paper_value", "paper_span"]
 
 
@@ -122,27 +124,6 @@ def rounds_to(value: float, shown: str, fmt: str) -> bool:
     True
     """
     return format(float(value), fmt) == shown
-
-
-def paper_value(claim_id: str) -> float | tuple[float, float]:
-    """The paper's published value of a claim (``data/paper_claims.csv``): a float, or ``(low, high)``.
-
-    Raises
-    ------
-    KeyError
-        An unknown claim id, or a claim without a published number.
-    """
-    from .. import published
-
-    c = published.claims().set_index("id")
-    if claim_id not in c.index:
-        raise KeyError(f"no claim {claim_id!r} in data/paper_claims.csv (known: {', '.join(c.index)})")
-    r = c.loc[claim_id]
-    if math.isfinite(float(r["paper_value"])):
-        return float(r["paper_value"])
-    if math.isfinite(float(r["paper_low"])):
-        return float(r["paper_low"]), float(r["paper_high"])
-    raise KeyError(f"claim {claim_id!r} has no published number (it is qualitative)")
 
 
 def paper_span(claim_id: str, fmt: str = ".1f", unit: str = "") -> str:

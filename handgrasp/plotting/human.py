@@ -316,7 +316,7 @@ def grasp_test_figure(cases: Sequence[Mapping], ball_radius_m, max_load, force_s
 
 # ------------------------------------------------------------------------------ sensitivity
 
-def sensitivity_figure(table, torsion, paper_gq=24.0):
+def sensitivity_figure(table, torsion, paper_gq=None):
     """Human GQ, CL and r_ball versus cone sides; GQ versus the torsion reading.
 
     Parameters
@@ -325,8 +325,9 @@ def sensitivity_figure(table, torsion, paper_gq=24.0):
         ``human.sensitivity_table(...)``.
     torsion : DataFrame
         Columns ``reading``, ``torsion_ratio``, ``grasp_quality_N`` (one row per reading).
-    paper_gq : float
-        The paper's human GQ (IJRR Fig. 9), drawn dashed.
+    paper_gq : float, optional
+        The paper's human GQ (IJRR Fig. 9), drawn dashed; ``None`` = the published claim
+        ``human_gq``.
 
     Returns
     -------
@@ -334,6 +335,10 @@ def sensitivity_figure(table, torsion, paper_gq=24.0):
     """
     from matplotlib.lines import Line2D
 
+    if paper_gq is None:
+        from ..published import paper_value
+
+        paper_gq = float(paper_value("human_gq"))
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), gridspec_kw={"width_ratios": [3, 2]})
     ax = axes[0]
     # colour = quantity, line and marker = pyramid: the legend shows both separately, so the two

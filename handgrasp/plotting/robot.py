@@ -13,7 +13,7 @@ __all__ = ["plot_posture", "plot_procedure", "plot_gq_boxes", "plot_routing", "p
 _FINGER_COLOURS = {"index": "tab:blue", "thumb": "tab:orange"}
 
 
-def plot_posture(placements, ball_radius=0.03, joint_names=None, turn_deg=None):
+def plot_posture(placements, ball_radius=None, joint_names=None, turn_deg=None):
     """The fingers around the ball (IJRR Fig. 2): a perspective view and two flat projections.
 
     Parameters
@@ -21,8 +21,8 @@ def plot_posture(placements, ball_radius=0.03, joint_names=None, turn_deg=None):
     placements : dict finger -> (P, 3) array
         Base -> tip polylines in the object frame (m), e.g. from
         :func:`handgrasp.kinematics.grasp_placement`.
-    ball_radius : float
-        m.
+    ball_radius : float, optional
+        m; ``None`` = the paper scenario's ``ball_radius``.
     turn_deg : dict finger -> float, optional
         Draw that finger's chain turned by this angle (deg) about the grasp axis Z through its
         contact. Drawing only: a turn about the grasp axis leaves both grasp metrics unchanged
@@ -36,6 +36,10 @@ def plot_posture(placements, ball_radius=0.03, joint_names=None, turn_deg=None):
         readable; the chain farther from the viewer (larger Y) is drawn dashed behind the other.
         Right: front view (Y-Z plane), which separates the chains that cross in the side view.
     """
+    if ball_radius is None:
+        from ..config import PAPER
+
+        ball_radius = float(PAPER["ball_radius"])
     fig = plt.figure(figsize=(12, 4.4))
     r = ball_radius * 1e3
     pts = {f: np.asarray(P, dtype=float) * 1e3 for f, P in placements.items()}

@@ -99,7 +99,7 @@ def violation(g: Sequence[float]) -> float:
     return math.fsum(-v for v in g if v < 0.0)
 
 
-def improves(a: tuple[float, float], b: tuple[float, float] | None, min_gain: float = 0.0) -> bool:
+def improves(a: tuple[float, float], b: tuple[float, float] | None, min_gain: float) -> bool:
     """Whether ``(value, violation)`` ``a`` beats ``b`` (feasible first, then value, else violation).
 
     ``b is None`` (nothing known yet) is beaten by anything; a gain must exceed ``min_gain`` relative.
@@ -158,7 +158,7 @@ def _values(f: tuple[float, Sequence[float]]) -> tuple[float, tuple[float, ...]]
 
 
 def maximise(fun: Callable[[Vector], tuple[float, Sequence[float]]], x0: Sequence[float], lo: Sequence[float],
-             hi: Sequence[float], budget: int, *, step: float, rng: np.random.Generator, min_gain: float = 0.0,
+             hi: Sequence[float], budget: int, *, step: float, rng: np.random.Generator, min_gain: float | None = None,
              f0: tuple[float, Sequence[float]] | None = None, min_step: float | None = None,
              max_step: float | None = None) -> Result:
     """Maximise ``fun`` over the box ``[lo, hi]`` under constraints ``g ≥ 0`` with exactly ``budget`` evaluations.
@@ -180,8 +180,9 @@ def maximise(fun: Callable[[Vector], tuple[float, Sequence[float]]], x0: Sequenc
         First step length ``Δ₀`` (> 0), in the units of ``x``.
     rng : numpy.random.Generator
         The random directions (the only randomness).
-    min_gain : float
-        Relative improvement that counts as a success.
+    min_gain : float, optional
+        Relative improvement that counts as a success (≥ 0); ``None`` = the paper scenario's
+        ``min_relative_gain``.
     f0 : (float, sequence of float), optional
         ``fun(x0)`` if already known: then ``x0`` costs nothing.
     min_step, max_step : float, optional
@@ -212,6 +213,12 @@ def maximise(fun: Callable[[Vector], tuple[float, Sequence[float]]], x0: Sequenc
     if int(budget) < 0:
         raise SearchError(f"maximise: budget = {budget}; allowed: ≥ 0")
     budget = int(budget)
+    if min_gain is None:
+        from ..config import PAPER
+
+        min_gain = float(PAPER["min_relative_gain"])
+    if not (min_gain >= 0.0 and math.isfinite(min_gain)):
+        raise SearchError(f"maximise: min_gain = {min_gain!r}; allowed: a finite number ≥ 0")
     d_min = step / 1024.0 if min_step is None else float(min_step)
     d_max = max(max(b - a for a, b in zip(lo_, hi_)) if max_step is None else float(max_step), step)
 

@@ -232,7 +232,8 @@ def test_stage_keys_follow_the_code_each_stage_runs(frozen_sources):
     text = (ROOT / "handgrasp" / "mcmc.py").read_text()
     assert cache.source_hash(text) == cache.source_hash(text.replace('"""Greedy', '"""Edited docs. Greedy', 1)
                                                          + "\n# a comment\n")
-    assert cache.source_hash(text) != cache.source_hash(text.replace("min_gain: float = 1e-9", "min_gain: float = 2e-9"))
+    # a code change is a change (a new statement; the docstring and comment edits above are not)
+    assert cache.source_hash(text) != cache.source_hash(text + "\nMIN_GAIN_FLOOR = 2e-9\n")
 
 
 # ----------------------------------------------------------------------------------------------

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .paths import ROOT
+from .paths import CHECKOUT
 from .version import __version__
 
 __all__ = ["canonical_json", "params_hash", "git_state", "record", "footer"]
@@ -50,14 +50,20 @@ def params_hash(params: Mapping[str, Any], length: int = 12) -> str:
 
 @lru_cache(maxsize=1)
 def git_state() -> dict[str, Any]:
-    """``{"commit": sha or "unknown", "dirty": bool or None}`` of the checkout holding the package."""
+    """``{"commit": sha or "unknown", "dirty": bool or None}`` of the checkout holding the package.
+
+    An installed package (no checkout, :data:`handgrasp.paths.CHECKOUT` is None) is ``"unknown"``:
+    a git repository around its site-packages (a venv inside some checkout) is not its source.
+    """
+    if CHECKOUT is None:
+        return {"commit": "unknown", "dirty": None}
     try:
         commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True, timeout=10
+            ["git", "rev-parse", "HEAD"], cwd=CHECKOUT, capture_output=True, text=True, check=True, timeout=10
         ).stdout.strip()
         status = subprocess.run(
             ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=ROOT, capture_output=True, text=True, check=True, timeout=10,
+            cwd=CHECKOUT, capture_output=True, text=True, check=True, timeout=10,
         ).stdout
         return {"commit": commit, "dirty": bool(status.strip())}
     except (OSError, subprocess.SubprocessError):

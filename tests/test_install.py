@@ -127,6 +127,9 @@ def test_the_library_commands_need_none_of_the_book_tools(wheel_env):
             "from handgrasp.cli import main\nsys.exit(main(sys.argv[1:]))")
     out = _ok(_run([python, "-c", code, "evaluate", "designs/human.yaml"], work, env))
     assert "grasp quality" in out
+    figures = work.parent / "figures-without-book-tools"
+    _ok(_run([python, "-c", code, "evaluate", "designs/intuitive_2n.yaml", "--figures", figures], work, env))
+    assert list(figures.glob("*.png")), "evaluate --figures wrote no figure"
     _ok(_run([python, "-c", code, "study", "-p", "mu", "0.5", "--stages", "human", "--config", "test",
               "--no-progress"], work, env))
 
@@ -139,6 +142,15 @@ def test_commands_that_need_the_checkout_say_so_in_one_line(monkeypatch, capsys)
         assert cli.main(command) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"error: handgrasp {command[0]} needs a source checkout"), err
+
+
+def test_an_installed_package_does_not_take_the_commit_of_a_repository_around_it(monkeypatch):
+    from handgrasp import provenance
+
+    state = provenance.git_state.__wrapped__  # not the cached answer
+    assert state()["commit"] != "unknown"  # this checkout's own commit
+    monkeypatch.setattr(provenance, "CHECKOUT", None)  # as in a wheel inside some checkout's .venv
+    assert state() == {"commit": "unknown", "dirty": None}
 
 
 def test_the_package_data_is_the_repository_folders():

@@ -15,7 +15,6 @@ from typing import Any, Mapping, Sequence
 import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, Markdown, display
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from scipy.spatial import ConvexHull
 
@@ -243,6 +242,10 @@ def show_figure(
     if sizes:
         meta["legend_pt"] = float(min(sizes))
     plt.close(fig)
+    # IPython only here: the figure functions themselves (``handgrasp evaluate --figures``) run
+    # without the book's tools
+    from IPython.display import Image, Markdown, display
+
     display(Image(data=png, metadata=meta))
     if glue_as:
         from myst_nb import glue

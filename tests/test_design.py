@@ -16,7 +16,7 @@ import pytest
 import yaml
 from PIL import Image
 
-from handgrasp import cli, design, human, kinematics, published, robot, structure
+from handgrasp import cli, config, design, human, kinematics, published, robot, structure
 from handgrasp.errors import DesignFileError, HandgraspError
 from handgrasp.paths import ROOT
 
@@ -159,7 +159,7 @@ def test_omitted_fields_default_to_the_paper_and_shadow_hand(tmp_path):
            "thumb": {"signs": structure.signs_to_string(robot.intuitive_2n("thumb").signs),
                      "tensions_N": [47.8] * 10}}
     d = design.load_design(_write(tmp_path, raw, "short.yaml"))
-    assert d.name == "short" and d.grasp == design.config.PAPER.grasp
+    assert d.name == "short" and d.grasp == config.PAPER.grasp
     np.testing.assert_array_equal(d.index.links_m, kinematics.LINK_AFTER_JOINT["index"])
     np.testing.assert_array_equal(d.thumb.joint_diameters_mm, robot.joint_diameters("thumb"))
     full = design.evaluate(design.load_design(DESIGNS / "intuitive_2n.yaml"))

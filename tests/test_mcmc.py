@@ -189,7 +189,7 @@ def test_accepts_strict():
 
 
 def test_two_tendon_demo_moves_towards_the_optimum():
-    from handgrasp.mcmc import two_tendon_demo, two_tendon_optimum
+    from handgrasp.tension_demo import two_tendon_demo, two_tendon_optimum
 
     chain, steps = two_tendon_demo(n_iter=40)
     opt = two_tendon_optimum()

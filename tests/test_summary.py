@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from handgrasp import mcmc, summary
+from handgrasp import statistics, summary
 from handgrasp.errors import DataFileError
 from handgrasp.paths import DATA_DIR
 
@@ -26,7 +26,7 @@ def synthetic():
     c2 = pd.concat([pd.DataFrame({"run": r, "iteration": it, "gq": 16 + 8 * (1 - np.exp(-it / 10)),
                                   "miv_index": 2.9, "state_0": 100.0 + r, "state_1": 664.0 - r})
                     for r in range(10)])
-    conv = {"stats": mcmc.convergence_stats(c1, c2, gain_iteration=50)}
+    conv = {"stats": statistics.convergence_stats(c1, c2, gain_iteration=50)}
     return mc, crossover, step1, step2, conv
 
 

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import assumptions, cache, config, crossover, human, mcmc, montecarlo, statistics, summary
+from .. import assumptions, cache, config, crossover, human, montecarlo, statistics, summary
 from ..executor import map_ordered
 from . import chains
 
@@ -147,7 +147,7 @@ def _convergence(ctx: StageContext) -> dict[str, Any]:
                                   desc="convergence", scheduler=ctx.scheduler) for c in r["chains"]]
     c1 = pd.concat([r["chain"] for r in res if r["field"] == "centres"], ignore_index=True)
     c2 = pd.concat([r["chain"] for r in res if r["field"] == "tensions"], ignore_index=True)
-    stats = mcmc.convergence_stats(c1, c2, gain_iteration=cfg["gain_iteration"])
+    stats = statistics.convergence_stats(c1, c2, gain_iteration=cfg["gain_iteration"])
     stats["design"] = d
     return {"step1_chains": c1, "step2_chains": c2, "stats": stats}
 
@@ -219,8 +219,9 @@ def _diagnostics(ctx: StageContext) -> dict[str, Any]:
     ends = {"paper": finals(main), **{name: finals(v) for name, v in variant.items()}}
     per = [{"design": d, "gq_start": float(h["gq"]), **{f"gq_{name}": ends[name][d] for name in ends}}
            for d, h in ((int(h["design"]), h) for h in hands)]
-    out = {"step2": {"paper": mcmc.step_statistics(main, floors=floors, min_gain=gain),
-                     **{name: mcmc.step_statistics(v, floors=floors, min_gain=gain) for name, v in variant.items()}},
+    out = {"step2": {"paper": statistics.step_statistics(main, floors=floors, min_gain=gain),
+                     **{name: statistics.step_statistics(v, floors=floors, min_gain=gain)
+                        for name, v in variant.items()}},
            "designs": per,
            "gq": {name: statistics.interval([r[f"gq_{name}"] for r in per], 1.0) for name in ends},
            "iterations": {"paper": cfg["n_iter_tensions"], "long": cfg["diagnostic_iterations"],

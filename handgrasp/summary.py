@@ -144,7 +144,8 @@ MEASURED_WORDS = {
 
 def _measured(key: str, value: float) -> str:
     """``"the weakest step-2 design 23 N"``: a measured number in words, with its unit."""
-    forces = key.endswith(("_gq", "_min", "_max", "_median")) or key.startswith("mc_median")
+    ratio = "_over_" in key  # a ratio of two volumes or forces has no unit
+    forces = not ratio and (key.endswith(("_gq", "_min", "_max", "_median")) or key.startswith("mc_median"))
     unit = " %" if key.endswith("_pct") else " N" if forces else ""
     return f"{MEASURED_WORDS.get(key, key)} {value:.4g}{unit}"
 

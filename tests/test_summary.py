@@ -205,3 +205,11 @@ def test_bad_claims_file(tmp_path):
     (tmp_path / "paper_claims.csv").write_text(text.replace("\nhuman_gq,", "\nunknown_claim,", 1))
     with pytest.raises(DataFileError, match="row 2: claim 'unknown_claim' has no rule"):
         summary.claims(tmp_path)
+
+
+def test_a_failing_direction_rule_gives_ratios_without_a_unit_and_forces_in_newtons():
+    # volume ratios end in _min like forces do; they must not read "0.2638 N"
+    assert summary._measured("best_thumb_over_index_volume_min", 0.2638) == "the smaller ratio 0.2638"
+    assert summary._measured("human_index_over_thumb_volume", 2.5) == "the ratio 2.5"
+    assert summary._measured("step2_min", 22.9) == "the weakest step-2 design 22.9 N"
+    assert summary._measured("conv2_gain_at_50_mean_pct", 71.0) == "the share by iteration 50 71 %"

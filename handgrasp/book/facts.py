@@ -373,8 +373,7 @@ def search_markdown(facts: Mapping[str, Any]) -> str:
     return (f"**Beyond the paper's search:** with the same budget ({r['budget']} grasp-quality evaluations per "
             f"optimiser), a constrained local search found a design of {r['local_best']:.1f} N {floors}, "
             f"against {r['greedy_best']:.1f} N for the paper's greedy protocol ({gain:+.0f} %){human}. "
-            "Caveat: it is a search within the paper's constraints, not the paper's procedure, and its exact "
-            "value depends on the BLAS kernel (the greedy result and the ordering do not).")
+            "Caveat: it is a search within the paper's constraints, not the paper's procedure.")
 
 
 def _rel(target: str | os.PathLike, docdir: Path) -> str:

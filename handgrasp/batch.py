@@ -15,7 +15,7 @@ one evaluation on these tiny inputs) is paid once per batch instead of once per 
   over the fingers, the S4 vertices, the facet list of S4 and the tetrahedral integrals;
 * **per finger role** (index or thumb: the contact maps differ): the shadow pi A of S3 (area, first
   moment and edge normals from the triangulation and its silhouette, no 2-D hull), the direction
-  classes of the facets (``quality._axes`` on padded rows), the lifted facet functionals and the
+  classes of the facets (:func:`quality._axes` on padded rows), the lifted facet functionals and the
   wrench vertices. A finger that appears in several pairs (crossover grids, MCMC chains) is
   processed once per chunk;
 * **per pair**, vectorised over a chunk of pairs of similar size: the projection envelopes B_j(nu)
@@ -25,12 +25,13 @@ one evaluation on these tiny inputs) is paid once per batch instead of once per 
 
 The padded operations keep the order of facets, nodes and candidates of quality.py, but the S3
 triangulation and round-off differ, so exact ties between symmetric facets may pick another
-weakest direction attaining the same r_ball.
+weakest direction attaining the same r_ball. The pinch constants, tolerances, degenerate reasons and
+the kernels that are the same computation in both live in :mod:`handgrasp._fastpath`; each padded
+function here names its per-pair twin in quality.py.
 """
 
 from __future__ import annotations
 
-import math
 import weakref
 from collections.abc import Iterable, Sequence
 from typing import Any, cast
@@ -39,25 +40,30 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from . import config, s3batch
+from ._fastpath import (
+    AXIS_TOL,
+    BEST_PER_CLASS,
+    EMPTY_CONTACT_REASON,
+    ENVELOPE_TOL,
+    INTERIOR_RTOL,
+    NOT_INTERIOR_REASON,
+    RANK_REASON,
+    SCALE_FLOOR,
+    V_PART_RTOL,
+    cross3,
+    direction_class,
+    gws_volume,
+    pinch_constants,
+    projection_maps,
+    torsion_facets,
+)
 from .errors import ParameterError
 from .forceset import RANK_RTOL, ForceSet
-from .friction import friction_pyramid
 from .grasp import NORMAL, contact_hull
-from .quality import (
-    GraspQuality,
-    characteristic_length,
-    degeneracy,
-    fast_metrics,
-    pinch_constants,
-    validate_model_settings,
-)
+from .quality import GraspQuality, characteristic_length, degeneracy, fast_metrics, validate_model_settings
 
 __all__ = ["grasp_quality_batch"]
 
-#: Screened (c)/(d) candidates per direction class that are re-evaluated from the vertices (as in
-#: :func:`handgrasp.quality.fast_metrics`).
-_BEST_PER_CLASS = 4
-_AXIS_TOL = 1e-9  # rad, as quality._axes
 #: Batches with at most this many non-degenerate pairs are evaluated pair by pair (fast_metrics,
 #: exactly grasp_quality): below ~3 pairs that is cheaper than the padded kernel.
 _SMALL_BATCH = 2
@@ -147,7 +153,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
     cst = pinch_constants(mu, tr, K, cone, r)
     if cst is None:
         for k in todo:
-            result(k, 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6")
+            result(k, 0.0, 0.0, None, RANK_REASON)
         return cast("list[GraspQuality]", out)
     if len(todo) <= _SMALL_BATCH or not (cst[1]["x_torsion_free"] and cst[2]["x_torsion_free"]):
         # a tiny batch (the padded kernel's fixed cost is a few ms), or not the antipodal pinch
@@ -176,7 +182,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
         else:
             hulls[n], full[n] = kept
     if fresh and _QHULL_FREE_S3:
-        for n, h in zip(fresh, s3batch.contact_sets([fingers[n] for n in fresh], friction_pyramid(mu, K, cone))):
+        for n, h in zip(fresh, s3batch.contact_sets([fingers[n] for n in fresh], cst["pyramid"])):
             hulls[n] = h
         full[fresh] = _full_rank([hulls[n] for n in fresh])
     errors: dict[int, Exception] = {}
@@ -200,7 +206,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
             if s in errors:
                 raise errors[s]
             if not full[s]:
-                result(k, 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior")
+                result(k, 0.0, 0.0, None, EMPTY_CONTACT_REASON.format(name=name))
                 break
         else:
             ok_pairs.append((k, si, st))
@@ -222,8 +228,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
         rb, vol, wd = _pair_stage(units, pidx, cst)
         for n, (k, _, _) in enumerate(chunk):
             if wd[n] is None:
-                result(k, 0.0, float(vol[n]), None,
-                       "origin not interior to the grasp wrench set (r_ball = 0)")
+                result(k, 0.0, float(vol[n]), None, NOT_INTERIOR_REASON)
             else:
                 result(k, float(rb[n]), float(vol[n]), wd[n], None)
     return cast("list[GraspQuality]", out)
@@ -326,18 +331,13 @@ def _pad_rows(arrays: Sequence[np.ndarray], width: int, fill_first: bool = True)
     return out
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis (np.cross without its generic overhead)."""
-    return np.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1],
-                     u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2],
-                     u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]], axis=-1)
-
-
 # --------------------------------------------------------------------------------------------
 # per finger (role-independent)
 
 def _finger_stage(hulls: Sequence[s3batch.S3Hull], mu_rot: float) -> dict[str, Any]:
-    """Padded S3 / S4 / facet data of some fingers (``quality._finger_facets``, vectorised).
+    """Padded S3 / S4 / facet data of some fingers.
+
+    Padded twin of :func:`handgrasp.quality._finger_facets` (with :func:`grasp.soft_contact_vertices`).
 
     Layouts: vertices (F, Vmax), padded with vertex 0; S4 rows (F, 2 Vmax): top copies
     ``(v, +mu_rot n.v)`` then bottom ``(v, -mu_rot n.v)`` (apex once, as
@@ -367,22 +367,21 @@ def _finger_stage(hulls: Sequence[s3batch.S3Hull], mu_rot: float) -> dict[str, A
     s4mask = np.concatenate([vmask, vmask & ~apex], axis=1)
     S4 = np.where(s4mask[..., None], S4, S4[:, :1, :])  # padding = first (valid) row
 
-    # facets of S4 (quality._finger_facets)
+    # facets of S4 (as quality._finger_facets)
     rows = np.arange(F)[:, None]
     t0, t1, t2 = S[rows, TRI[..., 0]], S[rows, TRI[..., 1]], S[rows, TRI[..., 2]]  # (F, Tmax, 3)
-    c = _cross(t1 - t0, t2 - t0)
+    c = cross3(t1 - t0, t2 - t0)
     area = 0.5 * np.sqrt(_dot(c, c))
     tsum = t0 + t1 + t2
     g = tsum / 3.0
     p0 = np.where(vmask[..., None], S, 0.0).sum(axis=1) / nV[:, None]  # (F, 3) = s3.mean(axis=0)
     q0 = p0[:, None, :]
-    tv = np.abs(_dot(_cross(t1 - q0, t2 - q0), t0 - q0)) / 6
+    tv = np.abs(_dot(cross3(t1 - q0, t2 - q0), t0 - q0)) / 6
     tc = (tsum + q0) / 4
     int_nf = np.where(tmask, tv * tc[..., 0], 0.0).sum(axis=1)
     vol4 = 2.0 * mu_rot * int_nf
     side_w = np.where(tmask, 2.0 * mu_rot * area * np.maximum(g[..., 0], 0.0), 0.0)
-    q = math.sqrt(1.0 + mu_rot ** 2)
-    tors_eta = np.array([np.r_[-mu_rot * NORMAL, 1.0], np.r_[-mu_rot * NORMAL, -1.0]]) / q
+    tors_eta, q = torsion_facets(mu_rot)
     E = Tmax + 2
     eta = np.zeros((F, E, 4))
     eta[:, :Tmax, :3] = A3
@@ -487,22 +486,25 @@ def _shadows(S: np.ndarray, TRI: np.ndarray, tmask: np.ndarray, A3: np.ndarray, 
 
 def _axes_batch(beta: np.ndarray, emask: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``quality._axes`` on padded rows: labels (-1 = none), signs, axes (U, Amax, 2), counts."""
+    """Direction classes on padded rows: labels (-1 = none), signs, axes (U, Amax, 2), counts.
+
+    Padded twin of :func:`handgrasp.quality._axes` (the same :data:`~handgrasp._fastpath.AXIS_TOL`).
+    """
     U, E = beta.shape[:2]
     nb = np.linalg.norm(beta, axis=-1)
     nbmax = np.where(emask, nb, 0.0).max(axis=1)
-    ok = emask & (nb > 1e-12 * np.maximum(nbmax, 1e-300)[:, None])
+    ok = emask & (nb > V_PART_RTOL * np.maximum(nbmax, SCALE_FLOOR)[:, None])
     ang = np.where(ok, np.mod(np.arctan2(beta[..., 1], beta[..., 0]), np.pi), np.inf)
     order = np.argsort(ang, axis=1, kind="stable")
     sa = np.take_along_axis(ang, order, axis=1)
     nok = ok.sum(axis=1)
     rows = np.arange(U)
     with np.errstate(invalid="ignore"):
-        step = np.diff(sa, axis=1) > _AXIS_TOL
+        step = np.diff(sa, axis=1) > AXIS_TOL
     cl = np.zeros((U, E), dtype=int)
     np.cumsum(step, axis=1, out=cl[:, 1:])
     last = np.maximum(nok - 1, 0)
-    wrap = (nok > 1) & (sa[:, 0] + np.pi - sa[rows, last] <= _AXIS_TOL)
+    wrap = (nok > 1) & (sa[:, 0] + np.pi - sa[rows, last] <= AXIS_TOL)
     cl = np.where(wrap[:, None] & (cl == cl[rows, last][:, None]), 0, cl)
     labs = np.empty_like(cl)
     np.put_along_axis(labs, order, cl, axis=1)
@@ -523,7 +525,10 @@ def _axes_batch(beta: np.ndarray, emask: np.ndarray
 
 
 def _role_stage(fd: dict[str, Any], fidx: np.ndarray, g: dict[str, Any], mu_rot: float) -> dict[str, np.ndarray]:
-    """Role-dependent data of the fingers ``fidx`` in the role with constants ``g`` (= cst[role])."""
+    """Role-dependent data of the fingers ``fidx`` in the role with constants ``g`` (= cst[role]).
+
+    Padded twin of :func:`handgrasp.quality._finger_block` (the role-dependent part).
+    """
     S4 = fd["S4"][fidx]
     eta, emask = fd["eta"][fidx], fd["emask"][fidx]
     S3T = fd["S3T"][fidx]
@@ -533,7 +538,7 @@ def _role_stage(fd: dict[str, Any], fidx: np.ndarray, g: dict[str, Any], mu_rot:
                                                fd["A3"][fidx], Lx3)
     beta = eta @ g["Y"]
     lab, sign, axes, amask, nb = _axes_batch(beta, emask)
-    fcls = np.where(lab >= 0, 2 * lab + (sign < 0), -1)
+    fcls = direction_class(lab, sign)
     W = S4 @ g["GT"]  # (U, 2 Vmax, 6) wrench vertices
     a = eta @ g["PbT"]
     return dict(S3T=S3T, WT=np.ascontiguousarray(np.swapaxes(W, 1, 2)), wscale=np.max(np.abs(W), axis=(1, 2)),
@@ -549,7 +554,9 @@ def _role_stage(fd: dict[str, Any], fidx: np.ndarray, g: dict[str, Any], mu_rot:
 
 def _envelopes(nus: np.ndarray, gj: dict[str, Any], uj: dict[str, np.ndarray], mu_rot: float
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``quality._projections_from_s3`` for every pair and axis at once.
+    """Envelope data of B(nu) for every pair and axis at once.
+
+    Vectorised twin of :func:`handgrasp.quality._projections_from_s3`.
 
     nus (P, A, 2): the V-directions (axes of the other finger); uj: role data of finger j gathered
     per pair. Returns H (P, A, 2) (upper envelope integral for +nu, and H(-nu)), nodes xi
@@ -557,22 +564,14 @@ def _envelopes(nus: np.ndarray, gj: dict[str, Any], uj: dict[str, np.ndarray], m
     """
     Lx3 = gj["Lx"][:, :3]
     lc = nus @ gj["Ly"]  # (P, A, 4)
-    tors = mu_rot * np.abs(lc[..., 3])[..., None] * NORMAL
-    heights = np.stack([lc[..., :3] + tors, lc[..., :3] - tors], axis=2)  # (P, A, 2, 3)
-    M = np.empty(heights.shape[:3] + (3, 3))
-    M[..., :2, :] = Lx3
-    M[..., 2, :] = heights
-    det = np.linalg.det(M)
     hscale = np.sqrt(_dot(lc[..., :3], lc[..., :3])) + mu_rot * np.abs(lc[..., 3])
-    scale = np.linalg.norm(Lx3, axis=1).prod() * hscale[..., None]
-    flat = np.abs(det) <= 1e-9 * np.maximum(scale, 1e-300)
-    Minv = np.linalg.inv(np.where(flat[..., None, None], np.eye(3), M))
+    heights, flat, Minv = projection_maps(lc, Lx3, mu_rot, hscale)  # heights (P, A, 2, 3)
     e = uj["A3"][:, None, None] @ Minv  # (P, A, 2, T, 3): outward normals of the mapped triangles
     tmask = uj["tmask"][:, None, :]
     with np.errstate(invalid="ignore", divide="ignore"):
         e3 = e[..., 2] / np.sqrt(_dot(e, e))
-        up = (e3[:, :, 0] > 1e-12) & tmask
-        lo = (e3[:, :, 1] < -1e-12) & tmask
+        up = (e3[:, :, 0] > ENVELOPE_TOL) & tmask
+        lo = (e3[:, :, 1] < -ENVELOPE_TOL) & tmask
         xi = e[..., :2] / e[..., 2:3]
     xi[:, :, 1] = -xi[:, :, 1]
     mh = heights @ np.swapaxes(uj["g"], 1, 2)[:, None]  # (P, A, 2, T) mean heights
@@ -597,7 +596,10 @@ def _gather(u: dict[str, np.ndarray], idx: np.ndarray) -> dict[str, np.ndarray]:
 
 def _pair_stage(units: dict[int, dict[str, np.ndarray]], pidx: dict[int, np.ndarray], cst: dict[str | int, Any]
                 ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray | None]]:
-    """r_ball, volume and weakest direction (None = origin not interior) of every pair."""
+    """r_ball, volume and weakest direction (None = origin not interior) of every pair.
+
+    Vectorised twin of the pair part of :func:`handgrasp.quality.fast_metrics`.
+    """
     mu_rot = cst["mu_rot"]
     d = {r: _gather(units[r], pidx[r]) for r in (1, 2)}
     P = len(pidx[1])
@@ -615,8 +617,7 @@ def _pair_stage(units: dict[int, dict[str, np.ndarray]], pidx: dict[int, np.ndar
     has = onehot.any(axis=1)
     H1 = env[1][0].reshape(P, -1)  # (P, A2 * 2): class 2 ax + sk
     mixed = np.sum(np.where(has, wsum * H1, 0.0), axis=1)
-    volQ = d[1]["vol4"] * d[2]["area"] + d[2]["vol4"] * d[1]["area"] + mixed
-    volume = cst["detT"] * volQ
+    volume = gws_volume(cst["detT"], d[1]["vol4"], d[1]["area"], d[2]["vol4"], d[2]["area"], mixed)
 
     # candidates, in the order of quality.fast_metrics: (b) and (a) edges, then (c) and (d)
     blocks: list[np.ndarray]
@@ -660,7 +661,7 @@ def _pair_stage(units: dict[int, dict[str, np.ndarray]], pidx: dict[int, np.ndar
             valid = kmask[:, :, None] & nm[:, None, :]
             key = np.where(valid, np.where(np.isnan(ratio), np.finfo(float).max, ratio), np.inf)
             key = key.reshape(P, Fc * T)
-            for _ in range(_BEST_PER_CLASS):  # the best screened pairs, in (ratio, position) order
+            for _ in range(BEST_PER_CLASS):  # the best screened pairs, in (ratio, position) order
                 pick = np.argmin(key, axis=1)
                 take = key[rows, pick] < np.inf
                 key[rows, pick] = np.inf
@@ -679,5 +680,5 @@ def _pair_stage(units: dict[int, dict[str, np.ndarray]], pidx: dict[int, np.ndar
     k = np.argmin(h, axis=1)
     rb = h[rows, k]
     scale = d[1]["wscale"] + d[2]["wscale"]
-    wd = [None if rb[p] <= 1e-12 * scale[p] else U[p, k[p]].copy() for p in range(P)]
+    wd = [None if rb[p] <= INTERIOR_RTOL * scale[p] else U[p, k[p]].copy() for p in range(P)]
     return rb, volume, wd

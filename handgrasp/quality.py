@@ -21,7 +21,6 @@ No Qhull call above 3-D is made. ``method="reference"`` runs the slow 6-D oracle
 
 from __future__ import annotations
 
-import functools
 import math
 import weakref
 from dataclasses import dataclass
@@ -32,10 +31,26 @@ import numpy.typing as npt
 from scipy.spatial import ConvexHull
 
 from . import config, reference
+from ._fastpath import (
+    AXIS_TOL,
+    BEST_PER_CLASS,
+    EMPTY_CONTACT_REASON,
+    ENVELOPE_TOL,
+    INTERIOR_RTOL,
+    NOT_INTERIOR_REASON,
+    RANK_REASON,
+    SCALE_FLOOR,
+    V_PART_RTOL,
+    cross3,
+    direction_class,
+    gws_volume,
+    pinch_constants,
+    projection_maps,
+    torsion_facets,
+)
 from .errors import ParameterError
 from .forceset import ForceSet, numerical_rank
-from .friction import friction_pyramid
-from .grasp import NORMAL, contact_hull, grasp_map, pinch_contacts, soft_contact_vertices
+from .grasp import NORMAL, contact_hull, soft_contact_vertices
 
 __all__ = ["GraspQuality", "grasp_quality", "characteristic_length", "METHODS", "pinch_constants",
            "fast_metrics", "degeneracy", "validate_model_settings"]
@@ -233,40 +248,6 @@ def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], tor
 # --------------------------------------------------------------------------------------------
 # fast path internals
 
-def _geometry(G1: np.ndarray, G2: np.ndarray) -> tuple[dict[int, dict[str, Any]], float, np.ndarray]:
-    """Split off the shared 2-D subspace (book § fast-subspace).
-
-    Returns Y_i, Z_i (4 x 2), L_x,i, L_y,i (2 x 4, rows of M_i^-1), |det M_i|, |det T| and
-    P = pinv([G_1^T; G_2^T]) (6 x 8).
-    """
-    H = np.hstack([G1, -G2])
-    _, s, Vt = np.linalg.svd(H)
-    Kb = Vt[6:].T  # (8, 2) kernel basis: G_1 Y_1 = G_2 Y_2
-    Y1, Y2 = Kb[:4], Kb[4:]
-    Qy, Ry = np.linalg.qr(Y1)
-    Rinv = np.linalg.inv(Ry)
-    Y1, Y2 = Y1 @ Rinv, Y2 @ Rinv  # Y1 orthonormal; G_1 Y_1 = G_2 Y_2 kept
-    out: dict[int, dict[str, Any]] = {}
-    for i, Y in ((1, Y1), (2, Y2)):
-        Uf = np.linalg.svd(Y, full_matrices=True)[0]
-        Z = Uf[:, 2:]  # orthonormal complement of range(Y)
-        M = np.hstack([Z, Y])
-        Minv = np.linalg.inv(M)
-        out[i] = dict(Y=Y, Z=Z, Lx=Minv[:2], Ly=Minv[2:], detM=abs(np.linalg.det(M)))
-    T = np.hstack([G1 @ out[1]["Z"], G2 @ out[2]["Z"], G1 @ Y1])
-    P = np.linalg.pinv(np.vstack([G1.T, G2.T]))
-    return out, abs(np.linalg.det(T)), P
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (T, 3) arrays (np.cross without its generic overhead)."""
-    out = np.empty_like(u)
-    out[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
-    out[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
-    out[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-    return out
-
-
 def _finger_facets(s3: np.ndarray, mu_rot: float, *, tri: np.ndarray | None = None,
                    normals: np.ndarray | None = None, vol3: float | None = None
                    ) -> tuple[float, np.ndarray, np.ndarray]:
@@ -277,7 +258,7 @@ def _finger_facets(s3: np.ndarray, mu_rot: float, *, tri: np.ndarray | None = No
     hull of s3 is built here.
 
     Returns vol_4(S4) (contact coordinates), unit facet normals eta (F, 4) and their 3-D measures
-    vol3c (F,).
+    vol3c (F,). Its padded twin is :func:`handgrasp.batch._finger_stage`.
     """
     if tri is None:
         hull = ConvexHull(s3)
@@ -285,35 +266,35 @@ def _finger_facets(s3: np.ndarray, mu_rot: float, *, tri: np.ndarray | None = No
     t0, t1, t2 = s3[tri[:, 0]], s3[tri[:, 1]], s3[tri[:, 2]]  # (T, 3) corners
     # cast: typing only; ``normals`` and ``vol3`` come with ``tri`` or from the hull above
     a = cast(np.ndarray, normals)  # unit outward normals
-    area = 0.5 * np.linalg.norm(_cross(t1 - t0, t2 - t0), axis=1)
+    area = 0.5 * np.linalg.norm(cross3(t1 - t0, t2 - t0), axis=1)
     tsum = t0 + t1 + t2
     g = tsum / 3.0
     # Cone the boundary triangles from an interior point: exact tetrahedral decomposition of S3.
     p0 = s3.mean(axis=0)
-    tv = np.abs(np.einsum("ij,ij->i", _cross(t1 - p0, t2 - p0), t0 - p0)) / 6
+    tv = np.abs(np.einsum("ij,ij->i", cross3(t1 - p0, t2 - p0), t0 - p0)) / 6
     tc = (tsum + p0) / 4
     int_nf = float(np.sum(tv * (tc @ NORMAL)))  # integral of n.f over S3
     vol3 = float(cast(float, vol3))
     vol4 = 2.0 * mu_rot * int_nf
     side_eta = np.hstack([a, np.zeros((len(a), 1))])
     side_w = 2.0 * mu_rot * area * np.maximum(g @ NORMAL, 0.0)  # clip round-off below 0
-    q = math.sqrt(1.0 + mu_rot ** 2)
-    tors_eta = np.array([np.r_[-mu_rot * NORMAL, 1.0], np.r_[-mu_rot * NORMAL, -1.0]]) / q
+    tors_eta, q = torsion_facets(mu_rot)
     eta = np.vstack([side_eta, tors_eta])
     vol3c = np.r_[side_w, vol3 * q, vol3 * q]
     return vol4, eta, vol3c
 
 
-def _axes(beta: np.ndarray, tol: float = 1e-9, nb: np.ndarray | None = None
+def _axes(beta: np.ndarray, tol: float = AXIS_TOL, nb: np.ndarray | None = None
           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Group V-directions beta (F, 2) into axes (angle mod pi, within tol rad).
 
-    Returns per-facet axis label (-1 when |beta| ~ 0), sign (+1/-1) relative to the axis
-    direction, and the axis unit vectors (A, 2).
+    Returns per-facet axis label (-1 when |beta| ~ 0, :data:`~handgrasp._fastpath.V_PART_RTOL`), sign
+    (+1/-1) relative to the axis direction, and the axis unit vectors (A, 2). Its padded twin is
+    :func:`handgrasp.batch._axes_batch`.
     """
     if nb is None:
         nb = np.linalg.norm(beta, axis=1)
-    ok = nb > 1e-12 * max(nb.max(), 1e-300)
+    ok = nb > V_PART_RTOL * max(nb.max(), SCALE_FLOOR)
     lab = np.full(len(beta), -1)
     if not ok.any():
         return lab, np.ones(len(beta)), np.zeros((0, 2))
@@ -355,7 +336,7 @@ def _projection(X: np.ndarray, Yc: np.ndarray, nu: np.ndarray) -> dict[int, tupl
     ax = 0.5 * np.abs((p1[:, 0] - p0[:, 0]) * (p2[:, 1] - p0[:, 1])
                       - (p2[:, 0] - p0[:, 0]) * (p1[:, 1] - p0[:, 1]))
     mh = (p0[:, 2] + p1[:, 2] + p2[:, 2]) / 3.0
-    up, lo = e[:, 2] > 1e-12, e[:, 2] < -1e-12
+    up, lo = e[:, 2] > ENVELOPE_TOL, e[:, 2] < -ENVELOPE_TOL
     return {+1: (float(np.sum(ax[up] * mh[up])), e[up, :2] / e[up, 2:3]),
             -1: (float(-np.sum(ax[lo] * mh[lo])), e[lo, :2] / (-e[lo, 2:3]))}
 
@@ -388,6 +369,8 @@ def _projections_from_s3(s3: np.ndarray, tri: np.ndarray, a3: np.ndarray, Lx: np
     -------
     list of dict
         As :func:`_projection`, one per nu.
+
+    Its vectorised twin (every pair and axis at once) is :func:`handgrasp.batch._envelopes`.
     """
     T = s3[tri]  # (T, 3, 3)
     Xt = T @ Lx[:, :3].T  # (T, 3, 2): x-projections of the triangles (shared by all maps)
@@ -395,17 +378,9 @@ def _projections_from_s3(s3: np.ndarray, tri: np.ndarray, a3: np.ndarray, Lx: np
                       - (Xt[:, 2, 0] - Xt[:, 0, 0]) * (Xt[:, 1, 1] - Xt[:, 0, 1]))
     g = T.sum(axis=1) / 3.0  # (T, 3) triangle centroids in force space
     lc = np.asarray(nus) @ Ly  # (A, 4)
-    tors = mu_rot * np.abs(lc[:, 3])[:, None] * NORMAL  # (A, 3)
-    heights = np.stack([lc[:, :3] + tors, lc[:, :3] - tors], axis=1)  # (A, 2, 3): up, lo rows
-    M = np.empty(heights.shape[:2] + (3, 3))
-    M[:, :, :2] = Lx[:, :3]
-    M[:, :, 2] = heights
-    det = np.linalg.det(M)  # (A, 2)
     # Scale of the height rows before the cancellation l -+ mu_rot |c| n (a flat row may be ~0).
     hscale = np.linalg.norm(lc[:, :3], axis=1) + mu_rot * np.abs(lc[:, 3])  # (A,)
-    scale = np.linalg.norm(Lx[:, :3], axis=1).prod() * hscale[:, None]
-    flat = np.abs(det) <= 1e-9 * np.maximum(scale, 1e-300)
-    Minv = np.linalg.inv(np.where(flat[..., None, None], np.eye(3), M))
+    heights, flat, Minv = projection_maps(lc, Lx[:, :3], mu_rot, hscale)  # (A, 2, 3): up, lo rows
     e = np.einsum("tk,abkl->abtl", a3, Minv)  # (A, 2, T, 3) outward normals, unnormalised
     e3 = e[..., 2] / np.linalg.norm(e, axis=3)
     mh = np.einsum("tk,abk->abt", g, heights)  # mean height of every mapped triangle
@@ -415,47 +390,14 @@ def _projections_from_s3(s3: np.ndarray, tri: np.ndarray, a3: np.ndarray, Lx: np
         if flat[k, 0]:
             upper = (float(lam[k, 0] @ area_moment), -lam[k, 0][None, :])
         else:
-            up = e3[k, 0] > 1e-12
+            up = e3[k, 0] > ENVELOPE_TOL
             upper = (float(np.sum(ax[up] * mh[k, 0, up])), e[k, 0, up, :2] / e[k, 0, up, 2:3])
         if flat[k, 1]:
             lower = (float(-(lam[k, 1] @ area_moment)), lam[k, 1][None, :])
         else:
-            lo = e3[k, 1] < -1e-12
+            lo = e3[k, 1] < -ENVELOPE_TOL
             lower = (float(-np.sum(ax[lo] * mh[k, 1, lo])), e[k, 1, lo, :2] / (-e[k, 1, lo, 2:3]))
         out.append({+1: upper, -1: lower})
-    return out
-
-
-@functools.lru_cache(maxsize=32)
-def pinch_constants(mu: float, torsion_ratio: float, cone_sides: int, cone: str, object_radius: float
-                    ) -> dict[str | int, Any] | None:
-    """Per-geometry constants of the fast path (book § fast-steps), cached per settings.
-
-    Returns None when [G_index, G_thumb] has rank < 6, else a dict with the friction pyramid's
-    halfspace rows, mu_rot, and per finger: the grasp map G, Y, L = M^-1 (rows L_x, L_y), |det M|,
-    the pseudo-inverse block Pb, L_x Pb^T (case (a)/(b) candidates), plus |det T|. All arrays
-    read-only.
-    """
-    pyr = friction_pyramid(mu, cone_sides, cone)
-    contacts = pinch_contacts(object_radius)
-    G = {1: grasp_map(contacts[0], object_radius), 2: grasp_map(contacts[1], object_radius)}
-    if numerical_rank(np.hstack([G[1], G[2]])) < 6:
-        return None
-    geo, detT, P = _geometry(G[1], G[2])
-    Pb = {1: P[:, :4], 2: P[:, 4:]}
-    out: dict[str | int, Any] = {"pyr_hs": np.hstack([pyr.normals, np.zeros((len(pyr.normals), 1))]),
-           "mu_rot": mu / torsion_ratio, "detT": detT}
-    for i in (1, 2):
-        g = geo[i]
-        out[i] = dict(G=G[i], GT=np.ascontiguousarray(G[i].T), Y=g["Y"], Lx=g["Lx"], Ly=g["Ly"],
-                      LxT=np.ascontiguousarray(g["Lx"].T), LyT=np.ascontiguousarray(g["Ly"].T),
-                      detM=g["detM"], PbT=np.ascontiguousarray(Pb[i].T),
-                      LxPbT=g["Lx"] @ Pb[i].T,
-                      # x-coordinates blind to the torsion m: B(nu) is a linear image of S3
-                      Lx3_pinv=np.linalg.pinv(g["Lx"][:, :3]),
-                      x_torsion_free=bool(np.linalg.norm(g["Lx"][:, 3]) <= 1e-12 * np.linalg.norm(g["Lx"])))
-    for v in [out["pyr_hs"]] + [a for i in (1, 2) for a in out[i].values() if isinstance(a, np.ndarray)]:
-        v.setflags(write=False)
     return out
 
 
@@ -470,7 +412,8 @@ def _finger_block(fs: ForceSet, i: int, cst: dict[str | int, Any], key: tuple[fl
     """One finger's part of the fast path in role ``i`` (1 index, 2 thumb); None if S3 is flat.
 
     Cached for the life of the (immutable) force set; every array is read-only, so a cached block
-    cannot be changed by a caller and the result is the same bits as a fresh computation.
+    cannot be changed by a caller and the result is the same bits as a fresh computation. Its
+    padded twin (the role-dependent part) is :func:`handgrasp.batch._role_stage`.
     """
     per = _BLOCKS.get(fs)
     if per is None:
@@ -535,14 +478,14 @@ def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: 
     """
     cst = pinch_constants(mu, torsion_ratio, cone_sides, cone, object_radius)
     if cst is None:
-        return 0.0, 0.0, None, "grasp map [G_index, G_thumb] has rank < 6"
+        return 0.0, 0.0, None, RANK_REASON
     f: dict[int, dict[str, Any]] = {}
     key = (mu, torsion_ratio, cone_sides, cone, object_radius)
     for i, fs in ((1, index), (2, thumb)):
         block = _finger_block(fs, i, cst, key)
         if block is None:
             name = "index" if i == 1 else "thumb"
-            return 0.0, 0.0, None, f"{name} contact force set FFS ∩ cone has empty interior"
+            return 0.0, 0.0, None, EMPTY_CONTACT_REASON.format(name=name)
         f[i] = block
     # Projection hulls B_j(nu) for the axes of the other finger's facets (one hull per +-nu).
     proj: dict[int, list[dict[int, tuple[float, np.ndarray]]]] = {}
@@ -563,8 +506,7 @@ def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: 
             sel = (d2["lab"] == ax) & (d2["sign"] == s)
             if sel.any():
                 mixed += d2["w"][sel].sum() * proj[1][ax][s][0]
-    volQ = f[1]["vol4"] * f[2]["area"] + f[2]["vol4"] * f[1]["area"] + mixed
-    volume = cst["detT"] * volQ
+    volume = gws_volume(cst["detT"], f[1]["vol4"], f[1]["area"], f[2]["vol4"], f[2]["area"], mixed)
 
     # Inradius: candidate facet normals u (book § fast-inradius). Every candidate is a valid supporting
     # direction, so min h_GWS(u)/|u| over a superset of the facet normals is r_ball exactly.
@@ -576,7 +518,7 @@ def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: 
     for i, j in ((1, 2), (2, 1)):  # cases (c) and (d): a facet of S4_i plus an envelope facet of B_j
         di, dj, gj = f[i], f[j], cst[j]
         # Direction class of a facet of S4_i: (axis, sign) -> 2 * axis + (sign < 0); -1 if none.
-        fcls = np.where(di["lab"] >= 0, 2 * di["lab"] + (di["sign"] < 0), -1)
+        fcls = direction_class(di["lab"], di["sign"])
         xis, nus, ncls = [], [], []  # nodes of B_j(+-nu) per class: x-parts, V-part nu, class
         for ax in range(len(di["axes"])):
             for s, sk in ((+1, 0), (-1, 1)):
@@ -599,11 +541,11 @@ def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: 
         n2 = (di["a2"][kk] + 2 * s_k * np.einsum("ij,ij->i", di["a"][kk], b_j[jj])
               + s_k ** 2 * b2[jj])
         ratio = (di["h"][kk] + s_k * h_j[jj]) / np.sqrt(n2)
-        # The 4 best screened pairs of every class (sorted by class, then ratio).
+        # The BEST_PER_CLASS (4) best screened pairs of every class (sorted by class, then ratio).
         cl = fcls[kk]
         order = np.lexsort((ratio, cl))
         rank = np.arange(len(order)) - np.searchsorted(cl[order], cl[order], side="left")
-        best = order[rank < 4]
+        best = order[rank < BEST_PER_CLASS]
         cands.append(di["a"][kk[best]] + s_k[best, None] * b_j[jj[best]])
     U = np.vstack(cands)
     U /= np.linalg.norm(U, axis=1, keepdims=True)
@@ -611,6 +553,6 @@ def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: 
     k = int(np.argmin(h))
     rb = float(h[k])
     scale = float(np.max(np.abs(f[1]["W"])) + np.max(np.abs(f[2]["W"])))
-    if rb <= 1e-12 * scale:
-        return 0.0, volume, None, "origin not interior to the grasp wrench set (r_ball = 0)"
+    if rb <= INTERIOR_RTOL * scale:
+        return 0.0, volume, None, NOT_INTERIOR_REASON
     return rb, volume, U[k].copy(), None

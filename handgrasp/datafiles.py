@@ -159,6 +159,18 @@ SCHEMAS: dict[str, Schema] = {s.file: s for s in (
                  "thumb_cmc_ab", "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip",
                  "index_contact_position", "thumb_contact_position", "index_contact_tilt", "thumb_contact_tilt"),
            provenance={"read_by": "handgrasp maintainers"}),
+    # the calibration targets of the robot posture and contact geometry, fixed before any fit: each
+    # published number (a copy of paper_claims.csv or paper_fig6.csv) with its set; the objective is in
+    # the provenance record (handgrasp.calibration)
+    Schema("calibration_targets.csv",
+           (_text("id"), _text("set", choices=("calibration", "held_out", "neither")),
+            _text("source", choices=("paper_claims.csv", "paper_fig6.csv")), _text("claim"),
+            _text("statistic", True, ("q1_N", "median_N", "q3_N", "value_N")), _text("quantity"),
+            _text("unit", choices=("N", "%", "count", "ratio")), _num("paper_value", True),
+            _num("paper_low", True), _num("paper_high", True), _text("key", True), _text("key_low", True),
+            _text("key_high", True), _text("enters", choices=("log_ratio", "log_complement_ratio", "none")),
+            _text("reason")),
+           rows=39, key="id", provenance={"read_by": "handgrasp maintainers"}),
 )}
 
 

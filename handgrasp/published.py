@@ -9,7 +9,11 @@ each value was read and what is uncertain):
 * ``paper_routings.csv`` — the tendon routings drawn in IJRR Fig. 7a/7b and Fig. 9 (both results,
   index and thumb): each tendon's last crossed joint and its side at every joint it crosses;
 * ``paper_fig9_tensions.csv`` — the maximal-tension bars of Fig. 9;
-* ``jmd2014_fig3_base_matrices.csv`` — the 3-DOF base matrices of JMD 2014 Fig. 3 and its naive 2N.
+* ``jmd2014_fig3_base_matrices.csv`` — the 3-DOF base matrices of JMD 2014 Fig. 3 and its naive 2N;
+* ``calibration_targets.csv`` — which of those numbers a calibration of the robot posture and contact
+  geometry may use (``calibration``), which it must never read (``held_out``) and which no robot input
+  enters (``neither``): copies of the claims and Fig. 6 values, checked against them
+  (:func:`calibration_targets`; the objective is :mod:`handgrasp.calibration`).
 """
 
 from __future__ import annotations
@@ -24,7 +28,8 @@ from . import config, datafiles
 from .errors import DataFileError
 
 __all__ = ["fig6", "claims", "paper_value", "routings", "routing_signs", "routing_designs", "design_terminations",
-           "fig9_tensions", "jmd_templates", "jmd_naive_2n", "DESIGN_CLASSES"]
+           "fig9_tensions", "jmd_templates", "jmd_naive_2n", "calibration_targets", "CALIBRATION_SETS",
+           "DESIGN_CLASSES"]
 
 #: Tendon class of each drawn design (Fig. 7a: "very good" N+3 index; Fig. 7b: a "very bad" N+1).
 DESIGN_CLASSES = {("fig9_result1", "index"): "N+3", ("fig9_result1", "thumb"): "N+3",
@@ -178,3 +183,101 @@ def jmd_naive_2n(data_dir: str | Path | None = None) -> np.ndarray:
     g = _jmd(data_dir)
     g = g[g["matrix"] == "naive_2N"].sort_values("joint")
     return np.array([[int(r[f"tendon{i}"]) for i in range(1, 7)] for _, r in g.iterrows()], dtype=int)
+
+
+#: The sets of ``data/calibration_targets.csv``: used by a fit, never read by a fit, no robot input enters.
+CALIBRATION_SETS = ("calibration", "held_out", "neither")
+#: How a calibration row enters the objective, by its unit (:mod:`handgrasp.calibration`).
+_ENTERS = {"N": "log_ratio", "%": "log_complement_ratio"}
+
+
+def _same(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def _key(v: object) -> str | None:
+    """A key cell: its text, or None when empty (pandas may hold an empty cell as NaN)."""
+    return v if isinstance(v, str) and v else None
+
+
+def calibration_targets(data_dir: str | Path | None = None) -> pd.DataFrame:
+    """The calibration targets (``data/calibration_targets.csv``), checked against their sources.
+
+    Every row copies one published number: a claim of ``paper_claims.csv`` (its value, unit and keys)
+    or one statistic of ``paper_fig6.csv``. Checked here: each copy equals its source; every claim of
+    ``paper_claims.csv`` is listed exactly once (the three sets partition the claims); a calibration
+    row has one positive published value (below 100 for a percentage), a key, and the residual of its
+    unit (``log_ratio`` for N, ``log_complement_ratio`` for %), every other row ``none``; no key of a
+    calibration row is a key of any other row (so no held-out number can be read as a calibration one).
+
+    Returns
+    -------
+    DataFrame
+        The file's columns, numbers as float (NaN where empty), text stripped (an empty key cell may
+        load as ``""`` or NaN: test it with ``isinstance(key, str) and key``).
+
+    Raises
+    ------
+    DataFileError
+        A malformed file, a copy that differs from its source, a claim missing or listed twice, or a
+        calibration row that cannot enter the objective (naming the row).
+    """
+    df, _ = datafiles.load_table("calibration_targets.csv", data_dir)
+    src_claims = claims(data_dir).set_index("id")
+    src_fig6 = fig6(data_dir).set_index("target")
+    seen: dict[str, int] = {}
+    for i, r in df.iterrows():
+        where = f"calibration_targets.csv: row {i + 2} ({r['id']})"
+        if r["source"] == "paper_claims.csv":
+            if r["claim"] not in src_claims.index:
+                raise DataFileError(f"{where}: claim {r['claim']!r} is not in paper_claims.csv")
+            if r["id"] != r["claim"] or r["statistic"] != "":
+                raise DataFileError(f"{where}: a claim's row is named after the claim ({r['claim']!r}) and has no "
+                                    "statistic")
+            c = src_claims.loc[r["claim"]]
+            if r["unit"] != c["unit"]:
+                raise DataFileError(f"{where}: unit is {r['unit']!r}; paper_claims.csv has {c['unit']!r}")
+            for col in ("key", "key_low", "key_high"):
+                if _key(r[col]) != _key(c[col]):
+                    raise DataFileError(f"{where}: {col} is {r[col]!r}; paper_claims.csv has {c[col]!r}")
+            for col in ("paper_value", "paper_low", "paper_high"):
+                if not _same(float(r[col]), float(c[col])):
+                    raise DataFileError(f"{where}: {col} is {r[col]:g}; paper_claims.csv has {c[col]:g}")
+            seen[r["claim"]] = seen.get(r["claim"], 0) + 1
+        else:
+            stat = r["statistic"]
+            if r["claim"] not in src_fig6.index or stat == "":
+                raise DataFileError(f"{where}: paper_fig6.csv has no target {r['claim']!r}, or the row names no "
+                                    "statistic")
+            want = float(src_fig6.loc[r["claim"], stat])
+            if r["unit"] != "N" or not math.isfinite(want) or not _same(float(r["paper_value"]), want):
+                raise DataFileError(f"{where}: paper_value is {r['paper_value']:g} {r['unit']}; paper_fig6.csv has "
+                                    f"{want:g} N ({r['claim']} {stat})")
+            ranged = not (math.isnan(r["paper_low"]) and math.isnan(r["paper_high"]))
+            if ranged or _key(r["key_low"]) or _key(r["key_high"]):
+                raise DataFileError(f"{where}: a Fig. 6 statistic is a single value (no paper_low/high, key_low/high)")
+        if r["set"] == "calibration":
+            value = float(r["paper_value"])
+            if r["enters"] != _ENTERS.get(r["unit"]) or not _key(r["key"]) or not value > 0 or (
+                    r["unit"] == "%" and not value < 100):
+                raise DataFileError(f"{where}: a calibration row needs one published value > 0 (< 100 for %), a "
+                                    f"key and enters {_ENTERS.get(r['unit'], 'log_ratio')!r} (unit N or %), got "
+                                    f"{value:g} {r['unit']}, key {r['key']!r}, enters {r['enters']!r}")
+        elif r["enters"] != "none":
+            raise DataFileError(f"{where}: only calibration rows enter the objective; a {r['set']} row has "
+                                f"enters 'none', got {r['enters']!r}")
+    missing = [c for c in src_claims.index if c not in seen]
+    twice = sorted(c for c, n in seen.items() if n > 1)
+    if missing or twice:
+        raise DataFileError("calibration_targets.csv: every claim of paper_claims.csv must be listed exactly once "
+                            f"(set calibration, held_out or neither); missing: {missing or 'none'}, listed twice: "
+                            f"{twice or 'none'}")
+    cal = df[df["set"] == "calibration"]
+    cal_keys = [_key(k) for k in cal["key"]]
+    other = {_key(r[c]) for _, r in df[df["set"] != "calibration"].iterrows() for c in ("key", "key_low", "key_high")}
+    other.discard(None)
+    shared = sorted({k for k in cal_keys if cal_keys.count(k) > 1} | (set(cal_keys) & other))
+    if shared:
+        raise DataFileError(f"calibration_targets.csv: keys {shared} are read by more than one row, or by a "
+                            "calibration row and a held-out or neither row; each calibration key must be its own")
+    return df

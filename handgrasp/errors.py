@@ -18,6 +18,7 @@ __all__ = [
     "DesignFileError",
     "SearchError",
     "SchedulerError",
+    "CalibrationError",
 ]
 
 
@@ -59,3 +60,7 @@ class SearchError(HandgraspError):
 
 class SchedulerError(HandgraspError):
     """A Dask scheduler cannot be reached or lost the search's tasks (workers killed too often)."""
+
+
+class CalibrationError(HandgraspError):
+    """A calibration target's computed value is missing, not a finite number, or cannot enter the objective."""

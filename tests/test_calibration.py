@@ -91,12 +91,14 @@ def test_no_held_out_value_changes_the_objective(wild):
     values[calibration.calibration_targets()[0].key] *= 1.3  # J > 0, so a change could show
     base = calibration.objective(values)
     assert base > 0
-    cal = {t.key for t in calibration.calibration_targets()}
-    held = keys_of(calibration.targets().query("set == 'held_out'"))
-    assert len(held) >= len(OPTIMISATION_CLAIMS)
+    df = calibration.targets()  # which key is held out is read from the file, not from the module under test
+    cal = keys_of(df[df["set"] == "calibration"])
+    held = keys_of(df[df["set"] == "held_out"])
+    assert len(held) >= len(OPTIMISATION_CLAIMS) and not held & cal
     perturbed = dict(values)
     for k in set(perturbed) - cal:  # every held-out and neither key, and every other number of a study
         perturbed[k] = wild
+    assert held <= {k for k, v in perturbed.items() if v is wild}
     perturbed["some_other_number"] = wild
     assert calibration.objective(perturbed) == base
     assert calibration.residuals(perturbed) == calibration.residuals(values)

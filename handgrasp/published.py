@@ -273,9 +273,9 @@ def calibration_targets(data_dir: str | Path | None = None) -> pd.DataFrame:
                             f"(set calibration, held_out or neither); missing: {missing or 'none'}, listed twice: "
                             f"{twice or 'none'}")
     cal = df[df["set"] == "calibration"]
-    cal_keys = [_key(k) for k in cal["key"]]
-    other = {_key(r[c]) for _, r in df[df["set"] != "calibration"].iterrows() for c in ("key", "key_low", "key_high")}
-    other.discard(None)
+    cal_keys = [str(k) for k in cal["key"]]  # each a key: checked above
+    other = {k for _, r in df[df["set"] != "calibration"].iterrows()
+             for k in (_key(r[c]) for c in ("key", "key_low", "key_high")) if k is not None}
     shared = sorted({k for k in cal_keys if cal_keys.count(k) > 1} | (set(cal_keys) & other))
     if shared:
         raise DataFileError(f"calibration_targets.csv: keys {shared} are read by more than one row, or by a "

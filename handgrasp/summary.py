@@ -147,7 +147,10 @@ def _measured(key: str, value: float) -> str:
     ratio = "_over_" in key  # a ratio of two volumes or forces has no unit
     forces = not ratio and (key.endswith(("_gq", "_min", "_max", "_median")) or key.startswith("mc_median"))
     unit = " %" if key.endswith("_pct") else " N" if forces else ""
-    return f"{MEASURED_WORDS.get(key, key)} {value:.4g}{unit}"
+    words = MEASURED_WORDS.get(key, key)
+    # words ending in a number (a count's threshold, "more than 0.2") take a colon, or "0.2 3" results
+    sep = ": " if words[-1:].isdigit() else " "
+    return f"{words}{sep}{value:.4g}{unit}"
 
 
 #: The paper's central claim (its title): the best optimised hand exceeds the human hand.
@@ -631,8 +634,13 @@ def format_table(table: pd.DataFrame, n_seeds: int | None = None) -> pd.DataFram
                      "tolerance": _tolerance_text(r["tolerance"], u), REPRODUCED: _yes_no(r["reproduced"]),
                      CONSISTENT: _yes_no(r["consistent"]),
                      "direction rule": r["rule"] if has_rule else "–", DIRECTION: direction,
-                     "what failed": r["failed"] or "–", "where printed": r["where"]})
+                     "what failed": _failed_text(r["failed"]), "where printed": r["where"]})
     return pd.DataFrame(rows)
+
+
+def _failed_text(failed: Any) -> str:
+    """A claim's "what failed" text; "–" when nothing failed (read back from disk, that is NaN, not "")."""
+    return failed if isinstance(failed, str) and failed.strip() else "–"
 
 
 def _tolerance_text(tol: str, unit: str) -> str:

@@ -147,7 +147,7 @@ def test_a_failing_claim_names_the_part_of_its_rule_that_failed():
     c = {c["id"]: c for c in summary.verdict(v)[0]["claims"]}["conv1_final"]
     assert c["reproduced"] and c["consistent"] and c["direction"] is False
     assert len(c["failed"]) == 1 and c["failed"][0].startswith("direction fails: the final joint centres agree")
-    assert c["failed"][0].endswith("(measured: joints whose final centres spread more than 0.2 3)")
+    assert c["failed"][0].endswith("(measured: joints whose final centres spread more than 0.2: 3)")
 
 
 def test_within_the_band_is_consistent_not_reproduced():
@@ -212,4 +212,22 @@ def test_a_failing_direction_rule_gives_ratios_without_a_unit_and_forces_in_newt
     assert summary._measured("best_thumb_over_index_volume_min", 0.2638) == "the smaller ratio 0.2638"
     assert summary._measured("human_index_over_thumb_volume", 2.5) == "the ratio 2.5"
     assert summary._measured("step2_min", 22.9) == "the weakest step-2 design 22.9 N"
-    assert summary._measured("conv2_gain_at_50_mean_pct", 71.0) == "the share by iteration 50 71 %"
+    # the same slip as the count: "the share by iteration 50 71 %" read as "50 71"
+    assert summary._measured("conv2_gain_at_50_mean_pct", 71.0) == "the share by iteration 50: 71 %"
+
+
+def test_a_measured_count_does_not_run_into_its_threshold():
+    # issue 17: "joints whose final centres spread more than 0.2 3" read as "0.2 3"
+    assert (summary._measured("conv1_joints_spread_over_0.2", 3.0)
+            == "joints whose final centres spread more than 0.2: 3")
+
+
+def test_a_claim_without_a_failure_shows_no_nan_in_what_failed():
+    # issue 17: the table read back from disk has NaN, not "", where nothing failed; the results page
+    # printed "Human grasp quality (N): nan" for every claim that did not fail
+    v = _extra(summary.numbers(*synthetic(), human_gq=24.0, intuitive_2n_gq=6.5, intuitive_2n_asb12_gq=6.0))
+    table = summary.verdict(v)[1]
+    table["failed"] = table["failed"].replace("", float("nan"))
+    shown = summary.format_table(table)
+    assert "nan" not in " ".join(shown["what failed"]).lower()
+    assert (shown["what failed"] == "–").any() and (shown["what failed"] != "–").any()

@@ -85,8 +85,12 @@ GAPS: tuple[dict[str, Any], ...] = (
 )
 
 
-def _lo_hi(x: Any) -> str:
-    return f"{float(np.min(x)):.2f}–{float(np.max(x)):.2f} N"
+def _lo_hi(x: Any, default: float) -> str:
+    """``"3.90–4.10 N (default 4.00 N)"``; one value when every case prints the same ("7.36–7.36 N" reads as a typo)."""
+    lo, hi = f"{float(np.min(x)):.2f}", f"{float(np.max(x)):.2f}"
+    if lo == hi:
+        return f"{lo} N in every case (the default included)"
+    return f"{lo}–{hi} N (default {float(default):.2f} N)"
 
 
 def gap_table(*, settings: Mapping[str, Any], posture: pd.DataFrame, ratio: pd.DataFrame,
@@ -118,13 +122,13 @@ def gap_table(*, settings: Mapping[str, Any], posture: pd.DataFrame, ratio: pd.D
     eff = {
         "G1": (f"Not published. With the default posture the paper-scale class medians are "
                f"{ratio['ratio'].min():.0%}–{ratio['ratio'].max():.0%} of the paper's. Over {n} postures with "
-               f"flexion angles moved: random-design median {_lo_hi(pm)} (default {pm.iloc[0]:.2f} N), intuitive "
-               f"2N GQ {_lo_hi(pi)} (default {pi.iloc[0]:.2f} N)"
+               f"flexion angles moved: random-design median {_lo_hi(pm, pm.iloc[0])}, intuitive "
+               f"2N GQ {_lo_hi(pi, pi.iloc[0])}"
                + ("" if contact is None else
                   f". Over {len(contact) - 1} contact geometries (whole studies): best optimised GQ "
-                  f"{_lo_hi(contact['step2_max'])} (default {contact['step2_max'].iloc[0]:.2f} N)")),
-        "G3": "; ".join(f"{finger} {cls} median GQ {_lo_hi(g['median_N'])} over {len(g)} termination vectors "
-                        f"(default {g['median_N'].iloc[0]:.2f} N)"
+                  f"{_lo_hi(contact['step2_max'], contact['step2_max'].iloc[0])}")),
+        "G3": "; ".join(f"{finger} {cls} median GQ over {len(g)} termination vectors "
+                        f"{_lo_hi(g['median_N'], g['median_N'].iloc[0])}"
                         for (finger, cls), g in templates.groupby(["finger", "class"], sort=False)),
         "G4": ("3-DOF admissible counts LP " + "/".join(str(int(x)) for x in counts["lp"]) + ", SVD "
                + "/".join(str(int(x)) for x in counts["svd"]) + ", published "

@@ -53,6 +53,13 @@ def test_counts_and_plurals_follow_the_numbers():
     assert prose.of(0, 400, "perturbed data set") == "none of the 400 perturbed data sets"
 
 
+def test_a_verb_agrees_with_its_count():
+    # issue 17: "1 perturbation left the square and were reflected back", "(1 of 8 are consistent ...)"
+    assert prose.agree(1, "was", "were") == "was" and prose.agree(3, "was", "were") == "were"
+    assert prose.agree(0, "is", "are") == "are"
+    assert f"{prose.of(1, 8)} {prose.agree(1, 'is', 'are')}" == "1 of 8 is"
+
+
 def test_a_rounding_statement_is_checked_against_its_number():
     # issue 17: the index MIV 2.8846 N was said to round to the printed 2.89 N; it rounds to 2.88
     assert not prose.rounds_to(2.8846, "2.89", ".2f") and prose.rounds_to(2.8846, "2.88", ".2f")
@@ -152,7 +159,8 @@ def test_rerun_box_has_the_command_its_time_and_computed_experiments(tmp_path: P
     times = tmp_path / "build_times.json"
     times.write_text(json.dumps({"scenario": "quick", "notebooks": {"fig6_optimised": {"seconds": 31.1}}}))
     box = facts.rerun_box("fig6_optimised", times)
-    assert box["command"] == "handgrasp build --only fig6_optimised" and box["seconds"] == 31.1
+    # the command as the installation page writes it (the venv is not activated there)
+    assert box["command"] == ".venv/bin/handgrasp build --only fig6_optimised" and box["seconds"] == 31.1
     assert box["scenario"] == "quick"
     # the experiments' results are glued by other pages; without those pages, none is invented
     assert all(r for _, _, r in box["experiments"])
@@ -233,8 +241,24 @@ def _verdict_inputs():
 def test_rerun_commands_cover_every_page_with_its_parameter():
     md = facts.commands_markdown()
     for name in toc_notebooks():
-        assert f"`handgrasp build --only {name}" in md, name
-    assert "handgrasp build --only fig1_human_hand -p mu 0.5" in md
+        assert f"`.venv/bin/handgrasp build --only {name}" in md, name
+    assert ".venv/bin/handgrasp build --only fig1_human_hand -p mu 0.5" in md
+
+
+def test_every_experiment_command_is_the_installation_page_s_form():
+    # issue 17: the boxes printed `handgrasp …`, the installation page `.venv/bin/handgrasp …`
+    for name, experiments in facts.EXPERIMENTS.items():
+        for _, cmd, _, _ in experiments:
+            assert cmd.startswith(".venv/bin/handgrasp "), (name, cmd)
+
+
+def test_an_experiment_quoting_the_small_monte_carlo_reruns_the_page_that_computed_it():
+    # issue 17: "handgrasp build -p null_test svd" reruns the full-scale study, but the box quoted the
+    # assumptions page's small Monte Carlo (100 designs per class)
+    for name, experiments in facts.EXPERIMENTS.items():
+        for what, cmd, result, source in experiments:
+            if "small Monte Carlo" in what + result:
+                assert cmd == f".venv/bin/handgrasp build --only {source}", (name, cmd)
 
 
 # --------------------------------------------------------------------------- downloads and provenance lines
@@ -358,3 +382,11 @@ def test_verify_archive_detects_a_changed_file(built, tmp_path: Path):
 def test_archive_refuses_without_a_complete_book(tmp_path: Path):
     with pytest.raises(BuildError, match="handgrasp build"):
         harchive.archive(tmp_path / "nothing", tmp_path / "out", log=lambda *_: None)
+
+
+def test_a_collapsed_range_in_the_gap_table_prints_one_value():
+    # issue 17: the assumptions page's gap table read "intuitive 2N GQ 7.36–7.36 N (default 7.36 N)"
+    from handgrasp import gaps
+
+    assert gaps._lo_hi([7.3612, 7.3598, 7.3604], 7.3612) == "7.36 N in every case (the default included)"
+    assert gaps._lo_hi([3.9, 4.1, 4.0], 4.0) == "3.90–4.10 N (default 4.00 N)"

@@ -212,7 +212,7 @@ def _notebook_downloads(app, doctree) -> None:
     if source_nb.is_file():
         para += _download(docname, _rel_posix(source_nb, src.parent), f"notebooks/{src.name}")
         para += nodes.Text(" (the source: rerun it with papermill, or into the book with ")
-        para += nodes.literal(text=f"handgrasp build --only {src.stem}")
+        para += nodes.literal(text=f"{hfacts.CLI} build --only {src.stem}")
         para += nodes.Text(") or ")
     para += _download(docname, src.name, f"the executed copy ({src.name})")
     para += nodes.Text(", with every output shown on this page.")

@@ -612,7 +612,7 @@ def commands_markdown(order: Sequence[str] | None = None) -> str:
         p = EXAMPLE_PARAMETER.get(name)
         if p not in keys:
             p = next((k for k in keys if not isinstance(config.PAPER[k], (list, dict))), None)
-        cmd = f"handgrasp build --only {name}"
+        cmd = f"{CLI} build --only {name}"
         if p is not None:
             value = config.PAPER[p]
             text = value if isinstance(value, str) else json.dumps(value)
@@ -627,48 +627,56 @@ def commands_markdown(order: Sequence[str] | None = None) -> str:
 
 # ------------------------------------------------------------------------------------------ rerun box
 
+#: The command as the installation page writes it: from the repository's root, the venv not activated.
+CLI = ".venv/bin/handgrasp"
+
+
 #: Per figure page, experiments worth trying whose result the book already computed:
 #: ``(what to change, the command, the result as a template of glued values, the page that glued them)``;
 #: a ``{name}`` the page did not glue is the parameter's value in ``params/paper.yaml``.
 EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
     "fig1_human_hand": [
-        ("the friction pyramid around the cone instead of inside it", "handgrasp human --cone circumscribed",
+        ("the friction pyramid around the cone instead of inside it", f"{CLI} human --cone circumscribed",
          "the human grasp quality becomes {gq8c:.2f} N (inscribed: {gq8i:.2f} N)", "human_sensitivity")],
     "human_sensitivity": [
-        ("the cadaveric force vectors drawn within their standard errors", "handgrasp build --only what_remains",
+        ("the cadaveric force vectors drawn within their standard errors", f"{CLI} build --only what_remains",
          "95 % of the non-degenerate draws give {sd_lo:.1f}–{sd_hi:.1f} N", "what_remains")],
     "fig2_posture": [
-        ("every flexion angle of the robot moved (gap G1)", "handgrasp build --only assumptions",
+        ("every flexion angle of the robot moved (gap G1)", f"{CLI} build --only assumptions",
          "the intuitive 2N design scores {int_span} over the postures", "assumptions")],
     "fig3_procedure": [
-        ("the paper-literal SVD test of a positive null vector", "handgrasp build -p null_test svd",
-         "the small Monte Carlo median moves from {mc_lp:.2f} N to {mc_svd:.2f} N", "assumptions")],
+        ("the paper-literal SVD test of a positive null vector, in the assumptions page's small Monte Carlo",
+         f"{CLI} build --only assumptions",
+         "with {n_small} designs per class, its median moves from {mc_lp:.2f} N (LP test) to {mc_svd:.2f} N",
+         "assumptions")],
     "admissibility": [
-        ("the paper-literal SVD test of a positive null vector", "handgrasp build -p null_test svd",
-         "the small Monte Carlo median moves from {mc_lp:.2f} N to {mc_svd:.2f} N", "assumptions")],
+        ("the paper-literal SVD test of a positive null vector, in the assumptions page's small Monte Carlo",
+         f"{CLI} build --only assumptions",
+         "with {n_small} designs per class, its median moves from {mc_lp:.2f} N (LP test) to {mc_svd:.2f} N",
+         "assumptions")],
     "fig6a_monte_carlo": [
         ("one or every flexion angle moved by the posture step (gap G1)",
-         "handgrasp build --only assumptions",
+         f"{CLI} build --only assumptions",
          "the small Monte Carlo median moves by {post_lo_pct:+.1f} to {post_hi_pct:+.1f} %", "assumptions")],
     "fig6_optimised": [
         ("{it_long} tension iterations instead of the protocol's {it_paper}",
-         "handgrasp build -p n_iter_tensions {it_long}",
+         f"{CLI} build -p n_iter_tensions {{it_long}}",
          "the best step-2 design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
-        ("the contact at 3/4 of the distal link", "handgrasp build -p contact_position 0.75",
+        ("the contact at 3/4 of the distal link", f"{CLI} build -p contact_position 0.75",
          "the best step-2 design reaches {contact_34_max:.2f} N", "what_remains")],
     "fig8_convergence": [
         ("the smaller step-2 steps of the authors' 2014 follow-up",
-         "handgrasp build -p sigma_tensions {diagnostic_sigma_tensions}",
+         f"{CLI} build -p sigma_tensions {{diagnostic_sigma_tensions}}",
          "the best design reaches {gqsmall_max:.2f} N (median {gqsmall_med:.2f} N)", "what_remains")],
     "fig9_best_designs": [
         ("{it_long} tension iterations instead of the protocol's {it_paper}",
-         "handgrasp build -p n_iter_tensions {it_long}",
+         f"{CLI} build -p n_iter_tensions {{it_long}}",
          "the best design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
-        ("the paper's own Fig. 9 designs, as read from the figure", "handgrasp evaluate designs/fig9_result1.yaml",
+        ("the paper's own Fig. 9 designs, as read from the figure", f"{CLI} evaluate designs/fig9_result1.yaml",
          "they score {fig9_result1_gq:.2f} N (Result #1) and {fig9_result2_gq:.2f} N (Result #2) here",
          "evaluate_design")],
     "results_table": [
-        ("the earlier reading of the unprinted templates", "handgrasp build -p terminations spread",
+        ("the earlier reading of the unprinted templates", f"{CLI} build -p terminations spread",
          "the optimised designs span {b_s2min:.2f}–{b_s2max:.2f} N (default reading: {a_s2min:.2f}–{a_s2max:.2f} N)",
          "what_remains")],
 }
@@ -679,10 +687,11 @@ def _fill(template: str, notebook: str, fallback: Mapping[str, Any]) -> str | No
     import string
 
     values = {}
+    known = set(fallback)  # a Scenario raises on an unknown key, so look before reading
     for _, key, _, _ in string.Formatter().parse(template):
         if key:
             v = glued(notebook, key)
-            v = fallback.get(key) if v is None else v
+            v = (fallback[key] if key in known else None) if v is None else v
             if not isinstance(v, (int, float, str)) or isinstance(v, bool):
                 return None
             values[key] = v
@@ -713,5 +722,5 @@ def rerun_box(name: str, times_path: str | os.PathLike | None = None) -> dict[st
         filled = [_fill(t, source, config.PAPER) for t in (what, cmd, template)]
         if None not in filled:
             experiments.append(tuple(filled))
-    return {"command": f"handgrasp build --only {name}", "seconds": rec.get("seconds"),
+    return {"command": f"{CLI} build --only {name}", "seconds": rec.get("seconds"),
             "scenario": times.get("scenario"), "experiments": experiments}

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..published import paper_value  # the one reading of a claim's number, re-exported for the prose
 
-__all__ = ["number", "span", "pair", "plural", "of", "rounds_to", "paper_value", "paper_span"]
+__all__ = ["number", "span", "pair", "plural", "agree", "of", "rounds_to", "paper_value", "paper_span"]
 
 
 def number(value: Any, fmt: str = ".2f", unit: str = "") -> str:
@@ -88,6 +88,19 @@ def plural(n: Any, word: str, many: str | None = None) -> str:
     """
     k = int(n)
     return f"{k} {word if k == 1 else (many or word + 's')}"
+
+
+def agree(n: Any, one: str, many: str) -> str:
+    """The verb (or any word) that agrees with the count ``n``: ``one`` for 1, else ``many``.
+
+    Examples
+    --------
+    >>> f"{plural(1, 'perturbation')} {agree(1, 'was', 'were')} reflected"
+    '1 perturbation was reflected'
+    >>> f"{of(3, 8)} {agree(3, 'is', 'are')} consistent"
+    '3 of 8 are consistent'
+    """
+    return one if int(n) == 1 else many
 
 
 def of(k: Any, n: Any, word: str = "", many: str | None = None) -> str:

@@ -14,10 +14,10 @@ ours is looked at:
   tolerance. This is weaker than "reproduced" and is never called "within tolerance": another
   seed's extreme agreeing with the paper says the paper's number is one our procedure can give,
   not that it gives it;
-* **direction holds** — for claims that are genuinely qualitative (a sign, an order, a ranking,
-  "every design above the human"), the rule of :data:`CLAIM_RULES` (worded in the ``rule``
-  column) is true for our reported seed. A claim that is only a number has no direction rule:
-  no number is widened into a "factor of two" band.
+* **direction holds** — for claims whose sentence in the paper states a sign, an order or a
+  ranking ("every design above the human"), numeric claims included, the rule of
+  :data:`CLAIM_RULES` (worded in the ``rule`` column) is true for our reported seed. A claim whose
+  sentence states none has no direction rule, and no number is widened into a "factor of two" band.
 
 Each failing claim records which part of which rule failed (``failed``), and :func:`label` turns
 the counts into a one-line verdict in the style of ReScience C ([Re] / [~Re] / [¬Re]) by

@@ -722,3 +722,25 @@ def test_the_study_on_a_cluster_without_workers_waits_visibly_too(lonely_schedul
     lines = proc.stderr.strip().splitlines()
     assert lines[-1].startswith(f"error: no worker connected to the Dask scheduler at {address} within 3 s"), lines
     assert lines[:-1] and set(lines[:-1]) == {f"waiting for workers at {address}: 0 connected"}, lines
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_direct_search_sees_the_same_floors_under_another_kernels_round_off(seed):
+    """The solver walks onto the MIV floors, where ``MIV / floor - 1`` is ~1e-8: six significant digits
+    of it resolve 1e-14, the size of another BLAS kernel's round-off, and the paper-scale search took
+    another path under Prescott than under Haswell. On the absolute grid the solver's inputs agree."""
+    rng = np.random.default_rng(seed)
+    floors = (2.89, 5.37)
+    for _ in range(2000):
+        ev = Evaluation(30.0 * (1 + rng.uniform(-1e-3, 1e-3)), floors[0] * (1 + rng.uniform(-1e-7, 1e-7)),
+                        floors[1] * (1 + rng.uniform(-1e-7, 1e-7)))
+        e = 1.0 + 4e-15 * rng.uniform(-1.0, 1.0, 3)  # another kernel: each value off by a few ulps
+        other = Evaluation(ev.value * e[0], ev.miv_index * e[1], ev.miv_thumb * e[2])
+        assert optimisers.direct_score(other, floors) == optimisers.direct_score(ev, floors)
+
+
+def test_a_floor_constraint_on_its_grid_keeps_its_sign():
+    assert optimisers.decided_floor(3e-7) == 0.0 and optimisers.decided_floor(-3e-7) == -optimisers.FLOOR_GRID
+    assert optimisers.decided_floor(2.4e-6) == pytest.approx(2e-6, abs=1e-18)
+    assert str(optimisers.decided_floor(-1e-12)) == "-1e-06" and str(optimisers.decided_floor(0.0)) == "0.0"
+    assert optimisers.decided_floor(1.0 + 1e-12) == 1.0  # the grid is absolute, not relative

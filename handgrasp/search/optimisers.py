@@ -51,8 +51,8 @@ from .evaluate import Budget, BudgetExhaustedError
 from .space import DesignSpace, Hand, bounds, decode, encode, feasible, hand_record, merit
 
 __all__ = ["OPTIMISERS", "OPTIMISER_CODE", "greedy_protocol", "local_search", "local_solve", "run_task",
-           "greedy_chain_share", "local_plan", "rank_key", "decided", "recorded", "DECISION_DIGITS", "RECORD_DIGITS",
-           "BLOCK", "SOLVERS"]
+           "greedy_chain_share", "local_plan", "rank_key", "decided", "decided_floor", "direct_score", "recorded",
+           "DECISION_DIGITS", "FLOOR_GRID", "RECORD_DIGITS", "BLOCK", "SOLVERS"]
 
 #: Random designs evaluated per call of the evaluation kernel.
 BLOCK = 64
@@ -92,6 +92,39 @@ def recorded(value: float | None) -> float | None:
 def decided(value: float) -> float:
     """``value`` rounded to :data:`DECISION_DIGITS` significant digits (what the local search compares)."""
     return float(f"{value:.{DECISION_DIGITS}g}") if math.isfinite(value) else value
+
+
+#: Absolute grid on which the direct search sees a floor constraint ``MIV / floor - 1`` (the
+#: resolution :data:`DECISION_DIGITS` gives a quantity of order one). Significant digits
+#: (:func:`decided`) would not do: the solver walks onto the floor, where the constraint is ~1e-8 and
+#: six significant digits resolve 1e-14, the size of the kernel's round-off (the paper-scale search
+#: differed between OpenBLAS kernels that way). On this grid a value moves only when it lies within
+#: that round-off of a half step (about 1e-9 per evaluation).
+FLOOR_GRID = 1e-6
+
+
+def decided_floor(value: float) -> float:
+    """A floor constraint ``MIV / floor - 1`` on the :data:`FLOOR_GRID`, its sign kept.
+
+    A value just below zero stays below it (``-FLOOR_GRID``), so the direct search's feasibility is
+    the merit's (:func:`~handgrasp.search.space.feasible`) exactly.
+    """
+    if not math.isfinite(value):
+        return value
+    on_grid = round(value / FLOOR_GRID) * FLOOR_GRID
+    if value < 0.0 and on_grid >= 0.0:
+        return -FLOOR_GRID
+    return on_grid + 0.0  # no -0.0
+
+
+def direct_score(ev: Evaluation, floors: tuple[float, float]) -> tuple[float, tuple[float, float]]:
+    """What the direct search sees of an evaluation: its GQ and its two floor constraints.
+
+    GQ through :func:`decided`; the floors as ``g = MIV / floor - 1 >= 0`` on the :data:`FLOOR_GRID`
+    (:func:`decided_floor`).
+    """
+    return decided(ev.value), (decided_floor(ev.miv_index / floors[0] - 1.0),
+                               decided_floor(ev.miv_thumb / floors[1] - 1.0))
 
 
 def _merit(ev: Evaluation, floors: tuple[float, float]) -> float:
@@ -328,9 +361,7 @@ def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation |
     floors = space.floors
     if solver == "direct":
         def score(e: Evaluation) -> tuple[float, tuple[float, float]]:
-            # the floors as g >= 0, relative; rounding to DECISION_DIGITS keeps the sign, so the solver's
-            # feasibility is the merit's
-            return decided(e.value), (decided(e.miv_index / floors[0] - 1.0), decided(e.miv_thumb / floors[1] - 1.0))
+            return direct_score(e, floors)
 
         direct.maximise(lambda x: score(evaluate(np.array(x, dtype=float))), x0.tolist(), lo.tolist(),
                         hi.tolist(), min(int(allot), budget.left), step=float(rhobeg), rng=rng, min_gain=min_gain,

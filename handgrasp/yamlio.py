@@ -196,20 +196,13 @@ def dump_yaml(data: Any) -> str:
                      allow_unicode=True)
 
 
+#: What a value read from YAML is called in messages, by type (bool before int: a bool is an int).
+_KIND_WORDS = ((bool, "a boolean"), (int, "an integer"), (float, "a real number"), (str, "text"),
+               (list, "a list"), (dict, "a mapping"))
+
+
 def kind_of(value: Any) -> str:
     """How YAML read a value, in words (for messages: ``"text"``, ``"an integer"``, ...)."""
     if value is None:
         return "null"
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, int):
-        return "an integer"
-    if isinstance(value, float):
-        return "a real number"
-    if isinstance(value, str):
-        return "text"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, dict):
-        return "a mapping"
-    return type(value).__name__
+    return next((words for kind, words in _KIND_WORDS if isinstance(value, kind)), type(value).__name__)

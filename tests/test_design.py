@@ -367,15 +367,20 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("change, needles", [pytest.param(c, n, id=i) for i, c, n in BAD])
-def test_bad_design_names_the_field(tmp_path, change, needles):
-    p = _write(tmp_path, change(_intuitive_raw()))
+def _refused_naming(p, needles):
+    """Loading design file ``p`` fails with a message that starts with its path and holds every needle."""
     with pytest.raises(DesignFileError) as info:
         design.load_design(p)
     msg = str(info.value)
     assert msg.startswith(str(p)), msg
     for needle in needles:
         assert needle in msg, f"{needle!r} not in {msg!r}"
+
+
+@pytest.mark.parametrize("change, needles", [pytest.param(c, n, id=i) for i, c, n in BAD])
+def test_bad_design_names_the_field(tmp_path, change, needles):
+    p = _write(tmp_path, change(_intuitive_raw()))
+    _refused_naming(p, needles)
 
 
 @pytest.mark.parametrize("text, needles", [
@@ -444,12 +449,7 @@ def test_a_key_given_twice_is_an_error_naming_the_key_and_the_lines(tmp_path):
 ])
 def test_a_wrong_value_is_reported_as_written(tmp_path, text, needles):
     p = _write(tmp_path, text)
-    with pytest.raises(DesignFileError) as info:
-        design.load_design(p)
-    msg = str(info.value)
-    assert msg.startswith(str(p)), msg
-    for needle in needles:
-        assert needle in msg, f"{needle!r} not in {msg!r}"
+    _refused_naming(p, needles)
 
 
 def test_yaml_1_1_words_and_dates_are_text(tmp_path):

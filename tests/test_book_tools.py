@@ -390,3 +390,14 @@ def test_a_collapsed_range_in_the_gap_table_prints_one_value():
 
     assert gaps._lo_hi([7.3612, 7.3598, 7.3604], 7.3612) == "7.36 N in every case (the default included)"
     assert gaps._lo_hi([3.9, 4.1, 4.0], 4.0) == "3.90–4.10 N (default 4.00 N)"
+
+
+def test_shared_routing_features_read_as_words_whatever_their_type():
+    # a per-joint feature is a list: the quick search's best designs once all shared one, and the
+    # search page failed with "unhashable type: 'list'" (the words came from a dict lookup)
+    text = facts.shared_features_text({"index.class": "N+2", "thumb.extensor_side": [4, 2, 1, 1, 0],
+                                       "thumb.largest_tendon_distal_side": "-", "index.pure_flexors": 2})
+    assert text == ("index class N+2; thumb tendons on the extension side of the joints 4 2 1 1 0; "
+                    "the strongest thumb tendon passes on the extension side of the last joint it crosses; "
+                    "2 pure index flexor(s)")
+    assert "[" not in text and facts.shared_features_text({}) == "none"

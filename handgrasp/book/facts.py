@@ -43,7 +43,7 @@ __all__ = ["FACTS_FILE", "HEADLINE_CLAIMS", "collect", "write_facts", "read_fact
            "TEST_STATUS_JS", "BUILD_JSON", "test_status_js", "write_test_status", "read_build_info",
            "EXAMPLE_PARAMETER", "paper_vs_ours", "verdict_counts", "glued", "measured_causes",
            "search_result", "headline_numbers", "headline_sentence", "verdict_title", "rerun_box", "EXPERIMENTS",
-           "SUMMARY_FIGURE_KEY"]
+           "SUMMARY_FIGURE_KEY", "shared_features_text"]
 
 #: Written by ``handgrasp build`` before the HTML; read by the book's extension.
 FACTS_FILE = BOOK_DIR / "figures" / "book_facts.json"
@@ -358,6 +358,42 @@ def causes_markdown(facts: Mapping[str, Any]) -> list[str]:
     causes = facts.get("causes") or []
     return [f"* {c['effect']}: {c['largest_pct']:+.1f} % on the best optimised design" for c in causes
             if _finite(c.get("largest_pct"))]
+
+
+#: How the search page words a routing feature all of a group of designs share (``{f}``: the finger).
+_FEATURE_PHRASES = {
+    "class": "{f} class {v}", "tendons": "{v} {f} tendons",
+    "flexor_side": "{f} tendons on the flexion side of the joints {v}",
+    "extensor_side": "{f} tendons on the extension side of the joints {v}",
+    "pure_flexors": "{v} pure {f} flexor(s)", "pure_extensors": "{v} pure {f} extensor(s)",
+    "largest_tendon_joints": "the strongest {f} tendon crosses {v} joints",
+    "largest_tendon_distal_side": "the strongest {f} tendon passes on the {v} side of the last joint it crosses",
+}
+_SIDES = {"+": "flexion", "-": "extension"}
+
+
+def shared_features_text(shared: Mapping[str, Any]) -> str:
+    """The routing features a group of designs share, in words (``"none"`` if none).
+
+    Parameters
+    ----------
+    shared : mapping
+        ``"finger.feature" -> value`` (:func:`handgrasp.search.shared_features`); a per-joint
+        feature is a list (tendons per joint, proximal first), printed as its numbers.
+
+    Examples
+    --------
+    >>> shared_features_text({"index.class": "2N", "thumb.extensor_side": [4, 2, 1]})
+    'index class 2N; thumb tendons on the extension side of the joints 4 2 1'
+    >>> shared_features_text({})
+    'none'
+    """
+    words = []
+    for key, value in shared.items():
+        finger, feature = key.split(".", 1)
+        shown = " ".join(str(x) for x in value) if isinstance(value, (list, tuple)) else _SIDES.get(value, value)
+        words.append(_FEATURE_PHRASES[feature].format(f=finger, v=shown))
+    return "; ".join(words) or "none"
 
 
 def search_markdown(facts: Mapping[str, Any]) -> str:

@@ -44,7 +44,7 @@ import pandas as pd
 from . import config, datafiles, published
 from .errors import CalibrationError, DataFileError, ParameterError
 
-__all__ = ["Target", "Spec", "FORMULA", "RESIDUALS", "targets", "calibration_targets", "spec", "residuals",
+__all__ = ["Target", "Spec", "FORMULA", "RESIDUALS", "targets", "calibration_set", "spec", "residuals",
            "objective"]
 
 #: The objective, in the words of the provenance record (the file must state exactly this one).
@@ -115,7 +115,7 @@ def _calibration(directory: str | None) -> tuple[Target, ...]:
                  for _, r in df[df["set"] == "calibration"].iterrows())
 
 
-def calibration_targets(data_dir: str | Path | None = None) -> tuple[Target, ...]:
+def calibration_set(data_dir: str | Path | None = None) -> tuple[Target, ...]:
     """The calibration set only, in file order (the targets :func:`objective` reads)."""
     return _calibration(None if data_dir is None else str(data_dir))
 
@@ -193,7 +193,7 @@ def _residual(t: Target, values: Mapping[str, Any]) -> float:
     where = f"calibration target {t.id!r} (key {t.key!r})"
     if t.key not in values:
         raise CalibrationError(f"{where}: no value given; the objective needs the value of every calibration "
-                               "target (handgrasp.calibration.calibration_targets), none is skipped")
+                               "target (handgrasp.calibration.calibration_set), none is skipped")
     x = values[t.key]
     if isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(float(x)):
         raise CalibrationError(f"{where}: value {x!r} is not a finite number")
@@ -229,7 +229,7 @@ def residuals(values: Mapping[str, Any], data_dir: str | Path | None = None) -> 
     CalibrationError
         A calibration value missing, not a finite number, ``<= 0`` N or ``>= 100`` %.
     """
-    return {t.id: _residual(t, values) for t in calibration_targets(data_dir)}
+    return {t.id: _residual(t, values) for t in calibration_set(data_dir)}
 
 
 def objective(values: Mapping[str, Any], data_dir: str | Path | None = None) -> float:

@@ -11,14 +11,13 @@
 
 import json
 import math
-import shutil
 from collections import Counter
 
 import pytest
+from datacopy import copy_data, edit
 
 from handgrasp import calibration, config, published
 from handgrasp.errors import CalibrationError, DataFileError
-from handgrasp.paths import DATA_DIR
 
 #: The pre-optimisation numbers the issue names (Fig. 6 quartiles per class, the intuitive and naive
 #: 2N, the best random design, "73 % weaker on average").
@@ -40,7 +39,7 @@ def paper_values():
     """A value for every calibration key equal to the paper's (J = 0), and for every other key of the file."""
     df = calibration.targets()
     values = {k: 50.0 for k in keys_of(df)}
-    values.update({t.key: t.paper for t in calibration.calibration_targets()})
+    values.update({t.key: t.paper for t in calibration.calibration_set()})
     return values
 
 
@@ -62,7 +61,7 @@ def test_sets_partition_every_claim_exactly_once():
 def test_calibration_set_is_the_pre_optimisation_numbers_and_every_optimisation_claim_is_held_out():
     df = calibration.targets().set_index("id")
     assert set(df.index[df["set"] == "calibration"]) == CALIBRATION_IDS
-    assert [t.id for t in calibration.calibration_targets()] == list(df.index[df["set"] == "calibration"])
+    assert [t.id for t in calibration.calibration_set()] == list(df.index[df["set"] == "calibration"])
     held = set(df.index[df["set"] == "held_out"])
     assert OPTIMISATION_CLAIMS | {"fig7a_good"} == held
     neither = df[df["set"] == "neither"]
@@ -77,7 +76,7 @@ def test_calibration_set_is_the_pre_optimisation_numbers_and_every_optimisation_
 
 def test_calibration_keys_are_read_by_no_other_row():
     df = calibration.targets()
-    cal = [t.key for t in calibration.calibration_targets()]
+    cal = [t.key for t in calibration.calibration_set()]
     assert len(set(cal)) == len(cal) == len(CALIBRATION_IDS)
     assert not set(cal) & keys_of(df[df["set"] != "calibration"])
 
@@ -88,7 +87,7 @@ def test_calibration_keys_are_read_by_no_other_row():
 @pytest.mark.parametrize("wild", [1e12, -1e12, 0.0, math.nan, math.inf, None, "text"])
 def test_no_held_out_value_changes_the_objective(wild):
     values = paper_values()
-    values[calibration.calibration_targets()[0].key] *= 1.3  # J > 0, so a change could show
+    values[calibration.calibration_set()[0].key] *= 1.3  # J > 0, so a change could show
     base = calibration.objective(values)
     assert base > 0
     df = calibration.targets()  # which key is held out is read from the file, not from the module under test
@@ -106,9 +105,9 @@ def test_no_held_out_value_changes_the_objective(wild):
     assert calibration.objective(only_cal) == base
 
 
-@pytest.mark.parametrize("target", [t.id for t in calibration.calibration_targets()])
+@pytest.mark.parametrize("target", [t.id for t in calibration.calibration_set()])
 def test_every_calibration_value_changes_the_objective(target):
-    t = next(x for x in calibration.calibration_targets() if x.id == target)
+    t = next(x for x in calibration.calibration_set() if x.id == target)
     values = paper_values()
     assert calibration.objective(values) == 0.0
     values[t.key] = t.paper * 0.9
@@ -123,19 +122,19 @@ def test_objective_is_zero_at_the_paper_and_one_for_a_factor_e():
     values = paper_values()
     assert calibration.objective(values) == 0.0
     assert set(calibration.residuals(values).values()) == {0.0}
-    force = next(t for t in calibration.calibration_targets() if t.enters == "log_ratio")
+    force = next(t for t in calibration.calibration_set() if t.enters == "log_ratio")
     for factor, sign in ((math.e, 1), (1 / math.e, -1)):  # symmetric: over- and undershoot cost the same
         v = dict(values, **{force.key: factor * force.paper})
         assert calibration.objective(v) == pytest.approx(1.0, rel=1e-12)
         assert calibration.residuals(v)[force.id] == pytest.approx(sign, rel=1e-12)
     square = dict(values, **{force.key: math.e ** 2 * force.paper})  # squared: r = 2 costs 4
     assert calibration.objective(square) == pytest.approx(4.0, rel=1e-12)
-    both = dict(values, **{t.key: math.e * t.paper for t in calibration.calibration_targets()[:2]})
+    both = dict(values, **{t.key: math.e * t.paper for t in calibration.calibration_set()[:2]})
     assert calibration.objective(both) == pytest.approx(2.0, rel=1e-12)  # equal weights
 
 
 def test_a_percentage_enters_through_its_complement():
-    pct = next(t for t in calibration.calibration_targets() if t.enters == "log_complement_ratio")
+    pct = next(t for t in calibration.calibration_set() if t.enters == "log_complement_ratio")
     assert pct.id == "random_weaker_pct" and pct.unit == "%"
     values = paper_values()
     # the mean random design e times the paper's share of the human hand: 100 - ours = e (100 - paper)
@@ -152,7 +151,7 @@ def test_a_percentage_enters_through_its_complement():
     (None, "not a finite number"), ("4.7", "not a finite number"), (True, "not a finite number"),
     (0.0, "must be > 0"), (-1.0, "must be > 0")])
 def test_bad_force_value_is_a_named_error(bad, needle):
-    t = calibration.calibration_targets()[0]
+    t = calibration.calibration_set()[0]
     values = dict(paper_values(), **{t.key: bad})
     with pytest.raises(CalibrationError, match=needle) as info:
         calibration.objective(values)
@@ -168,9 +167,9 @@ def test_percentage_at_or_above_100_is_a_named_error(bad):
         calibration.objective(values)
 
 
-@pytest.mark.parametrize("target", [t.id for t in calibration.calibration_targets()])
+@pytest.mark.parametrize("target", [t.id for t in calibration.calibration_set()])
 def test_a_missing_calibration_value_is_a_named_error_never_skipped(target):
-    t = next(x for x in calibration.calibration_targets() if x.id == target)
+    t = next(x for x in calibration.calibration_set() if x.id == target)
     values = paper_values()
     del values[t.key]
     with pytest.raises(CalibrationError, match="no value given") as info:
@@ -183,21 +182,12 @@ def test_a_missing_calibration_value_is_a_named_error_never_skipped(target):
 
 @pytest.fixture
 def data_copy(tmp_path):
-    for stem in ("calibration_targets", "paper_claims", "paper_fig6"):
-        for suffix in (".csv", ".provenance.json"):
-            shutil.copy(DATA_DIR / f"{stem}{suffix}", tmp_path / f"{stem}{suffix}")
-    return tmp_path
-
-
-def _edit(path, old, new):
-    text = path.read_text()
-    assert old in text, old
-    path.write_text(text.replace(old, new, 1))
+    return copy_data(tmp_path, ("calibration_targets", "paper_claims", "paper_fig6"))
 
 
 def test_copy_loads_like_the_original(data_copy):
     assert calibration.targets(data_copy).equals(calibration.targets())
-    assert calibration.calibration_targets(data_copy) == calibration.calibration_targets()
+    assert calibration.calibration_set(data_copy) == calibration.calibration_set()
 
 
 @pytest.mark.parametrize("old, new, needle", [
@@ -214,7 +204,7 @@ def test_copy_loads_like_the_original(data_copy):
      "named after the claim"),
 ])
 def test_loader_refuses_a_broken_row(data_copy, old, new, needle):
-    _edit(data_copy / "calibration_targets.csv", old, new)
+    edit(data_copy / "calibration_targets.csv", old, new)
     with pytest.raises(DataFileError, match="calibration_targets.csv") as info:
         calibration.targets(data_copy)
     assert needle in str(info.value)

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-import shutil
 
 import numpy as np
 import pytest
+from datacopy import copy_data, edit
 
 from handgrasp import human
 from handgrasp.errors import DataFileError
@@ -93,16 +93,7 @@ def test_every_file_has_a_provenance_record():
 
 @pytest.fixture
 def data_copy(tmp_path):
-    for stem in STEMS + ("paper_fig6", "paper_claims"):
-        for suffix in (".csv", ".provenance.json"):
-            shutil.copy(DATA_DIR / f"{stem}{suffix}", tmp_path / f"{stem}{suffix}")
-    return tmp_path
-
-
-def _edit(path, old, new):
-    text = path.read_text()
-    assert old in text, old
-    path.write_text(text.replace(old, new, 1))
+    return copy_data(tmp_path, STEMS + ("paper_fig6", "paper_claims"))
 
 
 def test_copy_loads_like_the_original(data_copy):
@@ -129,7 +120,7 @@ def test_copy_loads_like_the_original(data_copy):
     (human.paper_table1, "paper_table1", "index,PIP", "thumb,PIP", "rows are"),
 ])
 def test_malformed_csv_raises_named_error(data_copy, loader, stem, old, new, needle):
-    _edit(data_copy / f"{stem}.csv", old, new)
+    edit(data_copy / f"{stem}.csv", old, new)
     with pytest.raises(DataFileError) as exc:
         loader(data_copy)
     assert f"{stem}.csv" in str(exc.value)
@@ -195,7 +186,7 @@ def test_every_data_file_has_a_schema_and_loads():
     ("paper_claims", ",N,24.0,", ",kN,24.0,", "column 'unit' is 'kN'; expected one of"),
 ])
 def test_paper_tables_are_validated(data_copy, stem, old, new, needle):
-    _edit(data_copy / f"{stem}.csv", old, new)
+    edit(data_copy / f"{stem}.csv", old, new)
     with pytest.raises(DataFileError) as exc:
         (published.fig6 if stem == "paper_fig6" else summary.claims)(data_copy)
     assert f"{stem}.csv" in str(exc.value) and needle in str(exc.value), str(exc.value)

@@ -20,7 +20,7 @@ __all__ = ["OPTIMISER_STYLE", "curves_figure", "routings_figure"]
 
 #: Colour and label of each optimiser.
 OPTIMISER_STYLE = {"greedy": ("tab:grey", "greedy (the paper's protocol)"),
-                   "local": ("tab:blue", "local search (COBYLA, halving, routing annealing)")}
+                   "local": ("tab:blue", "local search (local solves, halving, routing annealing)")}
 
 
 def _steps(x: Sequence[float], y: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray]:

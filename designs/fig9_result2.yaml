@@ -12,7 +12,7 @@
 # What it does not give, and what this file uses instead:
 #   centres     0 (centred joints): the optimised joint centres are not printed (the layouts are
 #               only "roughly to scale"), so step 1 of the optimisation is not represented here;
-#   posture_deg the cadaver posture of params/paper.yaml (the robot's grasp posture is not published);
+#   posture_deg the posture and contacts IJRR Fig. 2 draws, as in params/paper.yaml;
 #   links_m, joint_diameters_mm  the Shadow Hand link lengths and IJRR Table 1, as in the paper.
 # With these gaps the file scores far below the paper's 33.1 N: it reproduces the drawn routing and
 # tension bars, not the optimised design. Score it:  .venv/bin/handgrasp evaluate designs/fig9_result2.yaml
@@ -24,7 +24,7 @@ grasp: {}                # the paper's settings (params/paper.yaml)
 
 index:                   # joints: MCP ab-ad, MCP flex, PIP, DIP; 7 tendons (N+3)
   links_m: [0.0, 0.045, 0.025, 0.026]   # m, Shadow Hand
-  posture_deg: [0.0, 45.0, 45.0, 10.0]  # deg, cadaver posture (not published for the robot)
+  posture_deg: [0.0, -0.1, 44.9, 46.1]  # deg, as drawn in IJRR Fig. 2 (params/paper.yaml)
   joint_diameters_mm: [10.9, 21.0, 9.25, 5.14]  # mm, IJRR Table 1
   signs:                 # + flexion / abduction side, - extension / adduction side, 0 not crossed
     - "- + + - + - -"  # MCP ab-ad
@@ -33,12 +33,12 @@ index:                   # joints: MCP ab-ad, MCP flex, PIP, DIP; 7 tendons (N+3
     - "- 0 0 0 0 0 +"  # DIP
   centres: [0.0, 0.0, 0.0, 0.0]         # not printed in Fig. 9
   tensions_N: [26.1, 135.5, 117.3, 24.5, 101.1, 118.8, 240.4]   # N, sum 763.7 (paper constraint 764)
-  contact_position: 1.0
-  contact_tilt_deg: 0.0
+  contact_position: 0.973
+  contact_tilt_deg: 28.8
 
 thumb:                   # joints: CMC ab-ad, CMC flex, MP ab-ad, MP flex, IP; 8 tendons (N+3)
   links_m: [0.0, 0.038, 0.0, 0.032, 0.0275]
-  posture_deg: [45.0, 0.0, 0.0, 10.0, 45.0]
+  posture_deg: [45.0, 0.0, 0.0, 10.3, 21.5]
   joint_diameters_mm: [35.6, 40.4, 15.5, 20.2, 11.0]
   signs:
     - "+ - + - + + + -"  # CMC ab-ad
@@ -48,5 +48,5 @@ thumb:                   # joints: CMC ab-ad, CMC flex, MP ab-ad, MP flex, IP; 8
     - "+ 0 0 0 0 0 0 -"  # IP
   centres: [0.0, 0.0, 0.0, 0.0, 0.0]    # not printed in Fig. 9
   tensions_N: [87.7, 66.6, 51.2, 17.5, 32.1, 117.3, 46.8, 59.3]   # N, sum 478.5 (paper constraint 478)
-  contact_position: 1.0
-  contact_tilt_deg: 0.0
+  contact_position: 0.884
+  contact_tilt_deg: 32.8

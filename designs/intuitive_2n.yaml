@@ -19,7 +19,7 @@ grasp: {}                # the paper's settings (params/paper.yaml): mu 0.5, rat
 
 index:                   # joints: MCP ab-ad, MCP flex, PIP, DIP
   links_m: [0.0, 0.045, 0.025, 0.026]   # m, Shadow Hand link after each joint (0: next axis at the same point)
-  posture_deg: [0.0, 45.0, 45.0, 10.0]  # deg, the cadaver posture (the paper's robot posture is not published)
+  posture_deg: [0.0, -0.1, 44.9, 46.1]  # deg, the posture IJRR Fig. 2 draws (params/paper.yaml)
   joint_diameters_mm: [10.9, 21.0, 9.25, 5.14]  # mm, IJRR Table 1 (human joint diameters)
   signs:
     - "+ - 0 0 0 0 0 0"  # MCP ab-ad: only the ab-ad pair
@@ -28,12 +28,12 @@ index:                   # joints: MCP ab-ad, MCP flex, PIP, DIP
     - "0 0 0 0 0 0 + -"  # DIP
   centres: [0.0, 0.0, 0.0, 0.0]         # u in [-1, 1]: centred joints, equal moment arms on both sides
   tensions_N: [95.5, 95.5, 95.5, 95.5, 95.5, 95.5, 95.5, 95.5]   # N, 764 N / 8 tendons
-  contact_position: 1.0  # contact at the end of the distal link (pad thickness neglected)
-  contact_tilt_deg: 0.0  # contact normal perpendicular to the distal link
+  contact_position: 0.973  # contact along the distal link, fraction from its joint (Fig. 2)
+  contact_tilt_deg: 28.8   # contact normal turned toward the fingertip (Fig. 2)
 
 thumb:                   # joints: CMC ab-ad, CMC flex, MP ab-ad, MP flex, IP
   links_m: [0.0, 0.038, 0.0, 0.032, 0.0275]
-  posture_deg: [45.0, 0.0, 0.0, 10.0, 45.0]
+  posture_deg: [45.0, 0.0, 0.0, 10.3, 21.5]
   joint_diameters_mm: [35.6, 40.4, 15.5, 20.2, 11.0]
   signs:
     - "+ - 0 0 + - 0 0 0 0"  # CMC ab-ad: the two ab-ad pairs
@@ -43,5 +43,5 @@ thumb:                   # joints: CMC ab-ad, CMC flex, MP ab-ad, MP flex, IP
     - "0 0 0 0 0 0 0 0 + -"  # IP
   centres: [0.0, 0.0, 0.0, 0.0, 0.0]
   tensions_N: [47.8, 47.8, 47.8, 47.8, 47.8, 47.8, 47.8, 47.8, 47.8, 47.8]   # N, 478 N / 10 tendons
-  contact_position: 1.0
-  contact_tilt_deg: 0.0
+  contact_position: 0.884
+  contact_tilt_deg: 32.8

@@ -53,8 +53,6 @@ FORMULA = "J = sum over the calibration rows of r_i^2"
 RESIDUALS = ("log_ratio", "log_complement_ratio")
 #: Fixed inputs that are not scenario parameters: the model's constants and the study's protocol.
 _FIXED_GROUPS = {"link_lengths": (), "joint_diameters": (), "study": config.STUDY_KEYS}
-#: The scenario's one contact pair, which the calibration frees per finger.
-_PER_FINGER = {f"{f}_{k}": k for f in config.FINGERS for k in config.CONTACT_KEYS}
 
 
 @dataclass(frozen=True)
@@ -130,7 +128,7 @@ def _range(name: str, entry: Any) -> tuple[float, float]:
         raise DataFileError(f"{where}: low {low:g} must be below high {high:g}")
     try:
         for value in (low, high):
-            config.check(_PER_FINGER.get(name, name), value)
+            config.check(name, value)
     except ParameterError as exc:
         raise DataFileError(f"{where}: its range [{low:g}, {high:g}] leaves what the model accepts: {exc}") from None
     return low, high
@@ -169,7 +167,7 @@ def spec(data_dir: str | Path | None = None) -> Spec:
     free: dict[str, tuple[float, float]] = {}
     for e in entries:
         name = e.get("name") if isinstance(e, dict) else None
-        if name not in posture | set(_PER_FINGER) or name in free or not str(e.get("reason", "")).strip():
+        if name not in posture | set(config.CONTACT_KEYS) or name in free or not str(e.get("reason", "")).strip():
             raise DataFileError(f"{where}: free input {name!r} is not a posture angle or a per-finger contact "
                                 "parameter, is listed twice, or has no reason")
         free[name] = _range(name, e)
@@ -181,7 +179,6 @@ def spec(data_dir: str | Path | None = None) -> Spec:
             raise DataFileError(f"{where}: fixed input {name!r} is unknown, listed twice, also free, or has no reason")
         fixed.append(name)
     covered = set(free) | set(fixed) | {k for n in fixed for k in _FIXED_GROUPS.get(n, ())}
-    covered |= {_PER_FINGER[n] for n in free if n in _PER_FINGER}
     model = {k for k, p in config.SPEC.items() if p.group in ("grasp", "human", "robot")}
     missing = sorted((model | set(_FIXED_GROUPS) | set(config.STUDY_KEYS)) - covered)
     if missing:

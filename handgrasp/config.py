@@ -63,6 +63,8 @@ __all__ = [
     "postures_of",
     "floors_of",
     "CONTACT_KEYS",
+    "FINGER_CONTACT_KEYS",
+    "contact_of",
     "check",
     "MIV_FLOOR",
     "TENSION_SUM",
@@ -247,10 +249,13 @@ SPEC: dict[str, Param] = {
     "miv_floor_thumb": Param(Real(0.0, 1e5), "smallest thumb MIV an optimised design may have", "N", "robot"),
     **{k: Param(Real(*lim), _POSTURE_DOC[k], "deg", "robot")
        for f in FINGERS for k, lim in zip(POSTURE_KEYS[f], JOINT_LIMITS[f])},
-    "contact_position": Param(Real(0.0, 1.0, open_low=True), "robot contact point along the distal link, "
-                              "fraction of its length from the last joint (1 = its end)", "", "robot"),
-    "contact_tilt_deg": Param(Real(-60.0, 60.0), "robot contact normal turned toward the fingertip about the "
-                              "distal lateral axis", "deg", "robot"),
+    **{k: Param(rule, f"robot {f} {doc}", unit, "robot")
+       for f in FINGERS for k, (rule, doc, unit) in zip(
+           (f"{f}_contact_position", f"{f}_contact_tilt_deg"),
+           ((Real(0.0, 1.0, open_low=True), "contact point along the distal link, fraction of its length from "
+             "the last joint (1 = its end)", ""),
+            (Real(-60.0, 60.0), "contact normal turned toward the fingertip about the distal lateral axis",
+             "deg")))},
     "terminations": Param(Terminations(), "templates of the tendon classes (termination vectors)", "", "robot"),
     "null_test": Param(Choice("lp", "linprog", "svd"), "test of 'a strictly positive null vector exists' "
                        "(admissibility)", "", "robot"),
@@ -693,14 +698,27 @@ def grasp_of(values: Mapping[str, Any]) -> dict[str, Any]:
     return {k: values[k] for k in GRASP_KEYS}
 
 
-#: The robot contact geometry (both fingers).
-CONTACT_KEYS = ("contact_position", "contact_tilt_deg")
+#: The robot contact geometry of each finger: position along the distal link and tilt of the normal.
+FINGER_CONTACT_KEYS = {f: (f"{f}_contact_position", f"{f}_contact_tilt_deg") for f in FINGERS}
+#: Every contact parameter (index, then thumb).
+CONTACT_KEYS = FINGER_CONTACT_KEYS["index"] + FINGER_CONTACT_KEYS["thumb"]
+
+
+def contact_of(values: Mapping[str, Any], finger: str) -> dict[str, float]:
+    """One finger's contact geometry from a scenario's values (or :func:`postures_of`'s).
+
+    As the keywords ``contact_position`` / ``contact_tilt_deg`` of the finger-level functions
+    (:mod:`handgrasp.robot`).
+    """
+    position, tilt = FINGER_CONTACT_KEYS[finger]
+    return {"contact_position": float(values[position]), "contact_tilt_deg": float(values[tilt])}
 
 
 def postures_of(values: Mapping[str, Any]) -> dict[str, Any]:
     """The robot grasp geometry of a scenario's values, as keywords of :func:`handgrasp.robot.hand_quality`.
 
-    ``{"index_posture": (deg, ...), "thumb_posture": (...), "contact_position": s, "contact_tilt_deg": t}``.
+    ``{"index_posture": (deg, ...), "thumb_posture": (...), "index_contact_position": s, ...}``: the
+    postures and the four keys of :data:`CONTACT_KEYS`.
     """
     out: dict[str, Any] = {f"{f}_posture": tuple(float(values[k]) for k in keys) for f, keys in POSTURE_KEYS.items()}
     out.update({k: float(values[k]) for k in CONTACT_KEYS})

@@ -150,14 +150,16 @@ SCHEMAS: dict[str, Schema] = {s.file: s for s in (
             _num("pick_sd", True, _SD), _num("low", True, -180, 180), _num("high", True, -180, 180),
             _text("maps_to", True, ("index_ab", "index_mcp", "index_pip", "index_dip", "thumb_cmc_ab",
                                     "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip",
-                                    "contact_position", "contact_tilt_deg")),
+                                    "index_contact_position", "index_contact_tilt_deg",
+                                    "thumb_contact_position", "thumb_contact_tilt_deg")),
             _text("note")),
            rows=24, key="item",
            keys=("p_ball_centre", "ball_radius", "p_index_base", "p_index_mcp", "p_index_pip", "p_index_dip",
                  "p_index_contact", "p_thumb_base", "p_thumb_mp", "p_thumb_ip", "p_thumb_contact",
                  "index_ab", "index_mcp", "index_pip", "index_dip",
                  "thumb_cmc_ab", "thumb_cmc_flex", "thumb_mp_ab", "thumb_mp_flex", "thumb_ip",
-                 "index_contact_position", "thumb_contact_position", "index_contact_tilt", "thumb_contact_tilt"),
+                 "index_contact_position", "thumb_contact_position", "index_contact_tilt_deg",
+                 "thumb_contact_tilt_deg"),
            provenance={"read_by": "handgrasp maintainers"}),
     # the calibration targets of the robot posture and contact geometry, fixed before any fit: each
     # published number (a copy of paper_claims.csv or paper_fig6.csv) with its set; the objective is in

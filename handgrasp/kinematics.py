@@ -16,14 +16,16 @@ Model (book § methods-frames; gaps G1/G2 of the assumptions chapter):
   its pad. Angles are in **degrees** everywhere in the public API.
 * Contact frame (the frame of every finger force set): ``x`` = palmar normal of the distal phalanx
   (the inward contact normal), ``z`` = proximal along the distal phalanx, ``y = z x x`` (right-handed;
-  equals the distal phalanx's lateral axis). By default the contact point is the end of the distal
-  link and the normal is perpendicular to it (the pad thickness is neglected); ``contact_position``
-  (fraction of the distal link from its joint) and ``contact_tilt_deg`` (normal turned toward the
-  tip about the lateral axis) move both (gap G1 of the assumptions chapter).
-* The grasp posture is **not published**. The default is the human cadaver posture (VC00, P04):
-  index ab 0, MCP 45, PIP 45, DIP 10 deg; thumb CMC ab 45, CMC flex 0, MP ab 0, MP flex 10, IP 45 deg.
-  Note that the first joint's angle never changes ``J_v`` expressed in the contact frame (the whole
-  chain rotates about that joint's own axis).
+  equals the distal phalanx's lateral axis). ``contact_position`` (fraction of the distal link from
+  its joint; 1 = its end) and ``contact_tilt_deg`` (normal turned toward the tip about the lateral
+  axis) place the contact on the distal link, per finger (gap G1 of the assumptions chapter).
+* The grasp posture and contacts are **not printed** in the paper; it draws them (IJRR Fig. 2). The
+  default is that drawing as read into ``data/fig2_posture.csv`` (``params/paper.yaml``): index ab 0,
+  MCP -0.1, PIP 44.9, DIP 46.1 deg, contact at 0.973 of the distal link tilted 28.8 deg; thumb CMC ab
+  45, CMC flex 0, MP ab 0, MP flex 10.3, IP 21.5 deg, contact 0.884 / 32.8 deg (the joints a projection
+  cannot show keep the human cadaver values). ``params/cadaver.yaml`` is the human cadaver posture
+  (VC00, P04) with contacts at the tips. The first joint's angle never changes ``J_v`` expressed in the
+  contact frame (the whole chain rotates about that joint's own axis).
 * Joint limits from the Shadow Dexterous Hand description (``sr_description`` hand xacro), mapped
   index (FFJ4, FFJ3, FFJ2, FFJ1) and thumb (THJ5, THJ4, THJ3, THJ2, THJ1).
 """
@@ -79,12 +81,11 @@ LINK_AFTER_JOINT = {
 }
 #: Joint limits (deg), (low, high) per joint: Shadow FFJ4..FFJ1 and THJ5..THJ1.
 JOINT_LIMITS = config.JOINT_LIMITS
-#: Default grasp posture (deg): the paper scenario's (``params/paper.yaml``; the human cadaver
-#: postures, since the paper does not publish the robot's).
+#: Default grasp posture (deg): the paper scenario's (``params/paper.yaml``: as drawn in IJRR Fig. 2).
 DEFAULT_POSTURE = {f: config.posture(f) for f in FINGERS}
-#: Default contact geometry: the paper scenario's (``params/paper.yaml``: the end of the distal link,
-#: normal perpendicular to it). Every ``contact_position`` / ``contact_tilt_deg`` of ``None`` means these.
-CONTACT_DEFAULT = {k: float(config.PAPER[k]) for k in config.CONTACT_KEYS}
+#: Default contact geometry of each finger, ``{finger: (position, tilt_deg)}``: the paper scenario's
+#: (``params/paper.yaml``). Every ``contact_position`` / ``contact_tilt_deg`` of ``None`` means these.
+CONTACT_DEFAULT = {f: tuple(config.contact_of(config.PAPER, f).values()) for f in FINGERS}
 #: Largest accepted condition number sigma_max / sigma_min of J_v. Beyond it the finger force set
 #: becomes needle-like (forces of order 1e3 x the weakest direction) and the posture is called singular.
 MAX_CONDITION = 1.0e3
@@ -132,22 +133,23 @@ def check_posture(finger: str, posture: npt.ArrayLike | None = None) -> np.ndarr
     return q
 
 
-def check_contact(contact_position: float | None = None, contact_tilt_deg: float | None = None
+def check_contact(finger: str, contact_position: float | None = None, contact_tilt_deg: float | None = None
                   ) -> tuple[float, float]:
-    """Validate a contact geometry: position in (0, 1] of the distal link, tilt in [-60, 60] deg.
+    """Validate a finger's contact geometry: position in (0, 1] of the distal link, tilt in [-60, 60] deg.
 
-    ``None`` is the paper scenario's value (:data:`CONTACT_DEFAULT`); every function taking a contact
-    geometry resolves it here.
+    ``None`` is the paper scenario's value for ``finger`` (:data:`CONTACT_DEFAULT`); every function
+    taking a contact geometry resolves it here.
 
     Raises
     ------
     ParameterError
         A value outside its range, or not a finite number.
     """
+    default = CONTACT_DEFAULT[_finger(finger)]
     if contact_position is None:
-        contact_position = CONTACT_DEFAULT["contact_position"]
+        contact_position = default[0]
     if contact_tilt_deg is None:
-        contact_tilt_deg = CONTACT_DEFAULT["contact_tilt_deg"]
+        contact_tilt_deg = default[1]
     try:
         s, t = float(contact_position), float(contact_tilt_deg)
     except (TypeError, ValueError):
@@ -231,7 +233,7 @@ def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, con
     ----------
     finger : {"index", "thumb"}
     posture : (N,) array_like or None
-        Joint angles (deg), proximal -> distal; ``None`` = the default (cadaver) posture.
+        Joint angles (deg), proximal -> distal; ``None`` = the default posture (the paper scenario's).
     contact_position : float or None
         Where the contact lies along the distal link, as a fraction of its length from its joint
         (1 = the end of the link); ``None`` = the paper scenario's (:data:`CONTACT_DEFAULT`).
@@ -254,7 +256,7 @@ def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, con
     :math:`z` proximal).
     """
     q = np.deg2rad(check_posture(finger, posture))
-    s, tilt = check_contact(contact_position, contact_tilt_deg)
+    s, tilt = check_contact(finger, contact_position, contact_tilt_deg)
     L = check_links(finger, links)
     Rm = np.eye(3)
     p = np.zeros(3)
@@ -341,7 +343,7 @@ def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, conta
     """
     q = check_posture(finger, posture)
     return _jacobian_cached(finger, tuple(float(a) for a in q), float(max_condition),
-                            check_contact(contact_position, contact_tilt_deg), check_links(finger, links))
+                            check_contact(finger, contact_position, contact_tilt_deg), check_links(finger, links))
 
 
 def left_null_space(J: npt.ArrayLike) -> np.ndarray:

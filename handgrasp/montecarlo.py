@@ -227,9 +227,9 @@ def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -
     # so the batch composition, hence every bit, is the same for any number of workers)
     seed, tasks, model = args
     drawn = _draw_designs(seed, tasks, model)
-    contact = {key: model[key] for key in config.CONTACT_KEYS}
     # the chunk's force sets of each finger in one call (bit for bit robot.finger_forceset)
-    sets = [robot.finger_forcesets([pair[f] for _, pair in drawn], posture=model[f"{finger}_posture"], **contact)
+    sets = [robot.finger_forcesets([pair[f] for _, pair in drawn], posture=model[f"{finger}_posture"],
+                                   **config.contact_of(model, finger))
             for f, finger in enumerate(("index", "thumb"))]
     pairs = list(zip(*sets))
     quals = grasp_quality_batch(pairs, **{key: model[key] for key in config.GRASP_KEYS})
@@ -259,7 +259,7 @@ def _model(kwargs: Mapping[str, Any]) -> dict[str, Any]:
         p = kwargs.get(f"{finger}_posture")
         model[f"{finger}_posture"] = None if p is None else tuple(float(a) for a in check_posture(finger, p))
         # fail early on a singular posture
-        robot.finger_jacobian(finger, model[f"{finger}_posture"], **{k: model[k] for k in config.CONTACT_KEYS})
+        robot.finger_jacobian(finger, model[f"{finger}_posture"], **config.contact_of(model, finger))
     model["max_draws"] = check_value("max_draws", kwargs.get("max_draws", 1_000_000), Int(1, None))
     return model
 

@@ -228,7 +228,7 @@ def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contac
     key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
     # None stays None in the cache key, so the default path is exactly the one without links
     links_key = None if links is None else kinematics.check_links(finger, links)
-    return _jacobian_parts(finger, key, kinematics.check_contact(contact_position, contact_tilt_deg), links_key)
+    return _jacobian_parts(finger, key, kinematics.check_contact(finger, contact_position, contact_tilt_deg), links_key)
 
 
 def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = None,
@@ -329,7 +329,8 @@ def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike 
 
 def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
                  index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
-                 contact_position: float | None = None, contact_tilt_deg: float | None = None,
+                 index_contact_position: float | None = None, index_contact_tilt_deg: float | None = None,
+                 thumb_contact_position: float | None = None, thumb_contact_tilt_deg: float | None = None,
                  index_links: npt.ArrayLike | None = None, thumb_links: npt.ArrayLike | None = None,
                  **grasp_kwargs: Any) -> tuple[GraspQuality, float, float]:
     """Grasp quality of the index-thumb pinch of two robotic finger designs.
@@ -338,9 +339,9 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
     ----------
     index_design, thumb_design : FingerDesign
     index_posture, thumb_posture : array_like or None
-        Joint angles (deg); defaults are the cadaver postures.
-    contact_position, contact_tilt_deg : float or None
-        Contact geometry of both fingers (:func:`finger_forceset`); ``None`` = the paper scenario's.
+        Joint angles (deg); defaults are the paper scenario's (the posture IJRR Fig. 2 draws).
+    index_contact_position, index_contact_tilt_deg, thumb_contact_position, thumb_contact_tilt_deg : float or None
+        Contact geometry of each finger (:func:`finger_forceset`); ``None`` = the paper scenario's.
     index_links, thumb_links : array_like or None
         Link lengths (m) of each finger (:func:`finger_forceset`); defaults are the Shadow lengths.
     **grasp_kwargs
@@ -355,9 +356,10 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
     for name, d, f in (("index_design", index_design, "index"), ("thumb_design", thumb_design, "thumb")):
         if not isinstance(d, FingerDesign) or d.finger != f:
             raise ParameterError(f"{name} must be a FingerDesign of the {f}, got {d!r}")
-    contact = {"contact_position": contact_position, "contact_tilt_deg": contact_tilt_deg}
-    fi = finger_forceset(index_design, posture=index_posture, links=index_links, **contact)
-    ft = finger_forceset(thumb_design, posture=thumb_posture, links=thumb_links, **contact)
+    fi = finger_forceset(index_design, posture=index_posture, links=index_links,
+                         contact_position=index_contact_position, contact_tilt_deg=index_contact_tilt_deg)
+    ft = finger_forceset(thumb_design, posture=thumb_posture, links=thumb_links,
+                         contact_position=thumb_contact_position, contact_tilt_deg=thumb_contact_tilt_deg)
     return grasp_quality(fi, ft, **grasp_kwargs), fi.miv, ft.miv
 
 

@@ -524,7 +524,7 @@ def design_volumes(design: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[st
         d = robot.FingerDesign(f, structure.signs_from_string(r["signs"]), np.asarray(r["centres"], float),
                                np.asarray(r["tensions"], float))
         out[f] = float(robot.finger_forceset(d, posture=post[f"{f}_posture"],
-                                             **{k: post[k] for k in config.CONTACT_KEYS}).volume)
+                                             **config.contact_of(post, f)).volume)
     return out
 
 

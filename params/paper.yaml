@@ -25,18 +25,24 @@ tension_sum_index: 764.0   # N, sum of the maximal tendon tensions (the human in
 tension_sum_thumb: 478.0   # N (the human thumb muscles, 477.9 N from P04)
 miv_floor_index: 2.89      # N, the human index MIV: floor of every optimised design
 miv_floor_thumb: 5.37      # N, the human thumb MIV
-# grasp posture (deg), proximal to distal; the paper does not publish it: the human cadaver postures
-index_ab: 0.0
-index_mcp: 45.0
-index_pip: 45.0
-index_dip: 10.0
-thumb_cmc_ab: 45.0
-thumb_cmc_flex: 0.0
-thumb_mp_ab: 0.0
-thumb_mp_flex: 10.0
-thumb_ip: 45.0
-contact_position: 1.0      # robot contact at the end of the distal link (pad thickness neglected)
-contact_tilt_deg: 0.0      # robot contact normal perpendicular to the distal link
+# grasp posture (deg), proximal to distal, and fingertip contacts: the paper takes them from the Shadow
+# Hand grasping the 6 cm ball and draws them in Fig. 2 without printing them; these are the values read
+# from that figure (data/fig2_posture.csv: points picked on the drawing, with the interval each reading
+# allows). The joints a 2-D projection cannot show keep the human cadaver values. The cadaver posture
+# with the contact at the end of the distal link (release 0.2.0's default) is the preset params/cadaver.yaml.
+index_ab: 0.0              # not shown by the projection (cadaver value)
+index_mcp: -0.1            # read against the drawn palm line (cadaver: 45)
+index_pip: 44.9            # (cadaver: 45)
+index_dip: 46.1            # (cadaver: 10)
+thumb_cmc_ab: 45.0         # not shown (cadaver value)
+thumb_cmc_flex: 0.0        # not shown (cadaver value)
+thumb_mp_ab: 0.0           # not shown (cadaver value)
+thumb_mp_flex: 10.3        # in-plane bend at the MP (cadaver: 10)
+thumb_ip: 21.5             # (cadaver: 45)
+index_contact_position: 0.973   # contact dot along the distal link, fraction from its joint (1 = the end)
+index_contact_tilt_deg: 28.8    # contact normal (dot -> ball centre) turned toward the fingertip
+thumb_contact_position: 0.884
+thumb_contact_tilt_deg: 32.8
 terminations: figures      # templates of the design classes: figures (read from IJRR Figs. 3, 6, 7, 9),
                            # spread (the earlier reading), or {finger: {class: [t...]}}
 null_test: lp              # positive-null-vector test of admissibility: lp, linprog or svd

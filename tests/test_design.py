@@ -171,7 +171,7 @@ def test_every_geometry_field_changes_the_score(tmp_path):
     # cone at a palmar force that no posture changes, so its GQ barely moves with the posture
     src = DESIGNS / "fig9_result2.yaml"
     base = design.evaluate(design.load_design(src))["grasp_quality"]
-    for finger, key, value in (("index", "links_m", [0.0, 0.050, 0.030, 0.020]),
+    for finger, key, value in (("index", "links_m", [0.0, 0.035, 0.020, 0.035]),
                                ("thumb", "links_m", [0.0, 0.045, 0.0, 0.030, 0.020]),
                                ("index", "posture_deg", [5.0, 30.0, 60.0, 20.0]),
                                ("thumb", "posture_deg", [30.0, 20.0, 5.0, 30.0, 20.0]),

@@ -1,9 +1,10 @@
-"""The reading of IJRR Fig. 2 (``data/fig2_posture.csv``) and its preset (``params/fig2.yaml``).
+"""The reading of IJRR Fig. 2 (``data/fig2_posture.csv``), the default scenario's robot posture and contacts.
 
 The data file stores the points read off the figure (pixels) next to the quantities derived from
 them. These tests recompute every derived quantity from the stored points with their own code,
 check that the model's forward kinematics, in the posture and contact geometry read, redraws the
-figure's skeleton, and that the preset is exactly the reading, mapped as the provenance record says.
+figure's skeleton, that the default scenario (``params/paper.yaml``) is exactly the reading, mapped as
+the provenance record says, and that ``params/cadaver.yaml`` keeps release 0.2.0's posture and contacts.
 Each check has a negative control: the same check on a copy with one value changed must fail.
 """
 
@@ -22,7 +23,7 @@ from handgrasp.errors import DataFileError
 from handgrasp.paths import DATA_DIR, PARAMS_DIR
 
 FILE = "fig2_posture.csv"
-PRESET = PARAMS_DIR / "fig2.yaml"
+DEFAULT = PARAMS_DIR / "paper.yaml"
 #: Drawn chains (points, proximal to distal) and the rows of the angles at their inner points.
 CHAINS = {
     "index": (("p_index_base", "p_index_mcp", "p_index_pip", "p_index_dip", "p_index_contact"),
@@ -83,7 +84,7 @@ def _recompute(table: pd.DataFrame) -> dict[str, float]:
         scale = sum(lengths[-3:-1]) / sum(L[:2])  # px per m, from the two links before the distal one
         out[f"{finger}_contact_position"] = lengths[-1] / (scale * L[2])
         palmar = side * np.array([-distal[1], distal[0]])  # the distal link turned toward the pad
-        out[f"{finger}_contact_tilt"] = float(np.degrees(np.arctan2(to_ball @ distal, to_ball @ palmar)))
+        out[f"{finger}_contact_tilt_deg"] = float(np.degrees(np.arctan2(to_ball @ distal, to_ball @ palmar)))
     return out
 
 
@@ -151,7 +152,7 @@ def test_every_derived_value_is_recomputed_from_the_stored_points():
 
 def test_the_self_check_catches_a_value_that_does_not_follow_from_the_points(data_copy: Path):
     _edit_value(data_copy, "index_dip", "value", "10.0")      # the cadaver DIP angle instead of the reading
-    _edit_value(data_copy, "thumb_contact_tilt", "value", "-32.8")  # the tilt's sign flipped
+    _edit_value(data_copy, "thumb_contact_tilt_deg", "value", "-32.8")  # the tilt's sign flipped
     _edit_value(data_copy, "p_index_contact", "y_px", "384.00")  # the index contact moved by 10 px
     bad = _mismatches(_load(data_copy)[0])
     assert any(b.startswith("index_dip") for b in bad)
@@ -178,12 +179,12 @@ def test_both_contacts_touch_the_ball_and_their_normals_meet_at_its_centre():
 
 
 def _reading(table: pd.DataFrame, finger: str) -> dict:
-    """Posture (model joints; not-shown joints at the paper scenario's values) and this finger's contact."""
-    paper = config.load("paper")
-    posture = [table.loc[k, "value"] if table.loc[k, "kind"] == "angle" else paper[k]
+    """Posture (model joints; not-shown joints at the cadaver values) and this finger's contact."""
+    cadaver = config.load("cadaver")
+    posture = [table.loc[k, "value"] if table.loc[k, "kind"] == "angle" else cadaver[k]
                for k in config.POSTURE_KEYS[finger]]
     return {"posture": posture, "contact_position": table.loc[f"{finger}_contact_position", "value"],
-            "contact_tilt_deg": table.loc[f"{finger}_contact_tilt", "value"]}
+            "contact_tilt_deg": table.loc[f"{finger}_contact_tilt_deg", "value"]}
 
 
 def _redraw_residual(table: pd.DataFrame, finger: str) -> tuple[float, float]:
@@ -228,12 +229,12 @@ def test_the_model_in_the_reading_redraws_the_figure(finger):
     pick = float(np.sqrt((table.loc[list(names), "pick_sd"] ** 2).mean()))
     scatter = {"index": 0.003, "thumb": 0.015}[finger] * 250
     assert rms < 2 * pick + scatter, (rms, pick, scatter)
-    tilt_sd = table.loc[f"{finger}_contact_tilt", "pick_sd"]
+    tilt_sd = table.loc[f"{finger}_contact_tilt_deg", "pick_sd"]
     assert normal_error < 2 * tilt_sd + np.degrees(rms / 130.0), normal_error
 
 
 def test_the_redraw_check_catches_a_wrong_sign_or_a_wrong_joint(data_copy: Path):
-    _edit_value(data_copy, "index_contact_tilt", "value", "-28.8")   # the normal tilted toward the palm
+    _edit_value(data_copy, "index_contact_tilt_deg", "value", "-28.8")   # the normal tilted toward the palm
     _edit_value(data_copy, "thumb_ip", "value", "45.0")              # the cadaver IP angle
     table, _ = _load(data_copy)
     assert _redraw_residual(table, "index")[1] > 50.0
@@ -247,7 +248,7 @@ def test_the_reading_and_its_intervals_are_inside_the_shadow_joint_limits():
     for finger in ("index", "thumb"):
         r = _reading(table, finger)
         kinematics.check_posture(finger, r["posture"])
-        kinematics.check_contact(r["contact_position"], r["contact_tilt_deg"])
+        kinematics.check_contact(finger, r["contact_position"], r["contact_tilt_deg"])
         kinematics.contact_jacobian(finger, r["posture"], contact_position=r["contact_position"],
                                     contact_tilt_deg=r["contact_tilt_deg"])  # not singular
         for key, (lo, hi) in zip(config.POSTURE_KEYS[finger], kinematics.JOINT_LIMITS[finger]):
@@ -255,51 +256,64 @@ def test_the_reading_and_its_intervals_are_inside_the_shadow_joint_limits():
                 assert lo <= table.loc[key, "low"] and table.loc[key, "high"] <= hi, key
         assert 0.0 < table.loc[f"{finger}_contact_position", "low"] <= table.loc[f"{finger}_contact_position",
                                                                                  "high"] <= 1.0
-        assert -60.0 <= table.loc[f"{finger}_contact_tilt", "low"] <= table.loc[f"{finger}_contact_tilt",
+        assert -60.0 <= table.loc[f"{finger}_contact_tilt_deg", "low"] <= table.loc[f"{finger}_contact_tilt_deg",
                                                                                "high"] <= 60.0
 
 
-def _preset_mismatches(table: pd.DataFrame, preset: dict, raw: dict) -> list[str]:
-    """Where the preset is not the reading, mapped as the provenance record documents."""
-    paper = config.load("paper")
+#: Release 0.2.0's robot posture and contacts (the cadaver postures, contacts at the tips), written
+#: out here rather than read from the preset under test.
+CADAVER = {"index_ab": 0.0, "index_mcp": 45.0, "index_pip": 45.0, "index_dip": 10.0, "thumb_cmc_ab": 45.0,
+           "thumb_cmc_flex": 0.0, "thumb_mp_ab": 0.0, "thumb_mp_flex": 10.0, "thumb_ip": 45.0,
+           **{k: v for f in ("index", "thumb") for k, v in
+              ((f"{f}_contact_position", 1.0), (f"{f}_contact_tilt_deg", 0.0))}}
+
+
+def _default_mismatches(table: pd.DataFrame, default: dict) -> list[str]:
+    """Where the default scenario is not the reading, mapped as the provenance record documents."""
     bad = []
     measured = table[table["kind"].isin(["angle", "fraction"]) & (table["maps_to"] != "")]
-    for param, rows in measured.groupby("maps_to"):
-        want = rows["value"].mean()  # one row: its value; both fingers on one parameter: their mean
-        if abs(preset[param] - want) > 1e-9:
-            bad.append(f"{param}: preset {preset[param]:g}, reading {want:g}")
+    for param, value in zip(measured["maps_to"], measured["value"]):
+        if abs(default[param] - value) > 1e-9:
+            bad.append(f"{param}: default {default[param]:g}, reading {value:g}")
     for param in table.loc[table["kind"] == "not_shown", "maps_to"]:
-        if param in raw or preset[param] != paper[param]:
-            bad.append(f"{param}: not shown by the figure, the preset must keep the paper value")
-    extra = set(raw) - set(config.FILE_KEYS) - set(measured["maps_to"])
-    if extra:
-        bad.append(f"the preset sets more than the reading: {sorted(extra)}")
+        if default[param] != CADAVER[param]:
+            bad.append(f"{param}: not shown by the figure, the default must keep the cadaver value")
     return bad
 
 
-def test_the_preset_validates_and_is_the_reading():
-    raw = yaml.safe_load(PRESET.read_text())
-    assert raw["base"] == "paper" and raw["name"] == "fig2"
-    preset = config.load("fig2")  # validates every value against config.SPEC
-    assert preset == config.load(PRESET)
+def test_every_robot_geometry_parameter_is_read_or_kept():
     table, _ = _load()
-    assert _preset_mismatches(table, preset, raw) == []
+    assert set(table["maps_to"].dropna()) - {""} == set(CADAVER)
+
+
+def test_the_default_scenario_is_the_reading():
+    default = config.load("paper")  # validates every value against config.SPEC
+    assert default == config.load(DEFAULT)
+    table, _ = _load()
+    assert _default_mismatches(table, default) == []
     for finger in ("index", "thumb"):
-        kinematics.check_posture(finger, config.postures_of(preset)[f"{finger}_posture"])
+        kinematics.check_posture(finger, config.postures_of(default)[f"{finger}_posture"])
 
 
-def test_the_preset_check_catches_a_departure_from_the_reading(tmp_path: Path):
+def test_the_default_check_catches_a_departure_from_the_reading():
     table, _ = _load()
-    raw = yaml.safe_load(PRESET.read_text())
-    for change in ({"index_dip": 10.0}, {"contact_tilt_deg": 28.8}, {"thumb_cmc_flex": 5.0}, {"mu": 0.6}):
-        f = tmp_path / "fig2.yaml"
-        f.write_text(yaml.safe_dump({**raw, **change}))
-        assert _preset_mismatches(table, config.load(f), {**raw, **change}) != [], change
+    default = config.load("paper")
+    for change in ({"index_dip": 10.0}, {"thumb_contact_tilt_deg": 30.8}, {"thumb_cmc_flex": 5.0},
+                   {"index_contact_position": 1.0}):
+        assert _default_mismatches(table, {**default, **change}) != [], change
+
+
+def test_the_cadaver_preset_is_release_020s_posture_and_nothing_else():
+    raw = yaml.safe_load((PARAMS_DIR / "cadaver.yaml").read_text())
+    assert raw["base"] == "paper" and raw["name"] == "cadaver"
+    cadaver, default = config.load("cadaver"), config.load("paper")
+    assert {k: cadaver[k] for k in CADAVER} == CADAVER
+    assert {k for k in config.SPEC if cadaver[k] != default[k]} <= set(CADAVER)
 
 
 def test_the_two_fingers_contacts_differ_beyond_their_picking_spread():
     # the provenance reports that one contact geometry cannot represent both fingers; keep it true
     table, _ = _load()
-    for what in ("contact_position", "contact_tilt"):
+    for what in ("contact_position", "contact_tilt_deg"):
         i, t = table.loc[f"index_{what}"], table.loc[f"thumb_{what}"]
         assert abs(i["value"] - t["value"]) > 2 * np.hypot(i["pick_sd"], t["pick_sd"]), what

@@ -134,7 +134,6 @@ def test_bad_chain_length_is_named():
 def _random_fingers(n: int, seed: int = 3, spread: float = 0.15):
     rng = np.random.default_rng(seed)
     post = config.postures_of(TEST)
-    contact = {k: post[k] for k in config.CONTACT_KEYS}
     out = []
     for k in range(n):
         finger = ("index", "thumb")[k % 2]
@@ -143,7 +142,7 @@ def _random_fingers(n: int, seed: int = 3, spread: float = 0.15):
         signs, _ = montecarlo.draw_admissible(T, rng)
         d = robot.FingerDesign.equal_tensions(finger, signs, total=TEST[f"tension_sum_{finger}"])
         d = d.replace(centres=np.clip(rng.normal(0.0, spread, N), -1, 1))
-        out.append((finger, d, post[f"{finger}_posture"], contact))
+        out.append((finger, d, post[f"{finger}_posture"], config.contact_of(post, finger)))
     return out
 
 

@@ -3,20 +3,27 @@
 import numpy as np
 import pytest
 
-from handgrasp import ForceSet, robot
+from handgrasp import ForceSet, config, robot
 from handgrasp import structure as S
 from handgrasp.errors import InadmissibleError, ParameterError, PostureError
 
 # An admissible N+1 index pattern (the first of the 304 in enumeration order).
 FIG3 = np.array([[1, 1, -1, -1, -1], [0, 1, -1, 1, -1], [0, 0, 1, -1, -1], [0, 0, 0, 1, -1]])
+#: The cadaver posture with the contacts at the tips, normals perpendicular (params/cadaver.yaml): the
+#: geometry of the analytic cases below (J_v's last column is l_N n only with the contact at the tip).
+CADAVER = config.postures_of(config.load("cadaver"))
 
 
 def test_intuitive_2n_reference_numbers():
-    """An independent implementation of the robot pipeline gives 7.36 N (IJRR wording) and 7.09 N (ASB12 naive)."""
-    gq, mi, mt = robot.hand_quality(robot.intuitive_2n("index"), robot.intuitive_2n("thumb"))
+    """An independent implementation of the robot pipeline gives 7.36 N (IJRR wording) and 7.09 N (ASB12 naive).
+
+    In the cadaver posture with the contacts at the tips, where that implementation was run.
+    """
+    gq, mi, mt = robot.hand_quality(robot.intuitive_2n("index"), robot.intuitive_2n("thumb"), **CADAVER)
     assert gq.value == pytest.approx(7.36, abs=0.01)
     assert gq.ball_radius == pytest.approx(1.35, abs=0.01)
-    gq2, _, _ = robot.hand_quality(robot.intuitive_2n("index", "asb12"), robot.intuitive_2n("thumb", "asb12"))
+    gq2, _, _ = robot.hand_quality(robot.intuitive_2n("index", "asb12"), robot.intuitive_2n("thumb", "asb12"),
+                                   **CADAVER)
     assert gq2.value == pytest.approx(7.09, abs=0.01)
     ab = robot.intuitive_2n("index").signs[0]
     assert ab.tolist() == [1, -1, 0, 0, 0, 0, 0, 0]
@@ -95,10 +102,11 @@ def test_2n_designs_saturate_at_the_capped_friction_pyramid():
                        "+--+++-+--/00+++-+-+-/0000--+-++/000000-+-+/00000000-+")))}
     gq = {}
     for name, (di, dt) in designs.items():
-        q, mi, mt = robot.hand_quality(di, dt)
+        q, mi, mt = robot.hand_quality(di, dt, **CADAVER)
         gq[name] = (q.value, mi, mt)
         for d, total, link in ((di, 764.0, 0.026), (dt, 478.0, 0.0275)):
-            s3, _ = finger_contact_vertices(robot.finger_forceset(d), pyr, 0.5 / 7)
+            fs = robot.finger_forceset(d, posture=CADAVER[f"{d.finger}_posture"], **config.contact_of(CADAVER, d.finger))
+            s3, _ = finger_contact_vertices(fs, pyr, 0.5 / 7)
             cap = total / d.n_tendons * robot.joint_diameters(d.finger)[-1] / 2e3 / link
             assert np.allclose(s3[s3[:, 0] > 1e-9, 0], cap, rtol=1e-12)  # apex + 8 edges at the cap
             assert len(s3) == 9

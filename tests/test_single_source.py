@@ -257,7 +257,7 @@ def test_the_default_rule_tells_a_literal_from_a_scenario_read(tmp_path):
     path.write_text(textwrap.dedent('''
         from handgrasp import config
         _MU = config.PAPER["mu"]
-        def literal(x, contact_position=1.0, *, nonnegativity="iterate", mu=None): pass
+        def literal(x, index_contact_position=1.0, *, nonnegativity="iterate", mu=None): pass
         def from_scenario(mu=_MU, *, min_gain=config.PAPER["min_relative_gain"], sigma_fraction=None): pass
         def wrong_key(*, seed=config.PAPER["n_top"]): pass
     '''))
@@ -265,7 +265,7 @@ def test_the_default_rule_tells_a_literal_from_a_scenario_read(tmp_path):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert literal_defaults("demo.from_scenario", mod.from_scenario) == []
-    assert [b[0] for b in literal_defaults("demo.literal", mod.literal)] == ["contact_position", "nonnegativity"]
+    assert [b[0] for b in literal_defaults("demo.literal", mod.literal)] == ["index_contact_position", "nonnegativity"]
     assert [b[0] for b in literal_defaults("demo.wrong_key", mod.wrong_key)] == ["seed"]
 
 

@@ -466,10 +466,10 @@ def test_ctrl_c_during_the_build_prints_one_line(tmp_path):
 def test_variants_are_whole_studies_beside_the_base(reference, tmp_path):
     base = tmp_path / "base"
     shutil.copytree(reference[0], base)
-    res = study.run_variants(TEST, {"contact back": {"contact_position": 0.6}}, base_out=base,
+    res = study.run_variants(TEST, {"contact back": {"index_contact_position": 0.6}}, base_out=base,
                              out=tmp_path / "variants", workers=1)
     assert list(res.index) == ["default", "contact back"]
-    assert res.loc["contact back", "changes"] == "contact_position = 0.6"
+    assert res.loc["contact back", "changes"] == "index_contact_position = 0.6"
     base_numbers = study.read_outputs(base / "summary", "summary")["summary"]["numbers"]
     assert res.loc["default"].drop("changes").to_dict() == base_numbers  # the base study itself, cached
     assert res.loc["contact back", "human_gq"] == base_numbers["human_gq"]  # no robot contact in the human hand

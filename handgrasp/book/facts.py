@@ -698,7 +698,8 @@ EXPERIMENTS: dict[str, list[tuple[str, str, str, str]]] = {
         ("{it_long} tension iterations instead of the protocol's {it_paper}",
          f"{CLI} build -p n_iter_tensions {{it_long}}",
          "the best step-2 design reaches {gq600_max:.2f} N instead of {gq150_max:.2f} N", "what_remains"),
-        ("the contact at 3/4 of the distal link", f"{CLI} build -p contact_position 0.75",
+        ("the contact at 3/4 of the distal link",
+         f"{CLI} build -p index_contact_position 0.75 -p thumb_contact_position 0.75",
          "the best step-2 design reaches {contact_34_max:.2f} N", "what_remains")],
     "fig8_convergence": [
         ("the smaller step-2 steps of the authors' 2014 follow-up",

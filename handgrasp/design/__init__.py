@@ -20,15 +20,15 @@ File format (YAML; every field is checked, unknown keys are errors)::
       ball_radius: 0.03      #   m, (0.001, 1]
     index:                   # robot only; 4 joints: MCP ab-ad, MCP flex, PIP, DIP
       links_m: [0.0, 0.045, 0.025, 0.026]  # m, link after each joint (0: next axis at the same point)
-      posture_deg: [0, 45, 45, 10]         # deg, inside the Shadow joint limits
+      posture_deg: [0, -0.1, 44.9, 46.1]   # deg, inside the Shadow joint limits (IJRR Fig. 2)
       joint_diameters_mm: [10.9, 21.0, 9.25, 5.14]  # mm (IJRR Table 1 by default)
       signs:                               # one row per joint, proximal -> distal, one column per tendon
         - "+ - 0 0 0 0 0 0"                #   + flexion/abduction side, - extension/adduction, 0 not crossed
         - ...
       centres: [0, 0, 0, 0]                # u in [-1, 1] per joint (0 = centred)
       tensions_N: [95.5, ...]              # N, one per tendon, > 0
-      contact_position: 1.0                # fraction of the distal link, (0, 1]
-      contact_tilt_deg: 0.0                # deg, [-60, 60]
+      contact_position: 0.973              # fraction of the distal link, (0, 1]
+      contact_tilt_deg: 28.8               # deg, [-60, 60]
     thumb:                   # 5 joints: CMC ab-ad, CMC flex, MP ab-ad, MP flex, IP
       ...
 

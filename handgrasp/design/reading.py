@@ -322,11 +322,11 @@ def _finger(rd: _Reader, finger: str, value: Any) -> FingerSpec:
                               "joint angles (deg)")
     posture = np.array([rd.scalar(v, f"{f}.posture_deg[{i}] ({names[i]})", posture_rules[i], "deg (Shadow "
                                   "joint limits)") for i, v in enumerate(raw_posture)], dtype=float)
-    contact_position = rd.scalar(section.get("contact_position", config.PAPER["contact_position"]),
-                                 f"{f}.contact_position", config.SPEC["contact_position"].rule,
+    contact_position = rd.scalar(section.get("contact_position", config.PAPER[f"{f}_contact_position"]),
+                                 f"{f}.contact_position", config.SPEC[f"{f}_contact_position"].rule,
                                  "(fraction of the distal link)")
-    contact_tilt = rd.scalar(section.get("contact_tilt_deg", config.PAPER["contact_tilt_deg"]),
-                             f"{f}.contact_tilt_deg", config.SPEC["contact_tilt_deg"].rule, "deg")
+    contact_tilt = rd.scalar(section.get("contact_tilt_deg", config.PAPER[f"{f}_contact_tilt_deg"]),
+                             f"{f}.contact_tilt_deg", config.SPEC[f"{f}_contact_tilt_deg"].rule, "deg")
 
     has_signs, has_arms = "signs" in section, "moment_arms_mm" in section
     if has_signs == has_arms:

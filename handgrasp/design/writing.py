@@ -23,7 +23,9 @@ __all__ = ["from_finger_designs", "to_mapping", "dump_design"]
 def from_finger_designs(index: robot.FingerDesign, thumb: robot.FingerDesign, *, name: str = "design",
                         description: str = "", grasp: Mapping[str, Any] | None = None,
                         index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
-                        contact_position: float | None = None, contact_tilt_deg: float | None = None) -> Design:
+                        index_contact_position: float | None = None, index_contact_tilt_deg: float | None = None,
+                        thumb_contact_position: float | None = None, thumb_contact_tilt_deg: float | None = None
+                        ) -> Design:
     """A :class:`Design` of two :class:`handgrasp.robot.FingerDesign` (Shadow links, Table 1 diameters).
 
     Parameters
@@ -34,14 +36,17 @@ def from_finger_designs(index: robot.FingerDesign, thumb: robot.FingerDesign, *,
         Grasp settings; the paper's for the rest.
     index_posture, thumb_posture : (N,) array_like, optional
         Joint angles (deg); default the paper scenario's.
-    contact_position, contact_tilt_deg : float, optional
-        Both fingers' contact geometry; default the paper scenario's.
+    index_contact_position, index_contact_tilt_deg, thumb_contact_position, thumb_contact_tilt_deg : float, optional
+        Each finger's contact geometry (the keys of :func:`handgrasp.config.postures_of`); default the
+        paper scenario's.
 
     Returns
     -------
     Design
         Validated like a file (:func:`parse_design`).
     """
+    contacts = {"index": (index_contact_position, index_contact_tilt_deg),
+                "thumb": (thumb_contact_position, thumb_contact_tilt_deg)}
     fingers = {}
     for f, d, posture in (("index", index, index_posture), ("thumb", thumb, thumb_posture)):
         if not isinstance(d, robot.FingerDesign) or d.finger != f:
@@ -50,10 +55,9 @@ def from_finger_designs(index: robot.FingerDesign, thumb: robot.FingerDesign, *,
             "posture_deg": [float(a) for a in (config.posture(f) if posture is None else np.ravel(posture))],
             "signs": [" ".join({1: "+", -1: "-", 0: "0"}[int(v)] for v in row) for row in d.signs],
             "centres": [float(u) for u in d.centres], "tensions_N": [float(t) for t in d.tensions]}
-        if contact_position is not None:
-            fingers[f]["contact_position"] = float(contact_position)
-        if contact_tilt_deg is not None:
-            fingers[f]["contact_tilt_deg"] = float(contact_tilt_deg)
+        for key, value in zip(("contact_position", "contact_tilt_deg"), contacts[f]):
+            if value is not None:
+                fingers[f][key] = float(value)
     raw: dict[str, Any] = {"kind": "robot", "name": name, "grasp": dict(grasp or {}), **fingers}
     if description:
         raw["description"] = description

@@ -63,14 +63,14 @@ def _per_hand(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]
 def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
     """The batch kernel: each distinct finger's force set once, one ``grasp_quality_batch`` call."""
     geometry, grasp = _settings(cfg)
-    contact = {k: geometry[k] for k in config.CONTACT_KEYS}
     sets: dict[int, Any] = {}
 
     def forceset(d: robot.FingerDesign) -> Any:
         # the same FingerDesign object (the finger an optimiser holds fixed) gives the same ForceSet
         # object, whose per-finger work the kernel then does once
         if id(d) not in sets:
-            sets[id(d)] = robot.finger_forceset(d, posture=geometry[f"{d.finger}_posture"], **contact)
+            sets[id(d)] = robot.finger_forceset(d, posture=geometry[f"{d.finger}_posture"],
+                                                 **config.contact_of(geometry, d.finger))
         return sets[id(d)]
 
     pairs = [(forceset(h["index"]), forceset(h["thumb"])) for h in hands]

@@ -245,8 +245,7 @@ def _design_file(cfg: Mapping[str, Any], rec: Mapping[str, Any], rank: int) -> h
         hand["index"], hand["thumb"], name=f"search best {rank}",
         description=f"design search ({rec['optimiser']}, restart {rec['restart']}): GQ {rec['gq']:.6g} N, MIVs "
                     f"{rec['miv_index']:.6g} N and {rec['miv_thumb']:.6g} N",
-        grasp=config.grasp_of(cfg), index_posture=geometry["index_posture"], thumb_posture=geometry["thumb_posture"],
-        contact_position=geometry["contact_position"], contact_tilt_deg=geometry["contact_tilt_deg"])
+        grasp=config.grasp_of(cfg), **geometry)
 
 
 def _at(curve: Mapping[str, list], fraction: float) -> float | None:

@@ -105,12 +105,13 @@ class _Objective:
     def __init__(self, members: Sequence[tuple[Mapping[str, Any], str, str]], cfg: Mapping[str, Any]):
         post = postures(cfg)
         self._settings = grasp(cfg)
-        self._contact = {k: post[k] for k in config.CONTACT_KEYS}
+        self._contact = {f: config.contact_of(post, f) for f in ("index", "thumb")}
         self._posture = {f: post[f"{f}_posture"] for f in ("index", "thumb")}
         self._members = []
         for hand, finger, field in members:
             other = "thumb" if finger == "index" else "index"
-            other_fs = robot.finger_forceset(finger_design(hand, other), posture=self._posture[other], **self._contact)
+            other_fs = robot.finger_forceset(finger_design(hand, other), posture=self._posture[other],
+                                              **self._contact[other])
             self._members.append((finger, field, finger_design(hand, finger), other_fs))
 
     def __call__(self, states: Sequence[tuple[int, np.ndarray]]) -> list[Evaluation]:
@@ -120,7 +121,7 @@ class _Objective:
             moved[finger].append((k, moving.replace(**{field: x})))
         built: dict[int, ForceSet] = {}
         for finger, items in moved.items():
-            sets = robot.finger_forcesets([d for _, d in items], posture=self._posture[finger], **self._contact)
+            sets = robot.finger_forcesets([d for _, d in items], posture=self._posture[finger], **self._contact[finger])
             built.update((k, fs) for (k, _), fs in zip(items, sets))
         pairs = []
         for k, (c, _) in enumerate(states):

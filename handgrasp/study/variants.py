@@ -21,14 +21,27 @@ from .runner import read_outputs, results_root, run_study, scenario_of
 
 __all__ = ["variant_scenario", "run_variants", "CONTACT_VARIANTS"]
 
-#: The contact-geometry variants of the posture sensitivity (gap G1): the contact point moved back
-#: along the distal link (to three quarters and half of its length), and the normal tilted by
-#: ±15 degrees toward / away from the fingertip.
+def _both(**changes: float) -> dict[str, float]:
+    """A contact change applied to both fingers: ``contact_position=0.75`` sets ``index_`` and ``thumb_``."""
+    return {f"{f}_{k}": v for k, v in changes.items() for f in config.FINGERS}
+
+
+def _preset_changes(name: str) -> dict[str, float]:
+    """The robot posture and contact parameters in which the preset ``name`` departs from the default."""
+    preset = config.load(name)
+    keys = [k for f in config.FINGERS for k in config.POSTURE_KEYS[f]] + list(config.CONTACT_KEYS)
+    return {k: preset[k] for k in keys if preset[k] != config.PAPER[k]}
+
+
+#: The posture and contact variants of the posture sensitivity (gap G1), around the default (the Fig. 2
+#: reading): release 0.2.0's reading (the cadaver posture, contacts at the tips, ``params/cadaver.yaml``),
+#: both contacts moved to the end and back to three quarters of the distal link, and both normals
+#: perpendicular to it.
 CONTACT_VARIANTS: dict[str, dict[str, float]] = {
-    "contact at 3/4 of the distal link": {"contact_position": 0.75},
-    "contact at 1/2 of the distal link": {"contact_position": 0.5},
-    "normal tilted 15° toward the tip": {"contact_tilt_deg": 15.0},
-    "normal tilted 15° away from the tip": {"contact_tilt_deg": -15.0},
+    "cadaver posture, contacts at the tips (0.2.0)": _preset_changes("cadaver"),
+    "contacts at the end of the distal link": _both(contact_position=1.0),
+    "contact at 3/4 of the distal link": _both(contact_position=0.75),
+    "normals perpendicular to the distal link": _both(contact_tilt_deg=0.0),
 }
 
 

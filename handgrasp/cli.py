@@ -420,10 +420,56 @@ def _add_params(sub: Any) -> None:
     p.set_defaults(func=_cmd_params)
 
 
+# --------------------------------------------------------------------------------------------- calibrate
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from .calibration import fit  # the fit only for this command
+
+    if args.file and args.config is not None:
+        raise ParameterError("give either --config NAME or -f FILE, not both")
+    scen = config.load(args.file or args.config or "paper", **dict(args.param))
+    workers = _positive_int("workers", args.workers)
+    with worker_timeout(_seconds(args.worker_timeout)):
+        res = fit.run_fit(scen, out=args.out, workers=workers, scheduler=args.scheduler, force=args.force,
+                          wait=args.wait)
+    print(f"objective J {res['J_start']:.4g} at the scenario's inputs, {res['J']:.4g} fitted "
+          f"({res['n_evaluations']} candidates)")
+    for name, v in res["inputs"].items():
+        ident = res["identifiability"]["inputs"][name]
+        print(f"  {name:<24} {res['start'][name]:>8.4g} → {v:>8.4g}   near-best {ident['near_low']:.4g} … "
+              f"{ident['near_high']:.4g}{'  (pinned)' if ident['pinned'] else ''}")
+    if args.write_scenario:
+        print(f"scenario written: {fit.write_scenario(res, args.write_scenario)}")
+    print(f"results in {fit.calibration_dir(scen, args.out)}")
+    return 0
+
+
+def _add_calibrate(sub: Any) -> None:
+    p = sub.add_parser("calibrate", help="fit the robot posture and contacts to the paper's pre-optimisation "
+                       "numbers (cached, resumable)",
+                       description="Fit the unpublished robot inputs (posture angles inside the Shadow limits, each "
+                       "fingertip's contact position and tilt) to the calibration set of "
+                       "data/calibration_targets.csv by a differential evolution; the held-out claims never enter. "
+                       "Writes DIR/fit.json (inputs, residuals, identifiability profiles) and DIR/history.csv.")
+    p.add_argument("--config", default=None, help="named scenario: paper (default), quick, test")
+    _add_param_options(p)
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="results folder (default: results/<scenario>/calibration/)")
+    p.add_argument("--workers", default=None, metavar="N", help="worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="'local' (a Dask cluster of --workers "
+                   "processes) or the address of an existing Dask scheduler")
+    _add_worker_timeout(p)
+    p.add_argument("--write-scenario", default=None, metavar="FILE", help="also write the fitted inputs as a "
+                   "scenario file (e.g. params/calibrated.yaml) with the fit's record beside it")
+    p.add_argument("--force", action="store_true", help="recompute even if cached")
+    p.add_argument("--wait", action="store_true", help="if another fit uses the folder, wait for it")
+    p.set_defaults(func=_cmd_calibrate)
+
+
 # --------------------------------------------------------------------------------------------- main
 
 _ADDERS: tuple[Callable[[Any], None], ...] = (_add_build, _add_archive, _add_pin, _add_study, _add_human,
-                                               _add_evaluate, _add_search, _add_params)
+                                               _add_evaluate, _add_search, _add_calibrate, _add_params)
 
 
 def build_parser() -> argparse.ArgumentParser:

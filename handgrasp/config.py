@@ -358,6 +358,18 @@ SPEC: dict[str, Param] = {
                            "(log-tension and joint-centre units)", "", "search"),
     "search_top": Param(Int(1, 1000), "best designs (distinct routings) kept in search.json", "", "search"),
     "search_curve_points": Param(Int(2, 10**4), "points of each GQ-versus-evaluations curve", "", "search"),
+    # calibration of the unpublished robot inputs (handgrasp calibrate)
+    "calibration_seed": Param(_SEED, "root seed of the calibration's differential evolution", "", "calibration"),
+    "calibration_population": Param(Int(4, 10**4), "differential evolution: candidate inputs per generation "
+                                    "(the first is the scenario's own inputs)", "", "calibration"),
+    "calibration_generations": Param(Int(1, 10**5), "differential evolution: generations after the first",
+                                     "", "calibration"),
+    "calibration_near_J": Param(Real(0.0, 100.0, open_low=True), "identifiability: inputs whose objective lies "
+                                "within this of the best fit count as fitting as well (0.05: every one of the 16 "
+                                "residuals moving by 5.7 % at once)", "", "calibration"),
+    "calibration_spread_points": Param(Int(0, 100), "identifiability: near-best candidates, far apart, at which the "
+                                       "whole study runs again (the spread of the held-out predictions)", "",
+                                       "calibration"),
 }
 
 GRASP_KEYS = tuple(k for k, p in SPEC.items() if p.group == "grasp")
@@ -389,6 +401,7 @@ NOTEBOOKS: dict[str, tuple[str, ...]] = {
     "assumptions": MODEL_KEYS + ("sensitivity_n_per_class", "sensitivity_seed", "posture_step_deg",
                                  "rounding_draws", "rounding_seed"),
     "what_remains": MODEL_KEYS + ("other_reading",),
+    "calibration": MODEL_KEYS + tuple(k for k, p in SPEC.items() if p.group == "calibration"),
     "environment": ("timing_digits", "show_all_locked"),
     "search": MODEL_KEYS + tuple(k for k, p in SPEC.items() if p.group == "search"),
 }

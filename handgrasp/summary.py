@@ -53,7 +53,8 @@ from .errors import DataFileError, ParameterError
 
 __all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "DirectionRule", "CENTRAL_CLAIM",
            "LABEL_RULE", "RE_SHARE", "NOT_RE_SHARE", "REPRODUCED", "CONSISTENT", "DIRECTION", "Tolerance", "claims",
-           "numbers", "jmd_counts", "label", "verdict", "build", "compare_readings", "rank_effects", "step2_table",
+           "numbers", "monte_carlo_numbers", "intuitive_numbers", "jmd_counts", "label", "verdict", "build",
+           "compare_readings", "rank_effects", "step2_table",
            "STEP2_VARIANTS"]
 
 CLASS_ORDER = config.CLASSES
@@ -232,15 +233,17 @@ def _pct_above(x, ref):
     return 100.0 * (x / ref - 1.0)
 
 
-def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, Any], step2: Mapping[str, Any],
-            convergence: Mapping[str, Any], *, human_gq: float, intuitive_2n_gq: float,
-            intuitive_2n_asb12_gq: float, extra: Mapping[str, float] | None = None) -> dict[str, float]:
-    """Every reproduced headline number of one study, as plain floats (N, %, counts, ratios).
+def monte_carlo_numbers(mc: pd.DataFrame, *, human_gq: float) -> dict[str, float]:
+    """The random designs' numbers of :func:`numbers`: per-class quartiles, mean, best, against the human.
 
-    ``extra`` adds numbers computed elsewhere (force-set volumes, admissibility counts).
+    Parameters
+    ----------
+    mc : DataFrame
+        Columns ``class``, ``gq`` (N) and ``floors_met`` (the Monte Carlo table's).
+    human_gq : float
+        The human hand's grasp quality (N).
     """
-    v: dict[str, float] = {"human_gq": float(human_gq), "intuitive_2n_gq": float(intuitive_2n_gq),
-                           "intuitive_2n_asb12_gq": float(intuitive_2n_asb12_gq)}
+    v: dict[str, float] = {}
     g = mc["gq"].astype(float)
     for cls in CLASS_ORDER:
         x = mc.loc[mc["class"] == cls, "gq"].astype(float)
@@ -256,6 +259,32 @@ def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, 
     v["mc_best_below_human_pct"] = _pct_below(v["mc_best_gq"], human_gq)
     v["mc_fraction_floors_met"] = float(mc["floors_met"].astype(bool).mean())
     v["n_designs_mc"] = float(len(mc))
+    return v
+
+
+def intuitive_numbers(cfg: Mapping[str, Any]) -> dict[str, float]:
+    """``intuitive_2n_gq`` and ``intuitive_2n_asb12_gq`` (N): the two fixed 2N designs in a scenario."""
+    grasp = config.grasp_of(cfg)
+    post = config.postures_of(cfg)
+    sums = {f: cfg[f"tension_sum_{f}"] for f in config.FINGERS}
+    out = {}
+    for key, variant in (("intuitive_2n_gq", "ijrr"), ("intuitive_2n_asb12_gq", "asb12")):
+        q, _, _ = robot.hand_quality(robot.intuitive_2n("index", variant, total=sums["index"]),
+                                     robot.intuitive_2n("thumb", variant, total=sums["thumb"]), **post, **grasp)
+        out[key] = float(q.value)
+    return out
+
+
+def numbers(mc: pd.DataFrame, crossover: Mapping[str, Any], step1: Mapping[str, Any], step2: Mapping[str, Any],
+            convergence: Mapping[str, Any], *, human_gq: float, intuitive_2n_gq: float,
+            intuitive_2n_asb12_gq: float, extra: Mapping[str, float] | None = None) -> dict[str, float]:
+    """Every reproduced headline number of one study, as plain floats (N, %, counts, ratios).
+
+    ``extra`` adds numbers computed elsewhere (force-set volumes, admissibility counts).
+    """
+    v: dict[str, float] = {"human_gq": float(human_gq), "intuitive_2n_gq": float(intuitive_2n_gq),
+                           "intuitive_2n_asb12_gq": float(intuitive_2n_asb12_gq)}
+    v.update(monte_carlo_numbers(mc, human_gq=human_gq))
     sel = crossover["selected"]
     v["crossover_best_gq"] = float(crossover["crossed"]["gq"].max())
     v["crossover_selected_min"] = float(sel["gq"].min())
@@ -530,14 +559,8 @@ def design_volumes(design: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[st
 
 def study_numbers(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, float]:
     """:func:`numbers` of one study's stage outputs (``up``), with the volumes and counts."""
-    grasp = config.grasp_of(cfg)
-    post = config.postures_of(cfg)
-    sums = {f: cfg[f"tension_sum_{f}"] for f in config.FINGERS}
     hum = up["human"]["human"]
-    i2n, _, _ = robot.hand_quality(robot.intuitive_2n("index", total=sums["index"]),
-                                   robot.intuitive_2n("thumb", total=sums["thumb"]), **post, **grasp)
-    a2n, _, _ = robot.hand_quality(robot.intuitive_2n("index", "asb12", total=sums["index"]),
-                                   robot.intuitive_2n("thumb", "asb12", total=sums["thumb"]), **post, **grasp)
+    fixed = intuitive_numbers(cfg)
     best = best_designs(up["step2"]["designs"], 2)
     vols = [design_volumes(d, cfg) for d in best]
     extra = {"human_index_volume": hum["index_volume"], "human_thumb_volume": hum["thumb_volume"],
@@ -547,8 +570,8 @@ def study_numbers(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, fl
              **{f"best_design_{i + 1}_{f}_volume": v[f] for i, v in enumerate(vols) for f in config.FINGERS},
              **jmd_counts()}
     return numbers(up["montecarlo"]["designs"], up["crossover"], up["step1"], up["step2"], up["convergence"],
-                   human_gq=hum["grasp_quality"], intuitive_2n_gq=float(i2n.value),
-                   intuitive_2n_asb12_gq=float(a2n.value), extra=extra)
+                   human_gq=hum["grasp_quality"], intuitive_2n_gq=fixed["intuitive_2n_gq"],
+                   intuitive_2n_asb12_gq=fixed["intuitive_2n_asb12_gq"], extra=extra)
 
 
 def build(up: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, Any]:

@@ -123,3 +123,12 @@ search_solver: direct          # local search: BLAS-free direct search (cobyla: 
 search_rhobeg: 0.3             # COBYLA's first trust-region radius (log tensions, joint centres)
 search_top: 10                 # best designs (distinct routings) kept in search.json
 search_curve_points: 200       # points of each GQ-versus-evaluations curve
+
+# --- the calibration of the unpublished robot inputs ---------------------------------------------
+# `handgrasp calibrate` (handgrasp.calibration): the robot posture and contacts that fit the paper's
+# pre-optimisation numbers (data/calibration_targets.csv fixes targets, held-out set and objective).
+calibration_seed: 20131001     # root seed of the differential evolution
+calibration_population: 24     # candidate inputs per generation (the first: this scenario's inputs)
+calibration_generations: 40    # generations after the first
+calibration_near_J: 0.05       # identifiability: objective within this of the best fits as well
+calibration_spread_points: 4   # identifiability: near-best candidates, far apart, whose studies show the spread

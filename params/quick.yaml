@@ -26,3 +26,7 @@ search_starts: 8
 search_flip_evals: 60
 search_top: 5
 search_curve_points: 100
+
+# --- the calibration
+calibration_population: 12
+calibration_generations: 10

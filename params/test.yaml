@@ -28,3 +28,8 @@ search_anneal_share: 0.3
 search_flip_evals: 20
 search_top: 5
 search_curve_points: 20
+
+# --- the calibration
+calibration_population: 6
+calibration_generations: 2
+calibration_spread_points: 2

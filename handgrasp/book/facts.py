@@ -32,6 +32,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..errors import HandgraspError
 from ..paths import BOOK_DIR
 from ..provenance import git_state
 from ..storage import atomic_write_text
@@ -42,7 +43,8 @@ __all__ = ["FACTS_FILE", "HEADLINE_CLAIMS", "collect", "write_facts", "read_fact
            "claim_text", "failing_claims", "verdict_markdown", "badges_html", "commands_markdown",
            "TEST_STATUS_JS", "BUILD_JSON", "test_status_js", "write_test_status", "read_build_info",
            "EXAMPLE_PARAMETER", "paper_vs_ours", "verdict_counts", "glued", "measured_causes",
-           "search_result", "headline_numbers", "headline_sentence", "verdict_title", "rerun_box", "EXPERIMENTS",
+           "search_result", "calibration_result", "calibration_markdown", "headline_numbers", "headline_sentence",
+           "verdict_title", "rerun_box", "EXPERIMENTS",
            "SUMMARY_FIGURE_KEY", "shared_features_text"]
 
 #: Written by ``handgrasp build`` before the HTML; read by the book's extension.
@@ -111,6 +113,7 @@ def collect(scenario: Any, *, built: str | None = None, overrides: Mapping[str, 
         "headline": headline_numbers(summ),
         "causes": measured_causes(),
         "search": search_result(scen),
+        "calibration": calibration_result(scen, summ),
         "built": built or _now(),
         "commit": git["commit"],
         "dirty": git["dirty"],
@@ -215,6 +218,44 @@ def search_result(scenario: Any) -> dict[str, Any] | None:
                 "budget": int(res["budget"]["per_optimiser"]), "feasible": bool(res["best"][0]["feasible"])}
     except (OSError, ValueError, KeyError, IndexError, TypeError):
         return None
+
+
+def calibration_result(scenario: Any, summ: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The calibrated reading beside the default: the fit's objective and the held-out claims of both.
+
+    From ``params/calibrated.fit.json`` and the study at the fitted inputs, when both exist (the
+    calibration page's build computes that study); None otherwise. Held-out claims are counted apart:
+    the calibration targets were fitted, so they are never counted.
+    """
+    try:
+        from .. import study
+        from ..calibration import fit, report
+
+        rec = fit.load_record()
+        cal = study.read_outputs(study.stage_dir("summary", fit.calibrated_scenario(scenario, rec)), "summary")
+    except (OSError, ValueError, KeyError, HandgraspError):
+        return None
+    theirs = cal["summary"]
+    res = rec["residuals"]
+    return {"J": float(rec["J"]), "J_start": float(rec["J_start"]), "targets": len(res),
+            "within_10pct": report.within(res), "held_out": report.set_counts(theirs)["held_out"],
+            "held_out_default": report.set_counts(summ)["held_out"],
+            "step2": [float(theirs["numbers"]["step2_min"]), float(theirs["numbers"]["step2_max"])]}
+
+
+def calibration_markdown(facts: Mapping[str, Any]) -> str:
+    """The calibrated reading in the verdict box, labelled as fitted (empty when it was not computed)."""
+    c = facts.get("calibration")
+    if not c:
+        return ""
+    h, d = c["held_out"], c["held_out_default"]
+    fits = ("no posture and contacts fit all of them within 10 %" if c["within_10pct"] < c["targets"]
+            else "every one fitted within 10 %")
+    return (f"**A calibrated reading (fitted, not evidence):** the posture and contacts fitted to the paper's "
+            f"{c['targets']} pre-optimisation numbers bring the objective from {c['J_start']:.3f} to {c['J']:.3f} "
+            f"({fits}); out of sample they reproduce {h['reproduced']} of the {h['n']} held-out claims (the default: "
+            f"{d['reproduced']}), with optimised designs of {c['step2'][0]:.1f}–{c['step2'][1]:.1f} N "
+            "({doc}`calibration </figures/calibration>`).")
 
 
 def write_facts(facts: Mapping[str, Any], path: str | os.PathLike = FACTS_FILE) -> Path:
@@ -452,6 +493,9 @@ def verdict_markdown(facts: Mapping[str, Any], *, docdir: Path = BOOK_DIR, resul
     search = search_markdown(facts)
     if search:
         lines += [search, ""]
+    calibrated = calibration_markdown(facts)
+    if calibrated:
+        lines += [calibrated, ""]
     lines += [
         f"**Three verdicts, each on its own.** *Reproduced* ({v.get('reproduced', 0)} of {n_tol}): our reported "
         f"seed's value is within the claim's tolerance. *Consistent with seed variation* ({v.get('consistent', 0)} "

@@ -41,8 +41,8 @@ from typing import Any
 
 import pandas as pd
 
-from . import config, datafiles, published
-from .errors import CalibrationError, DataFileError, ParameterError
+from .. import config, datafiles, published
+from ..errors import CalibrationError, DataFileError, ParameterError
 
 __all__ = ["Target", "Spec", "FORMULA", "RESIDUALS", "targets", "calibration_set", "spec", "residuals",
            "objective"]

@@ -197,3 +197,12 @@ def test_the_spread_points_are_the_best_then_the_farthest_near_best_candidates()
     picked = [(p["inputs"]["a"], p["inputs"]["b"]) for p in prof["near_best"]]
     assert picked[0] == (0.5, 0.5) and set(picked[1:]) == {(0.0, 0.0), (1.0, 1.0)}
     assert fit.profiles(history, {"a": (0.0, 1.0), "b": (0.0, 1.0)}, near_J=0.05)["near_best"] == []
+
+
+def test_departures_name_what_differs_from_the_fits_scenario_outside_the_fitted_inputs():
+    rec = {"scenario": "paper", "inputs": {"index_dip": 30.0}}
+    assert fit.departures("paper", rec) == []
+    moved = fit.departures(config.load("paper").replace(mu=0.6, index_dip=20.0), rec)
+    assert moved == ["mu"]
+    assert "n_per_class" in fit.departures(TEST, rec) and "index_dip" not in fit.departures(TEST, rec)
+    assert fit.calibrated_scenario("paper", rec)["index_dip"] == 30.0

@@ -50,7 +50,7 @@ from ..study.runner import StudyLock
 from .evaluate import Sample, calibration_numbers, draw_sample
 from .targets import calibration_set, objective, residuals, spec
 
-__all__ = ["run_fit", "load_fit", "load_record", "calibrated_scenario", "spread_variants", "profiles",
+__all__ = ["run_fit", "load_fit", "load_record", "calibrated_scenario", "departures", "spread_variants", "profiles",
            "calibration_dir", "write_scenario", "F", "CR", "PROFILE_BINS", "INPUT_DIGITS", "PINNED_SHARE",
            "RESULT_FILE", "HISTORY_FILE"]
 
@@ -312,6 +312,13 @@ def calibrated_scenario(scenario: Any = "paper", record: Mapping[str, Any] | Non
     """
     rec = load_record() if record is None else record
     return _scenario(scenario).replace(**rec["inputs"])
+
+
+def departures(scenario: Any, record: Mapping[str, Any] | None = None) -> list[str]:
+    """The model parameters (outside the fitted inputs) in which ``scenario`` differs from the fit's scenario."""
+    rec = load_record() if record is None else record
+    mine, theirs = _scenario(scenario), config.load(rec["scenario"])
+    return [k for k in config.MODEL_KEYS if k not in rec["inputs"] and mine[k] != theirs[k]]
 
 
 def spread_variants(record: Mapping[str, Any] | None = None) -> dict[str, dict[str, float]]:

@@ -153,6 +153,8 @@ def _candidate_rows(fingers: Sequence[ForceSet], gen: np.ndarray) -> tuple[np.nd
     # rows below a single "leader" (a row attaining phi at a sample direction) at every corner of
     # P_K are below it on P_K (affine): never needed
     ki = np.flatnonzero(keep)
+    if not ki.size:  # every finger left to Qhull (or without a row that can attain phi)
+        return np.zeros((F, 1, 3)), np.zeros(F, dtype=int)
     fk = fid[ki]
     vals = c[ki] @ _samples(gen).T  # (nk, S)
     seg = np.flatnonzero(np.r_[True, fk[1:] != fk[:-1]])

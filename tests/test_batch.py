@@ -381,3 +381,21 @@ def test_bad_elements_name_their_position(human_pair):
     for bad in (5, None, index, human_pair):  # not an iterable of pairs
         with pytest.raises(ParameterError, match=r"^pairs"):
             B.grasp_quality_batch(bad)
+
+
+def test_a_batch_whose_fingers_all_go_to_qhull_has_no_candidate_rows(designs):
+    """Every finger of a batch left to Qhull (too many candidate rows): none certified, no crash.
+
+    Found in a band seed of the other template reading at the Fig. 2 posture: a step-2 iteration
+    whose only moving finger had more candidate rows than the vectorised path takes.
+    """
+    pyr = friction_pyramid(0.5, 8, "inscribed")
+    fs = designs[0][0]
+    k = np.arange(4000) + 0.5
+    z = 1 - 2 * k / 4000
+    phi = np.pi * (1 + 5 ** 0.5) * k
+    sphere = np.c_[np.sqrt(1 - z ** 2) * np.cos(phi), np.sqrt(1 - z ** 2) * np.sin(phi), z]
+    dense = dataclasses.replace(fs, normals=sphere, offsets=np.full(4000, 0.5 * fs.miv))
+    C, R = s3batch._candidate_rows([dense], np.asarray(pyr.generators, float))
+    assert R.tolist() == [0]
+    assert s3batch.contact_sets([dense, dense], pyr) == [None, None]

@@ -41,6 +41,9 @@ chapters:
   - file: figures/results_table
   - file: figures/what_remains
   - file: figures/evaluate_design
+- file: calibration
+  sections:
+  - file: figures/calibration
 - file: design_search
   sections:
   - file: figures/search

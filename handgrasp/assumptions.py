@@ -288,8 +288,9 @@ def _fmt_posture(p: Sequence[float]) -> str:
     return "(" + ", ".join(f"{a:g}" for a in p) + ")"
 
 
-def posture_variants(step_deg: float = config.PAPER["posture_step_deg"]) -> pd.DataFrame:
-    """The default grasp posture and postures with flexion angles moved by ``+-step_deg``.
+def posture_variants(step_deg: float = config.PAPER["posture_step_deg"],
+                     posture: Mapping[str, Sequence[float]] | None = None) -> pd.DataFrame:
+    """A grasp posture (default: the scenario's) and postures with flexion angles moved by ``+-step_deg``.
 
     One variant per flexion joint and sign (index MCP, PIP, DIP; thumb CMC, MP, IP flexion), plus
     "every flexion angle" +step and -step. Angles are clipped to
@@ -300,6 +301,9 @@ def posture_variants(step_deg: float = config.PAPER["posture_step_deg"]) -> pd.D
     ----------
     step_deg : float
         Change of the flexion angle(s) (deg, > 0).
+    posture : mapping, optional
+        ``{finger: angles}`` (deg) of the posture varied (the row ``"default"``); default the paper
+        scenario's (:data:`handgrasp.kinematics.DEFAULT_POSTURE`).
 
     Returns
     -------
@@ -308,7 +312,8 @@ def posture_variants(step_deg: float = config.PAPER["posture_step_deg"]) -> pd.D
         (tuples, deg).
     """
     step = float(step_deg)
-    base = {f: np.array(kinematics.DEFAULT_POSTURE[f], float) for f in kinematics.FINGERS}
+    given = kinematics.DEFAULT_POSTURE if posture is None else posture
+    base = {f: np.array([float(a) for a in kinematics.check_posture(f, given[f])], float) for f in kinematics.FINGERS}
     lim = {f: np.array(kinematics.JOINT_LIMITS[f], float) for f in kinematics.FINGERS}
     flex = {f: [i for i, t in enumerate(kinematics.JOINT_TYPES[f]) if t == "flex"] for f in kinematics.FINGERS}
     rows = [{"variant": "default", "index_posture": tuple(base["index"]), "thumb_posture": tuple(base["thumb"])}]
@@ -343,7 +348,7 @@ def _medians(mc: pd.DataFrame) -> dict[str, float]:
 
 
 def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_class: int = _N, seed: int = _SEED,
-                   workers: int = 1,
+                   workers: int = 1, posture: Mapping[str, Sequence[float]] | None = None,
                    **grasp_kwargs: Any) -> pd.DataFrame:
     """G1: intuitive-2N GQ and Monte Carlo medians at each posture of :func:`posture_variants`.
 
@@ -358,15 +363,18 @@ def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_
         Designs per class of each Monte Carlo run.
     seed, workers : int
         Passed to :func:`handgrasp.montecarlo.run_monte_carlo`.
+    posture : mapping, optional
+        The posture varied (:func:`posture_variants`; default the paper scenario's).
     **grasp_kwargs
-        Grasp settings (:func:`grasp_settings`).
+        Grasp settings (:func:`grasp_settings`) and the contact parameters
+        (:data:`handgrasp.config.CONTACT_KEYS`; default the paper scenario's).
 
     Returns
     -------
     DataFrame
         :func:`posture_variants` plus ``intuitive_2n_gq``, ``median_<class>`` and ``median_all`` (N).
     """
-    var = posture_variants(step_deg)
+    var = posture_variants(step_deg, posture)
     ii, it = robot.intuitive_2n("index"), robot.intuitive_2n("thumb")
     rows = []
     for _, v in var.iterrows():

@@ -140,7 +140,9 @@ def comparison(readings: Mapping[str, Mapping[str, Any]], seeds: Sequence[int] =
     for label, cfg in readings.items():
         parts = {flag: step1_scores(cfg, seeds, with_floors=flag) for flag in (True, False)}
         for name in FIG9_FILES:
-            row: dict[str, Any] = {"design": name, "reading": label, "paper": float(paper_value(FIG9_CLAIMS[name]))}
+            paper = paper_value(FIG9_CLAIMS[name])
+            assert not isinstance(paper, tuple)  # a single published value per design
+            row: dict[str, Any] = {"design": name, "reading": label, "paper": float(paper)}
             for flag, tag in ((True, "floors"), (False, "free")):
                 d = parts[flag][parts[flag]["design"] == name]
                 best = d.loc[d["gq_step1"].idxmax()]

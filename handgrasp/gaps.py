@@ -20,14 +20,19 @@ __all__ = ["GAPS", "gap_table"]
 
 
 def _posture_text() -> str:
-    p, L = kinematics.DEFAULT_POSTURE, kinematics.LINK_AFTER_JOINT
+    p, L, c = kinematics.DEFAULT_POSTURE, kinematics.LINK_AFTER_JOINT, kinematics.CONTACT_DEFAULT
     parts = []
     for f in kinematics.FINGERS:
         links = "/".join(f"{1000 * x:g}" for x in L[f] if x > 0)
         angles = ", ".join(f"{n} {a:g}°" for n, a in zip(kinematics.JOINT_NAMES[f], p[f]))
-        parts.append(f"{f}: links {links} mm; {angles}")
-    return ("Idealised chains with Shadow link lengths in the human cadaver postures (" + "; ".join(parts)
-            + "); contact normal = palmar direction of the distal phalanx")
+        position, tilt = c[f]
+        parts.append(f"{f}: links {links} mm; {angles}; contact at {position:g} of the distal link from its joint, "
+                     f"normal tilted {tilt:g}° toward the tip")
+    return ("Read from IJRR Fig. 2, which draws the posture and the fingertip contacts without printing them "
+            "(data/fig2_posture.csv): idealised chains with Shadow link lengths (" + "; ".join(parts)
+            + "); the joints the drawing cannot show keep the human cadaver values. Release 0.2.0's reading, "
+            "the cadaver postures with both contacts at the end of the distal link and normals perpendicular "
+            "to it, is the preset params/cadaver.yaml")
 
 
 def _torsion_text(settings: Mapping[str, Any]) -> str:
@@ -40,8 +45,9 @@ def _torsion_text(settings: Mapping[str, Any]) -> str:
 #: ``effect`` is the qualitative statement of a gap that is not quantified; quantified gaps get
 #: their effect from :func:`gap_table`.
 GAPS: tuple[dict[str, Any], ...] = (
-    {"gap": "G1", "open": "The robot's grasp posture: joint angles of the Shadow index and thumb holding the ball, "
-                          "hence the Jacobians and the contact normals", "default": None},
+    {"gap": "G1", "open": "The robot's grasp posture and fingertip contacts: joint angles of the Shadow index and "
+                          "thumb holding the ball and where each touches it, hence the Jacobians and the contact "
+                          "normals", "default": None},
     {"gap": "G2", "open": "Which Shadow joint is which thumb joint, and the row order of R",
      "default": "Rows proximal to distal: index (MCP ab-ad, MCP flex, PIP, DIP); thumb (CMC ab-ad, CMC flex, "
                 "MP ab-ad, MP flex, IP)",
@@ -120,13 +126,16 @@ def gap_table(*, settings: Mapping[str, Any], posture: pd.DataFrame, ratio: pd.D
     n = len(posture) - 1
     a = floors[floors["class"] == "all"].iloc[0]
     eff = {
-        "G1": (f"Not published. With the default posture the paper-scale class medians are "
-               f"{ratio['ratio'].min():.0%}–{ratio['ratio'].max():.0%} of the paper's. Over {n} postures with "
-               f"flexion angles moved: random-design median {_lo_hi(pm, pm.iloc[0])}, intuitive "
+        "G1": (f"Drawn (Fig. 2), not printed. With the default posture and contacts the paper-scale class "
+               f"medians are {ratio['ratio'].min():.0%}–{ratio['ratio'].max():.0%} of the paper's. Over {n} "
+               f"postures with flexion angles moved: random-design median {_lo_hi(pm, pm.iloc[0])}, intuitive "
                f"2N GQ {_lo_hi(pi, pi.iloc[0])}"
                + ("" if contact is None else
-                  f". Over {len(contact) - 1} contact geometries (whole studies): best optimised GQ "
-                  f"{_lo_hi(contact['step2_max'], contact['step2_max'].iloc[0])}")),
+                  f". Over {len(contact) - 1} posture and contact variants (whole studies, release 0.2.0's "
+                  f"cadaver reading among them): best optimised GQ "
+                  f"{_lo_hi(contact['step2_max'], contact['step2_max'].iloc[0])}")
+               + ". The calibration chapter fits the posture and contacts to the paper's pre-optimisation "
+                 "numbers"),
         "G3": "; ".join(f"{finger} {cls} median GQ over {len(g)} termination vectors "
                         f"{_lo_hi(g['median_N'], g['median_N'].iloc[0])}"
                         for (finger, cls), g in templates.groupby(["finger", "class"], sort=False)),

@@ -408,11 +408,12 @@ def _summary_json() -> dict:
 
 
 def _plain(html: str) -> str:
-    """Text of an HTML fragment, with Sphinx's typographic apostrophes as typed."""
+    """Text of an HTML fragment, with Sphinx's typographic quotes and apostrophes as typed."""
     import html as html_lib
 
     text = re.sub(r"\s+", " ", html_lib.unescape(re.sub(r"<[^>]+>", " ", html)))
-    return text.replace("\u2019", "'").replace("\u201c", "\"").replace("\u201d", "\"")
+    return (text.replace("\u2018", "'").replace("\u2019", "'").replace("\u201c", "\"")
+            .replace("\u201d", "\""))
 
 
 @pytest.mark.parametrize("page", ["intro", "results"])

@@ -158,9 +158,11 @@ def test_set_counts_count_held_out_claims_apart_and_never_a_calibration_target()
 
 
 def test_the_sentences_say_a_failing_fit_first():
-    rec = {"J": 0.3, "residuals": {"x": 0.5, "y": 0.01}}
-    text = report.fit_sentence(rec, {"Fig. 2": 0.44})
-    assert text.startswith("No posture") and "1 of 2" in text and "x" in text and "+65 %" in text
+    rec = {"J": 0.3, "residuals": {"x": 0.5, "y": 0.01, "z": -0.2}}
+    text = report.fit_sentence(rec, {"Fig. 2": 0.44}, labels={"x": "the X box"})
+    assert text.startswith("No posture") and "1 of 3" in text
+    assert "1 stay above the paper's (the X box +65 %)" in text and "1 below (z -18 %)" in text
+    assert "opposite directions" in text
     assert report.fit_sentence({"J": 0.0001, "residuals": {"x": 0.01}}, {}).startswith("The best posture")
 
 
@@ -206,3 +208,13 @@ def test_departures_name_what_differs_from_the_fits_scenario_outside_the_fitted_
     assert moved == ["mu"]
     assert "n_per_class" in fit.departures(TEST, rec) and "index_dip" not in fit.departures(TEST, rec)
     assert fit.calibrated_scenario("paper", rec)["index_dip"] == 30.0
+
+
+def test_the_prediction_spread_brackets_each_held_out_value_and_skips_direction_only_claims():
+    runs = pd.DataFrame({"step2_min": [26.0, 28.0], "step2_max": [30.0, 31.0], "step2_median": [29.0, 29.5],
+                         "best_thumb_over_index_volume_min": [0.5, 2.0], "mc_median_N+1": [1.0, 9.0]})
+    sp = report.prediction_spread(runs).set_index("key")
+    assert sp.loc["step2_min", "paper_inside"] and not sp.loc["step2_max", "paper_inside"]  # 27.2 in, 34.8 out
+    assert (sp.loc["step2_min", "low"], sp.loc["step2_min", "high"]) == (26.0, 28.0)
+    assert "best_thumb_over_index_volume_min" not in sp.index  # no published value
+    assert "mc_median_N+1" not in sp.index  # a calibration target, not held out

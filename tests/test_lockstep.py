@@ -191,7 +191,6 @@ def test_fast_replace_validates_the_changed_field():
 def _per_chain_step(cfg, hands, field, stage):
     """Steps 1/2 the one-at-a-time way: one run_chain per finger, one grasp_quality call per proposal."""
     post, settings = chains.postures(cfg), chains.grasp(cfg)
-    contact = {k: post[k] for k in config.CONTACT_KEYS}
     n_iter = cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"]
     out = []
     for h in hands:
@@ -199,12 +198,12 @@ def _per_chain_step(cfg, hands, field, stage):
         for finger in cfg["finger_order"].split(","):
             other = "thumb" if finger == "index" else "index"
             other_fs = robot.finger_forceset(chains.finger_design(hand, other), posture=post[f"{other}_posture"],
-                                             **contact)
+                                             **config.contact_of(post, other))
             moving = chains.finger_design(hand, finger)
 
             def objective(x, finger=finger, moving=moving, other_fs=other_fs):
                 fs = robot.finger_forceset(moving.replace(**{field: x}), posture=post[f"{finger}_posture"],
-                                           **contact)
+                                           **config.contact_of(post, finger))
                 fi, ft = (fs, other_fs) if finger == "index" else (other_fs, fs)
                 return mcmc.Evaluation(float(grasp_quality(fi, ft, **settings).value), float(fi.miv), float(ft.miv))
 

@@ -31,7 +31,8 @@ def prerequisites(scen: config.Scenario, names: Sequence[str], workers: int | No
     """The computations behind the notebooks ``names`` beyond the study itself, by label (each cached).
 
     ``what_remains`` reads the study under the other template reading and the contact variants
-    (which ``assumptions`` shares); ``search`` reads the design search.
+    (which ``assumptions`` shares); ``search`` reads the design search; ``calibration`` the study at
+    the fitted inputs (``params/calibrated.fit.json``) and at its near-best candidates.
     """
     from .. import search
 
@@ -44,6 +45,13 @@ def prerequisites(scen: config.Scenario, names: Sequence[str], workers: int | No
         out["study, contact variants"] = lambda: study.run_variants(scen, study.CONTACT_VARIANTS, workers=workers)
     if "search" in names:
         out["design search"] = lambda: search.load_search(scen)
+    if "calibration" in names:
+        from ..calibration import fit
+
+        calibrated = fit.calibrated_scenario(scen)
+        out["study, calibrated reading"] = lambda: study.run_study(calibrated, workers=workers, log=None,
+                                                                     progress=False)
+        out["study, calibration spread"] = lambda: study.run_variants(scen, fit.spread_variants(), workers=workers)
     return out
 
 

@@ -128,18 +128,26 @@ def within(residuals: Mapping[str, float], limit: float = WITHIN) -> int:
     return sum(abs(r) <= limit for r in residuals.values())
 
 
-def fit_sentence(record: Mapping[str, Any], J: Mapping[str, float]) -> str:
-    """The fit's result in one sentence, from its record and the objective of the other readings."""
+def fit_sentence(record: Mapping[str, Any], J: Mapping[str, float], labels: Mapping[str, str] | None = None) -> str:
+    """The fit's result in one sentence, a failing fit first: which targets stay off, in which direction.
+
+    ``labels`` names the targets (default their ids).
+    """
     res = record["residuals"]
+    name = (lambda k: labels.get(k, k)) if labels else (lambda k: k)
     met, n = within(res), len(res)
     others = "; ".join(f"{k} {v:.3f}" for k, v in J.items())
-    if met < n:
-        key, r = largest_residual(res)
-        return (f"No posture and contacts fit the paper's pre-optimisation numbers: the best found brings the "
-                f"objective to J = {record['J']:.3f} ({others}), with {met} of {n} calibration targets within "
-                f"10 % and the largest residual, {key}, at {100 * math.expm1(r):+.0f} %.")
-    return (f"The best posture and contacts found fit all {n} calibration targets within 10 % "
-            f"(J = {record['J']:.3f}; {others}).")
+    if met == n:
+        return (f"The best posture and contacts found fit all {n} calibration targets within 10 % "
+                f"(J = {record['J']:.3f}; {others}).")
+    high = [f"{name(k)} {100 * math.expm1(r):+.0f} %" for k, r in res.items() if r > WITHIN]
+    low = [f"{name(k)} {100 * math.expm1(r):+.0f} %" for k, r in res.items() if r < -WITHIN]
+    parts = [f"{len(high)} stay above the paper's ({', '.join(high)})" if high else "",
+             f"{len(low)} below ({', '.join(low)})" if low else ""]
+    conflict = " and ".join(p for p in parts if p)
+    return (f"No posture and contacts fit the paper's pre-optimisation numbers: the best found brings the objective "
+            f"to J = {record['J']:.3f} ({others}) with {met} of {n} calibration targets within 10 %; {conflict}"
+            f"{', pulling the inputs in opposite directions' if high and low else ''}.")
 
 
 def held_out_sentence(counts: Mapping[str, Mapping[str, Mapping[str, int]]], numbers: Mapping[str, Mapping[str, float]],
@@ -159,6 +167,13 @@ def held_out_sentence(counts: Mapping[str, Mapping[str, Mapping[str, int]]], num
             f"against the paper's {paper_step2[0]:g}–{paper_step2[1]:g} N ({others}).")
 
 
+def _number(x: Any) -> bool:
+    try:
+        return math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
+
+
 def prediction_spread(numbers: pd.DataFrame, data_dir: str | Path | None = None) -> pd.DataFrame:
     """The spread of each held-out prediction over several inputs that fit equally well.
 
@@ -171,7 +186,8 @@ def prediction_spread(numbers: pd.DataFrame, data_dir: str | Path | None = None)
     Returns
     -------
     DataFrame
-        One row per held-out value with a study key: ``id``, ``quantity``, ``unit``, ``paper`` (text),
+        One row per held-out value with a study key and a published number (a claim stated only as
+        a direction is left out): ``id``, ``quantity``, ``unit``, ``paper`` (N, %),
         ``key``, ``low``, ``high`` (over the rows) and ``paper_inside`` (the paper's value, or its
         range's end that this key holds, lies in ``[low, high]``).
     """
@@ -180,11 +196,11 @@ def prediction_spread(numbers: pd.DataFrame, data_dir: str | Path | None = None)
     for _, r in t[t["set"] == "held_out"].iterrows():
         ends = ((r["key"], r["paper_value"]), (r["key_low"], r["paper_low"]), (r["key_high"], r["paper_high"]))
         for key, paper in ends:
-            if not isinstance(key, str) or not key or key not in numbers.columns:
-                continue
+            if not isinstance(key, str) or not key or key not in numbers.columns or not _number(paper):
+                continue  # a claim stated only as a direction has no value to bracket
             x = numbers[key].astype(float)
             lo, hi = float(x.min()), float(x.max())
-            p = float(paper) if paper == paper and paper is not None else math.nan
+            p = float(paper)
             rows.append({"id": r["id"], "quantity": r["quantity"], "unit": r["unit"], "key": key,
                          "paper": p, "low": lo, "high": hi, "paper_inside": bool(lo <= p <= hi)})
     return pd.DataFrame(rows)

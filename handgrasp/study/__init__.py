@@ -21,8 +21,8 @@ from .runner import (
                      timings,
 )
 from .schema import OUTPUTS, STAGE_PARAMS, STAGES, UPSTREAM, check_outputs, stage_params
-from .variants import CONTACT_VARIANTS, run_variants
+from .variants import CADAVER_VARIANT, CONTACT_VARIANTS, run_variants
 
 __all__ = ["STAGES", "UPSTREAM", "OUTPUTS", "STAGE_PARAMS", "stage_params", "check_outputs", "run_study",
            "load_stage", "read_outputs", "results_root", "scenario_of", "stage_dir", "stage_provenance", "timings",
-           "finger_design", "StudyLock", "run_variants", "CONTACT_VARIANTS"]
+           "finger_design", "StudyLock", "run_variants", "CONTACT_VARIANTS", "CADAVER_VARIANT"]

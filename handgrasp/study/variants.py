@@ -19,7 +19,7 @@ from .. import config
 from ..errors import ParameterError
 from .runner import read_outputs, results_root, run_study, scenario_of
 
-__all__ = ["variant_scenario", "run_variants", "CONTACT_VARIANTS"]
+__all__ = ["variant_scenario", "run_variants", "CONTACT_VARIANTS", "CADAVER_VARIANT"]
 
 def _both(**changes: float) -> dict[str, float]:
     """A contact change applied to both fingers: ``contact_position=0.75`` sets ``index_`` and ``thumb_``."""
@@ -37,8 +37,10 @@ def _preset_changes(name: str) -> dict[str, float]:
 #: reading): release 0.2.0's reading (the cadaver posture, contacts at the tips, ``params/cadaver.yaml``),
 #: both contacts moved to the end and back to three quarters of the distal link, and both normals
 #: perpendicular to it.
+#: The label of release 0.2.0's reading among :data:`CONTACT_VARIANTS`.
+CADAVER_VARIANT = "cadaver posture, contacts at the tips (0.2.0)"
 CONTACT_VARIANTS: dict[str, dict[str, float]] = {
-    "cadaver posture, contacts at the tips (0.2.0)": _preset_changes("cadaver"),
+    CADAVER_VARIANT: _preset_changes("cadaver"),
     "contacts at the end of the distal link": _both(contact_position=1.0),
     "contact at 3/4 of the distal link": _both(contact_position=0.75),
     "normals perpendicular to the distal link": _both(contact_tilt_deg=0.0),

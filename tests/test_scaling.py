@@ -36,11 +36,26 @@ def _scaled(fs, s):
     return ForceSet.from_basis(s * fs.A, fs.C)
 
 
+def _largest_force(fs):
+    return float(np.max(np.linalg.norm(fs.A, axis=0)))
+
+
+def _allowed_scales(a, b):
+    """``(low, high)``: the scales s that keep both fingers' largest tendon force inside FORCE_RANGE."""
+    big = (_largest_force(a), _largest_force(b))
+    # a hair inside, so that rounding of s * force cannot step over an end
+    return FORCE_RANGE[0] / min(big) * (1 + 1e-12), FORCE_RANGE[1] / max(big) * (1 - 1e-12)
+
+
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.integers(0, len(PAIRS) - 1), st.floats(-38.0, 38.0))
-def test_every_force_result_scales_linearly_over_the_allowed_range(k, log_s):
+@given(st.integers(0, len(PAIRS) - 1), st.floats(0.0, 1.0))
+def test_every_force_result_scales_linearly_over_the_allowed_range(k, u):
+    # u spans the whole allowed range of this pair, both ends included (its forces set the range:
+    # a finger of 150 N leaves less room up to 1e40 N than one of 50 N)
     a, b = PAIRS[k]
-    s = 10.0 ** log_s
+    lo, hi = _allowed_scales(a, b)
+    s = float(np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo))))
+    s = min(max(s, lo), hi)
     q0, q = grasp_quality(a, b), grasp_quality(_scaled(a, s), _scaled(b, s))
     assert q.degenerate == q0.degenerate
     for field in ("value", "ball_radius", "characteristic_length"):

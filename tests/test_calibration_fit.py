@@ -161,8 +161,8 @@ def test_the_sentences_say_a_failing_fit_first():
     rec = {"J": 0.3, "residuals": {"x": 0.5, "y": 0.01, "z": -0.2}}
     text = report.fit_sentence(rec, {"Fig. 2": 0.44}, labels={"x": "the X box"})
     assert text.startswith("No posture") and "1 of 3" in text
-    assert "1 stay above the paper's (the X box +65 %)" in text and "1 below (z -18 %)" in text
-    assert "opposite directions" in text
+    assert "1 stay above the paper's and 1 below, so no input moves them all toward the paper" in text
+    assert text.endswith("the largest miss is the X box at +65 %.")
     assert report.fit_sentence({"J": 0.0001, "residuals": {"x": 0.01}}, {}).startswith("The best posture")
 
 

@@ -74,10 +74,6 @@ def calibration_dir(scenario: Any = "paper", out: Path | str | None = None) -> P
     return Path(out) if out is not None else RESULTS_DIR / config.load(scenario).name / "calibration"
 
 
-def _scenario(scenario: Any) -> config.Scenario:
-    return scenario if isinstance(scenario, config.Scenario) else config.load(scenario)
-
-
 def _params(cfg: Mapping[str, Any]) -> dict[str, Any]:
     # everything the calibration numbers depend on, and the optimiser's own settings
     return {k: cfg[k] for k in config.MODEL_KEYS + _KEYS}
@@ -247,7 +243,7 @@ def run_fit(scenario: Any = "paper", out: Path | str | None = None, workers: int
         ``fit.json``: the best inputs, their objective, residuals and calibration numbers, the free
         ranges, the evaluations made and the identifiability profiles (:func:`profiles`).
     """
-    cfg = _scenario(scenario)
+    cfg = config.load(scenario)
     workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
     sp = spec()
     names = list(sp.free)
@@ -311,13 +307,13 @@ def calibrated_scenario(scenario: Any = "paper", record: Mapping[str, Any] | Non
     another, the fitted robot inputs on top of its own values (a reading the fit did not target).
     """
     rec = load_record() if record is None else record
-    return _scenario(scenario).replace(**rec["inputs"])
+    return config.load(scenario).replace(**rec["inputs"])
 
 
 def departures(scenario: Any, record: Mapping[str, Any] | None = None) -> list[str]:
     """The model parameters (outside the fitted inputs) in which ``scenario`` differs from the fit's scenario."""
     rec = load_record() if record is None else record
-    mine, theirs = _scenario(scenario), config.load(rec["scenario"])
+    mine, theirs = config.load(scenario), config.load(rec["scenario"])
     return [k for k in config.MODEL_KEYS if k not in rec["inputs"] and mine[k] != theirs[k]]
 
 

@@ -129,25 +129,26 @@ def within(residuals: Mapping[str, float], limit: float = WITHIN) -> int:
 
 
 def fit_sentence(record: Mapping[str, Any], J: Mapping[str, float], labels: Mapping[str, str] | None = None) -> str:
-    """The fit's result in one sentence, a failing fit first: which targets stay off, in which direction.
+    """The fit's result in plain words, a failing fit first: how many targets stay off, on which side.
 
-    ``labels`` names the targets (default their ids).
+    ``labels`` names the targets (default their ids); only the largest residual is named, the rest
+    are the residual figure's.
     """
     res = record["residuals"]
-    name = (lambda k: labels.get(k, k)) if labels else (lambda k: k)
     met, n = within(res), len(res)
     others = "; ".join(f"{k} {v:.3f}" for k, v in J.items())
     if met == n:
         return (f"The best posture and contacts found fit all {n} calibration targets within 10 % "
                 f"(J = {record['J']:.3f}; {others}).")
-    high = [f"{name(k)} {100 * math.expm1(r):+.0f} %" for k, r in res.items() if r > WITHIN]
-    low = [f"{name(k)} {100 * math.expm1(r):+.0f} %" for k, r in res.items() if r < -WITHIN]
-    parts = [f"{len(high)} stay above the paper's ({', '.join(high)})" if high else "",
-             f"{len(low)} below ({', '.join(low)})" if low else ""]
-    conflict = " and ".join(p for p in parts if p)
+    high = sum(r > WITHIN for r in res.values())
+    low = sum(r < -WITHIN for r in res.values())
+    key, r = largest_residual(res)
+    sides = " and ".join(p for p in (f"{high} stay above the paper's" if high else "",
+                                     f"{low} below" if low else "") if p)
+    pull = ", so no input moves them all toward the paper" if high and low else ""
     return (f"No posture and contacts fit the paper's pre-optimisation numbers: the best found brings the objective "
-            f"to J = {record['J']:.3f} ({others}) with {met} of {n} calibration targets within 10 %; {conflict}"
-            f"{', pulling the inputs in opposite directions' if high and low else ''}.")
+            f"to J = {record['J']:.3f} ({others}), with {met} of {n} calibration targets within 10 %. "
+            f"{sides}{pull}; the largest miss is {(labels or {}).get(key, key)} at {100 * math.expm1(r):+.0f} %.")
 
 
 def held_out_sentence(counts: Mapping[str, Mapping[str, Mapping[str, int]]], numbers: Mapping[str, Mapping[str, float]],

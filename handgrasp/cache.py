@@ -330,7 +330,7 @@ class Checkpoints:
 
     def save(self, name: str, obj: Any) -> None:
         """Save a JSON checkpoint (atomically, checksummed)."""
-        write_json(self.path(name), obj, {"stage_key": self.key, "checkpoint": name})
+        write_json(self.path(name), obj, {"stage_key": self.key, "checkpoint": name}, compact=True)
         faults.after_checkpoint(self.stage, name)
 
     def load(self, name: str) -> Any | None:

@@ -158,9 +158,17 @@ def is_valid(path: Path | str) -> bool:
     return True
 
 
-def write_json(path: Path | str, obj: Any, provenance: Mapping[str, Any]) -> Path:
-    """Write ``obj`` as indented JSON (no NaN) with a checksummed provenance sidecar."""
-    text = json.dumps(obj, indent=1, sort_keys=True, allow_nan=False) + "\n"
+def write_json(path: Path | str, obj: Any, provenance: Mapping[str, Any], compact: bool = False) -> Path:
+    """Write ``obj`` as JSON (no NaN) with a checksummed provenance sidecar.
+
+    Indented for a person to read; ``compact`` for machine-only files such as checkpoints: one line
+    without spaces, written by the json module's C encoder (indentation makes it fall back to its
+    pure-Python one, which dominated the chains' checkpoint time). Both round-trip every float exactly.
+    """
+    if compact:
+        text = json.dumps(obj, separators=(",", ":"), sort_keys=True, allow_nan=False) + "\n"
+    else:
+        text = json.dumps(obj, indent=1, sort_keys=True, allow_nan=False) + "\n"
     return write_result(path, text.encode(), provenance)
 
 

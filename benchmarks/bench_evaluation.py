@@ -35,15 +35,17 @@ import numpy as np  # noqa: E402
 from handgrasp import config, montecarlo, robot  # noqa: E402
 from handgrasp.batch import grasp_quality_batch  # noqa: E402
 from handgrasp.quality import grasp_quality  # noqa: E402
+from handgrasp.settings import GraspModel, hand_geometry  # noqa: E402
 from handgrasp.study import chains  # noqa: E402
 
 
 def designs(cfg, n: int, rng: np.random.Generator, seed: int):
-    model = {**config.grasp_of(cfg), **config.postures_of(cfg), "null_test": cfg["null_test"],
+    model = {**hand_geometry(cfg), "null_test": cfg["null_test"],
              "terminations": cfg["terminations"], "tension_sum_index": cfg["tension_sum_index"],
              "tension_sum_thumb": cfg["tension_sum_thumb"], "miv_floor_index": cfg["miv_floor_index"],
              "miv_floor_thumb": cfg["miv_floor_thumb"]}
-    d = montecarlo.run_monte_carlo(n_per_class=-(-n // 4), seed=seed, workers=1, progress=False, **model)[:n]
+    d = montecarlo.run_monte_carlo(n_per_class=-(-n // 4), seed=seed, workers=1, progress=False,
+                                  grasp_model=GraspModel.of(cfg), **model)[:n]
     out = []
     for f in ("index", "thumb"):
         base = [chains.equal_design(f, s, cfg[f"tension_sum_{f}"]) for s in d[f"{f}_signs"]]
@@ -58,8 +60,7 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=11)
     args = p.parse_args(argv)
     cfg = dict(config.load("paper"))
-    post, settings = config.postures_of(cfg), config.grasp_of(cfg)
-    contact = {k: post[k] for k in config.CONTACT_KEYS}
+    post, grasp_model = hand_geometry(cfg), GraspModel.of(cfg)
     rng = np.random.default_rng(args.seed)
     print(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}, repeats {args.repeats} (median)")
     for n in (int(x) for x in args.designs.split(",")):
@@ -69,13 +70,15 @@ def main(argv=None) -> int:
             t0 = time.process_time()
             ref = []
             for i, t in hands:
-                fi = robot.finger_forceset(i, posture=post["index_posture"], **contact)
-                ft = robot.finger_forceset(t, posture=post["thumb_posture"], **contact)
-                ref.append(grasp_quality(fi, ft, **settings).value)
+                fi = robot.finger_forceset(i, posture=post["index_posture"], contact=post["index_contact"])
+                ft = robot.finger_forceset(t, posture=post["thumb_posture"], contact=post["thumb_contact"])
+                ref.append(grasp_quality(fi, ft, grasp_model).value)
             t1 = time.process_time()
-            fis = robot.finger_forcesets([i for i, _ in hands], posture=post["index_posture"], **contact)
-            fts = robot.finger_forcesets([t for _, t in hands], posture=post["thumb_posture"], **contact)
-            got = [q.value for q in grasp_quality_batch(list(zip(fis, fts)), **settings)]
+            fis = robot.finger_forcesets([i for i, _ in hands], posture=post["index_posture"],
+                                         contact=post["index_contact"])
+            fts = robot.finger_forcesets([t for _, t in hands], posture=post["thumb_posture"],
+                                         contact=post["thumb_contact"])
+            got = [q.value for q in grasp_quality_batch(list(zip(fis, fts)), grasp_model)]
             t2 = time.process_time()
             one.append(1e3 * (t1 - t0) / n)
             many.append(1e3 * (t2 - t1) / n)

@@ -26,8 +26,8 @@ import time
 
 import numpy as np
 
+from handgrasp import config, robot, structure
 from handgrasp import montecarlo as MC
-from handgrasp import robot, structure
 from handgrasp.quality import grasp_quality
 
 
@@ -47,7 +47,7 @@ def main():
     ap.add_argument("--n-per-class", type=int, default=1000)
     ap.add_argument("--workers", default="1,2", help="comma-separated worker counts, e.g. 1,2")
     ap.add_argument("--sample", type=int, default=40, help="designs per class for the per-stage medians")
-    ap.add_argument("--seed", type=int, default=MC.MONTE_CARLO_DEFAULTS["seed"])
+    ap.add_argument("--seed", type=int, default=config.PAPER["seed"])  # run_monte_carlo's default
     a = ap.parse_args()
     workers = [int(w) for w in a.workers.split(",") if w.strip()]
     print(f"# start: {load()} ({os.cpu_count()} CPUs)")

@@ -33,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from handgrasp.forceset import ForceSet  # noqa: E402
 from handgrasp.quality import grasp_quality  # noqa: E402
+from handgrasp.settings import GraspModel  # noqa: E402
 
 
 def random_finger(rng, N, m, total_tension):
@@ -188,13 +189,14 @@ def main(argv=None):
     print(f"{'K':>4} {'inscribed':>22} {'circumscribed':>22} {'GQ ins':>8} {'GQ circ':>8}")
     for K in (4, 8, 16, 32, 64):
         cells = []
-        for cone in ("inscribed", "circumscribed"):
-            grasp_quality(i, t, cone_sides=K, cone=cone)
-            c, w, _ = timings(lambda K=K, cone=cone: grasp_quality(i, t, cone_sides=K, cone=cone), 2 * reps)
+        models = {cone: GraspModel.of(cone_sides=K, cone=cone) for cone in ("inscribed", "circumscribed")}
+        for model in models.values():
+            grasp_quality(i, t, model)
+            c, w, _ = timings(lambda model=model: grasp_quality(i, t, model), 2 * reps)
             cells.append(f"{1e3 * np.median(c):6.2f} /{1e3 * c.min():6.2f} /{1e3 * np.median(w):6.2f}")
         print(f"{K:>4} {cells[0]:>22} {cells[1]:>22} "
-              f"{grasp_quality(i, t, cone_sides=K).value:>8.3f} "
-              f"{grasp_quality(i, t, cone_sides=K, cone='circumscribed').value:>8.3f}")
+              f"{grasp_quality(i, t, models['inscribed']).value:>8.3f} "
+              f"{grasp_quality(i, t, models['circumscribed']).value:>8.3f}")
 
     print("\n# fast path growth with tendon count (K = 8; median over designs, ms)")
     print(f"{'idx m':>5} {'th m':>4} {'cpu med':>8} {'cpu min':>8} {'wall med':>8} {'wall min':>8}")

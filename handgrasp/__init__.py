@@ -5,7 +5,8 @@ exceed human grasping capabilities following optimization", IJRR 2013
 (DOI 10.1177/0278364913504247).
 
 The flat API: :class:`ForceSet` (a finger force set and its MIV), :func:`grasp_quality` (the
-paper's metric of a two-finger pinch), :func:`grasp_quality_batch` (many pinches at once),
+paper's metric of a two-finger pinch), :func:`grasp_quality_batch` (many pinches at once), :class:`GraspModel` and
+:class:`ContactGeometry` (the grasp model and a fingertip contact, :mod:`handgrasp.settings`),
 :func:`is_admissible` / :func:`verify_admissible` (structure matrices), and :mod:`handgrasp.config`
 (every parameter, from ``params/paper.yaml``).
 """
@@ -26,6 +27,7 @@ from .errors import (
 )
 from .forceset import ForceSet
 from .quality import GraspQuality, grasp_quality
+from .settings import ContactGeometry, GraspModel
 from .structure import is_admissible
 from .symbolic import verify_admissible
 from .version import __version__
@@ -34,6 +36,8 @@ __all__ = [
     "__version__",
     "config",
     "params",
+    "GraspModel",
+    "ContactGeometry",
     "HandgraspError",
     "ParameterError",
     "DataFileError",

@@ -30,6 +30,7 @@ import numpy as np
 from .forceset import numerical_rank
 from .friction import friction_pyramid
 from .grasp import NORMAL, grasp_map, pinch_contacts
+from .settings import GraspModel
 
 __all__ = [
     "AXIS_TOL", "V_PART_RTOL", "ENVELOPE_TOL", "FLAT_RTOL", "TORSION_FREE_RTOL", "INTERIOR_RTOL", "SCALE_FLOOR",
@@ -103,9 +104,8 @@ def _geometry(G1: np.ndarray, G2: np.ndarray) -> tuple[dict[int, dict[str, Any]]
 
 
 @functools.lru_cache(maxsize=32)
-def pinch_constants(mu: float, torsion_ratio: float, cone_sides: int, cone: str, object_radius: float
-                    ) -> dict[str | int, Any] | None:
-    """Per-geometry constants of the fast path (book § fast-steps), cached per settings.
+def pinch_constants(grasp_model: GraspModel) -> dict[str | int, Any] | None:
+    """Per-geometry constants of the fast path (book § fast-steps), cached per grasp model.
 
     Returns None when [G_index, G_thumb] has rank < 6, else a dict with the friction pyramid
     (``pyramid``) and its halfspace rows (``pyr_hs``), mu_rot, and per finger: the grasp map G, Y,
@@ -113,16 +113,17 @@ def pinch_constants(mu: float, torsion_ratio: float, cone_sides: int, cone: str,
     candidates), plus |det T|. All arrays read-only. Also importable as
     :func:`handgrasp.quality.pinch_constants`.
     """
-    pyr = friction_pyramid(mu, cone_sides, cone)
-    contacts = pinch_contacts(object_radius)
-    G = {1: grasp_map(contacts[0], object_radius), 2: grasp_map(contacts[1], object_radius)}
+    pyr = friction_pyramid(grasp_model)
+    r = grasp_model.ball_radius
+    contacts = pinch_contacts(r)
+    G = {1: grasp_map(contacts[0], r), 2: grasp_map(contacts[1], r)}
     if numerical_rank(np.hstack([G[1], G[2]])) < 6:
         return None
     geo, detT, P = _geometry(G[1], G[2])
     Pb = {1: P[:, :4], 2: P[:, 4:]}
     out: dict[str | int, Any] = {"pyramid": pyr,
                                  "pyr_hs": np.hstack([pyr.normals, np.zeros((len(pyr.normals), 1))]),
-                                 "mu_rot": mu / torsion_ratio, "detT": detT}
+                                 "mu_rot": grasp_model.mu / grasp_model.torsion_ratio, "detT": detT}
     for i in (1, 2):
         g = geo[i]
         out[i] = dict(G=G[i], GT=np.ascontiguousarray(G[i].T), Y=g["Y"], Lx=g["Lx"], Ly=g["Ly"],

@@ -39,6 +39,7 @@ from .errors import ParameterError
 from .forceset import ForceSet
 from .params import Choice, Int, check_value
 from .quality import grasp_quality
+from .settings import ContactGeometry, GraspModel, resolve_model
 
 __all__ = [
     "SENSITIVITY_CONE_SIDES",
@@ -51,7 +52,6 @@ __all__ = [
     "template_alternatives",
     "crossings",
     "crossing_effect",
-    "grasp_settings",
     "posture_variants",
     "posture_effect",
     "paper_ratio",
@@ -65,7 +65,6 @@ __all__ = [
     "effect_ranges",
 ]
 
-_G = config.grasp_defaults()
 _N = config.PAPER["sensitivity_n_per_class"]
 _SEED = config.PAPER["sensitivity_seed"]
 #: Cone side counts of the human cone-sensitivity study (those above a page's maximum are skipped).
@@ -98,13 +97,7 @@ def crossings(termination: Sequence[int], n_joints: int) -> tuple[int, ...]:
     return tuple(sum(1 for t in termination if t >= j) for j in range(1, n_joints + 1))
 
 
-def grasp_settings(scenario: str | Mapping[str, Any] = "paper") -> dict[str, Any]:
-    """The grasp-model settings (mu, torsion_ratio, cone_sides, cone, ball_radius) of a scenario."""
-    return config.load(scenario).grasp
-
-
-def torsion_readings(mu: float = _G["mu"], ratio: float = _G["torsion_ratio"],
-                     ball_radius: float = _G["ball_radius"]) -> pd.DataFrame:
+def torsion_readings(grasp_model: GraspModel | None = None) -> pd.DataFrame:
     """Readings of the paper's "ratio of linear to rotational friction = 7" as ``torsion_ratio``.
 
     ``grasp_quality`` bounds the scaled torsion by ``lambda |tau_n| <= (mu / torsion_ratio) f_n``
@@ -114,12 +107,9 @@ def torsion_readings(mu: float = _G["mu"], ratio: float = _G["torsion_ratio"],
 
     Parameters
     ----------
-    mu : float
-        Coulomb coefficient.
-    ratio : float
-        The paper's ratio (7).
-    ball_radius : float
-        r (m), the torque scale length.
+    grasp_model : GraspModel or None
+        Its ``mu``, ``torsion_ratio`` (the paper's ratio, 7) and ``ball_radius`` (r, m, the torque
+        scale length); ``None``: the paper scenario's.
 
     Returns
     -------
@@ -128,7 +118,8 @@ def torsion_readings(mu: float = _G["mu"], ratio: float = _G["torsion_ratio"],
         (``lambda gamma``, dimensionless) and ``torsion_ratio`` (the equivalent argument of
         ``grasp_quality``).
     """
-    r_mm = 1000.0 * ball_radius
+    g = resolve_model(grasp_model)
+    mu, ratio, r_mm = g.mu, g.torsion_ratio, 1000.0 * g.ball_radius
     gammas = {
         "mu/7 in the scaled wrench space (default)": r_mm * mu / ratio,
         "gamma = (mu/7) mm": mu / ratio,
@@ -140,16 +131,17 @@ def torsion_readings(mu: float = _G["mu"], ratio: float = _G["torsion_ratio"],
     return pd.DataFrame(rows)
 
 
-def sensitivity_table(*, cone_sides: Sequence[int] = SENSITIVITY_CONE_SIDES, data_dir: str | Path | None = None,
-                      **grasp: Any) -> pd.DataFrame:
+def sensitivity_table(grasp_model: GraspModel | None = None, *, cone_sides: Sequence[int] = SENSITIVITY_CONE_SIDES,
+                      data_dir: str | Path | None = None) -> pd.DataFrame:
     """Human GQ, r_ball and CL versus the friction-pyramid linearisation.
 
     Parameters
     ----------
+    grasp_model : GraspModel or None
+        The fixed grasp settings (``mu``, ``torsion_ratio``, ``ball_radius``; its pyramid is the
+        one varied); ``None``: the paper scenario's.
     cone_sides : sequence of int
         Pyramid side counts K.
-    **grasp
-        The fixed grasp settings (``mu``, ``torsion_ratio``, ``ball_radius``; the paper's by default).
 
     Returns
     -------
@@ -157,20 +149,19 @@ def sensitivity_table(*, cone_sides: Sequence[int] = SENSITIVITY_CONE_SIDES, dat
         One row per (K, kind): ``cone_sides``, ``cone``, ``ball_radius_N``, ``characteristic_length_N``,
         ``grasp_quality_N``.
     """
-    G = config.grasp_settings(**grasp)
+    G = resolve_model(grasp_model)
     ifs, tfs = human.index_forceset(data_dir), human.thumb_forceset(data_dir)
     rows = []
     for K in cone_sides:
         for kind in ("inscribed", "circumscribed"):
-            q = grasp_quality(ifs, tfs, mu=G["mu"], torsion_ratio=G["torsion_ratio"], cone_sides=int(K),
-                              cone=kind, ball_radius=G["ball_radius"])
+            q = grasp_quality(ifs, tfs, G.replace(cone_sides=int(K), cone=kind))
             rows.append({"cone_sides": int(K), "cone": kind, "ball_radius_N": float(q.ball_radius),
                          "characteristic_length_N": float(q.characteristic_length),
                          "grasp_quality_N": float(q.value)})
     return pd.DataFrame(rows)
 
 
-def torsion_sensitivity(*, data_dir: str | Path | None = None, **grasp: Any) -> pd.DataFrame:
+def torsion_sensitivity(grasp_model: GraspModel | None = None, *, data_dir: str | Path | None = None) -> pd.DataFrame:
     """Human r_ball, CL and GQ for each reading of the torsion ratio (:func:`torsion_readings`).
 
     Returns
@@ -179,11 +170,10 @@ def torsion_sensitivity(*, data_dir: str | Path | None = None, **grasp: Any) -> 
         :func:`torsion_readings` plus ``ball_radius_N``, ``characteristic_length_N``,
         ``grasp_quality_N``.
     """
-    G = config.grasp_settings(**grasp)
+    G = resolve_model(grasp_model)
     ifs, tfs = human.index_forceset(data_dir), human.thumb_forceset(data_dir)
-    df = torsion_readings(mu=G["mu"], ratio=G["torsion_ratio"], ball_radius=G["ball_radius"])
-    res = [grasp_quality(ifs, tfs, mu=G["mu"], torsion_ratio=float(t), cone_sides=G["cone_sides"], cone=G["cone"],
-                         ball_radius=G["ball_radius"]) for t in df["torsion_ratio"]]
+    df = torsion_readings(G)
+    res = [grasp_quality(ifs, tfs, G.replace(torsion_ratio=float(t))) for t in df["torsion_ratio"]]
     df["ball_radius_N"] = [float(q.ball_radius) for q in res]
     df["characteristic_length_N"] = [float(q.characteristic_length) for q in res]
     df["grasp_quality_N"] = [float(q.value) for q in res]
@@ -192,7 +182,7 @@ def torsion_sensitivity(*, data_dir: str | Path | None = None, **grasp: Any) -> 
 
 
 def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = config.PAPER["rounding_seed"], *,
-                   data_dir: str | Path | None = None, **grasp_kwargs: Any) -> pd.DataFrame:
+                   data_dir: str | Path | None = None, grasp_model: GraspModel | None = None) -> pd.DataFrame:
     """How much the published 2-significant-figure rounding can move the human numbers.
 
     Each draw adds to every printed mean an independent uniform error within half a unit of its
@@ -206,8 +196,8 @@ def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = co
         Number of perturbed data sets.
     seed : int
         Seed of ``numpy.random.default_rng``.
-    **grasp_kwargs
-        Grasp settings (paper defaults).
+    grasp_model : GraspModel or None
+        The grasp model (``None``: the paper scenario's).
 
     Returns
     -------
@@ -224,7 +214,7 @@ def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = co
         Pi = human.INDEX_SCALE * (Bi + rng.uniform(-1, 1, Bi.shape) * hi)
         Pt = human.THUMB_SCALE * (Bt + rng.uniform(-1, 1, Bt.shape) * ht)
         ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
-        q = grasp_quality(ifs, tfs, **grasp_kwargs)
+        q = grasp_quality(ifs, tfs, grasp_model)
         rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv),
                      "ball_radius_N": float(q.ball_radius),
                      "characteristic_length_N": float(q.characteristic_length),
@@ -234,7 +224,7 @@ def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = co
 
 
 def sd_study(n_draws: int, seed: int | np.random.SeedSequence, *, kind: str = "specimen",
-             data_dir: str | Path | None = None, **grasp_kwargs: Any) -> pd.DataFrame:
+             data_dir: str | Path | None = None, grasp_model: GraspModel | None = None) -> pd.DataFrame:
     """The human grasp quality when the cadaveric basis vectors vary as their published SDs say.
 
     Index (VC00 Fig. 3): every component fx, fy, fz, tau_y of every muscle is drawn independently
@@ -252,8 +242,8 @@ def sd_study(n_draws: int, seed: int | np.random.SeedSequence, *, kind: str = "s
         ``"specimen"``: the printed between-specimen SDs (how much one cadaveric hand may differ
         from the mean); ``"mean"``: SD / sqrt(specimens) (the uncertainty of the published means:
         11 index and 13 thumb specimens).
-    **grasp_kwargs
-        Grasp settings (the paper's by default).
+    grasp_model : GraspModel or None
+        The grasp model (``None``: the paper scenario's).
 
     Returns
     -------
@@ -277,7 +267,7 @@ def sd_study(n_draws: int, seed: int | np.random.SeedSequence, *, kind: str = "s
         scale = np.maximum(0.0, 1.0 + rng.standard_normal(norms.shape) * sd_t / norms)
         Pt = mean_t * scale[None, :]
         ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
-        q = grasp_quality(ifs, tfs, **grasp_kwargs)
+        q = grasp_quality(ifs, tfs, grasp_model)
         rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv), "ball_radius_N": float(q.ball_radius),
                      "characteristic_length_N": float(q.characteristic_length), "grasp_quality_N": float(q.value)})
     return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N", "characteristic_length_N",
@@ -349,7 +339,8 @@ def _medians(mc: pd.DataFrame) -> dict[str, float]:
 
 def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_class: int = _N, seed: int = _SEED,
                    workers: int = 1, posture: Mapping[str, Sequence[float]] | None = None,
-                   **grasp_kwargs: Any) -> pd.DataFrame:
+                   grasp_model: GraspModel | None = None, index_contact: ContactGeometry | None = None,
+                   thumb_contact: ContactGeometry | None = None) -> pd.DataFrame:
     """G1: intuitive-2N GQ and Monte Carlo medians at each posture of :func:`posture_variants`.
 
     Every posture uses the same seed, hence the same random sign matrices (admissibility does not
@@ -365,9 +356,10 @@ def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_
         Passed to :func:`handgrasp.montecarlo.run_monte_carlo`.
     posture : mapping, optional
         The posture varied (:func:`posture_variants`; default the paper scenario's).
-    **grasp_kwargs
-        Grasp settings (:func:`grasp_settings`) and the contact parameters
-        (:data:`handgrasp.config.CONTACT_KEYS`; default the paper scenario's).
+    grasp_model : GraspModel or None
+        The grasp model (``None``: the paper scenario's).
+    index_contact, thumb_contact : ContactGeometry or None
+        The fingers' contact geometry (``None``: the paper scenario's).
 
     Returns
     -------
@@ -379,10 +371,12 @@ def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_
     rows = []
     for _, v in var.iterrows():
         q, _, _ = robot.hand_quality(ii, it, index_posture=v["index_posture"], thumb_posture=v["thumb_posture"],
-                                     **grasp_kwargs)
+                                     grasp_model=grasp_model, index_contact=index_contact,
+                                     thumb_contact=thumb_contact)
         mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, seed=seed, workers=workers, progress=False,
                                         index_posture=v["index_posture"], thumb_posture=v["thumb_posture"],
-                                        **grasp_kwargs)
+                                        grasp_model=grasp_model, index_contact=index_contact,
+                                        thumb_contact=thumb_contact)
         rows.append({"intuitive_2n_gq": float(q.value), **_medians(mc)})
     out = pd.concat([var, pd.DataFrame(rows)], axis=1)
     out["index_posture"] = out["index_posture"].map(_fmt_posture)
@@ -409,7 +403,9 @@ def paper_ratio(mc: pd.DataFrame) -> pd.DataFrame:
 
 
 def template_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int = 1,
-                    classes: Sequence[tuple[str, str]] = TEMPLATE_CLASSES, **grasp_kwargs: Any) -> pd.DataFrame:
+                    classes: Sequence[tuple[str, str]] = TEMPLATE_CLASSES, grasp_model: GraspModel | None = None,
+                    index_contact: ContactGeometry | None = None, thumb_contact: ContactGeometry | None = None
+                    ) -> pd.DataFrame:
     """G3: GQ of random designs of a class for every termination vector of one finger.
 
     For each ``(finger, class)``, every :func:`template_alternatives` vector replaces the default
@@ -430,7 +426,9 @@ def template_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int = 
         alts = template_alternatives(finger, cls)
         for i, t in enumerate(alts):
             mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, classes=(cls,), seed=seed, workers=workers,
-                                            progress=False, terminations={finger: {cls: tuple(t)}}, **grasp_kwargs)
+                                            progress=False, terminations={finger: {cls: tuple(t)}},
+                                            grasp_model=grasp_model, index_contact=index_contact,
+                                            thumb_contact=thumb_contact)
             g = mc["gq"].astype(float)
             c = crossings(t, n)
             rows.append({"finger": finger, "class": cls, "termination": ",".join(map(str, t)), "default": i == 0,
@@ -469,7 +467,8 @@ def crossing_effect(templates: pd.DataFrame) -> pd.DataFrame:
 
 
 def null_test_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int = 1,
-                     **grasp_kwargs: Any) -> pd.DataFrame:
+                     grasp_model: GraspModel | None = None, index_contact: ContactGeometry | None = None,
+                     thumb_contact: ContactGeometry | None = None) -> pd.DataFrame:
     """G4: Monte Carlo medians with the LP (default) and the paper-literal SVD positive-null test.
 
     Returns
@@ -480,29 +479,34 @@ def null_test_effect(*, n_per_class: int = _N, seed: int = _SEED, workers: int =
     rows = []
     for test in ("lp", "svd"):
         mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, seed=seed, workers=workers, progress=False,
-                                        null_test=test, **grasp_kwargs)
+                                        null_test=test, grasp_model=grasp_model, index_contact=index_contact,
+                                        thumb_contact=thumb_contact)
         rows.append({"null_test": test, **_medians(mc)})
     return pd.DataFrame(rows)
 
 
-def intuitive_variants(**grasp_kwargs: Any) -> dict[str, float]:
-    """G5: GQ (N) of the intuitive 2N hand, ``{"ijrr": ..., "asb12": ...}`` (:func:`robot.intuitive_2n`)."""
+def intuitive_variants(grasp_model: GraspModel | None = None, **geometry: Any) -> dict[str, float]:
+    """G5: GQ (N) of the intuitive 2N hand, ``{"ijrr": ..., "asb12": ...}`` (:func:`robot.intuitive_2n`).
+
+    ``geometry``: postures and contacts, as the keywords of :func:`handgrasp.robot.hand_quality`.
+    """
     out = {}
     for v in robot.INTUITIVE_VARIANTS:
-        q, _, _ = robot.hand_quality(robot.intuitive_2n("index", v), robot.intuitive_2n("thumb", v), **grasp_kwargs)
+        q, _, _ = robot.hand_quality(robot.intuitive_2n("index", v), robot.intuitive_2n("thumb", v),
+                                     grasp_model=grasp_model, **geometry)
         out[v] = float(q.value)
     return out
 
 
-def torsion_effect(**grasp: Any) -> pd.DataFrame:
+def torsion_effect(grasp_model: GraspModel | None = None) -> pd.DataFrame:
     """G6: human r_ball, CL, GQ for each reading of the torsion ratio (default reading first).
 
-    :func:`torsion_sensitivity` with the given (default: the paper's) grasp settings.
+    :func:`torsion_sensitivity` with the given (default: the paper's) grasp model.
     """
-    return torsion_sensitivity(**grasp)
+    return torsion_sensitivity(grasp_model)
 
 
-def cone_effect(*, sides: Sequence[int] = (8, 32), **grasp: Any) -> pd.DataFrame:
+def cone_effect(grasp_model: GraspModel | None = None, *, sides: Sequence[int] = (8, 32)) -> pd.DataFrame:
     """G7: human GQ for each pyramid in ``sides`` x (inscribed, circumscribed).
 
     ``cone_sides`` and ``cone`` name the default pyramid (flagged in column ``default``). The pyramid
@@ -513,15 +517,15 @@ def cone_effect(*, sides: Sequence[int] = (8, 32), **grasp: Any) -> pd.DataFrame
     DataFrame
         :func:`sensitivity_table` rows plus ``default`` (bool).
     """
-    G = config.grasp_settings(**grasp)
-    ks = sorted(set(int(k) for k in sides) | {G["cone_sides"]})
-    t = sensitivity_table(cone_sides=ks, **{k: G[k] for k in ("mu", "torsion_ratio", "ball_radius")})
-    t["default"] = (t["cone_sides"] == G["cone_sides"]) & (t["cone"] == G["cone"])
+    G = resolve_model(grasp_model)
+    ks = sorted(set(int(k) for k in sides) | {G.cone_sides})
+    t = sensitivity_table(G, cone_sides=ks)
+    t["default"] = (t["cone_sides"] == G.cone_sides) & (t["cone"] == G.cone)
     return t
 
 
 def rounding_effect(n_draws: int = config.PAPER["rounding_draws"], seed: int = config.PAPER["rounding_seed"],
-                    **grasp_kwargs: Any) -> dict[str, float]:
+                    grasp_model: GraspModel | None = None) -> dict[str, float]:
     """G9: spread of the human GQ over perturbed cadaveric means (:func:`rounding_study`).
 
     Returns
@@ -530,7 +534,7 @@ def rounding_effect(n_draws: int = config.PAPER["rounding_draws"], seed: int = c
         ``n_draws``, ``gq_sd``, ``gq_lo`` / ``gq_hi`` (2.5 / 97.5 % quantiles), ``gq_min``, ``gq_max``
         (N); NaN when ``n_draws`` is 0.
     """
-    d = rounding_study(n_draws, seed, **grasp_kwargs)
+    d = rounding_study(n_draws, seed, grasp_model=grasp_model)
     q = d["grasp_quality_N"].astype(float)
     if not len(q):
         return {"n_draws": 0.0, **{k: float("nan") for k in ("gq_sd", "gq_lo", "gq_hi", "gq_min", "gq_max")}}

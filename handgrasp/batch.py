@@ -39,7 +39,7 @@ from typing import Any, cast
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from . import config, s3batch
+from . import s3batch
 from ._fastpath import (
     AXIS_TOL,
     BEST_PER_CLASS,
@@ -60,7 +60,8 @@ from ._fastpath import (
 from .errors import ParameterError
 from .forceset import RANK_RTOL, ForceSet
 from .grasp import NORMAL, contact_hull
-from .quality import GraspQuality, characteristic_length, degeneracy, fast_metrics, validate_model_settings
+from .quality import GraspQuality, characteristic_length, degeneracy, fast_metrics
+from .settings import GraspModel, resolve_model
 
 __all__ = ["grasp_quality_batch"]
 
@@ -72,12 +73,8 @@ _SMALL_BATCH = 2
 _QHULL_FREE_S3 = True
 
 
-_G = config.grasp_defaults()
-
-
-def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["mu"],
-                        torsion_ratio: float = _G["torsion_ratio"], cone_sides: int = _G["cone_sides"],
-                        cone: str = _G["cone"], ball_radius: float = _G["ball_radius"]) -> list[GraspQuality]:
+def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], grasp_model: GraspModel | None = None
+                        ) -> list[GraspQuality]:
     r"""Grasp quality of many two-finger pinches, identical to :func:`grasp_quality` per pair.
 
     Parameters
@@ -85,14 +82,14 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
     pairs : iterable of (ForceSet, ForceSet)
         ``(index, thumb)`` finger force sets (N, contact frames), B pairs. The same ForceSet object
         may appear in several pairs (and in both roles): its per-finger work is done once.
-    mu, torsion_ratio, cone_sides, cone, ball_radius :
-        Grasp model shared by every pair, as in :func:`handgrasp.grasp_quality` (validated by the same
-        code, same messages). ``ball_radius`` in m.
+    grasp_model : GraspModel or None
+        Grasp model shared by every pair, as in :func:`handgrasp.grasp_quality` (``None``: the paper
+        scenario's).
 
     Returns
     -------
     list of GraspQuality
-        B results in input order, each equal to ``grasp_quality(index, thumb, **settings)`` (fast
+        B results in input order, each equal to ``grasp_quality(index, thumb, grasp_model)`` (fast
         method) up to round-off: value, ball_radius, characteristic_length and volume agree to
         ~1e-12 relative (the test suite demands 1e-9), the ``degenerate`` reasons are the same strings,
         ``weakest_direction`` is a facet normal attaining r_ball (the same one except for exact ties).
@@ -131,26 +128,25 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
     machine, single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``) is markedly faster for these tiny
     matrix products.
     """
-    mu, tr, K, cone, r, _ = validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius)
+    model = resolve_model(grasp_model)
     items = _check_pairs(pairs)
-    settings: dict[str, Any] = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
     # cast (typing only) at the returns: every entry is set before the list is returned
     out: list[GraspQuality | None] = [None] * len(items)
 
     def result(k: int, rb: float, vol: float, wd: np.ndarray | None, reason: str | None) -> None:
         cl = characteristic_length(vol)
-        out[k] = GraspQuality(rb, cl, rb + cl, vol, wd, reason, "fast", None, **settings)
+        out[k] = GraspQuality(rb, cl, rb + cl, vol, wd, reason, "fast", None, model)
 
     todo: list[int] = []
     for k, (a, b) in enumerate(items):
-        reason = degeneracy(a, b, mu, tr)
+        reason = degeneracy(a, b, model)
         if reason is not None:
-            out[k] = GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, "fast", None, **settings)
+            out[k] = GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, "fast", None, model)
         else:
             todo.append(k)
     if not todo:
         return cast("list[GraspQuality]", out)
-    cst = pinch_constants(mu, tr, K, cone, r)
+    cst = pinch_constants(model)
     if cst is None:
         for k in todo:
             result(k, 0.0, 0.0, None, RANK_REASON)
@@ -158,7 +154,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
     if len(todo) <= _SMALL_BATCH or not (cst[1]["x_torsion_free"] and cst[2]["x_torsion_free"]):
         # a tiny batch (the padded kernel's fixed cost is a few ms), or not the antipodal pinch
         for k in todo:
-            result(k, *fast_metrics(items[k][0], items[k][1], **settings))
+            result(k, *fast_metrics(items[k][0], items[k][1], model))
         return cast("list[GraspQuality]", out)
 
     # ---- per distinct finger: S3 and its triangulation (vectorised, Qhull where needed), rank test
@@ -171,7 +167,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], *, mu: float = _G["
                 slot[id(fs)] = len(fingers)
                 fingers.append(fs)
     # a finger's S3 is computed once per ForceSet (_S3_MEMO), so a chain's fixed finger is not redone
-    memo_key = (mu, K, cone)
+    memo_key = (model.mu, model.cone_sides, model.cone)
     hulls: list[s3batch.S3Hull | None] = [None] * len(fingers)
     full = np.zeros(len(fingers), dtype=bool)
     fresh = []

@@ -21,6 +21,7 @@ import pandas as pd
 
 from . import config, design, mcmc, robot
 from .paths import DESIGNS_DIR
+from .settings import GraspModel, hand_geometry
 
 __all__ = ["FIG9_FILES", "FIG9_CLAIMS", "step1_scores", "comparison", "finding"]
 
@@ -42,7 +43,8 @@ def _hand(name: str) -> dict[str, robot.FingerDesign]:
 
 
 def _quality(hand: Mapping[str, robot.FingerDesign], cfg: Mapping[str, Any]) -> mcmc.Evaluation:
-    q, mi, mt = robot.hand_quality(hand["index"], hand["thumb"], **config.postures_of(cfg), **config.grasp_of(cfg))
+    q, mi, mt = robot.hand_quality(hand["index"], hand["thumb"], **hand_geometry(cfg),
+                                   grasp_model=GraspModel.of(cfg))
     return mcmc.Evaluation(float(q.value), float(mi), float(mt))
 
 
@@ -76,7 +78,7 @@ def step1_scores(cfg: Mapping[str, Any], seeds: Sequence[int] = range(5), with_f
     """
     rows = []
     floors = config.floors_of(cfg) if with_floors else (0.0, 0.0)
-    cfg_posture = {f: config.postures_of(cfg)[f"{f}_posture"] for f in config.FINGERS}
+    geometry = hand_geometry(cfg)
     propose = partial(mcmc.propose_centres, sigma=mcmc.centre_sigma(cfg["sigma_centres"]))
     for k, name in enumerate(FIG9_FILES):
         start = _hand(name)
@@ -90,8 +92,8 @@ def step1_scores(cfg: Mapping[str, Any], seeds: Sequence[int] = range(5), with_f
                 f = config.FINGERS.index(finger)
 
                 def reach(u: np.ndarray, finger: str = finger, f: int = f, hand: dict = hand) -> mcmc.Evaluation:
-                    miv = robot.finger_forceset(hand[finger].replace(centres=u), posture=cfg_posture[finger],
-                                                **config.contact_of(cfg, finger)).miv
+                    miv = robot.finger_forceset(hand[finger].replace(centres=u), posture=geometry[f"{finger}_posture"],
+                                                contact=geometry[f"{finger}_contact"]).miv
                     return mcmc.Evaluation(min(1.0, float(miv) / floors[f]), math.inf, math.inf)
 
                 chain = mcmc.run_chain(hand[finger].centres, reach, propose, cfg["n_iter_centres"],

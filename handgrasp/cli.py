@@ -41,6 +41,7 @@ from .executor import (
 from .params import describe_value, parse_value
 from .paths import require_checkout
 from .provenance import record
+from .settings import GraspModel
 from .study.schema import STAGES
 
 try:  # the book's tools need papermill and nbformat (the `paper` extra); only build, archive and pin use them
@@ -223,9 +224,11 @@ def _add_study(sub: Any) -> None:
 # --------------------------------------------------------------------------------------------- human
 
 def _cmd_human(args: argparse.Namespace) -> int:
-    grasp = config.grasp_settings(mu=args.mu, torsion_ratio=args.torsion_ratio, cone_sides=args.cone_sides,
-                                  cone=args.cone, ball_radius=args.ball_radius)
-    numbers = human.human_hand_numbers(method=args.method, **grasp)
+    given = {"mu": args.mu, "torsion_ratio": args.torsion_ratio, "cone_sides": args.cone_sides, "cone": args.cone,
+             "ball_radius": args.ball_radius}
+    model = GraspModel.of(None, **given)
+    grasp = model.as_dict()
+    numbers = human.human_hand_numbers(model, method=args.method)
     if args.json:
         out = {**numbers, "params": {**grasp, "method": args.method},
                "paper": {k: human.PAPER[k] for k in ("index_miv", "thumb_miv", "grasp_quality")}}

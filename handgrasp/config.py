@@ -10,12 +10,12 @@ the command line (``-p NAME VALUE``), papermill (``-p``/``-f``) or a function ca
 
 The library takes its defaults from the paper's scenario, :data:`PAPER`: change
 ``params/paper.yaml`` and every default follows. Modules read them through the helpers below
-(:func:`grasp_defaults`, :data:`MIV_FLOOR`, :data:`TENSION_SUM`, :func:`posture`,
-:func:`terminations`) rather than typing numbers: a library parameter named after a scenario
-parameter defaults to ``None`` (= this scenario's value, resolved where the value is checked) or to
-a value read from here, never to a literal (``tests/test_single_source.py``). What the paper
-*prints* (its claims, figure statistics, routings) is read from ``data/`` through
-:mod:`handgrasp.published`.
+(:data:`MIV_FLOOR`, :data:`TENSION_SUM`, :func:`posture`, :func:`terminations`; the grasp model
+and the contact geometry as the value objects of :mod:`handgrasp.settings`) rather than typing
+numbers: a library parameter named after a scenario parameter defaults to ``None`` (= this
+scenario's value, resolved where the value is checked) or to a value read from here, never to a
+literal (``tests/test_single_source.py``). What the paper *prints* (its claims, figure
+statistics, routings) is read from ``data/`` through :mod:`handgrasp.published`.
 """
 
 from __future__ import annotations
@@ -57,14 +57,9 @@ __all__ = [
     "read_file",
     "notebook",
     "PAPER",
-    "grasp_defaults",
-    "grasp_settings",
-    "grasp_of",
-    "postures_of",
     "floors_of",
     "CONTACT_KEYS",
     "FINGER_CONTACT_KEYS",
-    "contact_of",
     "check",
     "MIV_FLOOR",
     "TENSION_SUM",
@@ -558,11 +553,6 @@ class Scenario(Mapping[str, Any]):
         """A copy with some values changed (validated; the name gets a hash suffix)."""
         return _make(self._values, overrides, self.name, self.source)
 
-    @property
-    def grasp(self) -> dict[str, Any]:
-        """The grasp-model settings (keyword arguments of :func:`handgrasp.grasp_quality`)."""
-        return self.subset(GRASP_KEYS)
-
     def posture(self, finger: str) -> tuple[float, ...]:
         """A finger's posture angles (deg), proximal to distal."""
         return tuple(float(self._values[k]) for k in POSTURE_KEYS[finger])
@@ -686,56 +676,10 @@ def notebook(name: str, namespace: Mapping[str, Any]) -> Scenario:
 PAPER = load("paper")
 
 
-def grasp_defaults() -> dict[str, Any]:
-    """The paper's grasp settings: ``mu``, ``torsion_ratio``, ``cone_sides``, ``cone``, ``ball_radius``."""
-    return PAPER.grasp
-
-
-def grasp_settings(**kwargs: Any) -> dict[str, Any]:
-    """Validated grasp settings: the given ones (by the rules of :data:`SPEC`), the paper's for the rest.
-
-    Raises
-    ------
-    ParameterError
-        An unknown name, or a value outside its allowed range.
-    """
-    for key in kwargs:
-        if key not in GRASP_KEYS:
-            raise ParameterError(f"unknown grasp setting {key!r}; allowed: {', '.join(GRASP_KEYS)}")
-    values = {**PAPER.grasp, **kwargs}
-    return validate(values, {k: SPEC[k].rule for k in GRASP_KEYS})
-
-
-def grasp_of(values: Mapping[str, Any]) -> dict[str, Any]:
-    """The grasp settings of a scenario's values (keyword arguments of :func:`handgrasp.grasp_quality`)."""
-    return {k: values[k] for k in GRASP_KEYS}
-
-
 #: The robot contact geometry of each finger: position along the distal link and tilt of the normal.
 FINGER_CONTACT_KEYS = {f: (f"{f}_contact_position", f"{f}_contact_tilt_deg") for f in FINGERS}
 #: Every contact parameter (index, then thumb).
 CONTACT_KEYS = FINGER_CONTACT_KEYS["index"] + FINGER_CONTACT_KEYS["thumb"]
-
-
-def contact_of(values: Mapping[str, Any], finger: str) -> dict[str, float]:
-    """One finger's contact geometry from a scenario's values (or :func:`postures_of`'s).
-
-    As the keywords ``contact_position`` / ``contact_tilt_deg`` of the finger-level functions
-    (:mod:`handgrasp.robot`).
-    """
-    position, tilt = FINGER_CONTACT_KEYS[finger]
-    return {"contact_position": float(values[position]), "contact_tilt_deg": float(values[tilt])}
-
-
-def postures_of(values: Mapping[str, Any]) -> dict[str, Any]:
-    """The robot grasp geometry of a scenario's values, as keywords of :func:`handgrasp.robot.hand_quality`.
-
-    ``{"index_posture": (deg, ...), "thumb_posture": (...), "index_contact_position": s, ...}``: the
-    postures and the four keys of :data:`CONTACT_KEYS`.
-    """
-    out: dict[str, Any] = {f"{f}_posture": tuple(float(values[k]) for k in keys) for f, keys in POSTURE_KEYS.items()}
-    out.update({k: float(values[k]) for k in CONTACT_KEYS})
-    return out
 
 
 def floors_of(values: Mapping[str, Any]) -> tuple[float, float]:

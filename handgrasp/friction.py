@@ -19,13 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import config
+from .settings import GraspModel, resolve_model
 
 __all__ = ["FrictionPyramid", "friction_pyramid", "CONE_KINDS"]
 
 CONE_KINDS = ("inscribed", "circumscribed")
-_G = config.grasp_defaults()
-
 _N = np.array([1.0, 0.0, 0.0])   # inward normal (palmar axis x)
 _T1 = np.array([0.0, 0.0, 1.0])  # proximal axis z: the first edge generator's tangential direction
 _T2 = np.array([0.0, 1.0, 0.0])  # ulnar axis y
@@ -39,9 +37,9 @@ class FrictionPyramid:
     ----------
     mu : float
         Coulomb coefficient of the circle the pyramid approximates.
-    sides : int
+    cone_sides : int
         K.
-    kind : str
+    cone : str
         ``"inscribed"`` or ``"circumscribed"``.
     normals : (K, 3) array
         Unit outward facet normals (facet k between edges k and k+1).
@@ -62,22 +60,20 @@ class FrictionPyramid:
     """
 
     mu: float
-    sides: int
-    kind: str
+    cone_sides: int
+    cone: str
     normals: np.ndarray
     generators: np.ndarray
 
 
-def friction_pyramid(mu: float = _G["mu"], sides: int = _G["cone_sides"], kind: str = _G["cone"]) -> FrictionPyramid:
+def friction_pyramid(grasp_model: GraspModel | None = None) -> FrictionPyramid:
     r"""Linearised friction cone around the contact normal (contact-frame x axis).
 
     Parameters
     ----------
-    mu : float
-        Coulomb friction coefficient, >= 0. ``mu = 0`` gives the ray along the normal.
-    sides : int
-        Number of facets K >= 3.
-    kind : {"inscribed", "circumscribed"}
+    grasp_model : GraspModel or None
+        Its ``mu`` (``mu = 0`` gives the ray along the normal), ``cone_sides`` (K) and ``cone``
+        (inscribed or circumscribed); ``None``: the paper scenario's.
 
     Returns
     -------
@@ -106,15 +102,16 @@ def friction_pyramid(mu: float = _G["mu"], sides: int = _G["cone_sides"], kind: 
 
     (book § methods-friction).
     """
-    mu, K, kind = config.check("mu", mu), config.check("cone_sides", sides), config.check("cone", kind)
+    g = resolve_model(grasp_model)
+    mu, K, cone = g.mu, g.cone_sides, g.cone  # K: the pyramid's sides, the symbol of the formulas above
     half = np.pi / K
     theta = 2 * np.pi * np.arange(K) / K
-    rho = mu if kind == "inscribed" else mu / np.cos(half)   # edge radius at unit normal force
-    mu_e = mu * np.cos(half) if kind == "inscribed" else mu  # facet radius at unit normal force
+    rho = mu if cone == "inscribed" else mu / np.cos(half)   # edge radius at unit normal force
+    mu_e = mu * np.cos(half) if cone == "inscribed" else mu  # facet radius at unit normal force
     gen = _N + rho * (np.cos(theta)[:, None] * _T1 + np.sin(theta)[:, None] * _T2)
     phi = theta + half
     nrm = np.cos(phi)[:, None] * _T1 + np.sin(phi)[:, None] * _T2 - mu_e * _N
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     for a in (gen, nrm):
         a.setflags(write=False)
-    return FrictionPyramid(float(mu), K, kind, nrm, gen)
+    return FrictionPyramid(float(mu), K, cone, nrm, gen)

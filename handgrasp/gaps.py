@@ -15,17 +15,18 @@ import pandas as pd
 
 from . import kinematics
 from .assumptions import torsion_readings
+from .settings import GraspModel, hand_geometry
 
 __all__ = ["GAPS", "gap_table"]
 
 
 def _posture_text() -> str:
-    p, L, c = kinematics.DEFAULT_POSTURE, kinematics.LINK_AFTER_JOINT, kinematics.CONTACT_DEFAULT
+    p, L, c = kinematics.DEFAULT_POSTURE, kinematics.LINK_AFTER_JOINT, hand_geometry()
     parts = []
     for f in kinematics.FINGERS:
         links = "/".join(f"{1000 * x:g}" for x in L[f] if x > 0)
         angles = ", ".join(f"{n} {a:g}°" for n, a in zip(kinematics.JOINT_NAMES[f], p[f]))
-        position, tilt = c[f]
+        position, tilt = c[f"{f}_contact"].contact_position, c[f"{f}_contact"].contact_tilt_deg
         parts.append(f"{f}: links {links} mm; {angles}; contact at {position:g} of the distal link from its joint, "
                      f"normal tilted {tilt:g}° toward the tip")
     return ("Read from IJRR Fig. 2, which draws the posture and the fingertip contacts without printing them "
@@ -36,7 +37,7 @@ def _posture_text() -> str:
 
 
 def _torsion_text(settings: Mapping[str, Any]) -> str:
-    r = torsion_readings(mu=settings["mu"], ratio=settings["torsion_ratio"], ball_radius=settings["ball_radius"])
+    r = torsion_readings(GraspModel.of(settings))
     return (f"mu_rot = mu/{settings['torsion_ratio']:g} in the scaled wrench space, i.e. a physical torsion "
             f"coefficient of {r['gamma_mm'].iloc[0]:.2f} mm")
 

@@ -31,6 +31,7 @@ from . import config
 from .errors import ParameterError
 from .forceset import ForceSet
 from .friction import FrictionPyramid, friction_pyramid
+from .settings import GraspModel, resolve_model
 
 __all__ = ["Contact", "pinch_contacts", "grasp_map", "contact_force_set", "contact_hull",
            "soft_contact_vertices", "finger_contact_vertices", "contact_sets", "fofs_sum", "resists_wrench",
@@ -252,7 +253,8 @@ def finger_contact_vertices(fs: ForceSet, pyramid: FrictionPyramid, mu_rot: floa
 # --------------------------------------------------------------------------------------------
 # two-finger wrench tests (IJRR Fig. 1c-e)
 
-def contact_sets(index: ForceSet, thumb: ForceSet, **grasp_kwargs: Any) -> dict[str, dict[str, np.ndarray]]:
+def contact_sets(index: ForceSet, thumb: ForceSet, grasp_model: GraspModel | None = None
+                 ) -> dict[str, dict[str, np.ndarray]]:
     r"""Per-finger contact sets of the pinch of two force sets, in the object frame.
 
     Object frame: ball centre at the origin, index contact at (0, 0, +r), thumb at (0, 0, -r);
@@ -263,9 +265,8 @@ def contact_sets(index: ForceSet, thumb: ForceSet, **grasp_kwargs: Any) -> dict[
     ----------
     index, thumb : ForceSet
         Finger force sets with the origin in their interior (MIV > 0).
-    **grasp_kwargs
-        ``mu``, ``torsion_ratio``, ``cone_sides``, ``cone``, ``ball_radius`` (object radius, m);
-        the paper's values by default.
+    grasp_model : GraspModel or None
+        Friction, torsion, pyramid and object radius (m); ``None``: the paper scenario's.
 
     Returns
     -------
@@ -284,15 +285,15 @@ def contact_sets(index: ForceSet, thumb: ForceSet, **grasp_kwargs: Any) -> dict[
 
         Q_i\, \mathrm{FFS}_i, \qquad Q_i\, S_{3,i}, \qquad W_i = G_i\, S_{4,i} \subset \mathbb{R}^6.
     """
-    P = config.grasp_settings(**grasp_kwargs)
-    pyramid = friction_pyramid(P["mu"], P["cone_sides"], P["cone"])
-    mu_rot = P["mu"] / P["torsion_ratio"]
+    model = resolve_model(grasp_model)
+    pyramid = friction_pyramid(model)
+    mu_rot = model.mu / model.torsion_ratio
     out: dict[str, dict[str, np.ndarray]] = {}
-    for fs, contact in zip((index, thumb), pinch_contacts(P["ball_radius"])):
+    for fs, contact in zip((index, thumb), pinch_contacts(model.ball_radius)):
         s3, s4 = finger_contact_vertices(fs, pyramid, mu_rot)
         Q = contact.rotation
         out[contact.name] = {"ffs": fs.vertices @ Q.T, "fofs": s3 @ Q.T,
-                             "wrenches": s4 @ grasp_map(contact, P["ball_radius"]).T,
+                             "wrenches": s4 @ grasp_map(contact, model.ball_radius).T,
                              "position": np.array(contact.position), "normal": np.array(contact.normal)}
     return out
 

@@ -39,6 +39,7 @@ from . import config, datafiles, published
 from .errors import DataFileError
 from .forceset import ForceSet
 from .quality import GraspQuality, grasp_quality
+from .settings import GraspModel
 
 __all__ = [
     "INDEX_MUSCLES",
@@ -471,32 +472,36 @@ def thumb_forceset(data_dir: str | Path | None = None) -> ForceSet:
     return ForceSet.from_basis(thumb_basis(data_dir))
 
 
-def human_grasp_quality(*, data_dir: str | Path | None = None, **grasp_kwargs: Any) -> GraspQuality:
+def human_grasp_quality(grasp_model: GraspModel | None = None, *, data_dir: str | Path | None = None,
+                        method: str = "fast") -> GraspQuality:
     """The grasp quality of the human pinch (``handgrasp.grasp_quality`` on the two human FFS).
 
     Parameters
     ----------
+    grasp_model : GraspModel or None
+        The grasp model (``None``: the paper scenario's).
     data_dir : path-like, optional
-    **grasp_kwargs
-        Passed to :func:`handgrasp.grasp_quality` (``mu``, ``torsion_ratio``, ``cone_sides``,
-        ``cone``, ``ball_radius``, ``method``).
+    method : {"fast", "reference"}
+        As in :func:`handgrasp.grasp_quality`.
 
     Returns
     -------
     handgrasp.GraspQuality
     """
-    return grasp_quality(index_forceset(data_dir), thumb_forceset(data_dir), **grasp_kwargs)
+    return grasp_quality(index_forceset(data_dir), thumb_forceset(data_dir), grasp_model, method=method)
 
 
-def human_hand_numbers(*, data_dir: str | Path | None = None, **grasp_kwargs: Any) -> dict[str, Any]:
+def human_hand_numbers(grasp_model: GraspModel | None = None, *, data_dir: str | Path | None = None,
+                       method: str = "fast") -> dict[str, Any]:
     r"""Headline numbers of the human hand.
 
     Parameters
     ----------
+    grasp_model : GraspModel or None
+        The grasp model (``None``: the paper scenario's).
     data_dir : path-like, optional
-    **grasp_kwargs
-        Grasp settings (see :func:`human_grasp_quality`); defaults are the paper's (mu 0.5, ratio 7,
-        8-sided inscribed pyramid, 3 cm ball radius).
+    method : {"fast", "reference"}
+        As in :func:`handgrasp.grasp_quality`.
 
     Returns
     -------
@@ -521,7 +526,7 @@ def human_hand_numbers(*, data_dir: str | Path | None = None, **grasp_kwargs: An
     :math:`V = \operatorname{vol}_6(\mathrm{GWS})` (:func:`handgrasp.grasp_quality`).
     """
     ifs, tfs = index_forceset(data_dir), thumb_forceset(data_dir)
-    q = grasp_quality(ifs, tfs, **grasp_kwargs)
+    q = grasp_quality(ifs, tfs, grasp_model, method=method)
     wd = q.weakest_direction
     return {
         "index_miv": float(ifs.miv),

@@ -41,6 +41,7 @@ import numpy.typing as npt
 from . import config
 from .errors import ParameterError, PostureError
 from .params import real_array
+from .settings import ContactGeometry, resolve_contact
 
 __all__ = [
     "FINGERS",
@@ -52,9 +53,7 @@ __all__ = [
     "MAX_CONDITION",
     "Chain",
     "check_posture",
-    "check_contact",
     "check_links",
-    "CONTACT_DEFAULT",
     "forward_kinematics",
     "contact_jacobian",
     "left_null_space",
@@ -83,9 +82,6 @@ LINK_AFTER_JOINT = {
 JOINT_LIMITS = config.JOINT_LIMITS
 #: Default grasp posture (deg): the paper scenario's (``params/paper.yaml``: as drawn in IJRR Fig. 2).
 DEFAULT_POSTURE = {f: config.posture(f) for f in FINGERS}
-#: Default contact geometry of each finger, ``{finger: (position, tilt_deg)}``: the paper scenario's
-#: (``params/paper.yaml``). Every ``contact_position`` / ``contact_tilt_deg`` of ``None`` means these.
-CONTACT_DEFAULT = {f: tuple(config.contact_of(config.PAPER, f).values()) for f in FINGERS}
 #: Largest accepted condition number sigma_max / sigma_min of J_v. Beyond it the finger force set
 #: becomes needle-like (forces of order 1e3 x the weakest direction) and the posture is called singular.
 MAX_CONDITION = 1.0e3
@@ -131,37 +127,6 @@ def check_posture(finger: str, posture: npt.ArrayLike | None = None) -> np.ndarr
             raise PostureError(
                 f"{finger} {name} angle {angle:g} deg is outside the joint limits [{lo:g}, {hi:g}] deg")
     return q
-
-
-def check_contact(finger: str, contact_position: float | None = None, contact_tilt_deg: float | None = None
-                  ) -> tuple[float, float]:
-    """Validate a finger's contact geometry: position in (0, 1] of the distal link, tilt in [-60, 60] deg.
-
-    ``None`` is the paper scenario's value for ``finger`` (:data:`CONTACT_DEFAULT`); every function
-    taking a contact geometry resolves it here.
-
-    Raises
-    ------
-    ParameterError
-        A value outside its range, or not a finite number.
-    """
-    default = CONTACT_DEFAULT[_finger(finger)]
-    if contact_position is None:
-        contact_position = default[0]
-    if contact_tilt_deg is None:
-        contact_tilt_deg = default[1]
-    try:
-        s, t = float(contact_position), float(contact_tilt_deg)
-    except (TypeError, ValueError):
-        raise ParameterError(f"contact_position and contact_tilt_deg must be numbers, got {contact_position!r}, "
-                             f"{contact_tilt_deg!r}") from None
-    if not (np.isfinite(s) and 0.0 < s <= 1.0):
-        raise ParameterError(f"contact_position={contact_position!r} is not allowed: expected a fraction of the "
-                             "distal link in (0, 1] (1 = its end)")
-    if not (np.isfinite(t) and -60.0 <= t <= 60.0):
-        raise ParameterError(f"contact_tilt_deg={contact_tilt_deg!r} is not allowed: expected an angle in "
-                             "[-60, 60] deg")
-    return s, t
 
 
 def check_links(finger: str, links: npt.ArrayLike | None = None) -> tuple[float, ...]:
@@ -225,8 +190,8 @@ class Chain:
     contact_frame: np.ndarray
 
 
-def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float | None = None,
-                       contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> Chain:
+def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, contact: ContactGeometry | None = None,
+                       links: npt.ArrayLike | None = None) -> Chain:
     r"""Joint positions, axes, contact point and contact frame of a finger.
 
     Parameters
@@ -234,12 +199,11 @@ def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, con
     finger : {"index", "thumb"}
     posture : (N,) array_like or None
         Joint angles (deg), proximal -> distal; ``None`` = the default posture (the paper scenario's).
-    contact_position : float or None
-        Where the contact lies along the distal link, as a fraction of its length from its joint
-        (1 = the end of the link); ``None`` = the paper scenario's (:data:`CONTACT_DEFAULT`).
-    contact_tilt_deg : float or None
-        The contact normal turned about the distal lateral axis, toward the tip for positive angles;
-        ``None`` = the paper scenario's.
+    contact : ContactGeometry or None
+        The finger's contact geometry (:class:`handgrasp.settings.ContactGeometry`): where the
+        contact lies along the distal link (``contact_position``, a fraction of its length from its
+        joint, 1 = the end of the link) and how its normal is turned about the distal lateral axis
+        (``contact_tilt_deg``, toward the tip for positive angles); ``None`` = the paper scenario's.
     links : (N,) array_like or None
         Link lengths (m); default :data:`LINK_AFTER_JOINT`.
 
@@ -256,7 +220,8 @@ def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, con
     :math:`z` proximal).
     """
     q = np.deg2rad(check_posture(finger, posture))
-    s, tilt = check_contact(finger, contact_position, contact_tilt_deg)
+    c = resolve_contact(finger, contact)
+    s, tilt = c.contact_position, c.contact_tilt_deg
     L = check_links(finger, links)
     Rm = np.eye(3)
     p = np.zeros(3)
@@ -280,8 +245,7 @@ def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, con
 @lru_cache(maxsize=256)
 def _jacobian_cached(finger: str, posture_key: tuple[float, ...], max_condition: float,
                      contact: tuple[float, float], links: tuple[float, ...]) -> np.ndarray:
-    chain = forward_kinematics(finger, np.array(posture_key), contact_position=contact[0],
-                               contact_tilt_deg=contact[1], links=links)
+    chain = forward_kinematics(finger, np.array(posture_key), contact=ContactGeometry(finger, *contact), links=links)
     Jb = np.cross(chain.joint_axes, chain.tip - chain.joint_origins).T  # (3, N), base frame
     J = chain.contact_frame.T @ Jb
     s = np.linalg.svd(J, compute_uv=False)
@@ -298,9 +262,8 @@ def _jacobian_cached(finger: str, posture_key: tuple[float, ...], max_condition:
     return J
 
 
-def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float | None = None,
-                     contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None,
-                     max_condition: float = MAX_CONDITION) -> np.ndarray:
+def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact: ContactGeometry | None = None,
+                     links: npt.ArrayLike | None = None, max_condition: float = MAX_CONDITION) -> np.ndarray:
     r"""Translational fingertip Jacobian ``J_v`` in the finger's contact frame.
 
     Parameters
@@ -308,7 +271,7 @@ def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, conta
     finger : {"index", "thumb"}
     posture : (N,) array_like or None
         Joint angles (deg); ``None`` = :data:`DEFAULT_POSTURE`.
-    contact_position, contact_tilt_deg, links
+    contact, links
         The contact geometry and link lengths of :func:`forward_kinematics`.
     max_condition : float
         Largest accepted condition number (default :data:`MAX_CONDITION`).
@@ -342,8 +305,9 @@ def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, conta
     :math:`\sigma_1 / \sigma_3 \le` ``max_condition`` (book § methods-frames).
     """
     q = check_posture(finger, posture)
+    c = resolve_contact(finger, contact)
     return _jacobian_cached(finger, tuple(float(a) for a in q), float(max_condition),
-                            check_contact(finger, contact_position, contact_tilt_deg), check_links(finger, links))
+                            (c.contact_position, c.contact_tilt_deg), check_links(finger, links))
 
 
 def left_null_space(J: npt.ArrayLike) -> np.ndarray:
@@ -382,12 +346,11 @@ PINCH_ROTATION = {
 
 
 def grasp_placement(finger: str, posture: npt.ArrayLike | None = None, ball_radius: float | None = None, *,
-                    contact_position: float | None = None, contact_tilt_deg: float | None = None,
-                    links: npt.ArrayLike | None = None) -> np.ndarray:
+                    contact: ContactGeometry | None = None, links: npt.ArrayLike | None = None) -> np.ndarray:
     """A finger's chain placed on the ball, for drawing (object frame, m).
 
-    ``ball_radius`` (m), ``contact_position`` and ``contact_tilt_deg``: ``None`` = the paper
-    scenario's (``params/paper.yaml``).
+    ``ball_radius`` (m) and ``contact`` (:class:`handgrasp.settings.ContactGeometry`): ``None`` = the
+    paper scenario's (``params/paper.yaml``).
 
     The contact frame is put at the pinch contact (index ``(0, 0, +r)``, thumb ``(0, 0, -r)``) with its
     x axis (palmar normal) pointing at the ball centre. Only this contact geometry enters the grasp
@@ -398,10 +361,9 @@ def grasp_placement(finger: str, posture: npt.ArrayLike | None = None, ball_radi
     (P, 3) array
         Base -> tip polyline through the joint centres (m).
     """
-    chain = forward_kinematics(finger, posture, contact_position=contact_position,
-                               contact_tilt_deg=contact_tilt_deg, links=links)
+    chain = forward_kinematics(finger, posture, contact=contact, links=links)
     Q = PINCH_ROTATION[finger]
     r = float(config.PAPER["ball_radius"]) if ball_radius is None else ball_radius
-    contact = np.array([0.0, 0.0, r if finger == "index" else -r])
+    at = np.array([0.0, 0.0, r if finger == "index" else -r])
     local = (chain.points - chain.tip) @ chain.contact_frame  # rows in contact coordinates
-    return contact + local @ Q.T
+    return at + local @ Q.T

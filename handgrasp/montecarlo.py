@@ -29,6 +29,7 @@ from .errors import ParameterError
 from .executor import default_workers, map_ordered
 from .kinematics import check_posture
 from .params import Int, check_value
+from .settings import GraspModel, resolve_contact, resolve_model
 
 __all__ = [
     "MODEL_KEYS",
@@ -44,7 +45,7 @@ __all__ = [
 signs_from_string = structure.signs_from_string
 
 #: Keyword arguments of :func:`run_monte_carlo` beyond the sampling ones (defaults: the paper scenario).
-MODEL_KEYS = config.GRASP_KEYS + config.CONTACT_KEYS + ("null_test", "index_posture", "thumb_posture", "terminations",
+MODEL_KEYS = ("index_contact", "thumb_contact", "null_test", "index_posture", "thumb_posture", "terminations",
                                   "tension_sum_index", "tension_sum_thumb", "miv_floor_index", "miv_floor_thumb",
                                   "max_draws")
 
@@ -229,10 +230,10 @@ def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -
     drawn = _draw_designs(seed, tasks, model)
     # the chunk's force sets of each finger in one call (bit for bit robot.finger_forceset)
     sets = [robot.finger_forcesets([pair[f] for _, pair in drawn], posture=model[f"{finger}_posture"],
-                                   **config.contact_of(model, finger))
+                                   contact=model[f"{finger}_contact"])
             for f, finger in enumerate(("index", "thumb"))]
     pairs = list(zip(*sets))
-    quals = grasp_quality_batch(pairs, **{key: model[key] for key in config.GRASP_KEYS})
+    quals = grasp_quality_batch(pairs, model["grasp_model"])
     rows = []
     for (row, _), (fi, ft), gq in zip(drawn, pairs, quals):
         miv_i, miv_t = fi.miv, ft.miv
@@ -246,27 +247,31 @@ def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -
     return rows
 
 
-def _model(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+def _model(kwargs: Mapping[str, Any], grasp_model: GraspModel | None) -> dict[str, Any]:
     """The validated model settings: the given ones, the paper scenario's for the rest."""
     unknown = sorted(set(kwargs) - set(MODEL_KEYS))
     if unknown:
-        raise ParameterError(f"unknown Monte Carlo parameter(s) {unknown}; allowed: {', '.join(MODEL_KEYS)}")
-    keys = config.GRASP_KEYS + config.CONTACT_KEYS + ("null_test", "terminations", "tension_sum_index",
-                                                      "tension_sum_thumb", "miv_floor_index", "miv_floor_thumb")
+        raise ParameterError(f"unknown Monte Carlo parameter(s) {unknown}; allowed: grasp_model, "
+                             f"{', '.join(MODEL_KEYS)}")
+    keys = ("null_test", "terminations", "tension_sum_index", "tension_sum_thumb", "miv_floor_index",
+            "miv_floor_thumb")
     model = {k: config.check(k, kwargs[k]) if k in kwargs else config.PAPER[k] for k in keys}
     model["terminations"] = config.PAPER.replace(terminations=model["terminations"]).terminations()
     for finger in ("index", "thumb"):
         p = kwargs.get(f"{finger}_posture")
         model[f"{finger}_posture"] = None if p is None else tuple(float(a) for a in check_posture(finger, p))
+        model[f"{finger}_contact"] = resolve_contact(finger, kwargs.get(f"{finger}_contact"))
         # fail early on a singular posture
-        robot.finger_jacobian(finger, model[f"{finger}_posture"], **config.contact_of(model, finger))
+        robot.finger_jacobian(finger, model[f"{finger}_posture"], contact=model[f"{finger}_contact"])
     model["max_draws"] = check_value("max_draws", kwargs.get("max_draws", 1_000_000), Int(1, None))
+    model["grasp_model"] = resolve_model(grasp_model)
     return model
 
 
 def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
                     seed: int = config.PAPER["seed"], workers: int | None = None, progress: bool | None = None,
-                    chunk_size: int = 50, scheduler: str | None = None, **model_kwargs: Any) -> pd.DataFrame:
+                    chunk_size: int = 50, scheduler: str | None = None, grasp_model: GraspModel | None = None,
+                    **model_kwargs: Any) -> pd.DataFrame:
     """Random admissible hand designs per class and their MIVs and grasp quality.
 
     Parameters
@@ -289,9 +294,11 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
         Designs per task sent to a worker, evaluated in one :func:`handgrasp.grasp_quality_batch`
         call. Results depend on it only through round-off (below 1e-12 relative); the study keeps
         the default.
+    grasp_model : GraspModel or None
+        The grasp model (:func:`handgrasp.grasp_quality`); ``None``: the paper scenario's.
     **model_kwargs
-        ``mu``, ``torsion_ratio``, ``cone_sides``, ``cone``, ``ball_radius`` (grasp model, see
-        :func:`handgrasp.grasp_quality`), ``null_test`` ("lp" | "linprog" | "svd"), ``index_posture``,
+        ``index_contact``, ``thumb_contact`` (:class:`handgrasp.settings.ContactGeometry`),
+        ``null_test`` ("lp" | "linprog" | "svd"), ``index_posture``,
         ``thumb_posture`` (deg), ``terminations`` (a preset name or ``{"index": {class: t}, "thumb": {...}}``,
         see :data:`handgrasp.config.TERMINATION_PRESETS`), ``tension_sum_index``/``_thumb`` (N, split
         equally), ``miv_floor_index``/``_thumb`` (N, reported), ``max_draws``; defaults from the paper scenario.
@@ -319,7 +326,7 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
         raise ParameterError(f"classes must be distinct values from {structure.CLASSES}, got {classes!r}")
     workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
     chunk_size = check_value("chunk_size", chunk_size, Int(1, None))
-    model = _model(model_kwargs)
+    model = _model(model_kwargs, grasp_model)
     # chunks never span two classes, so a class's rows do not depend on which other classes run
     chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model)
               for c in classes for i in range(0, n, chunk_size)]

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import ConvexHull
 
-from . import config, reference
+from . import reference
 from ._fastpath import (
     AXIS_TOL,
     BEST_PER_CLASS,
@@ -51,12 +51,12 @@ from ._fastpath import (
 from .errors import ParameterError
 from .forceset import ForceSet, numerical_rank
 from .grasp import NORMAL, contact_hull, soft_contact_vertices
+from .settings import GraspModel, resolve_model
 
 __all__ = ["GraspQuality", "grasp_quality", "characteristic_length", "METHODS", "pinch_constants",
-           "fast_metrics", "degeneracy", "validate_model_settings"]
+           "fast_metrics", "degeneracy"]
 
 METHODS = ("fast", "reference")
-_G = config.grasp_defaults()
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,7 +67,7 @@ class GraspQuality:
     ----------
     ball_radius : float
         r_ball (N): distance from the origin to the nearest GWS facet (0 if the origin is not
-        interior or the case is degenerate). Not the object radius: see ``object_radius``.
+        interior or the case is degenerate). Not the object radius: see ``grasp_model.ball_radius``.
     characteristic_length : float
         CL = (6 V / pi^3)^(1/6) (N).
     value : float
@@ -84,8 +84,8 @@ class GraspQuality:
     qhull_options : str or None
         Reference path: the Qhull options finally used for the 6-D hull; None on the fast path
         (no hull above 3-D).
-    mu, torsion_ratio, cone_sides, cone, object_radius :
-        The settings used (object_radius in m).
+    grasp_model : GraspModel
+        The grasp model used.
     """
 
     ball_radius: float
@@ -96,11 +96,7 @@ class GraspQuality:
     degenerate: str | None
     method: str
     qhull_options: str | None
-    mu: float
-    torsion_ratio: float
-    cone_sides: int
-    cone: str
-    object_radius: float
+    grasp_model: GraspModel
 
 
 def characteristic_length(volume: float) -> float:
@@ -118,35 +114,7 @@ def characteristic_length(volume: float) -> float:
     return (6.0 * max(volume, 0.0) / math.pi ** 3) ** (1.0 / 6.0)
 
 
-def validate_settings(index: object, thumb: object, mu: float, torsion_ratio: float, cone_sides: int, cone: str,
-                      ball_radius: float, method: str) -> tuple[float, float, int, str, float, str]:
-    """Check the arguments of :func:`grasp_quality` by the rules of :data:`handgrasp.config.SPEC`.
-
-    Raises :class:`ParameterError` naming the bad one.
-    """
-    for name, fs in (("index", index), ("thumb", thumb)):
-        if not isinstance(fs, ForceSet):
-            raise ParameterError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
-    return validate_model_settings(mu, torsion_ratio, cone_sides, cone, ball_radius, method)
-
-
-def validate_model_settings(mu: float, torsion_ratio: float, cone_sides: int, cone: str, ball_radius: float,
-                            method: str = "fast") -> tuple[float, float, int, str, float, str]:
-    """Check the grasp-model settings of :func:`grasp_quality` (everything but the force sets).
-
-    Returns ``(mu, torsion_ratio, cone_sides, cone, ball_radius, method)`` normalised (floats, int);
-    raises :class:`ParameterError` naming the bad argument by the rules of
-    :data:`handgrasp.config.SPEC`. Shared by :func:`validate_settings` and
-    :func:`handgrasp.batch.grasp_quality_batch`.
-    """
-    g = config.grasp_settings(mu=mu, torsion_ratio=torsion_ratio, cone_sides=cone_sides, cone=cone,
-                              ball_radius=ball_radius)
-    if not isinstance(method, str) or method not in METHODS:
-        raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
-    return g["mu"], g["torsion_ratio"], g["cone_sides"], g["cone"], g["ball_radius"], method
-
-
-def degeneracy(index: ForceSet, thumb: ForceSet, mu: float, torsion_ratio: float) -> str | None:
+def degeneracy(index: ForceSet, thumb: ForceSet, grasp_model: GraspModel) -> str | None:
     r"""Reason string why the GWS metrics are zero by construction, or None.
 
     Notes
@@ -169,15 +137,14 @@ def degeneracy(index: ForceSet, thumb: ForceSet, mu: float, torsion_ratio: float
             if fs.interior_point is None:
                 return f"{name} force set has empty interior ({fs.degenerate})"
             return f"origin on the boundary of the {name} force set (MIV = 0)"
-    if mu == 0:
+    if grasp_model.mu == 0:
         return "mu = 0: no tangential force, GWS is lower-dimensional"
-    if math.isinf(torsion_ratio):
+    if math.isinf(grasp_model.torsion_ratio):
         return "torsion_ratio = inf / zero torsion: GWS is 5-D"
     return None
 
 
-def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], torsion_ratio: float = _G["torsion_ratio"],
-                  cone_sides: int = _G["cone_sides"], cone: str = _G["cone"], ball_radius: float = _G["ball_radius"],
+def grasp_quality(index: ForceSet, thumb: ForceSet, grasp_model: GraspModel | None = None, *,
                   method: str = "fast") -> GraspQuality:
     r"""Grasp quality GQ = r_ball + CL of the two-finger pinch of a ball.
 
@@ -185,16 +152,11 @@ def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], tor
     ----------
     index, thumb : ForceSet
         Finger force sets in their contact frames (x = inward normal, z = proximal).
-    mu : float
-        Coulomb friction coefficient (>= 0; 0 is degenerate).
-    torsion_ratio : float
-        Ratio of linear to rotational friction; ``mu_rot = mu / torsion_ratio`` in the
-        lambda-scaled wrench space (> 0; inf means no torsion and is degenerate).
-    cone_sides : int
-        Facets K of the friction pyramid (>= 3).
-    cone : {"inscribed", "circumscribed"}
-    ball_radius : float
-        Object radius r (m); also the torque scale length (lambda = 1 / r).
+    grasp_model : GraspModel or None
+        Friction ``mu``, ``torsion_ratio`` (``mu_rot = mu / torsion_ratio`` in the lambda-scaled
+        wrench space), the pyramid's ``cone_sides`` and ``cone``, and the object's ``ball_radius``
+        r (m; also the torque scale length, lambda = 1 / r); ``None``: the paper scenario's
+        (:class:`handgrasp.settings.GraspModel`, validated when it is made).
     method : {"fast", "reference"}
         Exact fast path, or the slow 6-D Qhull oracle.
 
@@ -205,7 +167,8 @@ def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], tor
     Raises
     ------
     ParameterError (a ValueError)
-        Bad argument (named in the message).
+        A finger that is not a ForceSet, a grasp model that is not a GraspModel, or an unknown
+        method (named in the message).
 
     Notes
     -----
@@ -230,19 +193,27 @@ def grasp_quality(index: ForceSet, thumb: ForceSet, *, mu: float = _G["mu"], tor
     ``degenerate``, while V, CL and GQ = CL are still reported. The cases of :func:`degeneracy`
     give all zeros.
     """
-    mu, tr, K, cone, r, method = validate_settings(index, thumb, mu, torsion_ratio, cone_sides,
-                                                   cone, ball_radius, method)
-    settings: dict[str, Any] = dict(mu=mu, torsion_ratio=tr, cone_sides=K, cone=cone, object_radius=r)
-    reason = degeneracy(index, thumb, mu, tr)
+    check_forcesets(index, thumb)
+    model = resolve_model(grasp_model)
+    if not isinstance(method, str) or method not in METHODS:
+        raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
+    reason = degeneracy(index, thumb, model)
     if reason is not None:
-        return GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, method, None, **settings)
+        return GraspQuality(0.0, 0.0, 0.0, 0.0, None, reason, method, None, model)
     if method == "reference":
-        rb, vol, wd, opts, reason = reference.reference_metrics(index, thumb, **settings)
+        rb, vol, wd, opts, reason = reference.reference_metrics(index, thumb, model)
     else:
-        rb, vol, wd, reason = fast_metrics(index, thumb, **settings)
+        rb, vol, wd, reason = fast_metrics(index, thumb, model)
         opts = None
     cl = characteristic_length(vol)
-    return GraspQuality(rb, cl, rb + cl, vol, wd, reason, method, opts, **settings)
+    return GraspQuality(rb, cl, rb + cl, vol, wd, reason, method, opts, model)
+
+
+def check_forcesets(index: object, thumb: object) -> None:
+    """Raise :class:`ParameterError` unless both fingers are :class:`handgrasp.ForceSet` objects."""
+    for name, fs in (("index", index), ("thumb", thumb)):
+        if not isinstance(fs, ForceSet):
+            raise ParameterError(f"{name} must be a handgrasp.ForceSet, got {type(fs).__name__}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -403,12 +374,11 @@ def _projections_from_s3(s3: np.ndarray, tri: np.ndarray, a3: np.ndarray, Lx: np
 
 #: Per-finger blocks of :func:`fast_metrics`, per force set (by identity, dropped with it) and role.
 #: A greedy chain moves one finger at a time: the other finger's block is computed once per chain.
-_BLOCKS: weakref.WeakKeyDictionary[ForceSet, dict[tuple[int, tuple[float, float, int, str, float]],
-                                                  dict[str, Any] | None]] = weakref.WeakKeyDictionary()
+_BLOCKS: weakref.WeakKeyDictionary[ForceSet, dict[tuple[int, GraspModel], dict[str, Any] | None]] = \
+    weakref.WeakKeyDictionary()
 
 
-def _finger_block(fs: ForceSet, i: int, cst: dict[str | int, Any], key: tuple[float, float, int, str, float]
-                  ) -> dict[str, Any] | None:
+def _finger_block(fs: ForceSet, i: int, cst: dict[str | int, Any], key: GraspModel) -> dict[str, Any] | None:
     """One finger's part of the fast path in role ``i`` (1 index, 2 thumb); None if S3 is flat.
 
     Cached for the life of the (immutable) force set; every array is read-only, so a cached block
@@ -449,8 +419,8 @@ def _finger_block(fs: ForceSet, i: int, cst: dict[str | int, Any], key: tuple[fl
     return b
 
 
-def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: float, cone_sides: int, cone: str,
-                 object_radius: float) -> tuple[float, float, np.ndarray | None, str | None]:
+def fast_metrics(index: ForceSet, thumb: ForceSet, grasp_model: GraspModel
+                 ) -> tuple[float, float, np.ndarray | None, str | None]:
     r"""r_ball (N), volume (N^6), weakest direction and degeneracy reason by the fast method.
 
     Notes
@@ -476,13 +446,12 @@ def fast_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: 
     The minimising :math:`u` is the weakest direction; a minimum below the relative threshold of
     :func:`grasp_quality` gives r_ball 0 and a reason (the volume is kept).
     """
-    cst = pinch_constants(mu, torsion_ratio, cone_sides, cone, object_radius)
+    cst = pinch_constants(grasp_model)
     if cst is None:
         return 0.0, 0.0, None, RANK_REASON
     f: dict[int, dict[str, Any]] = {}
-    key = (mu, torsion_ratio, cone_sides, cone, object_radius)
     for i, fs in ((1, index), (2, thumb)):
-        block = _finger_block(fs, i, cst, key)
+        block = _finger_block(fs, i, cst, grasp_model)
         if block is None:
             name = "index" if i == 1 else "thumb"
             return 0.0, 0.0, None, EMPTY_CONTACT_REASON.format(name=name)

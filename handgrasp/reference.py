@@ -27,6 +27,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 from .forceset import ForceSet, numerical_rank, slice_vertices
 from .friction import FrictionPyramid, friction_pyramid
 from .grasp import NORMAL, Contact, grasp_map, pinch_contacts, soft_contact_vertices
+from .settings import GraspModel
 
 __all__ = ["reference_metrics", "reference_contact_force_set", "reference_wrenches",
            "QHULL_OPTION_CHAIN"]
@@ -81,12 +82,11 @@ def reference_wrenches(fs: ForceSet, pyramid: FrictionPyramid, contact: Contact,
     return s4 @ grasp_map(contact, ball_radius).T
 
 
-def reference_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ratio: float, cone_sides: int,
-                      cone: str, object_radius: float
+def reference_metrics(index: ForceSet, thumb: ForceSet, grasp_model: GraspModel
                       ) -> tuple[float, float, np.ndarray | None, str | None, str | None]:
     r"""r_ball (N), volume (N^6), weakest direction, Qhull options used and degeneracy reason.
 
-    Parameters are those of :func:`handgrasp.grasp_quality` (already validated, nondegenerate).
+    The force sets and the grasp model of :func:`handgrasp.grasp_quality` (a nondegenerate case).
 
     Notes
     -----
@@ -111,11 +111,12 @@ def reference_metrics(index: ForceSet, thumb: ForceSet, *, mu: float, torsion_ra
     volume V, is formed from the returned V by :func:`handgrasp.quality.characteristic_length`;
     book § numerics-reference).
     """
-    pyr = friction_pyramid(mu, cone_sides, cone)
-    mu_rot = mu / torsion_ratio
-    ci, ct = pinch_contacts(object_radius)
-    W1 = reference_wrenches(index, pyr, ci, mu_rot, object_radius)
-    W2 = reference_wrenches(thumb, pyr, ct, mu_rot, object_radius)
+    pyr = friction_pyramid(grasp_model)
+    mu_rot = grasp_model.mu / grasp_model.torsion_ratio
+    r = grasp_model.ball_radius
+    ci, ct = pinch_contacts(r)
+    W1 = reference_wrenches(index, pyr, ci, mu_rot, r)
+    W2 = reference_wrenches(thumb, pyr, ct, mu_rot, r)
     pts = (W1[:, None, :] + W2[None, :, :]).reshape(-1, 6)
     rank = numerical_rank(pts - pts.mean(axis=0))
     if rank < 6:

@@ -29,6 +29,7 @@ from .errors import ParameterError
 from .forceset import ForceSet, forcesets_from_basis
 from .params import real_array
 from .quality import GraspQuality, grasp_quality
+from .settings import ContactGeometry, GraspModel, resolve_contact
 
 __all__ = [
     "FINGERS",
@@ -39,6 +40,7 @@ __all__ = [
     "FingerDesign",
     "joint_diameters",
     "moment_arm_matrix",
+    "arms_forceset",
     "finger_jacobian",
     "finger_forceset",
     "finger_forcesets",
@@ -209,7 +211,7 @@ def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
                     contact: tuple[float, float],
                     links: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key),
-                                    contact_position=contact[0], contact_tilt_deg=contact[1], links=links)
+                                    contact=ContactGeometry(finger, *contact), links=links)
     P = np.linalg.pinv(J.T)  # (3, N): (J_v^T)^+
     Nl = kinematics.left_null_space(J)  # (N, N-3)
     for a in (P, Nl):
@@ -217,23 +219,23 @@ def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
     return J, P, Nl
 
 
-def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact_position: float | None = None,
-                    contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contact: ContactGeometry | None = None,
+                    links: npt.ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(J_v, (J_v^T)^+, N_l)`` of a finger at a posture (deg), contact geometry and link lengths (m), cached.
 
     ``links`` = None keeps the Shadow link lengths (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`);
-    ``contact_position`` / ``contact_tilt_deg`` = None the paper scenario's contact geometry.
+    ``contact`` = None the paper scenario's contact geometry.
     """
     key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
     # None stays None in the cache key, so the default path is exactly the one without links
     links_key = None if links is None else kinematics.check_links(finger, links)
-    return _jacobian_parts(finger, key, kinematics.check_contact(finger, contact_position, contact_tilt_deg), links_key)
+    c = resolve_contact(finger, contact)
+    return _jacobian_parts(finger, key, (c.contact_position, c.contact_tilt_deg), links_key)
 
 
 def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = None,
-                    diameters_mm: npt.ArrayLike | None = None, contact_position: float | None = None,
-                    contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> ForceSet:
+                    diameters_mm: npt.ArrayLike | None = None, contact: ContactGeometry | None = None,
+                    links: npt.ArrayLike | None = None) -> ForceSet:
     r"""Finger force set of a robotic finger design.
 
     Parameters
@@ -243,10 +245,9 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
         Joint angles (deg); default :data:`handgrasp.kinematics.DEFAULT_POSTURE`.
     diameters_mm : (N,) array_like or None
         Joint diameters (mm); default IJRR Table 1.
-    contact_position, contact_tilt_deg : float or None
-        Contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); ``None`` = the paper
-        scenario's (:data:`handgrasp.kinematics.CONTACT_DEFAULT`: the end of the distal link, normal
-        perpendicular to it).
+    contact : ContactGeometry or None
+        The finger's contact geometry (:func:`handgrasp.kinematics.forward_kinematics`); ``None`` =
+        the paper scenario's.
     links : (N,) array_like or None
         Link lengths (m), one after each joint; default the Shadow lengths
         (:data:`handgrasp.kinematics.LINK_AFTER_JOINT`).
@@ -278,22 +279,34 @@ def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = Non
     """
     if not isinstance(design, FingerDesign):
         raise ParameterError(f"design must be a FingerDesign, got {type(design).__name__}")
-    _, P, Nl = finger_jacobian(design.finger, posture, contact_position=contact_position,
-                               contact_tilt_deg=contact_tilt_deg, links=links)
-    RF = design.moment_arms(diameters_mm) * design.tensions[None, :]  # (N, m), N m per unit activation
+    return arms_forceset(design.finger, design.moment_arms(diameters_mm), design.tensions, posture=posture,
+                         contact=contact, links=links)
+
+
+def arms_forceset(finger: str, moment_arms: npt.ArrayLike, tensions: npt.ArrayLike, *,
+                  posture: npt.ArrayLike | None = None, contact: ContactGeometry | None = None,
+                  links: npt.ArrayLike | None = None) -> ForceSet:
+    """The finger force set of given moment arms and maximal tensions: :func:`finger_forceset` after R.
+
+    For a finger whose moment-arm matrix R (N x m, m) is known directly (a design file with
+    ``moment_arms_mm``) rather than built from signs, diameters and centres; ``posture``,
+    ``contact`` and ``links`` as in :func:`finger_forceset`, ``tensions`` (m,) in N.
+    """
+    _, P, Nl = finger_jacobian(finger, posture, contact=contact, links=links)
+    RF = np.asarray(moment_arms, float) * np.asarray(tensions, float)[None, :]  # (N, m), N m per unit activation
     return ForceSet.from_basis(P @ RF, Nl.T @ RF)
 
 
 def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike | None = None,
-                     diameters_mm: npt.ArrayLike | None = None, contact_position: float | None = None,
-                     contact_tilt_deg: float | None = None, links: npt.ArrayLike | None = None) -> list[ForceSet]:
+                     diameters_mm: npt.ArrayLike | None = None, contact: ContactGeometry | None = None,
+                     links: npt.ArrayLike | None = None) -> list[ForceSet]:
     """Finger force sets of many designs of one finger in one posture, each equal to :func:`finger_forceset`.
 
     Parameters
     ----------
     designs : sequence of FingerDesign
         Designs of the same finger (any routings and tendon counts).
-    posture, diameters_mm, contact_position, contact_tilt_deg, links
+    posture, diameters_mm, contact, links
         Shared by every design, as in :func:`finger_forceset`.
 
     Returns
@@ -317,8 +330,7 @@ def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike 
     finger = designs[0].finger
     if any(d.finger != finger for d in designs):
         raise ParameterError(f"designs must all be of one finger, got {sorted({d.finger for d in designs})}")
-    _, P, Nl = finger_jacobian(finger, posture, contact_position=contact_position,
-                               contact_tilt_deg=contact_tilt_deg, links=links)
+    _, P, Nl = finger_jacobian(finger, posture, contact=contact, links=links)
     As, Cs = [], []
     for d in designs:
         RF = d.moment_arms(diameters_mm) * d.tensions[None, :]  # (N, m), N m per unit activation
@@ -329,10 +341,9 @@ def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike 
 
 def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
                  index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
-                 index_contact_position: float | None = None, index_contact_tilt_deg: float | None = None,
-                 thumb_contact_position: float | None = None, thumb_contact_tilt_deg: float | None = None,
+                 index_contact: ContactGeometry | None = None, thumb_contact: ContactGeometry | None = None,
                  index_links: npt.ArrayLike | None = None, thumb_links: npt.ArrayLike | None = None,
-                 **grasp_kwargs: Any) -> tuple[GraspQuality, float, float]:
+                 grasp_model: GraspModel | None = None, method: str = "fast") -> tuple[GraspQuality, float, float]:
     """Grasp quality of the index-thumb pinch of two robotic finger designs.
 
     Parameters
@@ -340,13 +351,15 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
     index_design, thumb_design : FingerDesign
     index_posture, thumb_posture : array_like or None
         Joint angles (deg); defaults are the paper scenario's (the posture IJRR Fig. 2 draws).
-    index_contact_position, index_contact_tilt_deg, thumb_contact_position, thumb_contact_tilt_deg : float or None
+    index_contact, thumb_contact : ContactGeometry or None
         Contact geometry of each finger (:func:`finger_forceset`); ``None`` = the paper scenario's.
+        Together with the postures, :func:`handgrasp.settings.hand_geometry` gives them from a scenario.
     index_links, thumb_links : array_like or None
         Link lengths (m) of each finger (:func:`finger_forceset`); defaults are the Shadow lengths.
-    **grasp_kwargs
-        Passed to :func:`handgrasp.grasp_quality` (mu, torsion_ratio, cone_sides, cone, ball_radius,
-        method).
+    grasp_model : GraspModel or None
+        The grasp model (``None``: the paper scenario's).
+    method : {"fast", "reference"}
+        As in :func:`handgrasp.grasp_quality`.
 
     Returns
     -------
@@ -356,11 +369,9 @@ def hand_quality(index_design: FingerDesign, thumb_design: FingerDesign, *,
     for name, d, f in (("index_design", index_design, "index"), ("thumb_design", thumb_design, "thumb")):
         if not isinstance(d, FingerDesign) or d.finger != f:
             raise ParameterError(f"{name} must be a FingerDesign of the {f}, got {d!r}")
-    fi = finger_forceset(index_design, posture=index_posture, links=index_links,
-                         contact_position=index_contact_position, contact_tilt_deg=index_contact_tilt_deg)
-    ft = finger_forceset(thumb_design, posture=thumb_posture, links=thumb_links,
-                         contact_position=thumb_contact_position, contact_tilt_deg=thumb_contact_tilt_deg)
-    return grasp_quality(fi, ft, **grasp_kwargs), fi.miv, ft.miv
+    fi = finger_forceset(index_design, posture=index_posture, links=index_links, contact=index_contact)
+    ft = finger_forceset(thumb_design, posture=thumb_posture, links=thumb_links, contact=thumb_contact)
+    return grasp_quality(fi, ft, grasp_model, method=method), fi.miv, ft.miv
 
 
 def intuitive_2n(finger: str, variant: str = "ijrr", total: float | None = None) -> FingerDesign:

@@ -50,6 +50,7 @@ import pandas as pd
 
 from . import config, crossover, published, robot, structure
 from .errors import DataFileError, ParameterError
+from .settings import GraspModel, hand_geometry
 
 __all__ = ["best_designs", "paper_boxes", "format_table", "CLAIM_RULES", "DirectionRule", "CENTRAL_CLAIM",
            "LABEL_RULE", "RE_SHARE", "NOT_RE_SHARE", "REPRODUCED", "CONSISTENT", "DIRECTION", "Tolerance", "claims",
@@ -264,13 +265,14 @@ def monte_carlo_numbers(mc: pd.DataFrame, *, human_gq: float) -> dict[str, float
 
 def intuitive_numbers(cfg: Mapping[str, Any]) -> dict[str, float]:
     """``intuitive_2n_gq`` and ``intuitive_2n_asb12_gq`` (N): the two fixed 2N designs in a scenario."""
-    grasp = config.grasp_of(cfg)
-    post = config.postures_of(cfg)
+    grasp = GraspModel.of(cfg)
+    post = hand_geometry(cfg)
     sums = {f: cfg[f"tension_sum_{f}"] for f in config.FINGERS}
     out = {}
     for key, variant in (("intuitive_2n_gq", "ijrr"), ("intuitive_2n_asb12_gq", "asb12")):
         q, _, _ = robot.hand_quality(robot.intuitive_2n("index", variant, total=sums["index"]),
-                                     robot.intuitive_2n("thumb", variant, total=sums["thumb"]), **post, **grasp)
+                                     robot.intuitive_2n("thumb", variant, total=sums["thumb"]), **post,
+                                     grasp_model=grasp)
         out[key] = float(q.value)
     return out
 
@@ -546,14 +548,14 @@ def _json_clean(obj: Any) -> Any:
 
 def design_volumes(design: Mapping[str, Any], cfg: Mapping[str, Any]) -> dict[str, float]:
     """FFS volumes (N³) of both fingers of a stored hand-design record."""
-    post = config.postures_of(cfg)
+    post = hand_geometry(cfg)
     out = {}
     for f in config.FINGERS:
         r = design[f]
         d = robot.FingerDesign(f, structure.signs_from_string(r["signs"]), np.asarray(r["centres"], float),
                                np.asarray(r["tensions"], float))
         out[f] = float(robot.finger_forceset(d, posture=post[f"{f}_posture"],
-                                             **config.contact_of(post, f)).volume)
+                                             contact=post[f"{f}_contact"]).volume)
     return out
 
 

@@ -19,10 +19,11 @@ from handgrasp.forceset import ForceSet
 from handgrasp.friction import friction_pyramid
 from handgrasp.grasp import finger_contact_vertices
 from handgrasp.quality import GraspQuality, grasp_quality
+from handgrasp.settings import GraspModel
 
 REL = 1e-9
 FIELDS = ("value", "ball_radius", "characteristic_length", "volume")
-SETTINGS = ("mu", "torsion_ratio", "cone_sides", "cone", "object_radius")
+SETTINGS = ("mu", "torsion_ratio", "cone_sides", "cone", "ball_radius")
 
 
 def _designs(n_per_class, seed):
@@ -60,26 +61,26 @@ def human_pair():
     return human.index_forceset(), human.thumb_forceset()
 
 
-def _wrench_vertices(fs, role, kw):
-    mu, tr = kw.get("mu", 0.5), kw.get("torsion_ratio", 7.0)
-    K, cone, r = kw.get("cone_sides", 8), kw.get("cone", "inscribed"), kw.get("ball_radius", 0.03)
-    cst = quality.pinch_constants(float(mu), float(tr), K, cone, float(r))
-    _, s4 = finger_contact_vertices(fs, friction_pyramid(mu, K, cone), mu / tr)
+def _wrench_vertices(fs, role, model):
+    cst = quality.pinch_constants(model)
+    _, s4 = finger_contact_vertices(fs, friction_pyramid(model), model.mu / model.torsion_ratio)
     return s4 @ cst[role]["GT"]
 
 
-def assert_same(pairs, got, kw=None, check_direction=True):
+def assert_same(pairs, got, model=None, check_direction=True):
     """Every batch result equals grasp_quality on its pair (1e-9 relative; reasons identical)."""
-    kw = kw or {}
+    model = model or GraspModel.of()
     assert isinstance(got, list) and len(got) == len(pairs)
     worst = 0.0
     for n, ((a, b), g) in enumerate(zip(pairs, got)):
-        q = grasp_quality(a, b, **kw)
+        q = grasp_quality(a, b, model)
         assert isinstance(g, GraspQuality)
         assert g.degenerate == q.degenerate, n
         assert g.method == "fast" and g.qhull_options is None
+        assert isinstance(g.grasp_model, GraspModel) and g.grasp_model == q.grasp_model == model
         for f in SETTINGS:
-            assert getattr(g, f) == getattr(q, f) and type(getattr(g, f)) is type(getattr(q, f))
+            x, y = getattr(q.grasp_model, f), getattr(g.grasp_model, f)
+            assert y == x and type(y) is type(x)
         for f in FIELDS:
             x, y = getattr(q, f), getattr(g, f)
             assert isinstance(y, float)
@@ -98,7 +99,7 @@ def assert_same(pairs, got, kw=None, check_direction=True):
             u = g.weakest_direction
             assert u.shape == (6,) and abs(np.linalg.norm(u) - 1.0) <= 1e-12
             if abs(u @ q.weakest_direction) < 1 - 1e-9:
-                h = sum(np.max(_wrench_vertices(fs, role, kw) @ u) for role, fs in ((1, a), (2, b)))
+                h = sum(np.max(_wrench_vertices(fs, role, model) @ u) for role, fs in ((1, a), (2, b)))
                 assert abs(h - q.ball_radius) <= REL * q.ball_radius, n
     return worst
 
@@ -108,10 +109,10 @@ def assert_same(pairs, got, kw=None, check_direction=True):
 @pytest.mark.parametrize("K", [4, 8, 16])
 @pytest.mark.parametrize("cone", ["inscribed", "circumscribed"])
 def test_random_designs_all_classes(designs, K, cone):
-    kw = dict(cone_sides=K, cone=cone)
-    got = B.grasp_quality_batch(designs, **kw)
+    model = GraspModel.of(cone_sides=K, cone=cone)
+    got = B.grasp_quality_batch(designs, model)
     assert all(g.degenerate is None for g in got)
-    assert_same(designs, got, kw)
+    assert_same(designs, got, model)
 
 
 # Strong torsion (small torsion_ratio) moves the weakest wrench onto the x-only facets, cases (a)
@@ -120,8 +121,8 @@ def test_random_designs_all_classes(designs, K, cone):
                                 dict(ball_radius=0.05, cone_sides=6), dict(cone_sides=5, cone="circumscribed"),
                                 dict(torsion_ratio=0.5), dict(mu=0.1, torsion_ratio=0.05)])
 def test_other_grasp_models(designs, kw):
-    sub = designs[::4]
-    assert_same(sub, B.grasp_quality_batch(sub, **kw), kw)
+    sub, model = designs[::4], GraspModel.of(**kw)
+    assert_same(sub, B.grasp_quality_batch(sub, model), model)
 
 
 @pytest.mark.parametrize("small", [0, 2])
@@ -151,15 +152,15 @@ def test_qhull_s3_path_agrees_too(designs, monkeypatch):
     """With S3 from Qhull for every finger (contact_hull, as grasp_quality) the batch agrees as well."""
     monkeypatch.setattr(B, "_QHULL_FREE_S3", False)
     sub = designs[::3]
-    for kw in (dict(), dict(cone_sides=16, cone="circumscribed")):
-        assert_same(sub, B.grasp_quality_batch(sub, **kw), kw)
+    for model in (GraspModel.of(), GraspModel.of(cone_sides=16, cone="circumscribed")):
+        assert_same(sub, B.grasp_quality_batch(sub, model), model)
 
 
 @pytest.mark.parametrize("K,cone,mu", [(8, "inscribed", 0.5), (3, "circumscribed", 0.5), (16, "inscribed", 1.5)])
 def test_qhull_free_contact_sets_equal_contact_hull(designs, human_pair, K, cone, mu):
     """s3batch.contact_sets: the same polytope as grasp.contact_hull (vertices, volume, closed surface)."""
     fingers = [f for p in designs[:60] for f in p] + list(human_pair)
-    pyr = friction_pyramid(mu, K, cone)
+    pyr = friction_pyramid(GraspModel.of(mu=mu, cone_sides=K, cone=cone))
     hs = np.hstack([pyr.normals, np.zeros((K, 1))])
     got = s3batch.contact_sets(fingers, pyr)
     assert sum(g is not None for g in got) >= 0.7 * len(fingers)  # the vectorised path is used
@@ -208,7 +209,7 @@ def test_rows_equal_up_to_round_off_keep_their_facet(designs):
     Found across BLAS kernels: on one CPU such a pair of rows "dominated" each other within the
     tolerance, both were dropped, and S3 (so the grasp quality) came out too large by up to 21 %.
     """
-    pyr = friction_pyramid(0.5, 8, "inscribed")
+    pyr = friction_pyramid(GraspModel.of(mu=0.5, cone_sides=8, cone="inscribed"))
     hs = np.hstack([pyr.normals, np.zeros((8, 1))])
     fingers = [_split_duplicates(f) for p in designs[:40] for f in p]
     got = s3batch.contact_sets(fingers, pyr)
@@ -221,7 +222,7 @@ def test_rows_equal_up_to_round_off_keep_their_facet(designs):
 
 def test_a_wrongly_dropped_row_sends_the_finger_to_qhull(designs, monkeypatch):
     """The containment certificate: with a needed row pruned, S3 is never wrong, only left to Qhull."""
-    pyr = friction_pyramid(0.5, 8, "inscribed")
+    pyr = friction_pyramid(GraspModel.of(mu=0.5, cone_sides=8, cone="inscribed"))
     hs = np.hstack([pyr.normals, np.zeros((8, 1))])
     gen = np.asarray(pyr.generators, float)
     caught = 0
@@ -293,9 +294,9 @@ def test_degenerate_pairs_mixed_with_regular_ones(human_pair, designs):
                                        (dict(torsion_ratio=math.inf), "torsion_ratio = inf"),
                                        (dict(mu=1e-11), "index contact force set FFS ∩ cone has empty interior")])
 def test_degenerate_settings(human_pair, designs, kw, reason):
-    pairs = [human_pair, designs[2]]
-    got = B.grasp_quality_batch(pairs, **kw)
-    assert_same(pairs, got, kw)
+    pairs, model = [human_pair, designs[2]], GraspModel.of(**kw)
+    got = B.grasp_quality_batch(pairs, model)
+    assert_same(pairs, got, model)
     assert all(g.degenerate is not None and g.degenerate.startswith(reason) for g in got)
 
 
@@ -326,9 +327,9 @@ def test_thumb_contact_set_without_interior(human_pair, designs, monkeypatch):
 def test_qhull_failure_raises_like_grasp_quality(human_pair):
     """Where grasp_quality raises (Qhull on a hopelessly thin cone), the batch raises the same error."""
     with pytest.raises(Exception) as ref:
-        grasp_quality(*human_pair, mu=1e-16)
+        grasp_quality(*human_pair, GraspModel.of(mu=1e-16))
     with pytest.raises(type(ref.value)):
-        B.grasp_quality_batch([human_pair], mu=1e-16)
+        B.grasp_quality_batch([human_pair], GraspModel.of(mu=1e-16))
 
 
 # ------------------------------------------------------------------ API and bad input
@@ -351,11 +352,15 @@ def test_accepts_any_iterable_of_tuples_or_lists(human_pair):
     dict(torsion_ratio=0.0), dict(torsion_ratio=math.nan),
 ])
 def test_bad_settings_same_message_as_grasp_quality(human_pair, kw):
+    (word,) = kw
+    with pytest.raises(ParameterError, match=rf"^parameter '{word}' = .* is not allowed: expected "):
+        GraspModel.of(**kw)  # a bad setting cannot make a grasp model for the batch
+    # what is not a grasp model is refused with grasp_quality's message, even for an empty batch
     with pytest.raises(ParameterError) as ref:
-        grasp_quality(*human_pair, **kw)
-    for pairs in ([human_pair], []):  # settings are checked even for an empty batch
-        with pytest.raises(ParameterError) as got:
-            B.grasp_quality_batch(pairs, **kw)
+        grasp_quality(*human_pair, kw)
+    for pairs in ([human_pair], []):
+        with pytest.raises(ParameterError, match=r"^grasp_model must be a handgrasp.GraspModel") as got:
+            B.grasp_quality_batch(pairs, kw)
         assert str(got.value) == str(ref.value)
 
 
@@ -389,7 +394,7 @@ def test_a_batch_whose_fingers_all_go_to_qhull_has_no_candidate_rows(designs):
     Found in a band seed of the other template reading at the Fig. 2 posture: a step-2 iteration
     whose only moving finger had more candidate rows than the vectorised path takes.
     """
-    pyr = friction_pyramid(0.5, 8, "inscribed")
+    pyr = friction_pyramid(GraspModel.of(mu=0.5, cone_sides=8, cone="inscribed"))
     fs = designs[0][0]
     k = np.arange(4000) + 0.5
     z = 1 - 2 * k / 4000

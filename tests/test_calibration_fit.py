@@ -16,6 +16,7 @@ import pytest
 from handgrasp import best_designs, config, faults, summary
 from handgrasp.calibration import calibration_numbers, draw_sample, evaluate, fit, objective, report, spec
 from handgrasp.paths import DATA_DIR, PARAMS_DIR
+from handgrasp.settings import GraspModel, hand_geometry
 
 TEST = config.load("test")
 
@@ -30,10 +31,10 @@ def test_the_calibration_numbers_are_the_studys_monte_carlo_numbers():
     from handgrasp import montecarlo
     sample = draw_sample(TEST)
     got = calibration_numbers(TEST, sample)
-    keys = config.GRASP_KEYS + config.CONTACT_KEYS + ("terminations", "null_test", "tension_sum_index",
-                                                      "tension_sum_thumb", "miv_floor_index", "miv_floor_thumb")
+    keys = ("terminations", "null_test", "tension_sum_index", "tension_sum_thumb", "miv_floor_index",
+            "miv_floor_thumb")
     mc = montecarlo.run_monte_carlo(n_per_class=TEST["n_per_class"], seed=TEST["seed"], workers=1, progress=False,
-                                    index_posture=TEST.posture("index"), thumb_posture=TEST.posture("thumb"),
+                                    **hand_geometry(TEST), grasp_model=GraspModel.of(TEST),
                                     **{k: TEST[k] for k in keys})
     want = summary.monte_carlo_numbers(mc, human_gq=got["human_gq"])
     assert want == {k: got[k] for k in want}

@@ -19,6 +19,7 @@ from PIL import Image
 from handgrasp import cli, config, design, human, kinematics, published, robot, structure
 from handgrasp.errors import DesignFileError, HandgraspError
 from handgrasp.paths import ROOT
+from handgrasp.settings import GraspModel
 
 DESIGNS = ROOT / "designs"
 FIG9 = ("fig9_result1", "fig9_result2")
@@ -159,7 +160,7 @@ def test_omitted_fields_default_to_the_paper_and_shadow_hand(tmp_path):
            "thumb": {"signs": structure.signs_to_string(robot.intuitive_2n("thumb").signs),
                      "tensions_N": [47.8] * 10}}
     d = design.load_design(_write(tmp_path, raw, "short.yaml"))
-    assert d.name == "short" and d.grasp == config.PAPER.grasp
+    assert d.name == "short" and d.grasp == GraspModel.of(config.PAPER)
     np.testing.assert_array_equal(d.index.links_m, kinematics.LINK_AFTER_JOINT["index"])
     np.testing.assert_array_equal(d.thumb.joint_diameters_mm, robot.joint_diameters("thumb"))
     full = design.evaluate(design.load_design(DESIGNS / "intuitive_2n.yaml"))
@@ -425,7 +426,7 @@ def test_numbers_are_read_as_yaml_1_2_numbers(tmp_path):
     text = text.replace("torsion_ratio: 7.0 ", "torsion_ratio: +7 ")
     assert "mu: 5e-1" in text and "ball_radius: 3e-2" in text and "torsion_ratio: +7" in text
     d = design.load_design(_write(tmp_path, text))
-    assert (d.grasp["mu"], d.grasp["ball_radius"], d.grasp["torsion_ratio"]) == (0.5, 0.03, 7.0)
+    assert (d.grasp.mu, d.grasp.ball_radius, d.grasp.torsion_ratio) == (0.5, 0.03, 7.0)
     assert design.evaluate(d)["grasp_quality"] == design.evaluate(design.load_design(DESIGNS / "human.yaml"))[
         "grasp_quality"]
     robot_text = (DESIGNS / "intuitive_2n.yaml").read_text().replace("tensions_N: [95.5, ", "tensions_N: [9.55e1, ")

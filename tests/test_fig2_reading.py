@@ -21,6 +21,7 @@ import yaml
 from handgrasp import config, datafiles, kinematics
 from handgrasp.errors import DataFileError
 from handgrasp.paths import DATA_DIR, PARAMS_DIR
+from handgrasp.settings import ContactGeometry, hand_geometry
 
 FILE = "fig2_posture.csv"
 DEFAULT = PARAMS_DIR / "paper.yaml"
@@ -195,8 +196,8 @@ def _redraw_residual(table: pd.DataFrame, finger: str) -> tuple[float, float]:
     direction to the ball centre.
     """
     r = _reading(table, finger)
-    chain = kinematics.forward_kinematics(finger, r["posture"], contact_position=r["contact_position"],
-                                          contact_tilt_deg=r["contact_tilt_deg"])
+    chain = kinematics.forward_kinematics(finger, r["posture"], contact=ContactGeometry(
+        finger, r["contact_position"], r["contact_tilt_deg"]))
     model = np.vstack([chain.points[:-1], chain.tip])  # joints of the drawn links, then the contact
     names = CHAINS[finger][0][-4:]
     P = _points(table)
@@ -248,9 +249,8 @@ def test_the_reading_and_its_intervals_are_inside_the_shadow_joint_limits():
     for finger in ("index", "thumb"):
         r = _reading(table, finger)
         kinematics.check_posture(finger, r["posture"])
-        kinematics.check_contact(finger, r["contact_position"], r["contact_tilt_deg"])
-        kinematics.contact_jacobian(finger, r["posture"], contact_position=r["contact_position"],
-                                    contact_tilt_deg=r["contact_tilt_deg"])  # not singular
+        contact = ContactGeometry(finger, r["contact_position"], r["contact_tilt_deg"])  # validated: in range
+        kinematics.contact_jacobian(finger, r["posture"], contact=contact)  # not singular
         for key, (lo, hi) in zip(config.POSTURE_KEYS[finger], kinematics.JOINT_LIMITS[finger]):
             if table.loc[key, "kind"] == "angle":
                 assert lo <= table.loc[key, "low"] and table.loc[key, "high"] <= hi, key
@@ -292,7 +292,7 @@ def test_the_default_scenario_is_the_reading():
     table, _ = _load()
     assert _default_mismatches(table, default) == []
     for finger in ("index", "thumb"):
-        kinematics.check_posture(finger, config.postures_of(default)[f"{finger}_posture"])
+        kinematics.check_posture(finger, hand_geometry(default)[f"{finger}_posture"])
 
 
 def test_the_default_check_catches_a_departure_from_the_reading():

@@ -9,13 +9,15 @@ from scipy.spatial import ConvexHull
 from handgrasp.forceset import ForceSet
 from handgrasp.friction import friction_pyramid
 from handgrasp.grasp import NORMAL, contact_force_set, soft_contact_vertices
+from handgrasp.settings import GraspModel
 
 
 @pytest.mark.parametrize("K", [3, 4, 5, 8, 13, 64])
 @pytest.mark.parametrize("kind", ["inscribed", "circumscribed"])
 def test_generators_lie_on_facets(K, kind):
     """Every edge generator lies on exactly two facets, and inside all others."""
-    p = friction_pyramid(0.5, K, kind)
+    p = friction_pyramid(GraspModel.of(mu=0.5, cone_sides=K, cone=kind))
+    assert (p.mu, p.cone_sides, p.cone) == (0.5, K, kind)
     vals = p.generators @ p.normals.T  # (K edges, K facets)
     on = np.abs(vals) < 1e-12
     assert (on.sum(axis=1) == 2).all()
@@ -28,9 +30,9 @@ def test_generators_lie_on_facets(K, kind):
 def test_inscribed_and_circumscribed_radii(K):
     """Inscribed: edges on the circle |t| = mu; circumscribed: facets tangent to it."""
     mu = 0.7
-    ins = friction_pyramid(mu, K, "inscribed")
+    ins = friction_pyramid(GraspModel.of(mu=mu, cone_sides=K, cone="inscribed"))
     assert np.allclose(np.linalg.norm(ins.generators[:, 1:], axis=1), mu)
-    cir = friction_pyramid(mu, K, "circumscribed")
+    cir = friction_pyramid(GraspModel.of(mu=mu, cone_sides=K, cone="circumscribed"))
     # distance from the axis to facet k at unit normal force = mu (tangency)
     a = cir.normals
     tang = a[:, 1:] / np.linalg.norm(a[:, 1:], axis=1, keepdims=True)
@@ -41,7 +43,7 @@ def test_inscribed_and_circumscribed_radii(K):
 
 def test_first_edge_along_proximal_axis():
     """Convention: one edge generator along the contact frame z (proximal, object +X)."""
-    p = friction_pyramid(0.5, 7)
+    p = friction_pyramid(GraspModel.of(mu=0.5, cone_sides=7))
     assert np.allclose(p.generators[0], [1.0, 0.0, 0.5])
 
 
@@ -61,7 +63,7 @@ def test_symmetric_pyramid_volume():
             base = (K / 2 * R ** 2 * np.sin(2 * np.pi / K)) if kind == "inscribed" \
                 else K * R ** 2 * np.tan(np.pi / K)
             s3 = contact_force_set(box.normals, box.offsets, 0.5 * box.miv * NORMAL,
-                                   friction_pyramid(mu, K, kind))
+                                   friction_pyramid(GraspModel.of(mu=mu, cone_sides=K, cone=kind)))
             assert ConvexHull(s3).volume == pytest.approx(H * base / 3, rel=1e-12)
             assert len(s3) == K + 1  # apex + K base corners
             assert np.isclose(np.linalg.norm(s3, axis=1).min(), 0.0)
@@ -82,4 +84,4 @@ def test_s4_vertices():
 ])
 def test_bad_input(mu, K, kind, word):
     with pytest.raises(ValueError, match=rf"^parameter '{word}' = .* is not allowed: expected "):
-        friction_pyramid(mu, K, kind)
+        friction_pyramid(GraspModel.of(mu=mu, cone_sides=K, cone=kind))

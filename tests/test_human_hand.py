@@ -11,6 +11,7 @@ import pytest
 
 from handgrasp import assumptions, cli, grasp, human
 from handgrasp.paths import ROOT
+from handgrasp.settings import GraspModel
 
 
 @pytest.fixture(scope="module")
@@ -52,11 +53,11 @@ def test_human_grasp_quality_in_band(numbers):
 
 
 def test_circumscribed_cone_and_torsion_readings():
-    q = human.human_hand_numbers(cone="circumscribed")
+    q = human.human_hand_numbers(GraspModel.of(cone="circumscribed"))
     assert q["characteristic_length"] == pytest.approx(19.154, abs=0.001)
     tr = assumptions.torsion_readings().set_index("reading")["torsion_ratio"]
     assert list(tr) == pytest.approx([7.0, 210.0, 21.0, 12.0])
-    gq = [human.human_hand_numbers(torsion_ratio=t)["grasp_quality"] for t in tr.iloc[1:]]
+    gq = [human.human_hand_numbers(GraspModel.of(torsion_ratio=t))["grasp_quality"] for t in tr.iloc[1:]]
     # values of an independent implementation of the four readings (the book's methods-torsion table)
     assert gq == pytest.approx([10.68, 16.96, 19.59], abs=0.01)
 

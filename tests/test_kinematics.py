@@ -5,6 +5,7 @@ import pytest
 
 from handgrasp import kinematics as K
 from handgrasp.errors import ParameterError, PostureError
+from handgrasp.settings import ContactGeometry
 
 
 @pytest.mark.parametrize("finger", K.FINGERS)
@@ -33,7 +34,7 @@ def test_jacobian_matches_finite_differences(finger):
 
 def test_index_flexion_moves_tip_palmar_and_distal_joint_radius():
     # the cadaver posture with the contact at the tip, normal perpendicular (params/cadaver.yaml)
-    J = K.contact_jacobian("index", [0.0, 45.0, 45.0, 10.0], contact_position=1.0, contact_tilt_deg=0.0)
+    J = K.contact_jacobian("index", [0.0, 45.0, 45.0, 10.0], contact=ContactGeometry("index", 1.0, 0.0))
     # DIP flexion: tip moves along the palmar normal by the distal link length (26 mm).
     assert np.allclose(J[:, 3], [0.026, 0.0, 0.0])
     # Every flexion column has a positive palmar component in this flexed posture.

@@ -18,6 +18,7 @@ from handgrasp import config, mcmc, montecarlo, robot, structure, study
 from handgrasp.errors import ParameterError
 from handgrasp.forceset import ForceSet, forcesets_from_basis
 from handgrasp.quality import grasp_quality
+from handgrasp.settings import hand_geometry
 from handgrasp.study import chains
 from handgrasp.study.schema import FINGER_CODE, STREAMS
 
@@ -133,7 +134,7 @@ def test_bad_chain_length_is_named():
 
 def _random_fingers(n: int, seed: int = 3, spread: float = 0.15):
     rng = np.random.default_rng(seed)
-    post = config.postures_of(TEST)
+    post = hand_geometry(TEST)
     out = []
     for k in range(n):
         finger = ("index", "thumb")[k % 2]
@@ -142,7 +143,7 @@ def _random_fingers(n: int, seed: int = 3, spread: float = 0.15):
         signs, _ = montecarlo.draw_admissible(T, rng)
         d = robot.FingerDesign.equal_tensions(finger, signs, total=TEST[f"tension_sum_{finger}"])
         d = d.replace(centres=np.clip(rng.normal(0.0, spread, N), -1, 1))
-        out.append((finger, d, post[f"{finger}_posture"], config.contact_of(post, finger)))
+        out.append((finger, d, post[f"{finger}_posture"], post[f"{finger}_contact"]))
     return out
 
 
@@ -152,9 +153,9 @@ def test_batched_force_sets_are_the_single_ones_bit_for_bit(spread):
     for finger in ("index", "thumb"):
         mine = [f for f in fingers if f[0] == finger]
         post, contact = mine[0][2], mine[0][3]
-        many = robot.finger_forcesets([d for _, d, _, _ in mine], posture=post, **contact)
+        many = robot.finger_forcesets([d for _, d, _, _ in mine], posture=post, contact=contact)
         for (_, d, _, _), b in zip(mine, many):
-            a = robot.finger_forceset(d, posture=post, **contact)
+            a = robot.finger_forceset(d, posture=post, contact=contact)
             assert a.miv == b.miv and a.degenerate == b.degenerate
             np.testing.assert_array_equal(a.normals, b.normals)
             np.testing.assert_array_equal(a.offsets, b.offsets)
@@ -190,7 +191,7 @@ def test_fast_replace_validates_the_changed_field():
 
 def _per_chain_step(cfg, hands, field, stage):
     """Steps 1/2 the one-at-a-time way: one run_chain per finger, one grasp_quality call per proposal."""
-    post, settings = chains.postures(cfg), chains.grasp(cfg)
+    post, model = chains.postures(cfg), chains.grasp(cfg)
     n_iter = cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"]
     out = []
     for h in hands:
@@ -198,14 +199,14 @@ def _per_chain_step(cfg, hands, field, stage):
         for finger in cfg["finger_order"].split(","):
             other = "thumb" if finger == "index" else "index"
             other_fs = robot.finger_forceset(chains.finger_design(hand, other), posture=post[f"{other}_posture"],
-                                             **config.contact_of(post, other))
+                                             contact=post[f"{other}_contact"])
             moving = chains.finger_design(hand, finger)
 
             def objective(x, finger=finger, moving=moving, other_fs=other_fs):
                 fs = robot.finger_forceset(moving.replace(**{field: x}), posture=post[f"{finger}_posture"],
-                                           **config.contact_of(post, finger))
+                                           contact=post[f"{finger}_contact"])
                 fi, ft = (fs, other_fs) if finger == "index" else (other_fs, fs)
-                return mcmc.Evaluation(float(grasp_quality(fi, ft, **settings).value), float(fi.miv), float(ft.miv))
+                return mcmc.Evaluation(float(grasp_quality(fi, ft, model).value), float(fi.miv), float(ft.miv))
 
             rng = np.random.default_rng(np.random.SeedSequence(cfg["seed"], spawn_key=(
                 STREAMS[stage], h["design"], FINGER_CODE[finger])))

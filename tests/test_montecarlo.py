@@ -7,6 +7,7 @@ from handgrasp import montecarlo as MC
 from handgrasp import robot
 from handgrasp import structure as S
 from handgrasp.errors import ParameterError, PostureError
+from handgrasp.settings import GraspModel
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +67,11 @@ def test_bad_arguments():
     with pytest.raises(ParameterError, match="unknown"):
         MC.run_monte_carlo(n_per_class=1, friction=0.3)
     with pytest.raises(ParameterError, match="mu"):
-        MC.run_monte_carlo(n_per_class=1, mu=-1.0)
+        MC.run_monte_carlo(n_per_class=1, grasp_model=GraspModel.of(mu=-1.0))
+    with pytest.raises(ParameterError, match=r"unknown Monte Carlo parameter\(s\) \['mu'\]"):
+        MC.run_monte_carlo(n_per_class=1, mu=0.5)  # the grasp model is one object, not keywords
+    with pytest.raises(ParameterError, match="grasp_model must be a handgrasp.GraspModel"):
+        MC.run_monte_carlo(n_per_class=1, grasp_model={"mu": 0.5})
     with pytest.raises(ParameterError, match="n_per_class"):
         MC.run_monte_carlo(n_per_class=0)
     with pytest.raises(PostureError):

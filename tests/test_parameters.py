@@ -147,11 +147,12 @@ def test_overrides_and_files_agree(tmp_path: Path):
 
 def test_the_api_uses_the_same_rules():
     from handgrasp import friction, human
+    from handgrasp.settings import GraspModel
 
     with pytest.raises(ParameterError, match=r"'cone_sides' = 5000 .*\[3, 512\]"):
-        friction.friction_pyramid(0.5, 5000)
+        friction.friction_pyramid(GraspModel.of(mu=0.5, cone_sides=5000))
     with pytest.raises(ParameterError, match=r"'mu'"):
-        human.human_hand_numbers(mu=-1.0)
+        human.human_hand_numbers(GraspModel.of(mu=-1.0))
     for bad in (1 + 0j, "0.5", True, float("nan")):
         with pytest.raises(ParameterError):
             config.check("mu", bad)

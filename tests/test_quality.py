@@ -17,6 +17,7 @@ from handgrasp.forceset import ForceSet
 from handgrasp.friction import friction_pyramid
 from handgrasp.grasp import finger_contact_vertices, grasp_map, pinch_contacts
 from handgrasp.quality import GraspQuality, grasp_quality
+from handgrasp.settings import GraspModel
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def rot_x(theta):
                                            (8, "circumscribed", 19.1542, 5e-5),
                                            (32, "inscribed", 18.927, 5e-4)])
 def test_human_grasp_quality(human, K, cone, cl, tol):
-    q = grasp_quality(*human, cone_sides=K, cone=cone)
+    q = grasp_quality(*human, GraspModel.of(cone_sides=K, cone=cone))
     assert q.degenerate is None and q.method == "fast" and q.qhull_options is None
     assert q.ball_radius == pytest.approx(4.4861, abs=5e-5)  # independent of K
     assert q.characteristic_length == pytest.approx(cl, abs=tol)
@@ -52,7 +53,7 @@ def test_human_torsion_readings(human):
     mu7 = 0.5 / 7
     for lam_gamma, rb, cl in [(mu7, 4.486, 18.561), (mu7 * 1e-3 / 0.03, 0.150, 10.53),
                               (mu7 * 1e-2 / 0.03, 1.500, 15.46), (2.5e-3 * 0.5 / 0.03, 2.622, 16.97)]:
-        q = grasp_quality(*human, torsion_ratio=0.5 / lam_gamma)
+        q = grasp_quality(*human, GraspModel.of(torsion_ratio=0.5 / lam_gamma))
         assert q.ball_radius == pytest.approx(rb, abs=2e-3)
         assert q.characteristic_length == pytest.approx(cl, abs=0.01)
 
@@ -69,8 +70,8 @@ def test_gws_contains_both_finger_wrench_sets(human):
     """GWS = W_index ⊕ W_thumb ⊇ W_i (0 ∈ W_j): every finger wrench satisfies u.w <= r_ball."""
     index, thumb = human
     for cone in ("inscribed", "circumscribed"):
-        q = grasp_quality(index, thumb, cone=cone)
-        pyr = friction_pyramid(0.5, 8, cone)
+        q = grasp_quality(index, thumb, GraspModel.of(cone=cone))
+        pyr = friction_pyramid(GraspModel.of(mu=0.5, cone_sides=8, cone=cone))
         for fs, contact in zip((index, thumb), pinch_contacts(0.03)):
             _, s4 = finger_contact_vertices(fs, pyr, 0.5 / 7)
             W = s4 @ grasp_map(contact, 0.03).T
@@ -102,15 +103,15 @@ def test_invariance_rotation_about_normal_and_ulnar_flip(case, finger):
     """
     (Ai, Ci), (At, Ct) = case
     base = {K: grasp_quality(ForceSet.from_basis(Ai, Ci), ForceSet.from_basis(At, Ct),
-                             cone_sides=K) for K in (6, 8)}
+                             GraspModel.of(cone_sides=K)) for K in (6, 8)}
     for K, M in [(8, rot_x(np.pi / 4)), (8, rot_x(3 * np.pi / 4)), (6, rot_x(np.pi / 3)),
                  (8, np.diag([1.0, -1.0, 1.0])), (6, np.diag([1.0, -1.0, 1.0]) @ rot_x(np.pi / 3))]:
         if finger == "index":
             q = grasp_quality(ForceSet.from_basis(M @ Ai, Ci), ForceSet.from_basis(At, Ct),
-                              cone_sides=K)
+                              GraspModel.of(cone_sides=K))
         else:
             q = grasp_quality(ForceSet.from_basis(Ai, Ci), ForceSet.from_basis(M @ At, Ct),
-                              cone_sides=K)
+                              GraspModel.of(cone_sides=K))
         assert q.ball_radius == pytest.approx(base[K].ball_radius, rel=1e-9)
         assert q.characteristic_length == pytest.approx(base[K].characteristic_length, rel=1e-9)
         assert q.value == pytest.approx(base[K].value, rel=1e-9)
@@ -185,9 +186,10 @@ def test_adding_a_tendon_never_lowers_gq(B1, C1, B2, g):
 
 def test_more_cone_sides_inscribed_increase_volume(human):
     """Inscribed pyramids grow with K (for K doubling: the 2K-gon contains the K-gon)."""
-    v = [grasp_quality(*human, cone_sides=K).volume for K in (4, 8, 16, 32, 64)]
+    v = [grasp_quality(*human, GraspModel.of(cone_sides=K)).volume for K in (4, 8, 16, 32, 64)]
     assert all(b > a for a, b in zip(v, v[1:]))
-    w = [grasp_quality(*human, cone_sides=K, cone="circumscribed").volume for K in (4, 8, 16, 32, 64)]
+    w = [grasp_quality(*human, GraspModel.of(cone_sides=K, cone="circumscribed")).volume
+         for K in (4, 8, 16, 32, 64)]
     assert all(b < a for a, b in zip(w, w[1:]))
     assert v[-1] < w[-1]
 
@@ -208,7 +210,7 @@ def test_degenerate_cases(human, method):
     ]
     for kw, reason in cases:
         a, b = kw.pop("index"), kw.pop("thumb")
-        q = grasp_quality(a, b, method=method, **kw)
+        q = grasp_quality(a, b, GraspModel.of(**kw), method=method)
         assert q.degenerate is not None and q.degenerate.startswith(reason)
         assert q.ball_radius == 0.0 and q.characteristic_length == 0.0 and q.value == 0.0
         assert q.weakest_direction is None
@@ -236,7 +238,10 @@ def test_result_is_frozen(human):
 def test_bad_settings(human, kw, word):
     pattern = rf"^{word} " if word == "method" else rf"^parameter '{word}' = .* is not allowed: expected "
     with pytest.raises(ValueError, match=pattern):
-        grasp_quality(*human, **kw)
+        if word == "method":
+            grasp_quality(*human, **kw)
+        else:
+            grasp_quality(*human, GraspModel.of(**kw))
 
 
 def test_bad_finger_arguments(human):
@@ -256,7 +261,7 @@ def test_hull_free_envelopes_equal_qhull_projections(seed):
     from handgrasp.grasp import NORMAL, contact_hull, soft_contact_vertices
 
     rng = np.random.default_rng(seed)
-    cst = Q.pinch_constants(0.5, 7.0, 8 + 4 * (seed % 3), "inscribed", 0.03)
+    cst = Q.pinch_constants(GraspModel(0.5, 7.0, 8 + 4 * (seed % 3), "inscribed", 0.03))
     fs = [random_forceset(rng, 7, 1), random_forceset(rng, 8, 2)]
     data = {}
     for i, f in ((1, fs[0]), (2, fs[1])):

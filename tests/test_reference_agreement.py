@@ -20,6 +20,7 @@ from forcesets import human_bases
 
 from handgrasp.forceset import ForceSet
 from handgrasp.quality import grasp_quality
+from handgrasp.settings import GraspModel
 
 N_CASES = 50
 MAX_FALLBACKS = 5
@@ -46,10 +47,10 @@ def random_cases():
         # 5-7 tendons (the slice rows cost one tendon each) and K = 3..6 keep the oracle fast.
         index = random_forceset(rng, 5 + ki + int(rng.integers(0, 2)) * (ki == 0), ki)
         thumb = random_forceset(rng, 5 + kt + int(rng.integers(0, 2)) * (kt == 0), kt)
-        opts = dict(mu=float(rng.uniform(0.3, 1.0)), torsion_ratio=float(rng.uniform(3, 12)),
-                    cone_sides=int(rng.integers(3, 7)),
-                    cone=str(rng.choice(["inscribed", "circumscribed"])),
-                    ball_radius=float(rng.choice([0.02, 0.03, 0.05])))
+        opts = GraspModel.of(mu=float(rng.uniform(0.3, 1.0)), torsion_ratio=float(rng.uniform(3, 12)),
+                             cone_sides=int(rng.integers(3, 7)),
+                             cone=str(rng.choice(["inscribed", "circumscribed"])),
+                             ball_radius=float(rng.choice([0.02, 0.03, 0.05])))
         yield index, thumb, opts
 
 
@@ -58,10 +59,10 @@ def _rel(a, b):
 
 
 def _compare(index, thumb, opts):
-    fast = grasp_quality(index, thumb, method="fast", **opts)
+    fast = grasp_quality(index, thumb, opts, method="fast")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        ref = grasp_quality(index, thumb, method="reference", **opts)
+        ref = grasp_quality(index, thumb, opts, method="reference")
     assert fast.degenerate is None and ref.degenerate is None
     fallback = ref.qhull_options != "Qx Qt"
     # a fallback is never silent: recorded in the result and warned about
@@ -93,7 +94,7 @@ def test_fast_matches_reference_on_the_human_hand():
     """~45 s: the oracle builds a 6-D hull of ~7 000 pair sums."""
     Bi, Bt = human_bases()
     index, thumb = ForceSet.from_basis(Bi[:3], Bi[3:]), ForceSet.from_basis(Bt)
-    errs, fallback, fast, ref = _compare(index, thumb, dict(cone_sides=8))
+    errs, fallback, fast, ref = _compare(index, thumb, GraspModel.of(cone_sides=8))
     if fallback:
         pytest.fail(f"human reference needed a Qhull fallback ({ref.qhull_options})")
     assert max(errs) <= RTOL, errs

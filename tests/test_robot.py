@@ -6,12 +6,13 @@ import pytest
 from handgrasp import ForceSet, config, robot
 from handgrasp import structure as S
 from handgrasp.errors import InadmissibleError, ParameterError, PostureError
+from handgrasp.settings import hand_geometry
 
 # An admissible N+1 index pattern (the first of the 304 in enumeration order).
 FIG3 = np.array([[1, 1, -1, -1, -1], [0, 1, -1, 1, -1], [0, 0, 1, -1, -1], [0, 0, 0, 1, -1]])
 #: The cadaver posture with the contacts at the tips, normals perpendicular (params/cadaver.yaml): the
 #: geometry of the analytic cases below (J_v's last column is l_N n only with the contact at the tip).
-CADAVER = config.postures_of(config.load("cadaver"))
+CADAVER = hand_geometry(config.load("cadaver"))
 
 
 def test_intuitive_2n_reference_numbers():
@@ -92,8 +93,9 @@ def test_2n_designs_saturate_at_the_capped_friction_pyramid():
     """
     from handgrasp.friction import friction_pyramid
     from handgrasp.grasp import finger_contact_vertices
+    from handgrasp.settings import GraspModel
 
-    pyr = friction_pyramid(0.5, 8)
+    pyr = friction_pyramid(GraspModel.of(mu=0.5, cone_sides=8))
     designs = {"intuitive": (robot.intuitive_2n("index"), robot.intuitive_2n("thumb")),
                # Monte Carlo seed 2013, class 2N, design 75
                "random": (robot.FingerDesign.equal_tensions("index", S.signs_from_string(
@@ -105,7 +107,7 @@ def test_2n_designs_saturate_at_the_capped_friction_pyramid():
         q, mi, mt = robot.hand_quality(di, dt, **CADAVER)
         gq[name] = (q.value, mi, mt)
         for d, total, link in ((di, 764.0, 0.026), (dt, 478.0, 0.0275)):
-            fs = robot.finger_forceset(d, posture=CADAVER[f"{d.finger}_posture"], **config.contact_of(CADAVER, d.finger))
+            fs = robot.finger_forceset(d, posture=CADAVER[f"{d.finger}_posture"], contact=CADAVER[f"{d.finger}_contact"])
             s3, _ = finger_contact_vertices(fs, pyr, 0.5 / 7)
             cap = total / d.n_tendons * robot.joint_diameters(d.finger)[-1] / 2e3 / link
             assert np.allclose(s3[s3[:, 0] > 1e-9, 0], cap, rtol=1e-12)  # apex + 8 edges at the cap

@@ -16,6 +16,7 @@ from handgrasp import config, human, montecarlo, robot, structure
 from handgrasp.errors import ParameterError
 from handgrasp.forceset import FORCE_RANGE, ForceSet
 from handgrasp.quality import grasp_quality
+from handgrasp.settings import GraspModel
 
 
 def _pairs():
@@ -71,8 +72,8 @@ def test_every_force_result_scales_linearly_over_the_allowed_range(k, u):
 def test_the_torsion_axis_scales_the_volume_exactly(k, log_ratio):
     a, b = PAIRS[k]
     ratio = 10.0 ** log_ratio
-    ref = grasp_quality(a, b, torsion_ratio=7.0)
-    q = grasp_quality(a, b, torsion_ratio=ratio)
+    ref = grasp_quality(a, b, GraspModel.of(torsion_ratio=7.0))
+    q = grasp_quality(a, b, GraspModel.of(torsion_ratio=ratio))
     assert q.volume == pytest.approx(ref.volume * 7.0 / ratio, rel=1e-9)
     assert q.characteristic_length == pytest.approx(ref.characteristic_length * (7.0 / ratio) ** (1 / 6), rel=1e-9)
 
@@ -89,11 +90,11 @@ def test_forces_outside_the_range_are_refused_by_name(target):
 def test_torsion_ratios_outside_the_exact_range_are_refused(ratio):
     a, b = PAIRS[0]
     with pytest.raises(ParameterError, match="torsion_ratio"):
-        grasp_quality(a, b, torsion_ratio=ratio)
+        grasp_quality(a, b, GraspModel.of(torsion_ratio=ratio))
 
 
 def test_no_torsion_is_the_exact_degenerate_limit():
-    q = grasp_quality(*PAIRS[0], torsion_ratio=float("inf"))
+    q = grasp_quality(*PAIRS[0], GraspModel.of(torsion_ratio=float("inf")))
     assert q.value == 0.0 and q.degenerate
 
 
@@ -112,4 +113,4 @@ def test_complex_and_boolean_input_is_refused():
 
 def test_cone_sides_are_capped_in_the_api_as_in_the_cli():
     with pytest.raises(ParameterError, match=r"cone_sides.*\[3, 512\]"):
-        grasp_quality(*PAIRS[0], cone_sides=5000)
+        grasp_quality(*PAIRS[0], GraspModel.of(cone_sides=5000))

@@ -16,8 +16,9 @@ from typing import Any
 
 import pandas as pd
 
-from .. import config, human, montecarlo, robot, structure, summary
+from .. import human, montecarlo, robot, structure, summary
 from ..batch import grasp_quality_batch
+from ..settings import GraspModel, hand_geometry
 
 __all__ = ["Sample", "draw_sample", "calibration_numbers", "CHUNK"]
 
@@ -88,10 +89,10 @@ def calibration_numbers(cfg: Mapping[str, Any], sample: Sample, human_gq: float 
     PostureError
         A posture outside the joint limits or singular.
     """
-    grasp = config.grasp_of(cfg)
+    grasp = GraspModel.of(cfg)
     if human_gq is None:
-        human_gq = float(human.human_hand_numbers(**grasp)["grasp_quality"])
-    geometry = config.postures_of(cfg)
+        human_gq = float(human.human_hand_numbers(grasp)["grasp_quality"])
+    geometry = hand_geometry(cfg)
     gq: list[float] = []
     floors: list[bool] = []
     n = len(sample)
@@ -100,9 +101,9 @@ def calibration_numbers(cfg: Mapping[str, Any], sample: Sample, human_gq: float 
         for a in range(lo, hi, CHUNK):
             b = min(a + CHUNK, hi)
             sets = [robot.finger_forcesets(_designs(cfg, f, signs[a:b]), posture=geometry[f"{f}_posture"],
-                                           **config.contact_of(geometry, f))
+                                           contact=geometry[f"{f}_contact"])
                     for f, signs in (("index", sample.index_signs), ("thumb", sample.thumb_signs))]
-            gq.extend(float(q.value) for q in grasp_quality_batch(list(zip(*sets)), **grasp))
+            gq.extend(float(q.value) for q in grasp_quality_batch(list(zip(*sets)), grasp))
             floors.extend(bool(a.miv >= cfg["miv_floor_index"] and b.miv >= cfg["miv_floor_thumb"])
                           for a, b in zip(*sets))
     mc = pd.DataFrame({"class": sample.classes, "gq": gq, "floors_met": floors})

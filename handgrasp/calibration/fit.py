@@ -45,6 +45,7 @@ from ..executor import default_workers, map_ordered
 from ..params import Int, check_value
 from ..paths import PARAMS_DIR, RESULTS_DIR
 from ..provenance import canonical_json, record
+from ..settings import GraspModel
 from ..storage import atomic_write_text, ensure_writable_dir, read_json, write_json, write_table
 from ..study.runner import StudyLock
 from .evaluate import Sample, calibration_numbers, draw_sample
@@ -263,7 +264,7 @@ def run_fit(scenario: Any = "paper", out: Path | str | None = None, workers: int
             f"{len(names)} free inputs, {workers} worker(s)")
         ckpt = cache.Checkpoints(root, key, log=say)
         sample = draw_sample(cfg, workers=workers)
-        human_gq = float(human.human_hand_numbers(**config.grasp_of(cfg))["grasp_quality"])
+        human_gq = float(human.human_hand_numbers(GraspModel.of(cfg))["grasp_quality"])
         t0 = time.perf_counter()
         pop, J, history = _run(cfg, names, lo, hi, sample, human_gq, ckpt, workers, scheduler, say)
         b = int(np.argmin(J))

@@ -9,13 +9,13 @@ figure inputs all build on these types, so this module imports none of them.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from .. import robot
 from ..errors import DesignFileError
 from ..params import Real
+from ..settings import ContactGeometry, GraspModel
 
 __all__ = ["KINDS", "TOP_KEYS", "FINGER_KEYS", "FingerSpec", "Design"]
 
@@ -53,10 +53,9 @@ class FingerSpec:
         Signed moment arms (mm), from ``signs`` / diameters / centres or given directly.
     tensions_N : (m,) array
         Maximal tendon tensions F0 (N).
-    contact_position : float
-        Contact point along the distal link, fraction of its length (1 = its end).
-    contact_tilt_deg : float
-        Contact normal turned toward the tip (deg).
+    contact : ContactGeometry
+        Where the fingertip touches the ball: ``contact_position`` along the distal link (fraction
+        of its length, 1 = its end) and ``contact_tilt_deg`` (normal turned toward the tip, deg).
     signs : (N, m) int array or None
         Structure (sign) matrix as given; None when ``moment_arms_mm`` was given.
     centres : (N,) array or None
@@ -70,8 +69,7 @@ class FingerSpec:
     posture_deg: np.ndarray
     moment_arms_mm: np.ndarray
     tensions_N: np.ndarray
-    contact_position: float
-    contact_tilt_deg: float
+    contact: ContactGeometry
     signs: np.ndarray | None = None
     centres: np.ndarray | None = None
     joint_diameters_mm: np.ndarray | None = None
@@ -103,9 +101,9 @@ class Design:
     kind : {"robot", "human"}
     name : str
     description : str
-    grasp : dict
-        Grasp settings ``mu, torsion_ratio, cone_sides, cone, ball_radius`` (keywords of
-        :func:`handgrasp.grasp_quality`).
+    grasp : GraspModel
+        The grasp model (``mu, torsion_ratio, cone_sides, cone, ball_radius``) the design is scored
+        with (:func:`handgrasp.grasp_quality`).
     index, thumb : FingerSpec or None
         The fingers of a robot design; None for the human hand.
     source : str
@@ -115,7 +113,7 @@ class Design:
     kind: str
     name: str
     description: str
-    grasp: dict[str, Any]
+    grasp: GraspModel
     index: FingerSpec | None
     thumb: FingerSpec | None
     source: str

@@ -21,6 +21,7 @@ from .. import config, kinematics, robot, structure
 from ..errors import DesignFileError, HandgraspError
 from ..params import Choice, Real, Rule, Str
 from ..paths import DESIGNS_DIR
+from ..settings import ContactGeometry, GraspModel
 from ..yamlio import Span, Spans, YAMLInputError, kind_of, load_yaml
 from .format import (
     _ARM,
@@ -221,13 +222,13 @@ def parse_design(raw: Any, *, source: str = "<mapping>", default_name: str = "de
     return Design(kind, name, description, grasp, fingers["index"], fingers["thumb"], source)
 
 
-def _grasp(rd: _Reader, value: Any) -> dict[str, Any]:
+def _grasp(rd: _Reader, value: Any) -> GraspModel:
     section = rd.mapping({} if value is None else value, "grasp")
     rd.keys(section, "grasp", config.GRASP_KEYS)
-    out = dict(config.PAPER.grasp)
-    for key, v in section.items():
-        out[key] = rd.scalar(v, f"grasp.{key}", config.SPEC[key].rule, config.SPEC[key].unit)
-    return out
+    # each value checked here, so that the message names the file's field and what was written
+    given = {key: rd.scalar(v, f"grasp.{key}", config.SPEC[key].rule, config.SPEC[key].unit)
+             for key, v in section.items()}
+    return GraspModel.of(None, **given)
 
 
 def _sign_cell(c: Any) -> int | None:
@@ -367,14 +368,13 @@ def _finger(rd: _Reader, finger: str, value: Any) -> FingerSpec:
                                 "shrinks to 0 as |u| -> 1)")
     else:
         _admissible_or_fail(rd, arms, f"{f}.moment_arms_mm", "")
+    contact = ContactGeometry(f, contact_position, contact_tilt)
     try:
-        robot.finger_jacobian(f, posture, contact_position=contact_position, contact_tilt_deg=contact_tilt,
-                              links=links)
+        robot.finger_jacobian(f, posture, contact=contact, links=links)
     except HandgraspError as exc:  # singular or nearly singular posture for this geometry
         raise rd.fail(f"{f}.posture_deg", f"{exc} (posture, links_m and contact geometry together)") from None
     for a in (links, posture, arms, tensions, signs, centres, diameters):
         if a is not None:
             a.setflags(write=False)
     return FingerSpec(finger=f, links_m=links, posture_deg=posture, moment_arms_mm=arms, tensions_N=tensions,
-                      contact_position=float(contact_position), contact_tilt_deg=float(contact_tilt),
-                      signs=signs, centres=centres, joint_diameters_mm=diameters)
+                      contact=contact, signs=signs, centres=centres, joint_diameters_mm=diameters)

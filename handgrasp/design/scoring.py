@@ -31,13 +31,10 @@ def _robot_forceset(spec: FingerSpec) -> ForceSet:
     d = spec.robot_design()
     if d is not None:  # the library's own path, so equal designs give bit-identical numbers
         return robot.finger_forceset(d, diameters_mm=spec.joint_diameters_mm, posture=spec.posture_deg,
-                                     contact_position=spec.contact_position,
-                                     contact_tilt_deg=spec.contact_tilt_deg, links=spec.links_m)
-    # moment arms given directly: the same construction as robot.finger_forceset with R read from the file
-    _, P, Nl = robot.finger_jacobian(spec.finger, spec.posture_deg, contact_position=spec.contact_position,
-                                     contact_tilt_deg=spec.contact_tilt_deg, links=spec.links_m)
-    RF = (spec.moment_arms_mm / 1000.0) * spec.tensions_N[None, :]  # (N, m), N m per unit activation
-    return ForceSet.from_basis(P @ RF, Nl.T @ RF)
+                                     contact=spec.contact, links=spec.links_m)
+    # moment arms given directly: robot.finger_forceset's construction with R read from the file
+    return robot.arms_forceset(spec.finger, spec.moment_arms_mm / 1000.0, spec.tensions_N, posture=spec.posture_deg,
+                               contact=spec.contact, links=spec.links_m)
 
 
 def forcesets(design: Design) -> tuple[ForceSet, ForceSet]:
@@ -83,7 +80,7 @@ def describe_direction(direction: npt.ArrayLike | None) -> str:
 
 def _quality(design: Design) -> tuple[GraspQuality, ForceSet, ForceSet]:
     fi, ft = forcesets(design)
-    return grasp_quality(fi, ft, **design.grasp), fi, ft
+    return grasp_quality(fi, ft, design.grasp), fi, ft
 
 
 def evaluate(design: Design) -> dict[str, Any]:
@@ -130,7 +127,7 @@ def evaluate(design: Design) -> dict[str, Any]:
         "index_floor_met": bool(fi.miv >= floor_i), "thumb_floor_met": bool(ft.miv >= floor_t),
         "weakest_direction": wd, "weakest_direction_labels": list(WRENCH_LABELS),
         "weakest_direction_summary": describe_direction(wd),
-        "degenerate": q.degenerate, "grasp": dict(design.grasp),
+        "degenerate": q.degenerate, "grasp": design.grasp.as_dict(),
     }
     out["floors_met"] = out["index_floor_met"] and out["thumb_floor_met"]
     if design.kind == "robot":

@@ -5,7 +5,6 @@ Everything written reads back (:func:`~handgrasp.design.reading.parse_design`) t
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -13,6 +12,7 @@ import numpy.typing as npt
 
 from .. import config, robot
 from ..errors import DesignFileError
+from ..settings import ContactGeometry, GraspModel, resolve_contact, resolve_model
 from ..yamlio import dump_yaml
 from .format import Design
 from .reading import parse_design
@@ -21,10 +21,9 @@ __all__ = ["from_finger_designs", "to_mapping", "dump_design"]
 
 
 def from_finger_designs(index: robot.FingerDesign, thumb: robot.FingerDesign, *, name: str = "design",
-                        description: str = "", grasp: Mapping[str, Any] | None = None,
+                        description: str = "", grasp: GraspModel | None = None,
                         index_posture: npt.ArrayLike | None = None, thumb_posture: npt.ArrayLike | None = None,
-                        index_contact_position: float | None = None, index_contact_tilt_deg: float | None = None,
-                        thumb_contact_position: float | None = None, thumb_contact_tilt_deg: float | None = None
+                        index_contact: ContactGeometry | None = None, thumb_contact: ContactGeometry | None = None
                         ) -> Design:
     """A :class:`Design` of two :class:`handgrasp.robot.FingerDesign` (Shadow links, Table 1 diameters).
 
@@ -32,21 +31,20 @@ def from_finger_designs(index: robot.FingerDesign, thumb: robot.FingerDesign, *,
     ----------
     index, thumb : robot.FingerDesign
     name, description : str
-    grasp : mapping, optional
-        Grasp settings; the paper's for the rest.
+    grasp : GraspModel, optional
+        The grasp model; default the paper scenario's.
     index_posture, thumb_posture : (N,) array_like, optional
         Joint angles (deg); default the paper scenario's.
-    index_contact_position, index_contact_tilt_deg, thumb_contact_position, thumb_contact_tilt_deg : float, optional
-        Each finger's contact geometry (the keys of :func:`handgrasp.config.postures_of`); default the
-        paper scenario's.
+    index_contact, thumb_contact : ContactGeometry, optional
+        Each finger's contact geometry; default the paper scenario's. With the postures, the keys of
+        :func:`handgrasp.settings.hand_geometry`.
 
     Returns
     -------
     Design
         Validated like a file (:func:`parse_design`).
     """
-    contacts = {"index": (index_contact_position, index_contact_tilt_deg),
-                "thumb": (thumb_contact_position, thumb_contact_tilt_deg)}
+    contacts = {"index": resolve_contact("index", index_contact), "thumb": resolve_contact("thumb", thumb_contact)}
     fingers = {}
     for f, d, posture in (("index", index, index_posture), ("thumb", thumb, thumb_posture)):
         if not isinstance(d, robot.FingerDesign) or d.finger != f:
@@ -54,11 +52,9 @@ def from_finger_designs(index: robot.FingerDesign, thumb: robot.FingerDesign, *,
         fingers[f] = {
             "posture_deg": [float(a) for a in (config.posture(f) if posture is None else np.ravel(posture))],
             "signs": [" ".join({1: "+", -1: "-", 0: "0"}[int(v)] for v in row) for row in d.signs],
-            "centres": [float(u) for u in d.centres], "tensions_N": [float(t) for t in d.tensions]}
-        for key, value in zip(("contact_position", "contact_tilt_deg"), contacts[f]):
-            if value is not None:
-                fingers[f][key] = float(value)
-    raw: dict[str, Any] = {"kind": "robot", "name": name, "grasp": dict(grasp or {}), **fingers}
+            "centres": [float(u) for u in d.centres], "tensions_N": [float(t) for t in d.tensions],
+            "contact_position": contacts[f].contact_position, "contact_tilt_deg": contacts[f].contact_tilt_deg}
+    raw: dict[str, Any] = {"kind": "robot", "name": name, "grasp": resolve_model(grasp).as_dict(), **fingers}
     if description:
         raw["description"] = description
     return parse_design(raw, source=f"<design {name}>")
@@ -75,7 +71,7 @@ def to_mapping(design: Design) -> dict[str, Any]:
     out: dict[str, Any] = {"kind": design.kind, "name": design.name}
     if design.description:
         out["description"] = design.description
-    out["grasp"] = dict(design.grasp)
+    out["grasp"] = design.grasp.as_dict()
     if design.kind == "robot":
         for f in config.FINGERS:
             s = design.finger(f)
@@ -87,8 +83,8 @@ def to_mapping(design: Design) -> dict[str, Any]:
                 sec["centres"] = s.centres.tolist()
             else:
                 sec["moment_arms_mm"] = s.moment_arms_mm.tolist()
-            sec.update(tensions_N=s.tensions_N.tolist(), contact_position=s.contact_position,
-                       contact_tilt_deg=s.contact_tilt_deg)
+            sec.update(tensions_N=s.tensions_N.tolist(), contact_position=s.contact.contact_position,
+                       contact_tilt_deg=s.contact.contact_tilt_deg)
             out[f] = sec
     return out
 

@@ -33,6 +33,7 @@ from .. import config, robot
 from ..batch import grasp_quality_batch
 from ..errors import SearchError
 from ..mcmc import Evaluation
+from ..settings import GraspModel, hand_geometry
 from .space import Hand, feasible
 
 __all__ = ["KERNEL", "KERNELS", "evaluate_hands", "Budget", "BudgetExhaustedError", "KILL_ENV"]
@@ -47,15 +48,15 @@ KERNELS = ("per_hand", "batch")
 KILL_ENV = "HANDGRASP_SEARCH_KILL"
 
 
-def _settings(cfg: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    return config.postures_of(cfg), config.grasp_of(cfg)
+def _settings(cfg: Mapping[str, Any]) -> tuple[dict[str, Any], GraspModel]:
+    return hand_geometry(cfg), GraspModel.of(cfg)
 
 
 def _per_hand(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
     geometry, grasp = _settings(cfg)
     out = []
     for h in hands:
-        q, mi, mt = robot.hand_quality(h["index"], h["thumb"], **geometry, **grasp)
+        q, mi, mt = robot.hand_quality(h["index"], h["thumb"], **geometry, grasp_model=grasp)
         out.append(Evaluation(float(q.value), float(mi), float(mt)))
     return out
 
@@ -70,11 +71,11 @@ def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
         # object, whose per-finger work the kernel then does once
         if id(d) not in sets:
             sets[id(d)] = robot.finger_forceset(d, posture=geometry[f"{d.finger}_posture"],
-                                                 **config.contact_of(geometry, d.finger))
+                                                 contact=geometry[f"{d.finger}_contact"])
         return sets[id(d)]
 
     pairs = [(forceset(h["index"]), forceset(h["thumb"])) for h in hands]
-    qs = grasp_quality_batch(pairs, **grasp)
+    qs = grasp_quality_batch(pairs, grasp)
     return [Evaluation(float(q.value), float(a.miv), float(b.miv)) for q, (a, b) in zip(qs, pairs)]
 
 

@@ -32,6 +32,7 @@ from ..executor import SchedulerLostError, check_scheduler, check_worker_timeout
 from ..mcmc import Evaluation
 from ..paths import RESULTS_DIR
 from ..provenance import record
+from ..settings import GraspModel, hand_geometry
 from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, write_json, write_result
 from ..study.runner import StudyLock
 from . import evaluate
@@ -240,12 +241,12 @@ def _assemble(cfg: Mapping[str, Any], jobs: Sequence[Mapping[str, Any]], results
 def _design_file(cfg: Mapping[str, Any], rec: Mapping[str, Any], rank: int) -> hand_design.Design:
     """A best design as a design file (:mod:`handgrasp.design`; ``handgrasp evaluate`` scores it)."""
     hand = hand_from_record(rec)
-    geometry = config.postures_of(cfg)
+    geometry = hand_geometry(cfg)
     return hand_design.from_finger_designs(
         hand["index"], hand["thumb"], name=f"search best {rank}",
         description=f"design search ({rec['optimiser']}, restart {rec['restart']}): GQ {rec['gq']:.6g} N, MIVs "
                     f"{rec['miv_index']:.6g} N and {rec['miv_thumb']:.6g} N",
-        grasp=config.grasp_of(cfg), **geometry)
+        grasp=GraspModel.of(cfg), **geometry)
 
 
 def _at(curve: Mapping[str, list], fraction: float) -> float | None:

@@ -38,15 +38,16 @@ from ..mcmc import (
     run_chains,
     tension_sigma,
 )
+from ..settings import GraspModel, hand_geometry
 from .schema import FINGER_CODE, STREAMS
 
 __all__ = ["grasp", "floors", "postures", "finger_design", "finger_record", "equal_design", "hand_from_selected",
            "crossover_evaluate", "optimise_job", "convergence_job", "lockstep_groups", "LOCKSTEP"]
 
 
-grasp = config.grasp_of
+grasp = GraspModel.of
 floors = config.floors_of
-postures = config.postures_of
+postures = hand_geometry
 
 #: Chains advanced together in one lockstep group: each iteration's proposals of a group are scored
 #: in one batch call. Fixed, never derived from the number of workers: which chains share a batch
@@ -73,7 +74,7 @@ def equal_design(finger: str, signs: str, total: float) -> robot.FingerDesign:
 
 
 def _evaluate(cfg: Mapping[str, Any], index: robot.FingerDesign, thumb: robot.FingerDesign) -> Evaluation:
-    q, mi, mt = robot.hand_quality(index, thumb, **postures(cfg), **grasp(cfg))
+    q, mi, mt = robot.hand_quality(index, thumb, **postures(cfg), grasp_model=grasp(cfg))
     return Evaluation(float(q.value), float(mi), float(mt))
 
 
@@ -105,13 +106,13 @@ class _Objective:
     def __init__(self, members: Sequence[tuple[Mapping[str, Any], str, str]], cfg: Mapping[str, Any]):
         post = postures(cfg)
         self._settings = grasp(cfg)
-        self._contact = {f: config.contact_of(post, f) for f in ("index", "thumb")}
+        self._contact = {f: post[f"{f}_contact"] for f in ("index", "thumb")}
         self._posture = {f: post[f"{f}_posture"] for f in ("index", "thumb")}
         self._members = []
         for hand, finger, field in members:
             other = "thumb" if finger == "index" else "index"
             other_fs = robot.finger_forceset(finger_design(hand, other), posture=self._posture[other],
-                                              **self._contact[other])
+                                              contact=self._contact[other])
             self._members.append((finger, field, finger_design(hand, finger), other_fs))
 
     def __call__(self, states: Sequence[tuple[int, np.ndarray]]) -> list[Evaluation]:
@@ -121,13 +122,14 @@ class _Objective:
             moved[finger].append((k, moving.replace(**{field: x})))
         built: dict[int, ForceSet] = {}
         for finger, items in moved.items():
-            sets = robot.finger_forcesets([d for _, d in items], posture=self._posture[finger], **self._contact[finger])
+            sets = robot.finger_forcesets([d for _, d in items], posture=self._posture[finger],
+                                          contact=self._contact[finger])
             built.update((k, fs) for (k, _), fs in zip(items, sets))
         pairs = []
         for k, (c, _) in enumerate(states):
             finger, _, _, other_fs = self._members[c]
             pairs.append((built[k], other_fs) if finger == "index" else (other_fs, built[k]))
-        qs = grasp_quality_batch(pairs, **self._settings)
+        qs = grasp_quality_batch(pairs, self._settings)
         return [Evaluation(float(q.value), float(fi.miv), float(ft.miv)) for q, (fi, ft) in zip(qs, pairs)]
 
 

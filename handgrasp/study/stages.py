@@ -35,6 +35,7 @@ import pandas as pd
 
 from .. import assumptions, cache, config, crossover, human, montecarlo, statistics, summary
 from ..executor import map_ordered
+from ..settings import GraspModel, hand_geometry
 from . import chains
 
 __all__ = ["StageContext", "RUNNERS", "SEED_STAGES"]
@@ -79,7 +80,7 @@ class StageContext:
 
 def _montecarlo(ctx: StageContext) -> dict[str, Any]:
     cfg = ctx.cfg
-    model = {**config.grasp_of(cfg), **config.postures_of(cfg), "null_test": cfg["null_test"],
+    model = {"grasp_model": GraspModel.of(cfg), **hand_geometry(cfg), "null_test": cfg["null_test"],
              "terminations": cfg["terminations"], "tension_sum_index": cfg["tension_sum_index"],
              "tension_sum_thumb": cfg["tension_sum_thumb"], "miv_floor_index": cfg["miv_floor_index"],
              "miv_floor_thumb": cfg["miv_floor_thumb"]}
@@ -155,14 +156,14 @@ def _convergence(ctx: StageContext) -> dict[str, Any]:
 def _human(ctx: StageContext) -> dict[str, Any]:
     """The human hand's numbers and their spread over the published cadaveric SDs."""
     cfg = ctx.cfg
-    grasp = config.grasp_of(cfg)
-    rec = human.human_hand_numbers(**grasp)
+    grasp = GraspModel.of(cfg)
+    rec = human.human_hand_numbers(grasp)
     rec["index_volume"] = float(human.index_forceset().volume)
     rec["thumb_volume"] = float(human.thumb_forceset().volume)
     frames = []
     for k, kind in enumerate(("specimen", "mean")):
         d = assumptions.sd_study(cfg["human_sd_draws"], np.random.SeedSequence(cfg["human_sd_seed"], spawn_key=(k,)),
-                                 kind=kind, **grasp)
+                                 kind=kind, grasp_model=grasp)
         d.insert(0, "kind", kind)
         frames.append(d)
         q = d["grasp_quality_N"].to_numpy(float)

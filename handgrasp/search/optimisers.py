@@ -288,10 +288,11 @@ def local_solve(space: DesignSpace, budget: Budget, hand: Hand, ev: Evaluation |
 
     Maximises GQ subject to both MIV floors within the box bounds of :func:`space.bounds`, with
 
-    * ``solver="direct"`` (the default): :func:`handgrasp.search.direct.maximise`, a direct search
-      with seeded random polling directions, the floors as an extreme barrier, restarted from its
-      best point whenever its step has shrunk below its resolution. Plain Python floats, no BLAS:
-      the same bits on every CPU. Spends exactly ``allot`` evaluations.
+    * ``solver="direct"`` (the default): :func:`handgrasp.search.direct.maximise`, a model-based
+      trust-region search in the manner of COBYLA (linear models of GQ and of the floors, a merit
+      ``value - mu * violation``, Powell's step control), restarted from its best point whenever its
+      step has shrunk below its resolution; it returns the best point evaluated, feasible first.
+      Plain Python floats, no BLAS: the same bits on every CPU. Spends exactly ``allot`` evaluations.
     * ``solver="cobyla"`` (the earlier solver, kept selectable for comparisons): scipy's COBYLA with
       the floors as inequality constraints, restarted from the best point found while the allotment
       lasts (from a point perturbed by ``N(0, (rhobeg/4)²)`` when a solve ended without a new

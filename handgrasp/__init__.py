@@ -29,7 +29,6 @@ from .forceset import ForceSet
 from .quality import GraspQuality, grasp_quality
 from .settings import ContactGeometry, GraspModel
 from .structure import is_admissible
-from .symbolic import verify_admissible
 from .version import __version__
 
 __all__ = [
@@ -53,3 +52,13 @@ __all__ = [
     "is_admissible",
     "verify_admissible",
 ]
+
+
+def __getattr__(name: str) -> object:
+    # sympy takes a fifth of the package's import time and only the structure checks use it:
+    # import it when verify_admissible is first asked for
+    if name == "verify_admissible":
+        from .symbolic import verify_admissible
+
+        return verify_admissible
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -44,17 +44,17 @@ from .provenance import record
 from .settings import GraspModel
 from .study.schema import STAGES
 
-try:  # the book's tools need papermill and nbformat (the `paper` extra); only build, archive and pin use them
-    from .book import pinning as book_pin
-    from .book.build import build as build_book
-    from .book.runner import BuildError
-except ImportError as _missing:  # an install without the extra: every other command still works
-    _BOOK_TOOLS_MISSING: ImportError | None = _missing
 
-    class BuildError(RuntimeError):  # type: ignore[no-redef]
-        """Stands in for :class:`handgrasp.book.runner.BuildError`, which cannot be raised without the tools."""
-else:
-    _BOOK_TOOLS_MISSING = None
+def _book_tools() -> Any:
+    """The book's tools (:mod:`handgrasp.book`), imported on first use.
+
+    They need papermill and nbformat (the ``paper`` extra), only build, archive and pin use them, and
+    importing papermill would slow every other command's start-up.
+    """
+    from . import book
+
+    return book
+
 
 #: Subcommands that work on the repository itself (notebooks, book), not on an installed package alone.
 NEEDS_CHECKOUT = ("build", "archive", "pin")
@@ -89,11 +89,12 @@ def _scenario_source(args: argparse.Namespace, quick_name: str = "quick") -> str
 # --------------------------------------------------------------------------------------------- build
 
 def _cmd_build(args: argparse.Namespace) -> int:
+    book = _book_tools()
     try:
-        build_book(scenario=_scenario_source(args), overrides=dict(args.param), only=args.only or None,
+        book.build(scenario=_scenario_source(args), overrides=dict(args.param), only=args.only or None,
                    workers=args.workers, jobs=args.jobs, html=not args.no_html, pin_after=args.pin,
                    archive=args.archive)
-    except BuildError as exc:
+    except book.BuildError as exc:
         print(f"handgrasp build FAILED: {exc}", file=sys.stderr)
         if exc.figures_updated:
             print("book/figures/ holds this run's executed notebooks; fix the book and rerun.", file=sys.stderr)
@@ -127,6 +128,7 @@ def _add_build(sub: Any) -> None:
 def _cmd_archive(args: argparse.Namespace) -> int:
     from .book.archive import DEFAULT_OUT, archive, verify_archive
 
+    book = _book_tools()
     if args.verify:
         info = verify_archive(args.verify)
         print(f"{args.verify}: every checksum matches (commit {str(info.get('commit'))[:7]}, "
@@ -134,7 +136,7 @@ def _cmd_archive(args: argparse.Namespace) -> int:
         return 0
     try:
         archive(out_dir=args.out or DEFAULT_OUT, seed_studies=args.seed_studies)
-    except BuildError as exc:
+    except book.BuildError as exc:
         print(f"handgrasp archive FAILED: {exc}", file=sys.stderr)
         return 1
     return 0
@@ -156,6 +158,7 @@ def _add_archive(sub: Any) -> None:
 # --------------------------------------------------------------------------------------------- pin
 
 def _cmd_pin(args: argparse.Namespace) -> int:
+    book_pin = _book_tools().pinning
     if args.all:
         if args.src or args.executed:
             raise ParameterError("pin: give either --all or SRC EXECUTED, not both")
@@ -499,10 +502,12 @@ def _check_book_tools(args: argparse.Namespace) -> None:
     """``build``, ``archive`` and ``pin`` need the checkout and the book's tools: one line if either is missing."""
     if not (args.command == "archive" and args.verify):  # checking a downloaded archive needs no checkout
         require_checkout(f"handgrasp {args.command}")
-    if _BOOK_TOOLS_MISSING is not None:
-        missing = _BOOK_TOOLS_MISSING.name or str(_BOOK_TOOLS_MISSING)
+    try:
+        _book_tools()
+    except ImportError as exc:  # an install without the extra: every other command still works
+        missing = exc.name or str(exc)
         raise HandgraspError(f"handgrasp {args.command} needs the book's tools ({missing} is not installed): "
-                             "pip install 'handgrasp[paper]', or set up the checkout as its README says")
+                             "pip install 'handgrasp[paper]', or set up the checkout as its README says") from None
 
 
 def main(argv: Sequence[str] | None = None) -> int:

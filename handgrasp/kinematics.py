@@ -244,14 +244,16 @@ def forward_kinematics(finger: str, posture: npt.ArrayLike | None = None, *, con
 
 @lru_cache(maxsize=256)
 def _jacobian_cached(finger: str, posture_key: tuple[float, ...], max_condition: float,
-                     contact: tuple[float, float], links: tuple[float, ...]) -> np.ndarray:
-    chain = forward_kinematics(finger, np.array(posture_key), contact=ContactGeometry(finger, *contact), links=links)
+                     contact: ContactGeometry, links: tuple[float, ...]) -> np.ndarray:
+    # keyed by the (frozen, validated) contact itself: equal geometries share one entry
+    chain = forward_kinematics(finger, np.array(posture_key), contact=contact, links=links)
     Jb = np.cross(chain.joint_axes, chain.tip - chain.joint_origins).T  # (3, N), base frame
     J = chain.contact_frame.T @ Jb
     s = np.linalg.svd(J, compute_uv=False)
     what = f"{finger} posture {tuple(float(a) for a in posture_key)} deg"
-    if contact != (1.0, 0.0):
-        what += f" (contact at {contact[0]:g} of the distal link, normal tilted {contact[1]:g} deg)"
+    if (contact.contact_position, contact.contact_tilt_deg) != (1.0, 0.0):
+        what += (f" (contact at {contact.contact_position:g} of the distal link, "
+                 f"normal tilted {contact.contact_tilt_deg:g} deg)")
     if s[-1] <= 1e-12 * max(s[0], 1e-300):
         raise PostureError(
             f"{what} is singular: J_v has rank < 3 (singular values {np.array2string(s, precision=4)} m)")
@@ -306,8 +308,7 @@ def contact_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, conta
     """
     q = check_posture(finger, posture)
     c = resolve_contact(finger, contact)
-    return _jacobian_cached(finger, tuple(float(a) for a in q), float(max_condition),
-                            (c.contact_position, c.contact_tilt_deg), check_links(finger, links))
+    return _jacobian_cached(finger, tuple(float(a) for a in q), float(max_condition), c, check_links(finger, links))
 
 
 def left_null_space(J: npt.ArrayLike) -> np.ndarray:

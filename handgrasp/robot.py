@@ -207,11 +207,10 @@ class FingerDesign:
 
 
 @lru_cache(maxsize=256)
-def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None,
-                    contact: tuple[float, float],
+def _jacobian_parts(finger: str, posture_key: tuple[float, ...] | None, contact: ContactGeometry,
                     links: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     J = kinematics.contact_jacobian(finger, None if posture_key is None else np.array(posture_key),
-                                    contact=ContactGeometry(finger, *contact), links=links)
+                                    contact=contact, links=links)
     P = np.linalg.pinv(J.T)  # (3, N): (J_v^T)^+
     Nl = kinematics.left_null_space(J)  # (N, N-3)
     for a in (P, Nl):
@@ -229,8 +228,7 @@ def finger_jacobian(finger: str, posture: npt.ArrayLike | None = None, *, contac
     key = None if posture is None else tuple(float(a) for a in kinematics.check_posture(finger, posture))
     # None stays None in the cache key, so the default path is exactly the one without links
     links_key = None if links is None else kinematics.check_links(finger, links)
-    c = resolve_contact(finger, contact)
-    return _jacobian_parts(finger, key, (c.contact_position, c.contact_tilt_deg), links_key)
+    return _jacobian_parts(finger, key, resolve_contact(finger, contact), links_key)
 
 
 def finger_forceset(design: FingerDesign, *, posture: npt.ArrayLike | None = None,

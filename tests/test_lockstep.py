@@ -191,7 +191,7 @@ def test_fast_replace_validates_the_changed_field():
 
 def _per_chain_step(cfg, hands, field, stage):
     """Steps 1/2 the one-at-a-time way: one run_chain per finger, one grasp_quality call per proposal."""
-    post, model = chains.postures(cfg), chains.grasp(cfg)
+    post, model = chains.geometry(cfg), chains.grasp(cfg)
     n_iter = cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"]
     out = []
     for h in hands:

@@ -146,7 +146,9 @@ def test_no_module_keeps_its_own_copy_of_a_published_number():
 #: Parameter names that stand for a scenario parameter under another name, with the scenario keys
 #: whose value such a default may have (a SPEC key stands for itself). Left out as too generic to
 #: name one quantity: ``k`` (crossover's ``n_top`` / ``n_designs``, but also any "k best"), ``kind``
-#: (the friction pyramid's ``cone``, but also a data column's kind or an SD reading) and ``sides``.
+#: (a data column's kind or an SD reading) and ``sides``. ``object_radius`` is no longer any
+#: library parameter's name (the grasp model's field is ``ball_radius``); it stays here so that the
+#: old name cannot come back with a literal default of its own.
 ALIASES: dict[str, tuple[str, ...]] = {
     "sigma_fraction": ("sigma_centres", "sigma_tensions", "diagnostic_sigma_tensions", "tension_demo_sigma"),
     "min_gain": ("min_relative_gain",),

@@ -41,13 +41,13 @@ from ..mcmc import (
 from ..settings import GraspModel, hand_geometry
 from .schema import FINGER_CODE, STREAMS
 
-__all__ = ["grasp", "floors", "postures", "finger_design", "finger_record", "equal_design", "hand_from_selected",
+__all__ = ["grasp", "floors", "geometry", "finger_design", "finger_record", "equal_design", "hand_from_selected",
            "crossover_evaluate", "optimise_job", "convergence_job", "lockstep_groups", "LOCKSTEP"]
 
 
 grasp = GraspModel.of
 floors = config.floors_of
-postures = hand_geometry
+geometry = hand_geometry
 
 #: Chains advanced together in one lockstep group: each iteration's proposals of a group are scored
 #: in one batch call. Fixed, never derived from the number of workers: which chains share a batch
@@ -74,7 +74,7 @@ def equal_design(finger: str, signs: str, total: float) -> robot.FingerDesign:
 
 
 def _evaluate(cfg: Mapping[str, Any], index: robot.FingerDesign, thumb: robot.FingerDesign) -> Evaluation:
-    q, mi, mt = robot.hand_quality(index, thumb, **postures(cfg), grasp_model=grasp(cfg))
+    q, mi, mt = robot.hand_quality(index, thumb, **geometry(cfg), grasp_model=grasp(cfg))
     return Evaluation(float(q.value), float(mi), float(mt))
 
 
@@ -104,7 +104,7 @@ class _Objective:
     """
 
     def __init__(self, members: Sequence[tuple[Mapping[str, Any], str, str]], cfg: Mapping[str, Any]):
-        post = postures(cfg)
+        post = geometry(cfg)
         self._settings = grasp(cfg)
         self._contact = {f: post[f"{f}_contact"] for f in ("index", "thumb")}
         self._posture = {f: post[f"{f}_posture"] for f in ("index", "thumb")}

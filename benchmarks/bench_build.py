@@ -14,7 +14,8 @@ processes included):
    ``--jobs`` at a time, the HTML), with its own per-notebook wall times;
 3. every notebook once more on its own (papermill, results cached): what one page costs a reader
    who reruns it;
-4. the test suite one file at a time (``pytest FILE``), unless ``--no-tests``.
+4. the test suite one file at a time (``pytest -n 0 FILE``: one process, so the CPU seconds are the
+   file's own), then once whole as the README runs it (``pytest``: every core), unless ``--no-tests``.
 
 It prints one table per part and writes them as JSON (``--out``, default
 ``artifacts/bench_build.json``). Run it on an otherwise idle machine: the figures are wall and CPU
@@ -108,12 +109,15 @@ def main(argv: list[str] | None = None) -> int:
         print("4. the tests, one file at a time")
         tests: dict[str, dict[str, float]] = {}
         for f in sorted((ROOT / "tests").glob("test_*.py")) + [ROOT / "notebooks"]:
-            rec = timed([str(BIN / "pytest"), "-q", "-p", "no:randomly", str(f.relative_to(ROOT))], env)
+            rec = timed([str(BIN / "pytest"), "-q", "-n", "0", "-p", "no:randomly", str(f.relative_to(ROOT))], env)
             row(f.relative_to(ROOT).as_posix(), rec)
             tests[f.relative_to(ROOT).as_posix()] = rec
         report["tests"] = tests
         tot = {k: round(sum(r[k] for r in tests.values()), 1) for k in ("wall", "cpu")}
         print(f"  {'all test files':<40} wall {tot['wall']:8.1f} s   cpu {tot['cpu']:8.1f} s")
+        whole = timed([str(BIN / "pytest"), "-q", "-p", "no:randomly"], env)
+        row("the whole suite (pytest, every core)", whole)
+        report["tests_whole"] = whole
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=1) + "\n")
     print(f"written {args.out}")

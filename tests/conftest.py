@@ -16,6 +16,8 @@ settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
 
+from teststatus import TestStatus  # noqa: E402
+
 from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT  # noqa: E402 (after the hypothesis profile)
 
 # The interrupt tests send SIGINT (Ctrl-C) to child processes. A job a shell starts in the background
@@ -54,9 +56,27 @@ def built_book() -> Path:
     return HTML_DIR
 
 
+def pytest_configure(config):
+    """The tests badge's recorder, in the process that sees every report (not in an xdist worker)."""
+    if not hasattr(config, "workerinput"):
+        config.pluginmanager.register(TestStatus(HTML_DIR, config), "handgrasp-test-status")
+
+
+#: Test modules whose module-scoped fixtures are whole computations (the test scenario's study and
+#: search, a Dask cluster, a built wheel): under pytest-xdist each runs in one worker, so they are
+#: computed once. Other modules' tests are spread one by one.
+ONE_WORKER_MODULES = ("test_install.py", "test_search.py", "test_study.py")
+
+
 def pytest_collection_modifyitems(config, items):
-    """nbval items (each re-executes a whole notebook) and the built-book checks are slow."""
+    """nbval items (each re-executes a whole notebook) and the built-book checks are slow.
+
+    Under pytest-xdist (``--dist loadgroup``) a notebook's cells share one kernel, so they run in one
+    worker, in order: each notebook is one group, as is each module of :data:`ONE_WORKER_MODULES`.
+    """
     for item in items:
-        path = str(getattr(item, "path", "") or item.fspath)
-        if path.endswith(".ipynb") or item.get_closest_marker("book") is not None:
+        path = Path(str(getattr(item, "path", "") or item.fspath))
+        if path.suffix == ".ipynb" or item.get_closest_marker("book") is not None:
             item.add_marker(pytest.mark.slow)
+        if path.suffix == ".ipynb" or path.name in ONE_WORKER_MODULES:
+            item.add_marker(pytest.mark.xdist_group(path.name))

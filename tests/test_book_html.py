@@ -17,6 +17,7 @@ from urllib.parse import unquote, urlsplit
 import pandas as pd
 import pytest
 import yaml
+from teststatus import TestStatus
 
 from handgrasp.book import facts as hfacts
 from handgrasp.book.downloads import DOWNLOADS_TITLE
@@ -580,65 +581,21 @@ def test_interactive_views_load_plotly_from_the_book_once(built_book: Path):
 # --------------------------------------------------------------------------- the test badge of this build
 
 
-class _TestStatus:
-    """Records this test run's result for the built book's tests badge (``_static/hg-test-status.js``).
-
-    Registered by the session fixture below, so it runs whenever the built-book checks run; at the
-    end of the session it writes the counts of the whole run for the build it tested, and the same
-    record to ``artifacts/test-status.json``.
-    """
-
-    def __init__(self, html: Path, config, artifacts: Path = ROOT / "artifacts") -> None:
-        self.html, self.config, self.artifacts = html, config, artifacts
-        self.counts = {"passed": 0, "failed": 0, "skipped": 0, "error": 0}
-
-    def pytest_runtest_logreport(self, report):
-        if report.when == "call" or (report.when == "setup" and report.outcome != "passed"):
-            key = {"passed": "passed", "failed": "failed" if report.when == "call" else "error",
-                   "skipped": "skipped"}[report.outcome]
-            self.counts[key] += 1
-
-    def pytest_sessionfinish(self, session, exitstatus):
-        info = hfacts.read_build_info(self.html)
-        if not info:
-            return
-        from handgrasp.provenance import git_state
-
-        c = self.counts
-        total = sum(c.values())
-        ok = int(exitstatus) == 0 and not c["failed"] and not c["error"]
-        args = " ".join(str(a) for a in self.config.invocation_params.args) or "(all of tests/ and notebooks/)"
-        commit = git_state()["commit"]
-        same = str(commit)[:12] == str(info.get("commit"))[:12]
-        text = (f"{'passed' if ok else 'FAILED'}: {c['passed']}/{total}"
-                + (f", {c['failed'] + c['error']} failed" if not ok else "")
-                + ("" if same else f" (code at {str(commit)[:7]})"))
-        status = {"build": info["build"], "state": "passed" if ok else "failed", "text": text,
-                  "title": f"pytest {args}; {c}", "counts": c, "commit": commit, "exitstatus": int(exitstatus)}
-        hfacts.write_test_status(self.html, status)
-        out = self.artifacts / "test-status.json"
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(status, indent=1, sort_keys=True) + "\n")
-
-
-@pytest.fixture(scope="session", autouse=True)
-def record_test_status(request, built_book: Path):
-    plugin = _TestStatus(built_book, request.config)
-    if not request.config.pluginmanager.has_plugin("handgrasp-test-status"):
-        request.config.pluginmanager.register(plugin, "handgrasp-test-status")
-    yield plugin
-
-
 def test_status_plugin_writes_the_badge_script(tmp_path: Path):
     (tmp_path / "_static").mkdir()
     (tmp_path / hfacts.BUILD_JSON).write_text(json.dumps({"build": "b1", "commit": "abc"}))
 
     cfg = SimpleNamespace(invocation_params=SimpleNamespace(args=("tests/x.py",)))
-    plugin = _TestStatus(tmp_path, cfg, artifacts=tmp_path / "artifacts")
-    plugin.counts["passed"] = 3
+    plugin = TestStatus(tmp_path, cfg, artifacts=tmp_path / "artifacts")
+    for k in range(3):
+        plugin.pytest_runtest_logreport(SimpleNamespace(when="call", outcome="passed", nodeid=f"tests/x.py::t{k}"))
+    plugin.pytest_sessionfinish(None, 0)
+    assert not (tmp_path / hfacts.TEST_STATUS_JS).exists(), "a run without the built-book checks wrote the badge"
+    plugin.pytest_runtest_logreport(SimpleNamespace(when="call", outcome="passed",
+                                                    nodeid="tests/test_book_html.py::t@gw1"))
     plugin.pytest_sessionfinish(None, 0)
     js = (tmp_path / hfacts.TEST_STATUS_JS).read_text()
-    assert '"build": "b1"' in js and '"state": "passed"' in js and "passed: 3/3" in js
+    assert '"build": "b1"' in js and '"state": "passed"' in js and "passed: 4/4" in js
     plugin.counts["failed"] = 1
     plugin.pytest_sessionfinish(None, 1)
     assert '"state": "failed"' in (tmp_path / hfacts.TEST_STATUS_JS).read_text()

@@ -242,29 +242,32 @@ def test_interactive_views_render_without_network(built_book: Path, server: str,
     assert not problems, "\n".join(problems)
 
 
-def test_layout_and_screenshots_at_laptop_and_phone_width(built_book: Path, server: str, browser):
-    """Every content page at 1400 px and 400 px: no sideways page scroll, no cut-off table, padded cells.
+@pytest.mark.parametrize("width", WIDTHS)
+def test_layout_and_screenshots_at_laptop_and_phone_width(width: int, built_book: Path, server: str, browser):
+    """Every content page at 1400 px and at 400 px: no sideways page scroll, no cut-off table, padded cells.
 
-    The screenshots (full page) go to ``artifacts/screenshots/<width>/<page>.png`` for review.
+    One test per width, so the two can run side by side. The screenshots (full page) go to
+    ``artifacts/screenshots/<width>/<page>.png`` for review.
     """
     pages = [p for p in book_pages(built_book)
              if p not in ("search.html", "genindex.html") and 'http-equiv="Refresh"' not in
              (built_book / p).read_text(errors="replace")[:2000]]
     problems: list[str] = []
-    for width in WIDTHS:
-        out = SCREENSHOT_DIR / str(width)
-        out.mkdir(parents=True, exist_ok=True)
-        context = _offline_context(browser, server, width, problems)
-        page = context.new_page()
-        for rel in pages:
-            page.goto(f"{server}/{rel}", wait_until="load")
-            page.evaluate(BROKEN_IMAGES)
-            page.evaluate(WAIT_MATHJAX)
-            problems += [f"{width}px {rel}: {p}" for p in page.evaluate(LAYOUT_PROBLEMS)]
-            page.screenshot(path=str(out / (rel.replace("/", "__").removesuffix(".html") + ".png")), full_page=True)
-        context.close()
-    shots = list(SCREENSHOT_DIR.rglob("*.png"))
-    assert len(shots) >= 2 * len(pages), f"only {len(shots)} screenshots for {len(pages)} pages"
+    out = SCREENSHOT_DIR / str(width)
+    out.mkdir(parents=True, exist_ok=True)
+    context = _offline_context(browser, server, width, problems)
+    page = context.new_page()
+    shots = []
+    for rel in pages:
+        page.goto(f"{server}/{rel}", wait_until="load")
+        page.evaluate(BROKEN_IMAGES)
+        page.evaluate(WAIT_MATHJAX)
+        problems += [f"{width}px {rel}: {p}" for p in page.evaluate(LAYOUT_PROBLEMS)]
+        shots.append(out / (rel.replace("/", "__").removesuffix(".html") + ".png"))
+        page.screenshot(path=str(shots[-1]), full_page=True)
+    context.close()
+    missing = [p.name for p in shots if not p.is_file() or p.stat().st_size == 0]
+    assert pages and not missing, f"{len(pages)} pages, screenshots not written: {missing}"
     assert not problems, "layout problems a reader would trip over:\n" + "\n".join(problems[:60])
 
 

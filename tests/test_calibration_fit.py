@@ -94,6 +94,7 @@ def test_the_fit_improves_on_its_start_and_reads_only_the_calibration_set(tmp_pa
     assert fit.run_fit(TEST, out=tmp_path / "calibration", workers=2, log=None) == res
 
 
+@pytest.mark.slow  # two calibrations through the CLI, one killed: about 6 s
 def test_an_interrupted_fit_resumes_to_the_same_result(tmp_path: Path):
     whole, cut = tmp_path / "whole" / "calibration", tmp_path / "cut" / "calibration"
     assert _cli("calibrate", "--config", "test", "--out", str(whole), "--workers", "1").returncode == 0

@@ -3,6 +3,7 @@
 import ast
 import re
 import subprocess
+import sys
 from pathlib import Path
 
 from handgrasp.paths import ROOT
@@ -82,6 +83,23 @@ def test_the_cycle_finder_finds_cycles():
 def test_no_import_cycle_between_modules():
     cycle = find_cycle(_graph())
     assert cycle == [], "import cycle: " + " -> ".join(cycle)
+
+
+
+#: What ``import handgrasp.cli`` must not load: the book's tools (only build, archive and pin use
+#: them) and sympy (only ``verify_admissible``). Each would add a fifth to every command's start-up.
+LAZY_MODULES = ("papermill", "nbformat", "sympy", "handgrasp.book", "handgrasp.symbolic")
+
+
+def test_the_command_line_starts_without_the_book_tools_or_sympy():
+    code = ("import sys, handgrasp, handgrasp.cli; "
+            f"print([m for m in {LAZY_MODULES!r} if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", f"import handgrasp.cli loaded {out.strip()}"
+    import handgrasp
+    from handgrasp.symbolic import verify_admissible
+
+    assert handgrasp.verify_admissible is verify_admissible  # still there, on first use
 
 
 #: How the developers' notes outside this repository are named (the shared folder beside the checkout,

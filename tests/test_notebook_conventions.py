@@ -287,3 +287,40 @@ def test_every_figure_has_a_caption_for_its_alt_text(path: Path):
                     "show_figure", "show_interactive"):
                 kw = {k.arg for k in node.keywords}
                 assert kw & {"caption", "alt"}, f"{path.name}: code cell {i} shows a figure without caption or alt"
+
+
+
+class _Item:
+    """The part of a pytest item the conftest's collection hook reads and writes."""
+
+    def __init__(self, path: Path):
+        self.path, self.markers = path, []
+
+    def add_marker(self, mark):
+        self.markers.append(mark.mark if hasattr(mark, "mark") else mark)
+
+    def get_closest_marker(self, name):
+        return next((m for m in self.markers if m.name == name), None)
+
+    def iter_markers(self, name):
+        return (m for m in self.markers if m.name == name)
+
+
+def test_each_notebooks_cells_run_in_one_worker(request):
+    """nbval cells share their notebook's kernel: spread over pytest-xdist workers one at a time, a
+    cell would run in a fresh kernel without the cells before it. Each notebook is one xdist group
+    (``--dist loadgroup``), so its cells run in order in one worker."""
+    import conftest
+
+    opts = " ".join(request.config.getini("addopts"))
+    assert "--dist loadgroup" in opts, f"addopts {opts!r}: the notebooks' groups need --dist loadgroup"
+    fake = [_Item(p) for p in NOTEBOOKS] + [_Item(Path("tests/test_quality.py"))]
+    conftest.pytest_collection_modifyitems(request.config, fake)
+    for it in fake[:-1]:
+        assert [m.args[0] for m in it.iter_markers("xdist_group")] == [it.path.name], it.path
+    assert not list(fake[-1].iter_markers("xdist_group")), "an ordinary module's tests are spread one by one"
+    # and this run's own notebook items, when it collected them
+    for it in request.session.items:
+        if Path(str(it.path)).suffix == ".ipynb":
+            groups = [m.args[0] for m in it.iter_markers("xdist_group")]
+            assert groups == [Path(str(it.path)).name], f"{it.nodeid}: xdist groups {groups}"

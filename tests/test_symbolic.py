@@ -9,7 +9,8 @@ from handgrasp import symbolic as Y
 from handgrasp.errors import ParameterError
 
 
-@pytest.mark.parametrize("name,lp_count", [("N+1", 24), ("N+2a", 88), ("N+2b", 296),
+@pytest.mark.parametrize("name,lp_count", [("N+1", 24), ("N+2a", 88),
+                                           pytest.param("N+2b", 296, marks=pytest.mark.slow),
                                            pytest.param("2N", 936, marks=pytest.mark.slow)])
 def test_exact_matches_numeric_on_every_3dof_pattern(name, lp_count):
     """Every sign pattern of the 3-DOF template is decided exactly and agrees with the numeric test.

@@ -63,9 +63,10 @@ def pytest_configure(config):
 
 
 #: Test modules whose module-scoped fixtures are whole computations (the test scenario's study and
-#: search, a Dask cluster, a built wheel): under pytest-xdist each runs in one worker, so they are
-#: computed once. Other modules' tests are spread one by one.
-ONE_WORKER_MODULES = ("test_install.py", "test_search.py", "test_study.py")
+#: search, a Dask cluster, a built wheel, the browser's walks through every page of the book): under
+#: pytest-xdist each runs in one worker, so they are computed once. Other modules' tests are spread
+#: one by one.
+ONE_WORKER_MODULES = ("test_browser.py", "test_install.py", "test_search.py", "test_study.py")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -102,41 +102,17 @@ UNTYPESET_MATH = """() => [...document.querySelectorAll('.math')]
   .map(e => e.textContent.slice(0, 60))"""
 
 
-def test_every_page_renders_offline(built_book: Path, server: str, browser):
-    pages = book_pages(built_book)
-    assert pages, "no pages in the built book"
-    problems: list[str] = []
-    context = _offline_context(browser, server, 1280, problems)
-    page = context.new_page()
-    current = {"page": ""}
-    page.on("requestfailed", lambda req: problems.append(f"{current['page']}: request failed {req.url} ({req.failure})"))
-    page.on("response", lambda resp: resp.status >= 400 and problems.append(f"{current['page']}: HTTP {resp.status} {resp.url}"))
-    page.on("pageerror", lambda err: problems.append(f"{current['page']}: JavaScript error: {err}"))
-    n_math = 0
-    for rel in pages:
-        current["page"] = rel
-        source = (built_book / rel).read_text(errors="replace")
-        redirect = re.search(r'http-equiv="Refresh" content="\d+;\s*url=([^"]+)"', source, re.I)
-        page.goto(f"{server}/{rel}", wait_until="load")
-        if redirect:  # index.html only forwards to the root page, which is checked on its own
-            page.wait_for_url(f"**/{redirect.group(1)}", wait_until="load")
-            continue
-        broken = page.evaluate(BROKEN_IMAGES)
-        problems += [f"{rel}: image did not load: {src}" for src in broken]
-        if has_math(source) and "mathjax" in page.content().lower():
-            n_math += 1
-            if not page.evaluate(WAIT_MATHJAX):
-                problems.append(f"{rel}: MathJax did not start")
-                continue
-            if page.locator("mjx-container").count() == 0:
-                problems.append(f"{rel}: math on the page but no mjx-container (MathJax did not typeset)")
-            left = page.evaluate(UNTYPESET_MATH)
-            problems += [f"{rel}: untypeset math: {t!r}" for t in left]
-            if "\\(" in page.inner_text("main") if page.locator("main").count() else "":
-                problems.append(f"{rel}: raw \\( left in the rendered text")
-    context.close()
+def test_every_page_renders_offline(walks):
+    """Every page at both widths: no failed or remote request, no HTTP error, no JavaScript error, every
+    image loaded, math typeset by MathJax (the redirecting index.html only forwards to the root page)."""
+    problems, n_math = [], 0
+    for width in WIDTHS:
+        walk = walks(width)
+        assert walk.pages, "no pages in the built book"
+        problems += [f"{width}px {p}" for p in walk.render]
+        n_math += walk.math_pages
     assert not problems, "browser check failed:\n" + "\n".join(problems[:60])
-    assert n_math >= 1, "no page with math was checked (methods.md should have equations)"
+    assert n_math >= 2, "no page with math was checked (methods.md should have equations)"
 
 
 def test_screenshot_of_figure_page(built_book: Path, server: str, browser):
@@ -160,7 +136,9 @@ def test_screenshot_of_figure_page(built_book: Path, server: str, browser):
 
 #: Screenshots of every page at a laptop and a phone width.
 SCREENSHOT_DIR = ROOT / "artifacts" / "screenshots"
-WIDTHS = (1400, 400)
+#: The phone width, at which the figure checks run (legend size, enlarging on click).
+PHONE_WIDTH = 400
+WIDTHS = (1400, PHONE_WIDTH)
 
 LAYOUT_PROBLEMS = """() => {
   const out = [];
@@ -226,49 +204,113 @@ def _offline_context(browser, server: str, width: int, problems: list[str]):
     return context
 
 
-def test_interactive_views_render_without_network(built_book: Path, server: str, browser):
-    pages = [p for p in book_pages(built_book) if 'class="hg-plotly"' in (built_book / p).read_text(errors="replace")]
-    assert pages, "no page has an interactive 3-D view"
-    problems: list[str] = []
-    context = _offline_context(browser, server, 1400, problems)
+class Walk:
+    """What one visit of every page at one width found; each list holds the problems of one check."""
+
+    def __init__(self, width: int):
+        self.width = width
+        self.pages: list[str] = []
+        self.render: list[str] = []       # requests, HTTP errors, JavaScript errors, images, math
+        self.math_pages = 0
+        self.layout: list[str] = []       # content pages: sideways scroll, cut-off tables, cells
+        self.shots: list[Path] = []       # content pages' full-page screenshots
+        self.figures: list[str] = []      # pages with figures: legend size, enlarge on click
+        self.zoomed = 0
+        self.plotly_pages: list[str] = []
+        self.plotly: list[str] = []       # interactive views that did not render
+        self.titles: list[str] = []       # 3-D scene titles that overlap or run out
+
+
+def _walk(built_book: Path, server: str, browser, width: int) -> Walk:
+    """Open every page of the book once at ``width``, offline, and run every page check on it.
+
+    The checks that change the page (enlarging a figure) run after its screenshot.
+    """
+    walk = Walk(width)
+    walk.pages = book_pages(built_book)
+    context = _offline_context(browser, server, width, walk.render)
     page = context.new_page()
-    page.on("pageerror", lambda err: problems.append(f"JavaScript error: {err}"))
-    for rel in pages:
+    current = {"page": ""}
+    page.on("requestfailed", lambda req: walk.render.append(f"{current['page']}: request failed {req.url} ({req.failure})"))
+    page.on("response", lambda resp: resp.status >= 400 and walk.render.append(f"{current['page']}: HTTP {resp.status} {resp.url}"))
+    page.on("pageerror", lambda err: walk.render.append(f"{current['page']}: JavaScript error: {err}"))
+    out = SCREENSHOT_DIR / str(width)
+    out.mkdir(parents=True, exist_ok=True)
+    for rel in walk.pages:
+        current["page"] = rel
+        source = (built_book / rel).read_text(errors="replace")
+        redirect = re.search(r'http-equiv="Refresh" content="\d+;\s*url=([^"]+)"', source, re.I)
         page.goto(f"{server}/{rel}", wait_until="load")
-        for k, v in enumerate(page.evaluate(PLOTLY_RENDERED)):
-            if not (v["plotly"] and v["plot"] and v["svg"] and v["canvas"] and not v["noWebgl"]):
-                problems.append(f"{rel}: interactive view {k + 1} did not render: {v}")
+        if redirect:  # index.html only forwards to the root page, which is checked on its own
+            page.wait_for_url(f"**/{redirect.group(1)}", wait_until="load")
+            continue
+        walk.render += [f"{rel}: image did not load: {src}" for src in page.evaluate(BROKEN_IMAGES)]
+        typeset = page.evaluate(WAIT_MATHJAX)
+        if has_math(source) and "mathjax" in page.content().lower():
+            walk.math_pages += 1
+            if not typeset:
+                walk.render.append(f"{rel}: MathJax did not start")
+            else:
+                if page.locator("mjx-container").count() == 0:
+                    walk.render.append(f"{rel}: math on the page but no mjx-container (MathJax did not typeset)")
+                walk.render += [f"{rel}: untypeset math: {t!r}" for t in page.evaluate(UNTYPESET_MATH)]
+                if "\\(" in page.inner_text("main") if page.locator("main").count() else "":
+                    walk.render.append(f"{rel}: raw \\( left in the rendered text")
+        if 'class="hg-plotly"' in source:
+            walk.plotly_pages.append(rel)
+            for k, v in enumerate(page.evaluate(PLOTLY_RENDERED)):
+                if not (v["plotly"] and v["plot"] and v["svg"] and v["canvas"] and not v["noWebgl"]):
+                    walk.plotly.append(f"{rel}: interactive view {k + 1} did not render: {v}")
+            walk.titles += [f"{width}px {rel}: {p}" for p in page.evaluate(TITLE_OVERLAPS)]
+        if rel not in ("search.html", "genindex.html"):
+            walk.layout += [f"{width}px {rel}: {p}" for p in page.evaluate(LAYOUT_PROBLEMS)]
+            walk.shots.append(out / (rel.replace("/", "__").removesuffix(".html") + ".png"))
+            page.screenshot(path=str(walk.shots[-1]), full_page=True)
+        if "cell_output" in source and width == PHONE_WIDTH:
+            walk.figures += [f"{width}px {rel}: {p}" for p in page.evaluate(FIGURE_CHECKS)]
+            z = page.evaluate(ZOOM)
+            if z is not None:
+                walk.zoomed += 1
+                if z["zoomed"] < min(z["natural"], PHONE_WIDTH) - 2 or z["zoomed"] <= z["shown"] or not z["closed"]:
+                    walk.figures.append(f"{width}px {rel}: clicking the figure does not enlarge it (or does not "
+                                        f"close): {z}")
     context.close()
+    return walk
+
+
+@pytest.fixture(scope="module")
+def walks(built_book: Path, server: str, browser):
+    """``walks(width)``: the :class:`Walk` at that width, made once per module run and shared by the
+    checks that read it (the module runs in one worker: ``ONE_WORKER_MODULES`` of conftest.py)."""
+    done: dict[int, Walk] = {}
+
+    def get(width: int) -> Walk:
+        if width not in done:
+            done[width] = _walk(built_book, server, browser, width)
+        return done[width]
+
+    return get
+
+
+def test_interactive_views_render_without_network(walks):
+    problems = []
+    for width in WIDTHS:
+        walk = walks(width)
+        assert walk.plotly_pages, "no page has an interactive 3-D view"
+        problems += [f"{width}px {p}" for p in walk.plotly]
     assert not problems, "\n".join(problems)
 
 
 @pytest.mark.parametrize("width", WIDTHS)
-def test_layout_and_screenshots_at_laptop_and_phone_width(width: int, built_book: Path, server: str, browser):
+def test_layout_and_screenshots_at_laptop_and_phone_width(width: int, walks):
     """Every content page at 1400 px and at 400 px: no sideways page scroll, no cut-off table, padded cells.
 
-    One test per width, so the two can run side by side. The screenshots (full page) go to
-    ``artifacts/screenshots/<width>/<page>.png`` for review.
+    The screenshots (full page) go to ``artifacts/screenshots/<width>/<page>.png`` for review.
     """
-    pages = [p for p in book_pages(built_book)
-             if p not in ("search.html", "genindex.html") and 'http-equiv="Refresh"' not in
-             (built_book / p).read_text(errors="replace")[:2000]]
-    problems: list[str] = []
-    out = SCREENSHOT_DIR / str(width)
-    out.mkdir(parents=True, exist_ok=True)
-    context = _offline_context(browser, server, width, problems)
-    page = context.new_page()
-    shots = []
-    for rel in pages:
-        page.goto(f"{server}/{rel}", wait_until="load")
-        page.evaluate(BROKEN_IMAGES)
-        page.evaluate(WAIT_MATHJAX)
-        problems += [f"{width}px {rel}: {p}" for p in page.evaluate(LAYOUT_PROBLEMS)]
-        shots.append(out / (rel.replace("/", "__").removesuffix(".html") + ".png"))
-        page.screenshot(path=str(shots[-1]), full_page=True)
-    context.close()
-    missing = [p.name for p in shots if not p.is_file() or p.stat().st_size == 0]
-    assert pages and not missing, f"{len(pages)} pages, screenshots not written: {missing}"
-    assert not problems, "layout problems a reader would trip over:\n" + "\n".join(problems[:60])
+    walk = walks(width)
+    missing = [p.name for p in walk.shots if not p.is_file() or p.stat().st_size == 0]
+    assert walk.shots and not missing, f"{len(walk.shots)} content pages, screenshots not written: {missing}"
+    assert not walk.layout, "layout problems a reader would trip over:\n" + "\n".join(walk.layout[:60])
 
 
 def test_layout_check_can_fail(browser):
@@ -353,37 +395,18 @@ TITLE_OVERLAPS = """async () => {
 }"""
 
 
-def test_figures_enlarge_and_legends_read_on_a_phone(built_book: Path, server: str, browser):
-    problems: list[str] = []
-    pages = [p for p in book_pages(built_book) if "cell_output" in (built_book / p).read_text(errors="replace")]
-    context = _offline_context(browser, server, 400, problems)
-    page = context.new_page()
-    zoomed = 0
-    for rel in pages:
-        page.goto(f"{server}/{rel}", wait_until="load")
-        page.evaluate(BROKEN_IMAGES)
-        problems += [f"400px {rel}: {p}" for p in page.evaluate(FIGURE_CHECKS)]
-        z = page.evaluate(ZOOM)
-        if z is not None:
-            zoomed += 1
-            if z["zoomed"] < min(z["natural"], 400) - 2 or z["zoomed"] <= z["shown"] or not z["closed"]:
-                problems.append(f"400px {rel}: clicking the figure does not enlarge it (or does not close): {z}")
-    context.close()
-    assert zoomed >= 5, f"only {zoomed} pages had a shrunk figure to enlarge"
-    assert not problems, "\n".join(problems[:60])
+def test_figures_enlarge_and_legends_read_on_a_phone(walks):
+    walk = walks(PHONE_WIDTH)
+    assert walk.zoomed >= 5, f"only {walk.zoomed} pages had a shrunk figure to enlarge"
+    assert not walk.figures, "\n".join(walk.figures[:60])
 
 
-def test_3d_titles_do_not_overlap(built_book: Path, server: str, browser):
-    pages = [p for p in book_pages(built_book) if 'class="hg-plotly"' in (built_book / p).read_text(errors="replace")]
-    assert pages
-    problems: list[str] = []
+def test_3d_titles_do_not_overlap(walks):
+    problems = []
     for width in WIDTHS:
-        context = _offline_context(browser, server, width, problems)
-        page = context.new_page()
-        for rel in pages:
-            page.goto(f"{server}/{rel}", wait_until="load")
-            problems += [f"{width}px {rel}: {p}" for p in page.evaluate(TITLE_OVERLAPS)]
-        context.close()
+        walk = walks(width)
+        assert walk.plotly_pages, "no page has an interactive 3-D view"
+        problems += walk.titles
     assert not problems, "\n".join(problems)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import json
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -80,3 +81,41 @@ def test_bad_job_count_is_refused_before_any_work(monkeypatch):
     monkeypatch.setattr(hbuild.study, "run_study", lambda *a, **k: pytest.fail("the study must not start"))
     with pytest.raises(book.BuildError, match="--jobs 0 is not allowed"):
         hbuild.build(scenario="test", jobs=0, html=False, log=lambda s: None)
+
+
+class _DiesStarting:
+    """papermill.execute_notebook whose kernel dies at start-up the first ``n`` times (a port taken by
+    another kernel started at the same moment), then runs; or raises ``other`` at once."""
+
+    def __init__(self, n: int, other: Exception | None = None):
+        self.n, self.other, self.calls = n, other, 0
+
+    def __call__(self, src, out, **kwargs):
+        self.calls += 1
+        if self.other is not None:
+            raise self.other
+        if self.calls <= self.n:
+            raise RuntimeError("Kernel died before replying to kernel_info")
+        Path(out).write_text(Path(src).read_text())
+
+
+def test_a_kernel_that_dies_starting_is_started_again(tmp_path, monkeypatch):
+    runner = importlib.import_module("handgrasp.book.runner")
+    nbformat.write(_notebook("print(x)"), tmp_path / "a.ipynb")
+    fake = _DiesStarting(runner.KERNEL_START_TRIES - 1)
+    monkeypatch.setattr(runner.pm, "execute_notebook", fake)
+    (tmp_path / "out").mkdir()
+    runner._execute("a", {}, tmp_path / "out", tmp_path)
+    assert fake.calls == runner.KERNEL_START_TRIES and (tmp_path / "out" / "a.ipynb").exists()
+    # dying every time is one named error, after the last try
+    fake = _DiesStarting(runner.KERNEL_START_TRIES)
+    monkeypatch.setattr(runner.pm, "execute_notebook", fake)
+    with pytest.raises(book.BuildError, match=r"notebook a could not be executed \(its kernel started 3 times\)"):
+        runner._execute("a", {}, tmp_path / "out", tmp_path)
+    assert fake.calls == runner.KERNEL_START_TRIES
+    # any other failure is not retried
+    fake = _DiesStarting(0, other=RuntimeError("Kernel died while waiting for execute reply"))
+    monkeypatch.setattr(runner.pm, "execute_notebook", fake)
+    with pytest.raises(book.BuildError, match="waiting for execute reply"):
+        runner._execute("a", {}, tmp_path / "out", tmp_path)
+    assert fake.calls == 1

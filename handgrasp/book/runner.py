@@ -104,13 +104,31 @@ def notebook_order(notebooks_dir: str | os.PathLike = NOTEBOOKS_DIR) -> list[str
     return order
 
 
+#: How often a notebook is started when its kernel dies before it replies. A kernel is given free
+#: TCP ports that were found by binding and releasing them, so two kernels started at the same moment
+#: (the build's notebooks side by side, the tests' workers) can be given the same port, and one of them
+#: dies at start-up (jupyter_client: "Kernel died before replying to kernel_info"). No cell has run
+#: then, so starting the notebook again is safe; any other failure is reported at once.
+KERNEL_START_TRIES = 3
+
+
+def _kernel_died_starting(exc: BaseException) -> bool:
+    return isinstance(exc, RuntimeError) and "before replying to kernel_info" in str(exc)
+
+
 def _execute(name: str, params: Mapping[str, Any], out_dir: Path, notebooks_dir: Path) -> float:
     """Run one notebook with papermill into ``out_dir``; return wall seconds or raise BuildError."""
     src = notebooks_dir / f"{name}.ipynb"
     t0 = time.perf_counter()
     try:
-        pm.execute_notebook(str(src), str(out_dir / f"{name}.ipynb"), parameters=dict(params), kernel_name="python3",
-                            cwd=str(ROOT), progress_bar=False, log_output=False)
+        for attempt in range(1, KERNEL_START_TRIES + 1):
+            try:
+                pm.execute_notebook(str(src), str(out_dir / f"{name}.ipynb"), parameters=dict(params),
+                                    kernel_name="python3", cwd=str(ROOT), progress_bar=False, log_output=False)
+                break
+            except RuntimeError as exc:
+                if not _kernel_died_starting(exc) or attempt == KERNEL_START_TRIES:
+                    raise
     except PapermillExecutionError as exc:
         evalue = str(exc.evalue).strip().splitlines()
         raise BuildError(
@@ -120,7 +138,8 @@ def _execute(name: str, params: Mapping[str, Any], out_dir: Path, notebooks_dir:
     except KeyboardInterrupt:
         raise
     except Exception as exc:  # kernel died, bad notebook, ... : name the notebook and stop
-        raise BuildError(f"notebook {name} could not be executed: {type(exc).__name__}: {exc}") from None
+        tries = f" (its kernel started {KERNEL_START_TRIES} times)" if _kernel_died_starting(exc) else ""
+        raise BuildError(f"notebook {name} could not be executed{tries}: {type(exc).__name__}: {exc}") from None
     return time.perf_counter() - t0
 
 

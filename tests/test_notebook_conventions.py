@@ -19,8 +19,8 @@ from pathlib import Path
 import nbformat
 import pytest
 import yaml
-from conftest import load_notebook, source_notebooks
 
+from conftest import load_notebook, source_notebooks
 from handgrasp import book, config
 from handgrasp.paths import BOOK_DIR
 
@@ -310,12 +310,19 @@ def test_each_notebooks_cells_run_in_one_worker(request):
     """nbval cells share their notebook's kernel: spread over pytest-xdist workers one at a time, a
     cell would run in a fresh kernel without the cells before it. Each notebook is one xdist group
     (``--dist loadgroup``), so its cells run in order in one worker."""
-    import conftest
+    import importlib.util
+
+    from handgrasp.paths import ROOT
 
     opts = " ".join(request.config.getini("addopts"))
     assert "--dist loadgroup" in opts, f"addopts {opts!r}: the notebooks' groups need --dist loadgroup"
+    # the rule lives in the repository's root conftest.py, so `pytest notebooks` has it too
+    spec = importlib.util.spec_from_file_location("root_conftest", ROOT / "conftest.py")
+    assert spec is not None and spec.loader is not None, "no conftest.py at the repository root"
+    rules = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rules)
     fake = [_Item(p) for p in NOTEBOOKS] + [_Item(Path("tests/test_quality.py"))]
-    conftest.pytest_collection_modifyitems(request.config, fake)
+    rules.pytest_collection_modifyitems(request.config, fake)
     for it in fake[:-1]:
         assert [m.args[0] for m in it.iter_markers("xdist_group")] == [it.path.name], it.path
     assert not list(fake[-1].iter_markers("xdist_group")), "an ordinary module's tests are spread one by one"

@@ -16,7 +16,7 @@ settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
 
-from teststatus import TestStatus  # noqa: E402
+from teststatus import RunStatus  # noqa: E402
 
 from handgrasp.paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT  # noqa: E402 (after the hypothesis profile)
 
@@ -59,4 +59,4 @@ def built_book() -> Path:
 def pytest_configure(config):
     """The tests badge's recorder, in the process that sees every report (not in an xdist worker)."""
     if not hasattr(config, "workerinput"):
-        config.pluginmanager.register(TestStatus(HTML_DIR, config), "handgrasp-test-status")
+        config.pluginmanager.register(RunStatus(HTML_DIR, config), "handgrasp-test-status")

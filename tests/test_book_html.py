@@ -17,7 +17,7 @@ from urllib.parse import unquote, urlsplit
 import pandas as pd
 import pytest
 import yaml
-from teststatus import TestStatus
+from teststatus import RunStatus
 
 from handgrasp.book import facts as hfacts
 from handgrasp.book.downloads import DOWNLOADS_TITLE
@@ -586,7 +586,7 @@ def test_status_plugin_writes_the_badge_script(tmp_path: Path):
     (tmp_path / hfacts.BUILD_JSON).write_text(json.dumps({"build": "b1", "commit": "abc"}))
 
     cfg = SimpleNamespace(invocation_params=SimpleNamespace(args=("tests/x.py",)))
-    plugin = TestStatus(tmp_path, cfg, artifacts=tmp_path / "artifacts")
+    plugin = RunStatus(tmp_path, cfg, artifacts=tmp_path / "artifacts")
     for k in range(3):
         plugin.pytest_runtest_logreport(SimpleNamespace(when="call", outcome="passed", nodeid=f"tests/x.py::t{k}"))
     plugin.pytest_sessionfinish(None, 0)

@@ -12,6 +12,7 @@ download is never used.  Without chromium, or without a built book, the test FAI
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import http.server
 import re
@@ -204,21 +205,21 @@ def _offline_context(browser, server: str, width: int, problems: list[str]):
     return context
 
 
+@dataclasses.dataclass
 class Walk:
     """What one visit of every page at one width found; each list holds the problems of one check."""
 
-    def __init__(self, width: int):
-        self.width = width
-        self.pages: list[str] = []
-        self.render: list[str] = []       # requests, HTTP errors, JavaScript errors, images, math
-        self.math_pages = 0
-        self.layout: list[str] = []       # content pages: sideways scroll, cut-off tables, cells
-        self.shots: list[Path] = []       # content pages' full-page screenshots
-        self.figures: list[str] = []      # pages with figures: legend size, enlarge on click
-        self.zoomed = 0
-        self.plotly_pages: list[str] = []
-        self.plotly: list[str] = []       # interactive views that did not render
-        self.titles: list[str] = []       # 3-D scene titles that overlap or run out
+    width: int
+    pages: list[str] = dataclasses.field(default_factory=list)
+    render: list[str] = dataclasses.field(default_factory=list)   # requests, HTTP and JS errors, images, math
+    math_pages: int = 0
+    layout: list[str] = dataclasses.field(default_factory=list)   # content pages: sideways scroll, tables, cells
+    shots: list[Path] = dataclasses.field(default_factory=list)   # content pages' full-page screenshots
+    figures: list[str] = dataclasses.field(default_factory=list)  # figures at the phone width: legends, enlarging
+    zoomed: int = 0
+    plotly_pages: list[str] = dataclasses.field(default_factory=list)
+    plotly: list[str] = dataclasses.field(default_factory=list)   # interactive views that did not render
+    titles: list[str] = dataclasses.field(default_factory=list)   # 3-D scene titles that overlap or run out
 
 
 def _walk(built_book: Path, server: str, browser, width: int) -> Walk:

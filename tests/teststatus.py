@@ -1,6 +1,6 @@
 """The test run's result for the built book's tests badge (``_static/hg-test-status.js``).
 
-:class:`TestStatus` is a pytest plugin registered by ``conftest.py`` in the process that reports the
+:class:`RunStatus` is a pytest plugin registered by ``conftest.py`` in the process that reports the
 run: the only process without pytest-xdist, the controller with it (workers send it every report),
 so the counts are those of the whole run whichever way it is spread over cores. At the end of a
 session that ran the built-book checks it writes the counts for the build it tested, and the same
@@ -20,8 +20,8 @@ from handgrasp.paths import ROOT
 BOOK_CHECKS = "tests/test_book_html.py"
 
 
-class TestStatus:
-    __test__ = False  # a plugin, not a test class
+class RunStatus:
+    """The plugin: counts every report of the run, then writes the badge script at the end of the session."""
 
     def __init__(self, html: Path, config: Any, artifacts: Path = ROOT / "artifacts") -> None:
         self.html, self.config, self.artifacts = html, config, artifacts

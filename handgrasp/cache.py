@@ -193,7 +193,7 @@ def code_sources(fn: Callable) -> dict[str, str]:
     modules: set[str] = set()
     todo, seen = [fn], set()
     while todo:
-        f = todo.pop()
+        f = inspect.unwrap(todo.pop())  # a decorated function (functools.wraps) by its own source
         if f in seen:
             continue
         seen.add(f)

@@ -57,7 +57,7 @@ from .errors import SchedulerError
 
 __all__ = ["Terminated", "map_ordered", "terminate_on_sigterm", "default_workers", "check_scheduler",
            "SCHEDULER_SCHEMES", "DEFAULT_WORKER_TIMEOUT", "WAIT_REPORT_SECONDS", "check_worker_timeout",
-           "worker_timeout", "SchedulerLostError"]
+           "worker_timeout", "SchedulerLostError", "start_ordered", "Started"]
 
 #: Seconds an existing Dask cluster may have no worker (before or during the work) before the run
 #: stops with a named error; ``--worker-timeout`` of ``handgrasp search`` / ``study`` changes it.
@@ -242,29 +242,72 @@ def map_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int =
                     on_result(i, out[-1])
                 bar.update()
             return out
-        ex = ProcessPoolExecutor(max_workers=min(int(workers), len(jobs)), initializer=_init_worker,
-                                 initargs=(os.getpid(),))
+        return start_ordered(fn, jobs, workers=workers).results(bar=bar, on_result=on_result)
+    finally:
+        bar.close()
+
+
+class Started:
+    """Jobs running in a process pool of their own, started by :func:`start_ordered`.
+
+    The jobs run while the caller does other work; :meth:`results` waits for them and returns their
+    results in job order, :meth:`cancel` stops them (their workers are killed). ``started_at``: the
+    :func:`time.perf_counter` reading when they were started.
+    """
+
+    def __init__(self, fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> None:
+        self.jobs = list(jobs)
+        self.started_at = time.perf_counter()
+        self._ex = ProcessPoolExecutor(max_workers=max(1, min(int(workers), len(self.jobs))),
+                                       initializer=_init_worker, initargs=(os.getpid(),))
         try:
-            futures = [ex.submit(fn, j) for j in jobs]
-            index = {f: i for i, f in enumerate(futures)}
-            pending = set(futures)
+            self._futures = [self._ex.submit(fn, j) for j in self.jobs]
+        except BaseException:
+            _kill_workers(self._ex)
+            raise
+        self._out: list[Any] | None = None
+
+    def results(self, bar: Any = None, on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
+        """Wait for every job; their results in job order (the first job that raised re-raises here).
+
+        ``bar``: a tqdm bar advanced per finished job; ``on_result(i, result)`` as each job finishes.
+        """
+        if self._out is not None:
+            return self._out
+        index = {f: i for i, f in enumerate(self._futures)}
+        pending = set(self._futures)
+        try:
             while pending:
                 done, pending = wait(pending, timeout=1.0, return_when=FIRST_EXCEPTION)
-                bar.update(len(done))
+                if bar is not None:
+                    bar.update(len(done))
                 for f in done:
                     if f.exception() is not None:
                         raise f.exception()
                 if on_result is not None:
                     for f in sorted(done, key=index.__getitem__):
                         on_result(index[f], f.result())
-            out = [f.result() for f in futures]
+            out = [f.result() for f in self._futures]
         except BaseException:
-            _kill_workers(ex)
+            _kill_workers(self._ex)
             raise
-        ex.shutdown(wait=True)
+        self._ex.shutdown(wait=True)
+        self._out = out
         return out
-    finally:
-        bar.close()
+
+    def cancel(self) -> None:
+        """Stop the jobs that have not finished (nothing happens once :meth:`results` has returned)."""
+        if self._out is None:
+            _kill_workers(self._ex)
+
+
+def start_ordered(fn: Callable[[Any], Any], jobs: Sequence[Any], *, workers: int = 1) -> Started:
+    """Start ``[fn(job) for job in jobs]`` in a pool of ``workers`` processes and return at once.
+
+    The process-pool path of :func:`map_ordered`, for work that should run beside the caller's own:
+    ``start_ordered(fn, jobs, workers=w).results()`` is ``map_ordered(fn, jobs, workers=w)``.
+    """
+    return Started(fn, jobs, workers)
 
 
 class _WorkerWatch:

@@ -91,7 +91,7 @@ def test_scenarios_validate():
 
 def test_first_run_computes_then_everything_is_cached(reference):
     out, lines = reference
-    assert [l.split(":")[0] for l in lines if "computing" in l] == list(study.STAGES)
+    assert [l.split(":")[0] for l in lines if "computing" in l] == list(study.runner.RUN_ORDER)
     again = run(TEST, out)
     assert all("cached (key" in l for l in again), again
     for s in study.STAGES:
@@ -217,6 +217,44 @@ def test_a_checkpoint_that_vanishes_is_an_error(tmp_path):
 def test_worker_count_does_not_change_results(reference, tmp_path):
     run(TEST, tmp_path / "w2", workers=2)
     assert files(tmp_path / "w2") == files(reference[0])
+
+
+def test_stages_run_after_what_they_need():
+    from handgrasp.study.runner import RUN_ORDER
+    assert sorted(RUN_ORDER) == sorted(study.STAGES)
+    for n, stage in enumerate(RUN_ORDER):
+        assert set(study.UPSTREAM[stage]) <= set(RUN_ORDER[:n]), stage
+    # the band is collected after the diagnostics, which do not need it, so they run beside its seeds
+    assert RUN_ORDER.index("diagnostics") < RUN_ORDER.index("bands")
+
+
+def test_the_band_runs_beside_the_root_seeds_stages(reference, tmp_path):
+    """With workers > 1 the band's seed studies start first, beside the root's stages: the same files."""
+    lines = run(TEST, tmp_path / "beside", workers=2)
+    started = [n for n, line in enumerate(lines) if "started beside the other stages" in line]
+    first = next(n for n, line in enumerate(lines) if line.startswith("montecarlo: "))
+    assert started and started[0] < first, lines
+    assert files(tmp_path / "beside") == files(reference[0])
+    # one worker: the band in its turn, as before
+    assert not any("started beside" in line for line in reference[1])
+
+
+def test_a_failing_stage_stops_the_band_beside_it(tmp_path, monkeypatch):
+    from handgrasp.study import runner
+    here, crossover = os.getpid(), runner.RUNNERS["crossover"]
+
+    def boom(ctx):
+        if os.getpid() == here:  # the root seed's crossover only, not the band's (forked) seeds
+            raise RuntimeError("crossover failed")
+        time.sleep(120)  # a band seed that would keep its worker busy
+        return crossover(ctx)
+
+    monkeypatch.setitem(runner.RUNNERS, "crossover", boom)
+    frozen = cache.code_sources
+    monkeypatch.setattr(cache, "code_sources", lambda fn: frozen(crossover if fn is boom else fn))
+    with pytest.raises(RuntimeError, match="crossover failed"):
+        run(TEST, tmp_path / "fail", workers=2)
+    wait_for(lambda: not _descendants(here), "the band's workers to stop", timeout=30)
 
 
 def test_stage_keys_follow_the_code_each_stage_runs(frozen_sources):
@@ -476,6 +514,19 @@ def test_variants_are_whole_studies_beside_the_base(reference, tmp_path):
     assert res.loc["contact back", "step2_max"] != base_numbers["step2_max"]
     with pytest.raises(ParameterError, match="not study parameters"):
         study.run_variants(TEST, {"x": {"load_maintained": 3.0}}, base_out=base, out=tmp_path / "v2")
+
+
+def test_variants_side_by_side_equal_one_after_another(reference, tmp_path):
+    base = tmp_path / "base"
+    shutil.copytree(reference[0], base)
+    variants = {"contact back": {"index_contact_position": 0.6}, "thumb back": {"thumb_contact_position": 0.6},
+                "unchanged": {}}
+    serial = study.run_variants(TEST, variants, base_out=base, out=tmp_path / "one", workers=1)
+    side = study.run_variants(TEST, variants, base_out=base, out=tmp_path / "two", workers=2)
+    pd.testing.assert_frame_equal(side, serial)
+    assert files(tmp_path / "two") == files(tmp_path / "one")
+    assert serial.loc["unchanged"].drop("changes").equals(serial.loc["default"].drop("changes"))
+    assert serial.loc["thumb back", "step2_max"] != serial.loc["contact back", "step2_max"]
 
 
 def test_a_local_dask_cluster_gives_the_same_files(reference, tmp_path):

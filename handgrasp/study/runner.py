@@ -19,13 +19,16 @@ import json
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
 from .. import cache, config
 from ..errors import ParameterError, ResultsFileError, StudyBusyError
-from ..executor import check_scheduler, default_workers, map_ordered
+from ..executor import Started, check_scheduler, default_workers, map_ordered, start_ordered
 from ..paths import RESULTS_DIR
 from ..provenance import record
 from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, read_table, write_json, write_table
@@ -183,13 +186,59 @@ def _band_job(job: Mapping[str, Any]) -> dict[str, Any]:
     return {"seed": int(job["seed"]), "numbers": summ["numbers"]}
 
 
-def _seed_runner(root: Path, cfg: Mapping[str, Any], workers: int, progress: bool, scheduler: str | None
-                 ) -> Callable[[list[int]], list[dict[str, Any]]]:
-    """``run_seeds`` of the bands stage: one study per seed, the seeds in parallel (one worker each)."""
+#: The order stages run in: :data:`STAGES` with the bands stage, which only collects the band's seed
+#: studies (started beside the others, :func:`_band_beside`), after every stage that does not need it,
+#: so that the diagnostics too run while the seeds do.
+RUN_ORDER = tuple(s for s in STAGES if s not in ("bands", "summary", "diagnostics")) + ("diagnostics", "bands",
+                                                                                         "summary")
+
+
+def _band_jobs(root: Path, cfg: Mapping[str, Any], seeds: Sequence[int]) -> list[dict[str, Any]]:
+    return [{"cfg": dict(cfg), "seed": int(s), "out": str(root / "bands" / "seeds" / f"seed{s}")} for s in seeds]
+
+
+def _band_seeds(cfg: Mapping[str, Any]) -> list[int]:
+    return [cfg["seed"] + k for k in range(1, cfg["band_seeds"])]
+
+
+def _seed_runner(root: Path, cfg: Mapping[str, Any], workers: int, progress: bool, scheduler: str | None,
+                 started: Started | None = None) -> Callable[[list[int]], list[dict[str, Any]]]:
+    """``run_seeds`` of the bands stage: one study per seed, the seeds in parallel (one worker each).
+
+    ``started``: the band's jobs already running (:func:`_band_beside`), whose results are taken.
+    """
     def run_seeds(seeds: list[int]) -> list[dict[str, Any]]:
-        jobs = [{"cfg": dict(cfg), "seed": s, "out": str(root / "bands" / "seeds" / f"seed{s}")} for s in seeds]
+        jobs = _band_jobs(root, cfg, seeds)
+        if started is not None and started.jobs == jobs:
+            with tqdm(total=len(jobs), desc="bands", disable=not progress, leave=False, file=sys.stderr) as bar:
+                return started.results(bar=bar)
         return map_ordered(_band_job, jobs, workers=workers, progress=progress, desc="bands", scheduler=scheduler)
     return run_seeds
+
+
+@contextmanager
+def _band_beside(root: Path, cfg: Mapping[str, Any], wanted: set[str], forced: set[str], data: Mapping[str, str],
+                 workers: int, scheduler: str | None, say: Callable[[str], None]) -> Iterator[Started | None]:
+    """Start the band's seed studies at once, beside the root seed's stages, when the band is to be computed.
+
+    The seeds' studies need nothing of the root seed's (the bands stage has no upstream), so they
+    run in a pool of their own while the root's stages use theirs, and the cores are not left idle
+    while a stage has fewer jobs than workers. Only on a local process pool with ``workers > 1``
+    (otherwise, and when the band is cached, the bands stage runs its seeds itself, in its turn).
+    The seeds' jobs are stopped if the study ends before their results are taken.
+    """
+    seeds = _band_seeds(cfg)
+    started = None
+    if "bands" in wanted and seeds and scheduler is None and workers > 1:
+        fresh, _ = cache.status(root / "bands", _stage_inputs("bands", cfg, {}, data))
+        if not fresh or "bands" in forced:
+            say(f"bands: {len(seeds)} seed studies started beside the other stages")
+            started = start_ordered(_band_job, _band_jobs(root, cfg, seeds), workers=workers)
+    try:
+        yield started
+    finally:
+        if started is not None:
+            started.cancel()
 
 
 def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: int | None = None,
@@ -247,7 +296,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
     forced = set(STAGES) if force is True else set(force or ())
     ensure_writable_dir(root)
     data = cache.data_hashes()
-    with StudyLock(root, wait=wait):
+    with StudyLock(root, wait=wait), _band_beside(root, cfg, wanted, forced, data, workers, scheduler, say) as band:
         keys: dict[str, str] = {}
         results: dict[str, Any] = {}
         tpath = root / "timings.json"
@@ -255,7 +304,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             timing = json.loads(tpath.read_text())
         except (OSError, ValueError):
             timing = {}
-        for stage in STAGES:
+        for stage in RUN_ORDER:
             if stage not in wanted:
                 continue
             inp = _stage_inputs(stage, cfg, keys, data)
@@ -283,16 +332,19 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             up = {u: results[u] if u in results else read_outputs(root / u, u, cfg) for u in UPSTREAM[stage]}
             t0 = time.perf_counter()
             outputs = RUNNERS[stage](StageContext(cfg, up, ckpt, workers, progress, say,
-                                                  run_seeds=_seed_runner(root, cfg, workers, progress, scheduler),
+                                                  run_seeds=_seed_runner(root, cfg, workers, progress, scheduler, band),
                                                   scheduler=scheduler))
-            seconds = time.perf_counter() - t0
+            # the band beside the other stages: its time since its seeds started (shared with those stages)
+            beside = stage == "bands" and band is not None
+            seconds = time.perf_counter() - (band.started_at if beside and band is not None else t0)
             check_outputs(stage, outputs, cfg)
             prov = record(stage_params(cfg, stage), cfg["seed"], stage=stage, key=key)
             files = _write_outputs(sdir, stage, outputs, prov)
             cache.write_manifest(sdir, inp, files)
             ckpt.clear()
             results[stage] = read_outputs(sdir, stage, cfg)
-            timing[stage] = {"seconds": round(seconds, 3), "workers": workers, "key": key[:16], "resumed": resumed}
+            timing[stage] = {"seconds": round(seconds, 3), "workers": workers, "key": key[:16], "resumed": resumed,
+                             "beside_other_stages": beside}
             atomic_write_bytes(tpath, (json.dumps(timing, indent=1, sort_keys=True) + "\n").encode())
             say(f"{stage}: done in {seconds:.1f} s (key {key[:8]}…)")
     return root

@@ -17,6 +17,7 @@ import pandas as pd
 
 from .. import config
 from ..errors import ParameterError
+from ..executor import default_workers, map_ordered
 from .runner import read_outputs, results_root, run_study, scenario_of
 
 __all__ = ["variant_scenario", "run_variants", "CONTACT_VARIANTS", "CADAVER_VARIANT"]
@@ -72,7 +73,11 @@ def run_variants(base: Any, variants: Mapping[str, Mapping[str, Any]], *, out: P
     base_out : path, optional
         Results folder of the base study (default its usual one, ``results/<name>``).
     workers : int, optional
-        Worker processes of each study.
+        Worker processes (default: every core): the base study's, then the number of variants run
+        side by side, one worker each (1: one after another, in this process). Results do not
+        depend on it.
+    log : callable, optional
+        Receives the studies' lines (only the base study's when the variants run side by side).
 
     Returns
     -------
@@ -84,17 +89,36 @@ def run_variants(base: Any, variants: Mapping[str, Mapping[str, Any]], *, out: P
     root = Path(out) if out is not None else base_root.with_name(base_root.name + "-variants")
     for changes in variants.values():
         variant_scenario(base, changes)  # every variant checked before any work
-    rows = []
-    for label, changes in {"default": {}, **dict(variants)}.items():
-        if changes:
-            scen, folder = variant_scenario(base, changes), root / _slug(label)
-        else:  # the base study itself (its numbers do not depend on its band)
-            scen, folder = scenario_of(base), base_root
-        run_study(scen, out=folder, workers=workers, progress=False, stages=["summary"], log=log, wait=True)
-        numbers = read_outputs(folder / "summary", "summary", dict(scen))["summary"]["numbers"]
+    # the base study first, as it is (its band on every worker); then the variants side by side,
+    # one worker each: a study alone leaves cores idle in its stages of few chains
+    run_study(scenario_of(base), out=base_root, workers=workers, progress=False, stages=["summary"], log=log,
+              wait=True)
+    base_numbers = _numbers(scenario_of(base), base_root)
+    moved = {label: changes for label, changes in variants.items() if changes}
+    jobs = [{"scenario": variant_scenario(base, changes), "out": str(root / _slug(label))}
+            for label, changes in moved.items()]
+    if workers is not None and int(workers) <= 1:
+        numbers = [_variant_numbers({**j, "log": log}) for j in jobs]
+    else:
+        numbers = map_ordered(_variant_numbers, jobs, workers=default_workers() if workers is None else int(workers))
+    found = dict(zip(moved, numbers))
+    rows = [{"variant": "default", "changes": "–", **base_numbers}]
+    for label, changes in variants.items():
         rows.append({"variant": label, "changes": ", ".join(f"{k} = {v}" for k, v in changes.items()) or "–",
-                     **numbers})
+                     **found.get(label, base_numbers)})
     return pd.DataFrame(rows).set_index("variant")
+
+
+def _numbers(scen: config.Scenario, folder: Path) -> dict[str, Any]:
+    return read_outputs(folder / "summary", "summary", dict(scen))["summary"]["numbers"]
+
+
+def _variant_numbers(job: Mapping[str, Any]) -> dict[str, Any]:
+    """One variant's study (cached) up to its summary, on one worker; its headline numbers."""
+    folder = Path(job["out"])
+    run_study(job["scenario"], out=folder, workers=1, progress=False, stages=["summary"], log=job.get("log"),
+              wait=True)
+    return _numbers(job["scenario"], folder)
 
 
 def _slug(label: str) -> str:

@@ -555,6 +555,7 @@ def run_chains(
             raise ParameterError(f"n_iter={s.n_iter!r} is not allowed: expected an integer ≥ 0")
     n = len(specs)
     rows: list[dict[str, list[Any]]] = [{k: [] for k in _ROW} for _ in range(n)]
+    plain: list[dict[str, list[Any]]] = [{} for _ in range(n)]  # rows already converted for checkpoints
     x: list[np.ndarray] = [np.empty(0)] * n
     current: list[Evaluation] = [Evaluation(float("nan"), float("nan"), float("nan"))] * n
     start = [1] * n
@@ -596,7 +597,7 @@ def run_chains(
                 x[c], current[c] = prop, cand
             _append(rows[c], prop, x[c], cand, current[c], ok, valid)
         if checkpoint is not None and checkpoint_every and it % checkpoint_every == 0 and it < last:
-            checkpoint([_checkpoint(rows[c], min(it, int(specs[c].n_iter)), specs[c].rng) for c in range(n)])
+            checkpoint([_checkpoint(rows[c], min(it, int(specs[c].n_iter)), specs[c].rng, plain[c]) for c in range(n)])
         if progress is not None:
             progress(it)
     return [_chain_of(r) for r in rows]
@@ -631,17 +632,23 @@ def _append(rows: dict[str, list[Any]], prop: npt.ArrayLike, x: npt.ArrayLike, c
     rows["valid"].append(bool(valid))
 
 
-def _checkpoint(rows: Mapping[str, list[Any]], it: int, rng: np.random.Generator) -> dict[str, Any]:
-    def plain(v: Any) -> Any:
-        if isinstance(v, np.ndarray):
-            return [float(a) for a in v]
-        if isinstance(v, (bool, np.bool_)):
-            return bool(v)
-        v = float(v)
-        return None if v != v else v  # JSON has no NaN (invalid proposals are not evaluated)
+def _plain(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return [float(a) for a in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    v = float(v)
+    return None if v != v else v  # JSON has no NaN (invalid proposals are not evaluated)
 
+
+def _checkpoint(rows: Mapping[str, list[Any]], it: int, rng: np.random.Generator,
+                plain: dict[str, list[Any]]) -> dict[str, Any]:
+    """The chain's state as JSON-ready values; ``plain`` keeps the rows already converted (rows are only appended)."""
+    for k in _ROW:
+        done = plain.setdefault(k, [])
+        done.extend(_plain(v) for v in rows[k][len(done):])
     return {
         "iteration": it,
-        "rows": {k: [plain(v) for v in rows[k]] for k in _ROW},
+        "rows": {k: list(plain[k]) for k in _ROW},
         "rng_state": rng.bit_generator.state,
     }

@@ -23,6 +23,11 @@ the files), data changed, an upstream stage changed, or a results file is corrup
 
 Checkpoints of an unfinished stage live in ``<stage>/.checkpoints/<key>/``: a checkpoint made
 under another key is never reused. They are deleted once the stage's manifest is written.
+
+A stage is never computed twice in one results tree: :func:`index_stage` notes which folder holds
+a finished stage's key (``<tree>/.stage-keys/<key>``), and a study that needs the same key in
+another folder copies it (:func:`copy_stage`; e.g. the human hand's stage, which every scenario
+with the same grasp model shares, or a calibration candidate equal to the calibrated reading).
 """
 
 from __future__ import annotations
@@ -48,7 +53,7 @@ from . import faults
 from .errors import ResultsFileError
 from .paths import DATA_DIR
 from .provenance import canonical_json, record
-from .storage import read_json, read_result, read_table, write_json, write_table
+from .storage import atomic_write_bytes, meta_path, read_json, read_result, read_table, write_json, write_table
 
 __all__ = [
     "source_hash",
@@ -60,6 +65,10 @@ __all__ = [
     "inputs",
     "status",
     "write_manifest",
+    "index_stage",
+    "indexed_stage",
+    "copy_stage",
+    "KEY_INDEX",
     "Checkpoints",
 ]
 
@@ -297,6 +306,39 @@ def status(stage_dir: Path, inp: Mapping[str, Any]) -> tuple[bool, str]:
     return True, f"cached (key {key[:8]}…)"
 
 
+#: Folder of a results tree naming, per stage key, the stage folder that holds it.
+KEY_INDEX = ".stage-keys"
+
+
+def index_stage(tree: Path, key: str, stage_dir: Path) -> None:
+    """Note that ``stage_dir`` (a folder inside the results tree ``tree``) holds the finished stage ``key``."""
+    atomic_write_bytes(Path(tree) / KEY_INDEX / key, Path(stage_dir).relative_to(tree).as_posix().encode())
+
+
+def indexed_stage(tree: Path, key: str, inp: Mapping[str, Any]) -> Path | None:
+    """The folder of ``tree`` that holds the stage with inputs ``inp`` (key ``key``), cached; else None."""
+    try:
+        rel = (Path(tree) / KEY_INDEX / key).read_text()
+    except (OSError, UnicodeDecodeError):
+        return None
+    src = Path(tree) / rel
+    return src if status(src, inp)[0] else None
+
+
+def copy_stage(src: Path, dst: Path) -> None:
+    """Copy a finished stage's outputs, their sidecars and its manifest (last) from ``src`` to ``dst``.
+
+    Every file is written atomically and the manifest last, so ``dst`` is either not finished or
+    holds the whole stage, byte for byte as ``src``.
+    """
+    man, _ = read_json(Path(src) / MANIFEST)
+    Path(dst).mkdir(parents=True, exist_ok=True)
+    for name in [*man["files"], MANIFEST]:
+        a, b = Path(src) / name, Path(dst) / name
+        for f, g in ((a, b), (meta_path(a), meta_path(b))):
+            atomic_write_bytes(g, f.read_bytes())
+
+
 def write_manifest(stage_dir: Path, inp: Mapping[str, Any], files: list[str]) -> str:
     """Record a finished stage (after its outputs are written); return its key."""
     key = stage_key(inp)
@@ -319,6 +361,9 @@ class Checkpoints:
     def __init__(self, stage_dir: Path, key: str, log: Callable[[str], None] | None = None):
         self.stage_dir = Path(stage_dir)
         self.stage = self.stage_dir.name
+        # where the fault injection of the tests sees it: a band seed's stage (<study>/bands/seeds/<seed>/
+        # <stage>), which runs beside the study's own, is "band/<stage>", so "step1/…" means the study's
+        self.where = f"band/{self.stage}" if self.stage_dir.parts[-4:-2] == ("bands", "seeds") else self.stage
         self.root = Path(stage_dir) / ".checkpoints"
         self.dir = self.root / key[:16]
         self.key = key
@@ -331,7 +376,7 @@ class Checkpoints:
     def save(self, name: str, obj: Any) -> None:
         """Save a JSON checkpoint (atomically, checksummed)."""
         write_json(self.path(name), obj, {"stage_key": self.key, "checkpoint": name}, compact=True)
-        faults.after_checkpoint(self.stage, name)
+        faults.after_checkpoint(self.where, name)
 
     def load(self, name: str) -> Any | None:
         """The checkpoint ``name``, or None if absent; a corrupted one is reported and ignored."""
@@ -361,7 +406,7 @@ class Checkpoints:
     def save_table(self, name: str, df: pd.DataFrame) -> None:
         """Save a table checkpoint ``<name>.csv`` (atomically, checksummed)."""
         write_table(self.dir / f"{name}.csv", df, {"stage_key": self.key, "checkpoint": name})
-        faults.after_checkpoint(self.stage, name)
+        faults.after_checkpoint(self.where, name)
 
     def load_table(self, name: str) -> pd.DataFrame | None:
         """A table checkpoint, or None if absent; a corrupted one is reported and ignored."""

@@ -12,6 +12,9 @@ at a *known point*, right after a named checkpoint has been written:
     after that checkpoint, create ``/tmp/x.paused`` and wait until ``/tmp/x`` exists (the test
     creates it when it is done with whatever had to happen while the study was paused).
 
+A stage of one of the band's seed studies, which run beside the study's own stages, is named
+``band/<stage>`` (``SIGINT@band/step1/*.partial``); ``step1`` is the study's own stage only.
+
 Unset (the normal case), :func:`after_checkpoint` returns at once. Only the first match per process
 triggers.
 """
@@ -37,7 +40,7 @@ PAUSE_LIMIT_S = 900.0
 
 
 def _matches(spec: str, stage: str, name: str) -> bool:
-    where_stage, _, pattern = spec.partition("/")
+    where_stage, _, pattern = spec.rpartition("/") if "/" in spec else (spec, "", "")
     return where_stage == stage and fnmatch.fnmatchcase(name, pattern or "*")
 
 

@@ -219,6 +219,33 @@ def test_worker_count_does_not_change_results(reference, tmp_path):
     assert files(tmp_path / "w2") == files(reference[0])
 
 
+def test_a_stage_is_copied_not_recomputed_from_another_folder_of_the_tree(reference, tmp_path, monkeypatch):
+    """Same key elsewhere in the results tree: copied byte for byte; corrupt or forced: computed."""
+    from handgrasp.study import runner
+    tree = tmp_path / "results"
+    monkeypatch.setattr(runner, "RESULTS_DIR", tree)
+    run(TEST, tree / "a")
+    assert files(tree / "a") == files(reference[0])  # indexing its stages changes no result
+    longer = TEST.replace(n_iter_tensions=TEST["n_iter_tensions"] + 2)  # step 2 onwards differs
+    lines = run(longer, tree / "b")
+    copied = sorted(line.split(":")[0] for line in lines if "copied from" in line)
+    assert copied == ["crossover", "human", "montecarlo", "step1"], lines
+    assert "montecarlo: copied from a/montecarlo (the same key" in " ".join(lines)
+    for s in copied:
+        assert files(tree / "b" / s) == files(tree / "a" / s)
+    alone = tmp_path / "alone"  # outside the tree: every stage computed
+    assert not any("copied" in line for line in run(longer, alone))
+    assert files(tree / "b") == files(alone)
+    # a source whose file no longer matches its checksum is not copied
+    (tree / "a" / "human" / "human.json").write_text("{}")
+    lines = run(longer, tree / "c")
+    assert any(line.startswith("human: computing") for line in lines), lines
+    assert files(tree / "c" / "human") == files(alone / "human")
+    # a forced stage is computed
+    lines = run(longer, tree / "d", force=["montecarlo"])
+    assert "montecarlo: computing" in lines and "crossover: copied" in " ".join(lines), lines
+
+
 def test_stages_run_after_what_they_need():
     from handgrasp.study.runner import RUN_ORDER
     assert sorted(RUN_ORDER) == sorted(study.STAGES)
@@ -306,6 +333,7 @@ def _child(cfg, out, workers, frozen, env=None):
     ("SIGKILL", 1, "step1", "*.partial"),      # mid-chain: resumes from the saved RNG state
     ("SIGINT", 2, "convergence", "*.partial"),  # Ctrl-C with worker processes
     ("SIGKILL", 2, "montecarlo", "class0"),     # between Monte Carlo classes
+    ("SIGINT", 2, "band/step1", "*.partial"),   # Ctrl-C inside a band seed's study, beside the root's stages
 ])
 def test_interrupted_study_resumes_bit_identically(tmp_path, frozen_sources, sig, workers, where, name):
     """The study is stopped right after a known checkpoint (handgrasp.faults), not "after a while"."""
@@ -316,13 +344,16 @@ def test_interrupted_study_resumes_bit_identically(tmp_path, frozen_sources, sig
     proc = _child(cfg, out, workers, frozen_sources, env={faults.SIGNAL_ENV: f"{sig}@{where}/{name}"})
     _, err = proc.communicate(timeout=600)
     assert proc.returncode != 0, err.decode()[-2000:]
-    assert any((out / where / ".checkpoints").rglob("*"))  # stopped inside the stage, checkpoints kept
-    assert not (out / where / "manifest.json").exists()
+    band = where.startswith("band/")
+    stage_dirs = list(out.glob(f"bands/seeds/*/{where[5:]}")) if band else [out / where]
+    # stopped inside the stage, checkpoints kept
+    assert any(any((d / ".checkpoints").rglob("*")) and not (d / "manifest.json").exists() for d in stage_dirs)
     lines = run(cfg, out, workers=workers)
     by = {l.split(":")[0]: l for l in lines if "done in" not in l}
-    if where != "montecarlo":
+    if where != "montecarlo" and not band:
         assert "cached" in by["montecarlo"]
-    assert "(resuming from checkpoints)" in by[where]
+    if not band:  # (a band seed's study resumes in its own folder, without a log line here)
+        assert "(resuming from checkpoints)" in by[where]
     assert files(out) == files(ref)
 
 

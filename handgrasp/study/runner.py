@@ -193,6 +193,36 @@ RUN_ORDER = tuple(s for s in STAGES if s not in ("bands", "summary", "diagnostic
                                                                                          "summary")
 
 
+def _results_tree(root: Path) -> Path | None:
+    """The results tree whose stages a study in ``root`` may copy: the results folder if ``root`` is in it."""
+    tree = RESULTS_DIR.resolve()
+    try:
+        Path(root).resolve().relative_to(tree)
+    except ValueError:
+        return None
+    return tree
+
+
+def _copy_of(tree: Path, key: str, inp: Mapping[str, Any], sdir: Path, stage: str, cfg: Mapping[str, Any]
+             ) -> tuple[dict[str, Any], Path] | None:
+    """The stage's outputs copied from another folder of ``tree`` that holds its key, and that folder.
+
+    None when no other folder holds it.
+
+    The copy is checked as a cached stage is (manifest, checksums, shapes); one that fails is not used.
+    """
+    src = cache.indexed_stage(tree, key, inp)
+    if src is None or src.resolve() == Path(sdir).resolve():
+        return None
+    cache.copy_stage(src, sdir)
+    if not cache.status(sdir, inp)[0]:
+        return None
+    try:
+        return read_outputs(sdir, stage, cfg), src
+    except ResultsFileError:
+        return None
+
+
 def _band_jobs(root: Path, cfg: Mapping[str, Any], seeds: Sequence[int]) -> list[dict[str, Any]]:
     return [{"cfg": dict(cfg), "seed": int(s), "out": str(root / "bands" / "seeds" / f"seed{s}")} for s in seeds]
 
@@ -295,6 +325,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
     wanted = _closure(stages if stages is not None else STAGES)
     forced = set(STAGES) if force is True else set(force or ())
     ensure_writable_dir(root)
+    tree = _results_tree(root)
     data = cache.data_hashes()
     with StudyLock(root, wait=wait), _band_beside(root, cfg, wanted, forced, data, workers, scheduler, say) as band:
         keys: dict[str, str] = {}
@@ -318,8 +349,21 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
                     fresh, why = False, f"results file of the wrong shape: {exc}"
                 else:
                     say(f"{stage}: {why}")
+                    if tree is not None and not (tree / cache.KEY_INDEX / key).exists():
+                        cache.index_stage(tree, key, sdir)
                     continue
             why = "forced (--force)" if fresh else why
+            if stage not in forced and stage != "bands" and tree is not None:
+                t0 = time.perf_counter()
+                copied = _copy_of(tree, key, inp, sdir, stage, cfg)
+                if copied is not None:
+                    results[stage], src = copied
+                    timing[stage] = {"seconds": round(time.perf_counter() - t0, 3), "workers": workers,
+                                     "key": key[:16], "resumed": False, "beside_other_stages": False,
+                                     "copied": True}
+                    atomic_write_bytes(tpath, (json.dumps(timing, indent=1, sort_keys=True) + "\n").encode())
+                    say(f"{stage}: copied from {src.relative_to(tree)} (the same key {key[:8]}…)")
+                    continue
             ckpt = cache.Checkpoints(sdir, key, log=say)
             resumed = ckpt.dir.exists() and any(ckpt.dir.iterdir())
             last = timing.get(stage, {}).get("seconds") if isinstance(timing.get(stage), dict) else None
@@ -341,6 +385,8 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             prov = record(stage_params(cfg, stage), cfg["seed"], stage=stage, key=key)
             files = _write_outputs(sdir, stage, outputs, prov)
             cache.write_manifest(sdir, inp, files)
+            if tree is not None:
+                cache.index_stage(tree, key, sdir)
             ckpt.clear()
             results[stage] = read_outputs(sdir, stage, cfg)
             timing[stage] = {"seconds": round(seconds, 3), "workers": workers, "key": key[:16], "resumed": resumed,

@@ -565,3 +565,12 @@ def test_a_local_dask_cluster_gives_the_same_files(reference, tmp_path):
     out = tmp_path / "dask"
     run(TEST, out, workers=2, scheduler="local")
     assert files(out) == files(reference[0])
+
+
+def test_a_reader_sees_the_stages_it_computes_not_the_cached_ones(reference, tmp_path, capfd):
+    out = tmp_path / "reader"
+    study.load_stage("crossover", TEST, out=out, workers=1)
+    err = capfd.readouterr().err.splitlines()
+    assert "montecarlo: computing" in err and any(line.startswith("crossover: done in") for line in err), err
+    study.load_stage("crossover", TEST, out=out, workers=1)
+    assert capfd.readouterr().err == ""  # everything cached: silent

@@ -396,8 +396,18 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
     return root
 
 
+def _computing_lines(line: str) -> None:
+    """The study's lines of work done, on stderr; a cached stage says nothing (a reader of cached results is silent)."""
+    if ": cached (key" not in line:
+        print(line, file=sys.stderr, flush=True)
+
+
 def load_stage(stage: str, scenario: Any = "paper", out: Path | str | None = None, **run_kwargs: Any) -> Any:
     """A stage's results, running it (and its upstream stages) first if not cached.
+
+    ``run_kwargs`` go to :func:`run_study`; by default the lines of the stages it computes go to
+    stderr as they happen (``montecarlo: computing``, ``montecarlo: done in 5.2 s``; a notebook rerun
+    with new parameters shows them under its cell), and cached stages say nothing.
 
     Returns
     -------
@@ -406,7 +416,8 @@ def load_stage(stage: str, scenario: Any = "paper", out: Path | str | None = Non
     """
     if stage not in STAGES:
         raise ParameterError(f"stage {stage!r} is not allowed: expected one of {', '.join(STAGES)}")
-    run_kwargs.setdefault("log", None)
+    # a reader (a notebook rerun with new parameters) shows what it computes, as it goes, on stderr
+    run_kwargs.setdefault("log", _computing_lines)
     # a reader (a notebook, while others run beside it) waits for a study another process is running
     run_kwargs.setdefault("wait", True)
     root = run_study(scenario, out=out, stages=[stage], **run_kwargs)

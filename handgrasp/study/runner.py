@@ -358,6 +358,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
                 copied = _copy_of(tree, key, inp, sdir, stage, cfg)
                 if copied is not None:
                     results[stage], src = copied
+                    cache.Checkpoints(sdir, key).clear()  # an interrupted computation's, now not needed
                     timing[stage] = {"seconds": round(time.perf_counter() - t0, 3), "workers": workers,
                                      "key": key[:16], "resumed": False, "beside_other_stages": False,
                                      "copied": True}

@@ -335,6 +335,11 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             timing = json.loads(tpath.read_text())
         except (OSError, ValueError):
             timing = {}
+
+        def note_time(stage: str, seconds: float, **flags: bool) -> None:
+            timing[stage] = {"seconds": round(seconds, 3), "workers": workers, "key": keys[stage][:16], **flags}
+            atomic_write_bytes(tpath, (json.dumps(timing, indent=1, sort_keys=True) + "\n").encode())
+
         for stage in RUN_ORDER:
             if stage not in wanted:
                 continue
@@ -359,10 +364,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
                 if copied is not None:
                     results[stage], src = copied
                     cache.Checkpoints(sdir, key).clear()  # an interrupted computation's, now not needed
-                    timing[stage] = {"seconds": round(time.perf_counter() - t0, 3), "workers": workers,
-                                     "key": key[:16], "resumed": False, "beside_other_stages": False,
-                                     "copied": True}
-                    atomic_write_bytes(tpath, (json.dumps(timing, indent=1, sort_keys=True) + "\n").encode())
+                    note_time(stage, time.perf_counter() - t0, resumed=False, beside_other_stages=False, copied=True)
                     say(f"{stage}: copied from {src.relative_to(tree)} (the same key {key[:8]}…)")
                     continue
             ckpt = cache.Checkpoints(sdir, key, log=say)
@@ -380,8 +382,8 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
                                                   run_seeds=_seed_runner(root, cfg, workers, progress, scheduler, band),
                                                   scheduler=scheduler))
             # the band beside the other stages: its time since its seeds started (shared with those stages)
-            beside = stage == "bands" and band is not None
-            seconds = time.perf_counter() - (band.started_at if beside and band is not None else t0)
+            start = band.started_at if stage == "bands" and band is not None else t0
+            seconds = time.perf_counter() - start
             check_outputs(stage, outputs, cfg)
             prov = record(stage_params(cfg, stage), cfg["seed"], stage=stage, key=key)
             files = _write_outputs(sdir, stage, outputs, prov)
@@ -390,9 +392,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
                 cache.index_stage(tree, key, sdir)
             ckpt.clear()
             results[stage] = read_outputs(sdir, stage, cfg)
-            timing[stage] = {"seconds": round(seconds, 3), "workers": workers, "key": key[:16], "resumed": resumed,
-                             "beside_other_stages": beside}
-            atomic_write_bytes(tpath, (json.dumps(timing, indent=1, sort_keys=True) + "\n").encode())
+            note_time(stage, seconds, resumed=resumed, beside_other_stages=start != t0, copied=False)
             say(f"{stage}: done in {seconds:.1f} s (key {key[:8]}…)")
     return root
 

@@ -141,7 +141,9 @@ def draw_admissible_many(templates: Sequence[np.ndarray], rngs: Sequence[np.rand
     """
     if len(templates) != len(rngs):
         raise ParameterError(f"templates and rngs must have the same length, got {len(templates)} and {len(rngs)}")
-    Ts = [structure.check_template(T) for T in templates]
+    checked: dict[int, np.ndarray] = {}  # a template shared by many pairs is checked once (the list holds it)
+    Ts = [checked[id(T)] if id(T) in checked else checked.setdefault(id(T), structure.check_template(T))
+          for T in templates]
     for r in rngs:
         if not isinstance(r, np.random.Generator):
             raise ParameterError(f"rng must be a numpy.random.Generator, got {type(r).__name__}")
@@ -200,11 +202,13 @@ def _draw_designs(seed: int, tasks: Sequence[tuple[int, int]], model: Mapping[st
                   ) -> list[tuple[dict[str, Any], tuple[robot.FingerDesign, robot.FingerDesign]]]:
     """Designs ``(ci, k)``: each one's table row so far and its two finger designs (index, thumb)."""
     templates, rngs = [], []
+    known: dict[tuple[str, int], np.ndarray] = {}  # one template per finger and class
     for ci, k in tasks:
         for finger, ss in zip(("index", "thumb"), design_streams(seed, ci, k)):
-            T = structure.template_from_termination(model["terminations"][finger][structure.CLASSES[ci]],
-                                                    robot.N_JOINTS[finger])
-            templates.append(T)
+            if (finger, ci) not in known:
+                known[finger, ci] = structure.template_from_termination(
+                    model["terminations"][finger][structure.CLASSES[ci]], robot.N_JOINTS[finger])
+            templates.append(known[finger, ci])
             rngs.append(np.random.default_rng(ss))
     draws = iter(draw_admissible_many(templates, rngs, null_test=model["null_test"], max_draws=model["max_draws"]))
     out = []

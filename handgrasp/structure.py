@@ -234,7 +234,7 @@ def sign_patterns(template: npt.ArrayLike) -> np.ndarray:
 def signs_to_string(signs: npt.ArrayLike) -> str:
     """Compact text of a sign matrix: rows of ``+``/``-``/``0`` joined by ``/`` (e.g. ``"+-/0+"``)."""
     S = _check_signs(signs)
-    return "/".join("".join({1: "+", -1: "-", 0: "0"}[int(v)] for v in row) for row in S)
+    return "/".join("".join("-0+"[v + 1] for v in row) for row in S.tolist())
 
 
 def signs_from_string(text: str) -> np.ndarray:
@@ -388,11 +388,51 @@ def no_ternary_separator(A: npt.ArrayLike) -> np.ndarray:
 
         \neg\, \exists\, c \in \{-1, 0, 1\}^N \setminus \{0\} :\ c \cdot r_j \le 0 \ \ \forall j.
     """
-    A = np.asarray(A, dtype=float)
+    A = np.asarray(A)
     if A.shape[0] == 0:
         return np.zeros(0, bool)
-    proj = _ternary_directions(A.shape[1]) @ A  # (B, 3^N - 1, m)
+    if A.dtype.kind in "iu" and A.shape[1] <= _SEPARATOR_TABLE_MAX_N and all_in(A, (-1, 0, 1)):
+        return _no_ternary_separator_signs(A)
+    proj = _ternary_directions(A.shape[1]) @ A.astype(float)  # (B, 3^N - 1, m)
     return ~np.any(np.all(proj <= 0.0, axis=2), axis=1)
+
+
+#: Largest N for which sign matrices use the table of :func:`_separated_by` (3^N rows).
+_SEPARATOR_TABLE_MAX_N = 8
+
+
+@lru_cache(maxsize=16)
+def _separated_by(n: int) -> np.ndarray:
+    """``(3^n, W)`` uint64 bit sets: bit k of row ``code(r)`` is set iff ``c_k . r <= 0``.
+
+    ``c_k`` is row k of :func:`_ternary_directions` and ``code(r) = sum_i (r_i + 1) 3^i`` numbers
+    the columns ``r`` in {-1, 0, 1}^n; ``W = ceil((3^n - 1) / 64)`` words (read-only).
+    """
+    D = _ternary_directions(n).astype(np.int64)  # (K, n)
+    codes = np.arange(3 ** n)
+    cols = (codes[:, None] // 3 ** np.arange(n)[None, :]) % 3 - 1  # (3^n, n), column of each code
+    bad = cols @ D.T <= 0  # (3^n, K), exact integers
+    K = D.shape[0]
+    W = -(-K // 64)
+    bits = np.zeros((3 ** n, W * 64), bool)
+    bits[:, :K] = bad
+    table = np.packbits(bits.reshape(3 ** n, W, 64), axis=2, bitorder="little").view(np.uint64)[..., 0]
+    table = np.ascontiguousarray(table)
+    table.setflags(write=False)
+    return table
+
+
+def _no_ternary_separator_signs(A: np.ndarray) -> np.ndarray:
+    """:func:`no_ternary_separator` of a stack of sign matrices (entries -1, 0, 1), by bit sets.
+
+    The same decision as the product ``c . r_j`` over all directions, made exactly: each column is
+    looked up as its set of separating candidates, and a direction separates iff it is in the
+    intersection over the columns.
+    """
+    n = A.shape[1]
+    codes = np.einsum("bnm,n->bm", A.astype(np.int64) + 1, 3 ** np.arange(n, dtype=np.int64))  # (B, m)
+    common = np.bitwise_and.reduce(_separated_by(n)[codes], axis=1)  # (B, W)
+    return ~common.any(axis=1)
 
 
 def _rank_ok(A: np.ndarray) -> np.ndarray:
@@ -424,6 +464,31 @@ def _alt_signs(n: int) -> np.ndarray:
     return s
 
 
+def _sign_minor_det(M: np.ndarray) -> np.ndarray:
+    """Determinants of a stack (..., k, k) of sign-matrix minors, k <= 4, by cofactor expansion.
+
+    Every product and sum is of small integers, so the result is the exact determinant, where LU
+    (``numpy.linalg.det``) is off by round-off. Both give the same verdict of
+    :func:`positive_span_ok`: its thresholds sit many orders of magnitude away from both.
+    """
+    k = M.shape[-1]
+
+    def m2(i: int, j: int, p: int, q: int) -> np.ndarray:  # minor of rows i, j and columns p, q
+        return M[..., i, p] * M[..., j, q] - M[..., i, q] * M[..., j, p]
+
+    if k == 1:
+        return M[..., 0, 0].copy()
+    if k == 2:
+        return m2(0, 1, 0, 1)
+    if k == 3:
+        return M[..., 0, 0] * m2(1, 2, 1, 2) - M[..., 0, 1] * m2(1, 2, 0, 2) + M[..., 0, 2] * m2(1, 2, 0, 1)
+    if k == 4:  # Laplace expansion along rows 0 and 1 (complementary 2 x 2 minors)
+        return (m2(0, 1, 0, 1) * m2(2, 3, 2, 3) - m2(0, 1, 0, 2) * m2(2, 3, 1, 3)
+                + m2(0, 1, 0, 3) * m2(2, 3, 1, 2) + m2(0, 1, 1, 2) * m2(2, 3, 0, 3)
+                - m2(0, 1, 1, 3) * m2(2, 3, 0, 2) + m2(0, 1, 2, 3) * m2(2, 3, 0, 1))
+    raise ParameterError(f"minors of at most 4 x 4 expected, got {k} x {k}")
+
+
 def positive_span_ok(A: np.ndarray) -> np.ndarray:
     r"""Origin interior to R [0,1]^m for each R of a stack (assumes rank N): HPSM offsets all > 0.
 
@@ -451,7 +516,11 @@ def positive_span_ok(A: np.ndarray) -> np.ndarray:
     # (c_S)_k = (-1)^k det(R[rows != k][:, S]): the minors of R[:, S] without row k, all k in one
     # stacked determinant call (the same matrices as deleting row k, hence the same values).
     minors = A[:, _other_rows(n)][:, :, :, sub]  # (B, n, n-1, S, n-1)
-    det = np.linalg.det(np.transpose(minors, (0, 1, 3, 2, 4)))  # (B, n, S)
+    minors = np.transpose(minors, (0, 1, 3, 2, 4))  # (B, n, S, n-1, n-1)
+    if n - 1 <= 4 and all_in(A, (-1, 0, 1)):
+        det = _sign_minor_det(minors)  # (B, n, S), exact integers
+    else:
+        det = np.linalg.det(minors)  # (B, n, S)
     c = np.transpose(det * _alt_signs(n)[None, :, None], (0, 2, 1))  # (B, S, n)
     gmax = np.linalg.norm(A, axis=1).max(axis=1)  # (B,)
     norm = np.linalg.norm(c, axis=2)

@@ -141,6 +141,38 @@ def test_random_signs_fill_template_only():
     assert abs((s[:, T == 1] > 0).mean() - 0.5) < 0.05
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
+def test_sign_matrix_separator_table_equals_the_direction_products(n):
+    """Sign matrices take the bit-set path; the same matrices as floats take the products c . r_j."""
+    rng = np.random.default_rng(n)
+    verdicts = set()
+    for m in (n + 1, n + 3, 2 * n, 12):
+        A = rng.integers(-1, 2, size=(3000, n, m))
+        fast = S.no_ternary_separator(A)
+        assert np.array_equal(fast, S.no_ternary_separator(A.astype(float))), (n, m)
+        verdicts.update(fast.tolist())
+    assert verdicts == {False, True}  # both verdicts occur, so the comparison can tell the paths apart
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_sign_minor_determinants_are_exact(k):
+    rng = np.random.default_rng(10 + k)
+    M = rng.integers(-1, 2, size=(5000, k, k)).astype(float)
+    assert np.array_equal(S._sign_minor_det(M), np.round(np.linalg.det(M)))
+
+
+@pytest.mark.parametrize("finger", ["index", "thumb"])
+def test_positive_span_verdict_of_sign_matrices_equals_the_lu_path(finger):
+    """Exact minors (entries -1, 0, 1) and LU minors (the same matrices halved) give the same verdicts."""
+    rng = np.random.default_rng(4)
+    for cls in S.CLASSES:
+        B = S.random_signs(S.class_template(finger, cls), rng, size=3000).astype(float)
+        B = B[S.row_signs_ok(B) & S._rank_ok(B)]
+        exact = S.positive_span_ok(B)
+        assert np.array_equal(exact, S.positive_span_ok(0.5 * B)), cls
+        assert 0 < exact.sum() < len(B), cls
+
+
 @pytest.mark.parametrize("finger", ["index", "thumb"])
 def test_ternary_certificate_is_a_necessary_condition(finger):
     """The Monte Carlo prefilter never rejects an admissible matrix (so draws are unchanged)."""

@@ -590,49 +590,6 @@ def _gather(u: dict[str, np.ndarray], idx: np.ndarray) -> dict[str, np.ndarray]:
     return {k: v[idx] for k, v in u.items()}
 
 
-def _screened(di: dict[str, np.ndarray], b_j: np.ndarray, h_j: np.ndarray, b2: np.ndarray, nmask: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """The (c)/(d) candidates of one finger's facets: the best screened pairs of every direction class.
-
-    ``b_j``, ``h_j``, ``b2`` and ``nmask`` are (P, C, T, ...) per class ``c = 2 * axis + side`` of
-    the other finger's envelope nodes. Returns the (P, C * BEST_PER_CLASS, 6) unnormalised
-    candidates, class after class, and their mask. Every class is screened at once, on facets
-    gathered per class in facet order (padded); each entry is computed as in
-    :func:`quality.fast_metrics`'s loop over the classes.
-    """
-    P, C, T = nmask.shape
-    rows = np.arange(P)[:, None, None]
-    fcls, emask = di["fcls"], di["emask"]
-    cls = np.where(emask & (fcls >= 0) & (fcls < C), fcls, C)  # (P, E); C = in no class
-    nc = (cls[:, :, None] == np.arange(C)[None, None, :]).sum(axis=1)  # (P, C) facets per class
-    F = max(int(nc.max()), 1)
-    order = np.argsort(cls, axis=1, kind="stable")  # facets grouped by class, in facet order
-    first = np.cumsum(nc, axis=1) - nc  # (P, C) position of each class's first facet in ``order``
-    slot = first[:, :, None] + np.arange(F)[None, None, :]  # (P, C, F)
-    kmask = np.arange(F)[None, None, :] < nc[:, :, None]
-    kidx = np.take_along_axis(order, np.where(kmask, slot, 0).reshape(P, -1), axis=1).reshape(P, C, F)
-    ak = di["a"][rows, kidx]  # (P, C, F, 6)
-    sk_ = di["nb"][rows, kidx][..., None]  # (P, C, F, 1)
-    ab = ak @ np.swapaxes(b_j, 2, 3)  # (P, C, F, T)
-    n2 = di["a2"][rows, kidx][..., None] + 2 * sk_ * ab + sk_ ** 2 * b2[:, :, None, :]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = (di["h"][rows, kidx][..., None] + sk_ * h_j[:, :, None, :]) / np.sqrt(n2)
-    valid = kmask[..., None] & nmask[:, :, None, :]
-    key = np.where(valid, np.where(np.isnan(ratio), np.finfo(float).max, ratio), np.inf).reshape(P, C, F * T)
-    # the best screened pairs, in (ratio, position) order: a stable sort orders ties by position, as
-    # repeated argmin does; picks beyond the valid ones are masked out
-    best = np.argsort(key, axis=2, kind="stable")[:, :, :BEST_PER_CLASS]
-    take = np.take_along_axis(key, best, axis=2) < np.inf
-    if best.shape[2] < BEST_PER_CLASS:
-        short = BEST_PER_CLASS - best.shape[2]
-        best = np.concatenate([best, np.zeros((P, C, short), dtype=best.dtype)], axis=2)
-        take = np.concatenate([take, np.zeros((P, C, short), dtype=bool)], axis=2)
-    kk, jj = np.divmod(best, T)
-    cand = (np.take_along_axis(ak, kk[..., None], axis=2)
-            + np.take_along_axis(sk_, kk[..., None], axis=2) * np.take_along_axis(b_j, jj[..., None], axis=2))
-    return cand.reshape(P, C * BEST_PER_CLASS, 6), take.reshape(P, C * BEST_PER_CLASS)
-
-
 def _pair_stage(units: dict[int, dict[str, np.ndarray]], pidx: dict[int, np.ndarray], cst: dict[str | int, Any]
                 ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray | None]]:
     """r_ball, volume and weakest direction (None = origin not interior) of every pair.
@@ -675,10 +632,38 @@ def _pair_stage(units: dict[int, dict[str, np.ndarray]], pidx: dict[int, np.ndar
         b_j = (psi.reshape(-1, 4) @ gj["PbT"]).reshape(P, A, 2, T, 6)
         h_j = _support_s4(psi.reshape(P, -1, 4), dj["S3T"], mu_rot).reshape(P, A, 2, T)
         b2 = _dot(b_j, b_j)
-        cand, take = _screened(di, b_j.reshape(P, 2 * A, T, 6), h_j.reshape(P, 2 * A, T),
-                               b2.reshape(P, 2 * A, T), nmask.reshape(P, 2 * A, T))
-        blocks.append(cand)
-        bmasks.append(take)
+        fcls, emask = di["fcls"], di["emask"]
+        for c in range(2 * A):
+            ax, sk = divmod(c, 2)
+            inc = (fcls == c) & emask
+            nc = inc.sum(axis=1)
+            Fc = int(nc.max())
+            if Fc == 0:
+                continue
+            nm = nmask[:, ax, sk]  # (P, T)
+            # facets of class c in facet order, padded
+            pos = np.cumsum(inc, axis=1) - 1
+            kidx = np.zeros((P, Fc), dtype=int)
+            r_, c_ = np.nonzero(inc)
+            kidx[r_, pos[r_, c_]] = c_
+            kmask = np.arange(Fc)[None, :] < nc[:, None]
+            ak = di["a"][rows[:, None], kidx]  # (P, Fc, 6)
+            sk_ = di["nb"][rows[:, None], kidx][..., None]
+            bj = b_j[:, ax, sk]  # (P, T, 6)
+            ab = ak @ np.swapaxes(bj, 1, 2)  # (P, Fc, T)
+            n2 = di["a2"][rows[:, None], kidx][..., None] + 2 * sk_ * ab + sk_ ** 2 * b2[:, ax, sk][:, None, :]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ratio = (di["h"][rows[:, None], kidx][..., None] + sk_ * h_j[:, ax, sk][:, None, :]) / np.sqrt(n2)
+            valid = kmask[:, :, None] & nm[:, None, :]
+            key = np.where(valid, np.where(np.isnan(ratio), np.finfo(float).max, ratio), np.inf)
+            key = key.reshape(P, Fc * T)
+            for _ in range(BEST_PER_CLASS):  # the best screened pairs, in (ratio, position) order
+                pick = np.argmin(key, axis=1)
+                take = key[rows, pick] < np.inf
+                key[rows, pick] = np.inf
+                kk, jj = np.divmod(pick, T)
+                blocks.append((ak[rows, kk] + sk_[rows, kk] * bj[rows, jj])[:, None, :])
+                bmasks.append(take[:, None])
     U = np.concatenate(blocks, axis=1)  # (P, C, 6)
     cmask = np.concatenate(bmasks, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -173,6 +173,47 @@ def _slice_rows(c: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray] |
     return cf[keep] / nf[keep, None], h[keep] / nf[keep]
 
 
+def _hpsm_rows_stacked(dets: np.ndarray, signs: np.ndarray, G: np.ndarray, Gs: np.ndarray, abs_tol: float
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_hpsm_rows` of a stack of fingers (T, ...), padded: the normals of one sign and a mask.
+
+    Returns ``c`` (T, S, n), the offsets ``h_pos`` of ``+c`` and ``h_neg`` of ``-c`` (T, S) and
+    ``keep`` (T, S). Finger t's rows of :func:`_hpsm_rows` are ``c[t][keep[t]]`` then their
+    negatives, with the offsets ``h_pos[t][keep[t]]`` then ``h_neg[t][keep[t]]``: every entry is
+    computed by the same operations on the same numbers (``-c @ G`` is ``-(c @ G)`` exactly).
+    """
+    n = G.shape[1]
+    c = np.transpose(dets * signs[None, :, None], (0, 2, 1))  # (T, S, n)
+    gmax = np.max(np.linalg.norm(Gs, axis=1), axis=1)  # (T,)
+    norm = np.linalg.norm(c, axis=2)  # (T, S)
+    keep = norm > abs_tol * gmax[:, None] ** (n - 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.ascontiguousarray(np.where(keep[..., None], c / norm[..., None], 0.0))
+    cg = c @ G  # (T, S, m)
+    return c, np.maximum(cg, 0.0).sum(axis=2), np.maximum(-cg, 0.0).sum(axis=2), keep
+
+
+def _slice_rows_stacked(c: np.ndarray, h_pos: np.ndarray, h_neg: np.ndarray, keep: np.ndarray
+                        ) -> list[tuple[np.ndarray, np.ndarray] | None]:
+    """:func:`_slice_rows` of every finger of :func:`_hpsm_rows_stacked`'s padded rows (None: no force part)."""
+    cf = np.ascontiguousarray(c[..., :3])
+    nf = np.linalg.norm(cf, axis=2)  # (T, S), the same for +c and -c
+    nfmax = np.where(keep, nf, -np.inf).max(axis=1)
+    sel = keep & (nf > 1e-12 * nfmax[:, None])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = cf / nf[..., None]
+        off_pos, off_neg = h_pos / nf, h_neg / nf
+    out: list[tuple[np.ndarray, np.ndarray] | None] = []
+    for t in range(len(c)):
+        if not keep[t].any() or nfmax[t] == 0.0:
+            out.append(None)
+            continue
+        k = sel[t]
+        u = unit[t][k]
+        out.append((np.concatenate([u, -u]), np.concatenate([off_pos[t][k], off_neg[t][k]])))
+    return out
+
+
 @functools.lru_cache(maxsize=64)
 def _hpsm_indices(n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(n-1)-subsets of range(m) (S, n-1), rows-without-k (n, n-1) and (-1)^k (n,), read-only."""
@@ -640,18 +681,20 @@ def forcesets_from_basis(As: Sequence[npt.ArrayLike], Cs: Sequence[npt.ArrayLike
         minors = np.transpose(Gs3[:, rows][:, :, :, subsets], (0, 1, 3, 2, 4))  # (T, n, S, n-1, n-1)
         with np.errstate(divide="ignore", invalid="ignore"):
             dets = np.linalg.det(minors)  # (T, n, S)
+        if subsets.size == 0:
+            for _, i in todo:
+                out[i] = ForceSet.from_basis(As[i], Cs[i])
+            continue
+        rows_ = _slice_rows_stacked(*_hpsm_rows_stacked(dets, signs, G3, Gs3, HPSM_ABS_TOL))
+        fscale = np.linalg.norm(A3[js], axis=1).sum(axis=1)  # (T,)
         for t, (j, i) in enumerate(todo):
-            fscale = float(np.linalg.norm(A3[j], axis=0).sum())
-            if not full[t] or subsets.size == 0:
+            row = rows_[t]
+            if not full[t] or row is None:
                 out[i] = ForceSet.from_basis(As[i], Cs[i])
                 continue
-            rows_ = _slice_rows(*_hpsm_rows(dets[t], signs, G3[t], Gs3[t], HPSM_ABS_TOL))
-            if rows_ is None:
-                out[i] = ForceSet.from_basis(As[i], Cs[i])
-                continue
-            normals, offsets = rows_
+            normals, offsets = row
             miv = float(offsets.min())
-            if not miv > 1e-12 * fscale:
+            if not miv > 1e-12 * float(fscale[t]):
                 out[i] = ForceSet.from_basis(As[i], Cs[i])  # origin on the boundary or flat: exact path
                 continue
             Ceff = Ceff3[j]

@@ -163,6 +163,16 @@ def test_batched_force_sets_are_the_single_ones_bit_for_bit(spread):
             assert (a.interior_point is None) == (b.interior_point is None)
 
 
+@pytest.mark.parametrize("diameters", [[10.0, 10.0], [10.0, -1.0, 8.0, 7.0], [10.0, np.nan, 8.0, 7.0]])
+def test_batched_force_sets_name_bad_diameters_as_the_single_path_does(diameters):
+    (_, d, post, contact), = [f for f in _random_fingers(2, spread=0.1) if f[0] == "index"]
+    with pytest.raises(ParameterError) as single:
+        robot.finger_forceset(d, posture=post, contact=contact, diameters_mm=diameters)
+    with pytest.raises(ParameterError) as many:
+        robot.finger_forcesets([d, d], posture=post, contact=contact, diameters_mm=diameters)
+    assert str(many.value) == str(single.value)
+
+
 def test_batched_force_sets_fall_back_for_flat_and_bad_input():
     A = np.array([[1.0, -1.0, 0.0, 0.0], [0.0, 0.0, 1.0, -1.0], [0.0, 0.0, 0.0, 0.0]])  # flat: z = 0
     C = np.array([[1.0, 1.0, 1.0, 1.0]])

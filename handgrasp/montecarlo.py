@@ -142,8 +142,10 @@ def draw_admissible_many(templates: Sequence[np.ndarray], rngs: Sequence[np.rand
     if len(templates) != len(rngs):
         raise ParameterError(f"templates and rngs must have the same length, got {len(templates)} and {len(rngs)}")
     checked: dict[int, np.ndarray] = {}  # a template shared by many pairs is checked once (the list holds it)
-    Ts = [checked[id(T)] if id(T) in checked else checked.setdefault(id(T), structure.check_template(T))
-          for T in templates]
+    for T in templates:
+        if id(T) not in checked:
+            checked[id(T)] = structure.check_template(T)
+    Ts = [checked[id(T)] for T in templates]
     for r in rngs:
         if not isinstance(r, np.random.Generator):
             raise ParameterError(f"rng must be a numpy.random.Generator, got {type(r).__name__}")

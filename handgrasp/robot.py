@@ -330,20 +330,15 @@ def finger_forcesets(designs: Sequence[FingerDesign], *, posture: npt.ArrayLike 
         raise ParameterError(f"designs must all be of one finger, got {sorted({d.finger for d in designs})}")
     _, P, Nl = finger_jacobian(finger, posture, contact=contact, links=links)
     D = joint_diameters(finger) if diameters_mm is None else diameters_mm
-    structure.moment_arms(D, designs[0].centres)  # the checks of D, once (every design has N centres)
-    half = 0.5e-3 * np.asarray(D, dtype=float).reshape(-1)
     As: list[np.ndarray | None] = [None] * len(designs)
     Cs: list[np.ndarray | None] = [None] * len(designs)
     by_m: dict[int, list[int]] = {}
     for k, d in enumerate(designs):
         by_m.setdefault(d.n_tendons, []).append(k)
     for idx in by_m.values():
-        # structure.moment_arm_matrix of every design at once (the same operations on the same numbers)
-        S = np.stack([designs[k].signs for k in idx])  # (B, N, m)
-        u = np.stack([designs[k].centres for k in idx])  # (B, N)
+        R = structure.moment_arm_matrices(np.stack([designs[k].signs for k in idx]), D,
+                                          np.stack([designs[k].centres for k in idx]))  # (B, N, m)
         F = np.stack([designs[k].tensions for k in idx])  # (B, m)
-        rp, rm = half * (1.0 + u), half * (1.0 - u)
-        R = np.where(S > 0, rp[:, :, None], 0.0) - np.where(S < 0, rm[:, :, None], 0.0)
         RF = R * F[:, None, :]  # (B, N, m), N m per unit activation
         for k, A, C in zip(idx, P @ RF, Nl.T @ RF):
             As[k], Cs[k] = A, C

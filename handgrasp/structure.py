@@ -56,6 +56,7 @@ __all__ = [
     "sign_patterns",
     "moment_arms",
     "moment_arm_matrix",
+    "moment_arm_matrices",
     "signs_to_string",
     "signs_from_string",
     "Condition",
@@ -323,7 +324,34 @@ def moment_arm_matrix(signs: npt.ArrayLike, diameters_mm: npt.ArrayLike, centres
     rp, rm = moment_arms(diameters_mm, centres)
     if len(rp) != S.shape[0]:
         raise ParameterError(f"signs has {S.shape[0]} rows (joints) but {len(rp)} diameters were given")
-    return np.where(S > 0, rp[:, None], 0.0) - np.where(S < 0, rm[:, None], 0.0)
+    return _signed_arms(S, rp, rm)
+
+
+def moment_arm_matrices(signs: np.ndarray, diameters_mm: npt.ArrayLike, centres: np.ndarray) -> np.ndarray:
+    """:func:`moment_arm_matrix` of a stack of designs of one finger: (B, N, m) in m, each the single one bit for bit.
+
+    Parameters
+    ----------
+    signs : (B, N, m) array of -1/0/+1
+    diameters_mm : (N,) array_like (mm), shared
+    centres : (B, N) array, u in [-1, 1]
+    """
+    S = np.asarray(signs)
+    u = np.asarray(centres, dtype=float)
+    if S.ndim != 3 or u.shape != S.shape[:2] or not all_in(S, (-1, 0, 1)):
+        raise ParameterError(f"signs must be a (B, N, m) stack of -1/0/+1 and centres (B, N), got shapes "
+                             f"{S.shape} and {u.shape}")
+    if len(S) == 0:
+        return np.zeros(S.shape)
+    D = np.asarray(diameters_mm, dtype=float).reshape(-1)
+    moment_arms(D, u[0])  # the checks (and messages) of the single path, once: D has N entries, > 0
+    rp, rm = moment_arms(np.tile(D, len(u)), u.reshape(-1))  # every design's arms, elementwise as one's
+    return _signed_arms(S, rp.reshape(u.shape), rm.reshape(u.shape))
+
+
+def _signed_arms(S: np.ndarray, rp: np.ndarray, rm: np.ndarray) -> np.ndarray:
+    """``+r+`` where the signs (..., N, m) are +1, ``-r-`` where -1, else 0, from the arms (..., N)."""
+    return np.where(S > 0, rp[..., :, None], 0.0) - np.where(S < 0, rm[..., :, None], 0.0)
 
 
 # ------------------------------------------------------------------------------------------

@@ -134,6 +134,20 @@ def test_moment_arms_and_strings():
         S.is_admissible(np.ones(3))
 
 
+def test_moment_arm_matrices_are_the_single_ones_bit_for_bit():
+    rng = np.random.default_rng(12)
+    signs = rng.integers(-1, 2, size=(40, 4, 7))
+    u = rng.uniform(-1.0, 1.0, size=(40, 4))
+    D = [10.2, 9.1, 7.7, 6.3]
+    many = S.moment_arm_matrices(signs, D, u)
+    for b in range(len(signs)):
+        assert many[b].tobytes() == S.moment_arm_matrix(signs[b], D, u[b]).tobytes()
+    with pytest.raises(ParameterError, match="one entry per joint"):
+        S.moment_arm_matrices(signs, D[:3], u)
+    with pytest.raises(ParameterError, match="stack"):
+        S.moment_arm_matrices(signs[0], D, u[0])
+
+
 def test_random_signs_fill_template_only():
     T = S.class_template("thumb", "N+3")
     s = S.random_signs(T, np.random.default_rng(0), size=200)

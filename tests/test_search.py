@@ -16,7 +16,7 @@ import cloudpickle
 import numpy as np
 import pytest
 
-from handgrasp import config, faults, study
+from handgrasp import config, faults, robot, study
 from handgrasp import design as hand_design
 from handgrasp.errors import ParameterError, SchedulerError, SearchError
 from handgrasp.executor import map_ordered
@@ -121,7 +121,7 @@ def test_the_baseline_spends_exactly_the_budget_of_the_stronger_optimiser(monkey
     calls = []
     for kernel in ("_per_hand", "_batch"):
         real = getattr(evaluate, kernel)
-        monkeypatch.setattr(evaluate, kernel, lambda cfg, hands, real=real: calls.append(len(hands)) or real(cfg, hands))
+        monkeypatch.setattr(evaluate, kernel, lambda cfg, hands, *memo, real=real: calls.append(len(hands)) or real(cfg, hands, *memo))
     cfg = dict(TEST)
     used = {}
     for opt in optimisers.OPTIMISERS:
@@ -148,6 +148,53 @@ def test_the_two_kernels_agree(monkeypatch):
     assert single == one  # a batch of one is the per-hand path, bit for bit
     np.testing.assert_allclose(np.array(many), np.array(one), rtol=1e-12, atol=1e-12)
     assert any(e.value > 0 for e in one)
+
+
+def test_the_force_set_memo_tells_designs_apart_by_every_value():
+    """A memo hit is a design with the same finger, routing, centres and tensions; any one changed is a miss."""
+    s = space.DesignSpace.from_config(TEST)
+    rng = np.random.default_rng(8)
+    d = s.equal_hand({f: s.random_routing(f, "2N", rng) for f in ("index", "thumb")})["index"]
+    memo = evaluate.ForceSetMemo(size=8)
+    memo.put(d, "set of d")
+    same = d.replace(centres=np.array(d.centres), tensions=np.array(d.tensions))  # another object, equal values
+    assert same is not d and memo.get(same) == "set of d"
+    other_signs = s.random_routing("index", "2N", rng)
+    assert not np.array_equal(other_signs, d.signs)
+    for changed in (d.replace(centres=d.centres + 1e-9), d.replace(tensions=d.tensions * (1 + 1e-12)),
+                    robot.FingerDesign("index", other_signs, d.centres, d.tensions)):
+        assert memo.get(changed) is None
+
+
+def test_the_force_set_memo_keeps_the_last_designs_only():
+    s = space.DesignSpace.from_config(TEST)
+    d = s.equal_hand({f: s.random_routing(f, "N+1", np.random.default_rng(3)) for f in ("index", "thumb")})["index"]
+    memo = evaluate.ForceSetMemo(size=2)
+    designs = [d.replace(centres=np.full(4, c)) for c in (0.0, 0.1, 0.2)]
+    memo.put(designs[0], 0)
+    memo.put(designs[1], 1)
+    assert memo.get(designs[0]) == 0  # now the most recently used
+    memo.put(designs[2], 2)
+    assert memo.get(designs[1]) is None and memo.get(designs[0]) == 0 and memo.get(designs[2]) == 2
+
+
+def test_evaluations_with_the_memo_are_those_without_it(monkeypatch):
+    """One finger held while the other moves (the local solver's coordinate steps): the same evaluations, bit
+    for bit, and the held finger's force set is built once."""
+    built, build = [], robot.finger_forceset
+    monkeypatch.setattr(robot, "finger_forceset", lambda d, **kw: built.append(d.finger) or build(d, **kw))
+    s = space.DesignSpace.from_config(TEST)
+    rng = np.random.default_rng(9)
+    hand = s.equal_hand({f: s.random_routing(f, "N+1", rng) for f in ("index", "thumb")})
+    steps = [[{**hand, "index": hand["index"].replace(centres=rng.uniform(-0.5, 0.5, 4)),
+               "thumb": hand["thumb"].replace(tensions=np.array(hand["thumb"].tensions))} for _ in range(k)]
+             for k in (1, 1, 3, 1)]
+    memo = evaluate.ForceSetMemo()
+    with_memo = [evaluate.evaluate_hands(dict(TEST), hs, memo) for hs in steps]
+    assert built.count("thumb") == 1 and built.count("index") == sum(len(hs) for hs in steps)
+    without = [evaluate.evaluate_hands(dict(TEST), hs) for hs in steps]
+    assert with_memo == without and any(e.value > 0 for evs in without for e in evs)
+    assert built.count("thumb") == 1 + sum(len(hs) for hs in steps)  # without the memo: every time
 
 
 def test_the_local_search_does_not_hang_on_the_kernels_last_bits(monkeypatch):

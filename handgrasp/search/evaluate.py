@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import signal
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,7 @@ from ..mcmc import Evaluation
 from ..settings import GraspModel, hand_geometry
 from .space import Hand, feasible
 
-__all__ = ["KERNEL", "KERNELS", "evaluate_hands", "Budget", "BudgetExhaustedError", "KILL_ENV"]
+__all__ = ["KERNEL", "KERNELS", "evaluate_hands", "ForceSetMemo", "Budget", "BudgetExhaustedError", "KILL_ENV"]
 
 #: The evaluation kernel: ``"batch"`` (:func:`handgrasp.grasp_quality_batch`) or ``"per_hand"``.
 KERNEL = "batch"
@@ -61,17 +62,60 @@ def _per_hand(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]
     return out
 
 
-def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
+class ForceSetMemo:
+    """The finger force sets of the last ``size`` distinct finger designs, by the design's values.
+
+    A local solver's coordinate steps and a greedy chain move one finger at a time, so the other
+    finger of the next evaluation is a design already seen (a new object with the same values). Its
+    :class:`~handgrasp.forceset.ForceSet` is then the one built before, and the per-finger work the
+    grasp-quality kernels keep per ForceSet (the S3 hull, the finger blocks) is not done again. A
+    force set is a function of the design's values and the scenario's posture and contact, so one
+    memo must serve one scenario (a :class:`Budget` owns one).
+    """
+
+    def __init__(self, size: int = 64) -> None:
+        self.size = int(size)
+        self._sets: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
+
+    @staticmethod
+    def key(d: robot.FingerDesign) -> tuple[Any, ...]:
+        """Everything a finger force set depends on besides the scenario: finger, routing, centres, tensions."""
+        return (d.finger, d.signs.shape, d.signs.tobytes(), d.centres.tobytes(), d.tensions.tobytes())
+
+    def get(self, d: robot.FingerDesign) -> Any | None:
+        """The force set kept for ``d``'s values, or None."""
+        k = self.key(d)
+        fs = self._sets.get(k)
+        if fs is not None:
+            self._sets.move_to_end(k)
+        return fs
+
+    def put(self, d: robot.FingerDesign, fs: Any) -> None:
+        """Keep ``fs`` as the force set of ``d``'s values (the least recently used one goes beyond ``size``)."""
+        k = self.key(d)
+        self._sets[k] = fs
+        self._sets.move_to_end(k)
+        while len(self._sets) > self.size:
+            self._sets.popitem(last=False)
+
+
+def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand], memo: ForceSetMemo | None = None) -> list[Evaluation]:
     """The batch kernel: each distinct finger's force set once, one ``grasp_quality_batch`` call."""
     geometry, grasp = _settings(cfg)
     sets: dict[int, Any] = {}
 
     def forceset(d: robot.FingerDesign) -> Any:
         # the same FingerDesign object (the finger an optimiser holds fixed) gives the same ForceSet
-        # object, whose per-finger work the kernel then does once
+        # object, whose per-finger work the kernel then does once; so do the same values seen in an
+        # earlier call (``memo``)
         if id(d) not in sets:
-            sets[id(d)] = robot.finger_forceset(d, posture=geometry[f"{d.finger}_posture"],
-                                                 contact=geometry[f"{d.finger}_contact"])
+            fs = None if memo is None else memo.get(d)
+            if fs is None:
+                fs = robot.finger_forceset(d, posture=geometry[f"{d.finger}_posture"],
+                                           contact=geometry[f"{d.finger}_contact"])
+                if memo is not None:
+                    memo.put(d, fs)
+            sets[id(d)] = fs
         return sets[id(d)]
 
     pairs = [(forceset(h["index"]), forceset(h["thumb"])) for h in hands]
@@ -79,7 +123,8 @@ def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
     return [Evaluation(float(q.value), float(a.miv), float(b.miv)) for q, (a, b) in zip(qs, pairs)]
 
 
-def evaluate_hands(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]:
+def evaluate_hands(cfg: Mapping[str, Any], hands: Sequence[Hand], memo: ForceSetMemo | None = None
+                   ) -> list[Evaluation]:
     """Grasp quality and both MIVs of each hand.
 
     Parameters
@@ -88,6 +133,9 @@ def evaluate_hands(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evalua
         Scenario values (grasp model, postures, contact geometry).
     hands : sequence of dict
         ``{"index": FingerDesign, "thumb": FingerDesign}`` each, B hands.
+    memo : ForceSetMemo or None
+        Finger force sets of earlier calls with the same ``cfg`` (batch kernel only), reused for
+        designs with the same values; None builds every force set.
 
     Returns
     -------
@@ -96,7 +144,7 @@ def evaluate_hands(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evalua
     """
     if not hands:
         return []
-    return _batch(cfg, hands) if KERNEL == "batch" else _per_hand(cfg, hands)
+    return _batch(cfg, hands, memo) if KERNEL == "batch" else _per_hand(cfg, hands)
 
 
 class BudgetExhaustedError(Exception):
@@ -131,6 +179,7 @@ class Budget:
         self.used = 0
         self.best: list[float] = []
         self._best = float("nan")
+        self._forcesets = ForceSetMemo()
         self._kill_at: int | None = None
         spec = os.environ.get(KILL_ENV, "")
         task, _, marker = spec.partition("@")
@@ -146,7 +195,7 @@ class Budget:
         """:func:`evaluate_hands`, counted; :class:`BudgetExhaustedError` if ``hands`` needs more than is left."""
         if len(hands) > self.left:
             raise BudgetExhaustedError(f"{len(hands)} evaluations asked, {self.left} left")
-        evs = evaluate_hands(self.cfg, hands)
+        evs = evaluate_hands(self.cfg, hands, self._forcesets)
         for ev in evs:
             if feasible(ev, self.floors) and not (ev.value <= self._best):  # NaN-safe: first feasible counts
                 self._best = float(ev.value)

@@ -13,8 +13,6 @@ import os
 from pathlib import Path
 from typing import Any
 
-import nbformat
-
 from ..paths import BOOK_DIR, NOTEBOOKS_DIR
 from ..storage import atomic_write_text
 
@@ -38,6 +36,8 @@ def cell_tags(cell: Any) -> list[str]:
 
 def read_notebook(path: Path) -> Any:
     """A notebook file (nbformat v4); errors name the file."""
+    import nbformat  # imported here, as papermill is: a book page's kernel does not read notebooks
+
     try:
         return nbformat.read(str(path), as_version=4)
     except FileNotFoundError:
@@ -48,6 +48,8 @@ def read_notebook(path: Path) -> Any:
 
 def write_notebook(nb: Any, path: Path) -> None:
     """Write ``nb`` to ``path`` atomically (a crash never truncates it)."""
+    import nbformat
+
     text = nbformat.writes(nb)
     if not text.endswith("\n"):
         text += "\n"

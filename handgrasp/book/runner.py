@@ -20,9 +20,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-import papermill as pm
 import yaml
-from papermill.exceptions import PapermillExecutionError
 
 from ..params import parse_value  # re-exported: the book tools parse -p values the same way
 from ..paths import BOOK_DIR, NOTEBOOKS_DIR, ROOT
@@ -118,6 +116,10 @@ def _kernel_died_starting(exc: BaseException) -> bool:
 
 def _execute(name: str, params: Mapping[str, Any], out_dir: Path, notebooks_dir: Path) -> float:
     """Run one notebook with papermill into ``out_dir``; return wall seconds or raise BuildError."""
+    # imported here: a book page's kernel imports this package's facts and downloads, not papermill
+    import papermill as pm
+    from papermill.exceptions import PapermillExecutionError
+
     src = notebooks_dir / f"{name}.ipynb"
     t0 = time.perf_counter()
     try:

@@ -102,6 +102,18 @@ def test_the_command_line_starts_without_the_book_tools_or_sympy():
     assert handgrasp.verify_admissible is verify_admissible  # still there, on first use
 
 
+#: What a book page's kernel must not load: the tools that run, read and write notebooks (only the
+#: build uses them). Every page imports the book's facts, downloads or prose modules.
+PAGE_LAZY_MODULES = ("papermill", "nbformat", "nbclient")
+
+
+def test_a_book_pages_imports_leave_out_the_notebook_tools():
+    code = ("import sys; from handgrasp.book import downloads, facts, prose, environment; "
+            f"print([m for m in {PAGE_LAZY_MODULES!r} if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", f"a book page's imports loaded {out.strip()}"
+
+
 #: How the developers' notes outside this repository are named (the shared folder beside the checkout,
 #: the method and fast-path notes, the style guide), as patterns; a mention of any of them, even
 #: without its extension, is a reference a user of this repository cannot follow.

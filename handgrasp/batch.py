@@ -434,7 +434,7 @@ def _shadows(S: np.ndarray, TRI: np.ndarray, tmask: np.ndarray, A3: np.ndarray, 
                                        - (x2[..., 0] - x0[..., 0]) * (x1[..., 1] - x0[..., 1])), 0.0)
     area = 0.5 * tax.sum(axis=1)
     moment = 0.5 * np.sum(tax[..., None] * (x0 + x1 + x2), axis=1) / 3.0
-    kdir = np.cross(Lx3[0], Lx3[1])
+    kdir = cross3(Lx3[0], Lx3[1])
     front = (A3 @ kdir) > 0.0  # (U, T)
     # the 3 T directed edges; twins found by sorting undirected keys (padding: unique large keys)
     va = TRI[..., [0, 1, 2]].reshape(U, 3 * T)

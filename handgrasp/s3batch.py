@@ -37,6 +37,7 @@ from typing import TypeAlias
 
 import numpy as np
 
+from ._fastpath import cross3
 from .forceset import ForceSet
 from .friction import FrictionPyramid
 
@@ -306,13 +307,13 @@ def _enumerate(C: np.ndarray, R: np.ndarray, pyramid: FrictionPyramid) -> list[S
     tri_f, tri, a3 = tri_f[order], tri[order], a3[order]
     vt = P[tri_f[:, None], tri]
     t0, t1, t2 = vt[:, 0], vt[:, 1], vt[:, 2]
-    cr = np.cross(t1 - t0, t2 - t0)
+    cr = cross3(t1 - t0, t2 - t0)
     area = 0.5 * np.sqrt(np.sum(cr * cr, axis=1))
     tot = np.bincount(tri_f, weights=area, minlength=F)
     closure = np.stack([np.bincount(tri_f, weights=area * a3[:, c], minlength=F) for c in range(3)], axis=1)
     good = np.sqrt(np.sum(closure * closure, axis=1)) <= _CLOSURE_RTOL * tot
     good &= tot > 0
-    vol = np.bincount(tri_f, weights=np.abs(np.einsum("ij,ij->i", np.cross(t1, t2), t0)), minlength=F) / 6.0
+    vol = np.bincount(tri_f, weights=np.abs(np.einsum("ij,ij->i", cross3(t1, t2), t0)), minlength=F) / 6.0
     nT = np.bincount(tri_f, minlength=F)
     ts = np.concatenate([[0], np.cumsum(nT)[:-1]])
     res: list[S3Hull | None] = []

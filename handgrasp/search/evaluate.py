@@ -6,7 +6,8 @@ evaluate together (a block of random routings, the crossover grid, one step of t
 greedy chains), so that a batch kernel amortises its per-call overhead across them.
 
 **The kernel seam.** :data:`KERNEL` selects how: ``"batch"`` (the default since the batch kernel was
-merged) builds each distinct finger's force set once (:func:`handgrasp.robot.finger_forceset`) and
+merged) builds each distinct finger's force set once (:func:`handgrasp.robot.finger_forceset`; with a
+:class:`ForceSetMemo`, as a :class:`Budget` passes it, once per task for the designs seen lately) and
 scores all pairs in one :func:`handgrasp.grasp_quality_batch` call; ``"per_hand"`` (before the merge,
 kept for comparisons) makes one :func:`handgrasp.robot.hand_quality` call per hand. Both compute the
 same exact fast metric; they agree to about 1e-14 relative, and a batch of one is bit-identical to

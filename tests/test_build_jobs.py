@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import nbformat
+import papermill
 import pytest
 
 from handgrasp import book
@@ -103,19 +104,19 @@ def test_a_kernel_that_dies_starting_is_started_again(tmp_path, monkeypatch):
     runner = importlib.import_module("handgrasp.book.runner")
     nbformat.write(_notebook("print(x)"), tmp_path / "a.ipynb")
     fake = _DiesStarting(runner.KERNEL_START_TRIES - 1)
-    monkeypatch.setattr(runner.pm, "execute_notebook", fake)
+    monkeypatch.setattr(papermill, "execute_notebook", fake)  # what runner._execute calls
     (tmp_path / "out").mkdir()
     runner._execute("a", {}, tmp_path / "out", tmp_path)
     assert fake.calls == runner.KERNEL_START_TRIES and (tmp_path / "out" / "a.ipynb").exists()
     # dying every time is one named error, after the last try
     fake = _DiesStarting(runner.KERNEL_START_TRIES)
-    monkeypatch.setattr(runner.pm, "execute_notebook", fake)
+    monkeypatch.setattr(papermill, "execute_notebook", fake)  # what runner._execute calls
     with pytest.raises(book.BuildError, match=r"notebook a could not be executed \(its kernel started 3 times\)"):
         runner._execute("a", {}, tmp_path / "out", tmp_path)
     assert fake.calls == runner.KERNEL_START_TRIES
     # any other failure is not retried
     fake = _DiesStarting(0, other=RuntimeError("Kernel died while waiting for execute reply"))
-    monkeypatch.setattr(runner.pm, "execute_notebook", fake)
+    monkeypatch.setattr(papermill, "execute_notebook", fake)  # what runner._execute calls
     with pytest.raises(book.BuildError, match="waiting for execute reply"):
         runner._execute("a", {}, tmp_path / "out", tmp_path)
     assert fake.calls == 1

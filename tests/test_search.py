@@ -5,6 +5,7 @@ Runs the ``test`` scenario's tiny search (params/test.yaml: 360 evaluations per 
 into temporary folders; the Dask tests share one ``LocalCluster`` of two worker processes.
 """
 
+import dataclasses
 import json
 import os
 import signal
@@ -22,6 +23,7 @@ from handgrasp.errors import ParameterError, SchedulerError, SearchError
 from handgrasp.executor import map_ordered
 from handgrasp.mcmc import Evaluation
 from handgrasp.search import direct, evaluate, optimisers, runner, space
+from handgrasp.settings import hand_geometry
 from handgrasp.storage import read_json
 
 TEST = config.load("test")
@@ -150,39 +152,70 @@ def test_the_two_kernels_agree(monkeypatch):
     assert any(e.value > 0 for e in one)
 
 
-def test_the_force_set_memo_tells_designs_apart_by_every_value():
-    """A memo hit is a design with the same finger, routing, centres and tensions; any one changed is a miss."""
+def _counted_forcesets(monkeypatch) -> list[str]:
+    """robot.finger_forceset, each call recorded by its finger (the memo's only way to build a set)."""
+    built, build = [], robot.finger_forceset
+    monkeypatch.setattr(robot, "finger_forceset", lambda d, **kw: built.append(d.finger) or build(d, **kw))
+    return built
+
+
+UNCOUNTED_FORCESET = robot.finger_forceset
+
+
+def test_the_force_set_memo_tells_designs_apart_by_every_value(monkeypatch):
+    """A memo hit is a finger with the same routing, centres, tensions, posture and contact; any one
+    changed is a miss, and gets its own force set."""
+    built = _counted_forcesets(monkeypatch)
     s = space.DesignSpace.from_config(TEST)
     rng = np.random.default_rng(8)
     d = s.equal_hand({f: s.random_routing(f, "2N", rng) for f in ("index", "thumb")})["index"]
+    geo = hand_geometry(TEST)
+    post, contact = geo["index_posture"], geo["index_contact"]
     memo = evaluate.ForceSetMemo(size=8)
-    memo.put(d, "set of d")
+    first = memo.forceset(d, post, contact)
     same = d.replace(centres=np.array(d.centres), tensions=np.array(d.tensions))  # another object, equal values
-    assert same is not d and memo.get(same) == "set of d"
+    assert same is not d and memo.forceset(same, post, contact) is first and len(built) == 1
     other_signs = s.random_routing("index", "2N", rng)
     assert not np.array_equal(other_signs, d.signs)
-    for changed in (d.replace(centres=d.centres + 1e-9), d.replace(tensions=d.tensions * (1 + 1e-12)),
-                    robot.FingerDesign("index", other_signs, d.centres, d.tensions)):
-        assert memo.get(changed) is None
+    other_contact = dataclasses.replace(contact, **{f.name: getattr(contact, f.name) * 1.01
+                                                      for f in dataclasses.fields(contact)
+                                                      if isinstance(getattr(contact, f.name), float)})
+    assert other_contact != contact
+    misses = [(d.replace(centres=d.centres + 1e-9), post, contact),
+              (d.replace(tensions=d.tensions * (1 + 1e-12)), post, contact),
+              (robot.FingerDesign("index", other_signs, d.centres, d.tensions), post, contact),
+              (d, tuple(a + 1e-9 for a in post), contact), (d, post, other_contact)]
+    for k, (design, p, c) in enumerate(misses, start=2):
+        fs = memo.forceset(design, p, c)
+        assert fs is not first and len(built) == k
+        fresh = UNCOUNTED_FORCESET(design, posture=p, contact=c)
+        assert np.array_equal(fs.normals, fresh.normals) and np.array_equal(fs.offsets, fresh.offsets)
 
 
-def test_the_force_set_memo_keeps_the_last_designs_only():
+def test_the_force_set_memo_keeps_the_last_designs_only(monkeypatch):
+    built = _counted_forcesets(monkeypatch)
     s = space.DesignSpace.from_config(TEST)
     d = s.equal_hand({f: s.random_routing(f, "N+1", np.random.default_rng(3)) for f in ("index", "thumb")})["index"]
+    geo = hand_geometry(TEST)
+    args = (geo["index_posture"], geo["index_contact"])
     memo = evaluate.ForceSetMemo(size=2)
-    designs = [d.replace(centres=np.full(4, c)) for c in (0.0, 0.1, 0.2)]
-    memo.put(designs[0], 0)
-    memo.put(designs[1], 1)
-    assert memo.get(designs[0]) == 0  # now the most recently used
-    memo.put(designs[2], 2)
-    assert memo.get(designs[1]) is None and memo.get(designs[0]) == 0 and memo.get(designs[2]) == 2
+    a, b, c = (d.replace(centres=np.full(4, v)) for v in (0.0, 0.1, 0.2))
+    memo.forceset(a, *args)
+    memo.forceset(b, *args)
+    memo.forceset(a, *args)  # a hit: now the most recently used
+    memo.forceset(c, *args)  # b goes
+    assert len(built) == 3 and len(memo) == 2
+    memo.forceset(a, *args)
+    memo.forceset(c, *args)
+    assert len(built) == 3
+    memo.forceset(b, *args)
+    assert len(built) == 4
 
 
 def test_evaluations_with_the_memo_are_those_without_it(monkeypatch):
     """One finger held while the other moves (the local solver's coordinate steps): the same evaluations, bit
     for bit, and the held finger's force set is built once."""
-    built, build = [], robot.finger_forceset
-    monkeypatch.setattr(robot, "finger_forceset", lambda d, **kw: built.append(d.finger) or build(d, **kw))
+    built = _counted_forcesets(monkeypatch)
     s = space.DesignSpace.from_config(TEST)
     rng = np.random.default_rng(9)
     hand = s.equal_hand({f: s.random_routing(f, "N+1", rng) for f in ("index", "thumb")})

@@ -34,6 +34,7 @@ import numpy as np
 from .. import config, robot
 from ..batch import grasp_quality_batch
 from ..errors import SearchError
+from ..forceset import ForceSet
 from ..mcmc import Evaluation
 from ..settings import GraspModel, hand_geometry
 from .space import Hand, feasible
@@ -64,40 +65,36 @@ def _per_hand(cfg: Mapping[str, Any], hands: Sequence[Hand]) -> list[Evaluation]
 
 
 class ForceSetMemo:
-    """The finger force sets of the last ``size`` distinct finger designs, by the design's values.
+    """The finger force sets of the last ``size`` distinct finger designs, by their values.
 
     A local solver's coordinate steps and a greedy chain move one finger at a time, so the other
     finger of the next evaluation is a design already seen (a new object with the same values). Its
     :class:`~handgrasp.forceset.ForceSet` is then the one built before, and the per-finger work the
-    grasp-quality kernels keep per ForceSet (the S3 hull, the finger blocks) is not done again. A
-    force set is a function of the design's values and the scenario's posture and contact, so one
-    memo must serve one scenario (a :class:`Budget` owns one).
+    grasp-quality kernels keep per ForceSet (the S3 hull, the finger blocks) is not done again. The key
+    is everything :func:`handgrasp.robot.finger_forceset` reads: the finger, its routing, centres and
+    tensions, the posture and the contact geometry.
     """
 
     def __init__(self, size: int = 64) -> None:
         self.size = int(size)
-        self._sets: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
+        self._sets: OrderedDict[tuple[Any, ...], ForceSet] = OrderedDict()
 
-    @staticmethod
-    def key(d: robot.FingerDesign) -> tuple[Any, ...]:
-        """Everything a finger force set depends on besides the scenario: finger, routing, centres, tensions."""
-        return (d.finger, d.signs.shape, d.signs.tobytes(), d.centres.tobytes(), d.tensions.tobytes())
+    def __len__(self) -> int:
+        return len(self._sets)
 
-    def get(self, d: robot.FingerDesign) -> Any | None:
-        """The force set kept for ``d``'s values, or None."""
-        k = self.key(d)
+    def forceset(self, d: robot.FingerDesign, posture: Any, contact: Any) -> ForceSet:
+        """``robot.finger_forceset(d, posture=posture, contact=contact)``, built once for the same values.
+
+        The least recently used force set is dropped beyond ``size``.
+        """
+        k = (d.finger, d.signs.shape, d.signs.tobytes(), d.centres.tobytes(), d.tensions.tobytes(), posture, contact)
         fs = self._sets.get(k)
-        if fs is not None:
-            self._sets.move_to_end(k)
-        return fs
-
-    def put(self, d: robot.FingerDesign, fs: Any) -> None:
-        """Keep ``fs`` as the force set of ``d``'s values (the least recently used one goes beyond ``size``)."""
-        k = self.key(d)
-        self._sets[k] = fs
+        if fs is None:
+            fs = self._sets[k] = robot.finger_forceset(d, posture=posture, contact=contact)
+            while len(self._sets) > self.size:
+                self._sets.popitem(last=False)
         self._sets.move_to_end(k)
-        while len(self._sets) > self.size:
-            self._sets.popitem(last=False)
+        return fs
 
 
 def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand], memo: ForceSetMemo | None = None) -> list[Evaluation]:
@@ -110,13 +107,9 @@ def _batch(cfg: Mapping[str, Any], hands: Sequence[Hand], memo: ForceSetMemo | N
         # object, whose per-finger work the kernel then does once; so do the same values seen in an
         # earlier call (``memo``)
         if id(d) not in sets:
-            fs = None if memo is None else memo.get(d)
-            if fs is None:
-                fs = robot.finger_forceset(d, posture=geometry[f"{d.finger}_posture"],
-                                           contact=geometry[f"{d.finger}_contact"])
-                if memo is not None:
-                    memo.put(d, fs)
-            sets[id(d)] = fs
+            posture, contact = geometry[f"{d.finger}_posture"], geometry[f"{d.finger}_contact"]
+            sets[id(d)] = (robot.finger_forceset(d, posture=posture, contact=contact) if memo is None
+                           else memo.forceset(d, posture, contact))
         return sets[id(d)]
 
     pairs = [(forceset(h["index"]), forceset(h["thumb"])) for h in hands]
@@ -135,8 +128,8 @@ def evaluate_hands(cfg: Mapping[str, Any], hands: Sequence[Hand], memo: ForceSet
     hands : sequence of dict
         ``{"index": FingerDesign, "thumb": FingerDesign}`` each, B hands.
     memo : ForceSetMemo or None
-        Finger force sets of earlier calls with the same ``cfg`` (batch kernel only), reused for
-        designs with the same values; None builds every force set.
+        Finger force sets of earlier calls (batch kernel only), reused for a finger with the same
+        values, posture and contact; None builds every force set.
 
     Returns
     -------

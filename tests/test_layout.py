@@ -91,11 +91,16 @@ def test_no_import_cycle_between_modules():
 LAZY_MODULES = ("papermill", "nbformat", "sympy", "handgrasp.book", "handgrasp.symbolic")
 
 
-def test_the_command_line_starts_without_the_book_tools_or_sympy():
-    code = ("import sys, handgrasp, handgrasp.cli; "
-            f"print([m for m in {LAZY_MODULES!r} if m in sys.modules])")
+def loaded_by(imports: str, modules: tuple[str, ...]) -> list[str]:
+    """Which of ``modules`` a fresh interpreter has loaded after the statement ``imports``."""
+    code = f"import sys; {imports}; print([m for m in {modules!r} if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", f"import handgrasp.cli loaded {out.strip()}"
+    return ast.literal_eval(out.strip())
+
+
+def test_the_command_line_starts_without_the_book_tools_or_sympy():
+    loaded = loaded_by("import handgrasp, handgrasp.cli", LAZY_MODULES)
+    assert loaded == [], f"import handgrasp.cli loaded {loaded}"
     import handgrasp
     from handgrasp.symbolic import verify_admissible
 
@@ -108,10 +113,8 @@ PAGE_LAZY_MODULES = ("papermill", "nbformat", "nbclient")
 
 
 def test_a_book_pages_imports_leave_out_the_notebook_tools():
-    code = ("import sys; from handgrasp.book import downloads, facts, prose, environment; "
-            f"print([m for m in {PAGE_LAZY_MODULES!r} if m in sys.modules])")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", f"a book page's imports loaded {out.strip()}"
+    loaded = loaded_by("from handgrasp.book import downloads, facts, prose, environment", PAGE_LAZY_MODULES)
+    assert loaded == [], f"a book page's imports loaded {loaded}"
 
 
 #: How the developers' notes outside this repository are named (the shared folder beside the checkout,

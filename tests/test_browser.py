@@ -3,7 +3,7 @@
 The pages are served by a throw-away ``http.server`` on 127.0.0.1 (random free port,
 in a thread) rather than opened as ``file://`` URLs: over HTTP a missing file is a
 real 404 response that the test can see, and the pages load exactly as they will
-from any static web server.  Every request to another host is aborted and reported,
+from any static web server.  Every request to another host is reported, and fails at a dead proxy,
 so the test proves the book needs no network.
 
 Needs Debian's ``chromium`` (README setup command); Playwright's own browser
@@ -36,6 +36,9 @@ CHROMIUM_ARGS = [
     "--disable-sync",
     "--no-first-run",
 ]
+#: Every request but the book server's (127.0.0.1, bypassed) goes to this proxy, a local port nothing
+#: listens on: it fails at once, offline or not.
+DEAD_PROXY = {"server": "http://127.0.0.1:9", "bypass": "127.0.0.1"}
 SCREENSHOT = ROOT / "artifacts" / "book-screenshot.png"
 #: Preferred page for the screenshot (the human-hand figure); the first existing one is used.
 SCREENSHOT_PAGES = ["figures/fig1_human_hand", "figures/table1_joint_diameters", "figures/human_sensitivity", "figures/environment"]
@@ -44,6 +47,11 @@ SCREENSHOT_PAGES = ["figures/fig1_human_hand", "figures/table1_joint_diameters",
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
     def log_message(self, *args):  # keep pytest's output clean
         pass
+
+    def end_headers(self):
+        # the book's files do not change during a run: the browser may keep them without asking again
+        self.send_header("Cache-Control", "max-age=3600")
+        super().end_headers()
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +79,7 @@ def browser():
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS, headless=True)
+        b = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS, headless=True, proxy=DEAD_PROXY)
         try:
             yield b
         finally:
@@ -191,17 +199,21 @@ PLOTLY_RENDERED = """async () => {
 
 
 def _offline_context(browser, server: str, width: int, problems: list[str]):
+    """A browser context in which every request to a host other than the book's server is a problem.
+
+    The browser's proxy is a closed local port (:data:`DEAD_PROXY`), so such a request fails at once
+    and never leaves the machine; the context's request listener records it. No request routing:
+    routing would switch off the browser's HTTP cache, and every page would fetch its scripts again.
+    """
     host = urlsplit(server).netloc
+
+    def seen(request):
+        url = urlsplit(request.url)
+        if url.scheme not in ("data", "blob") and url.netloc != host:
+            problems.append(f"request to a non-local host: {request.url}")
+
     context = browser.new_context(viewport={"width": width, "height": 900}, service_workers="block")
-
-    def route(r):
-        if urlsplit(r.request.url).scheme in ("data", "blob") or urlsplit(r.request.url).netloc == host:
-            r.continue_()
-        else:
-            problems.append(f"request to a non-local host: {r.request.url}")
-            r.abort()
-
-    context.route("**/*", route)
+    context.on("request", seen)
     return context
 
 
@@ -321,6 +333,23 @@ def test_layout_check_can_fail(browser):
     found = page.evaluate(LAYOUT_PROBLEMS)
     page.close()
     assert any("run together" in p for p in found) and any("cut off" in p or "sideways" in p for p in found), found
+
+
+def test_offline_check_can_fail(server: str, browser):
+    """A page that asks other hosts for an image and a script: both requests are problems, and both
+    fail (at the dead proxy, never on the network)."""
+    problems: list[str] = []
+    context = _offline_context(browser, server, 1400, problems)
+    page = context.new_page()
+    failed: list[str] = []
+    page.on("requestfailed", lambda req: failed.append(req.url))
+    page.goto(f"{server}/intro.html", wait_until="load")
+    page.set_content("<img src='http://198.51.100.7/figure.png'><script src='https://cdn.example.org/x.js'></script>",
+                     wait_until="load")
+    context.close()
+    remote = ["http://198.51.100.7/figure.png", "https://cdn.example.org/x.js"]
+    assert sorted(p.removeprefix("request to a non-local host: ") for p in problems) == sorted(remote), problems
+    assert sorted(failed) == sorted(remote), failed
 
 
 def test_tests_badge_is_filled_by_the_status_script(built_book: Path, server: str, browser):

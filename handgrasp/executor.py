@@ -56,12 +56,15 @@ from tqdm import tqdm
 from .errors import SchedulerError
 
 __all__ = ["Terminated", "map_ordered", "terminate_on_sigterm", "default_workers", "check_scheduler",
-           "SCHEDULER_SCHEMES", "DEFAULT_WORKER_TIMEOUT", "WAIT_REPORT_SECONDS", "check_worker_timeout",
-           "worker_timeout", "SchedulerLostError", "start_ordered", "Started"]
+           "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT", "DEFAULT_WORKER_TIMEOUT", "WAIT_REPORT_SECONDS",
+           "check_worker_timeout", "worker_timeout", "SchedulerLostError", "start_ordered", "Started"]
 
 #: Seconds an existing Dask cluster may have no worker (before or during the work) before the run
 #: stops with a named error; ``--worker-timeout`` of ``handgrasp search`` / ``study`` changes it.
 DEFAULT_WORKER_TIMEOUT = 60.0
+#: Seconds a run tries to reach a Dask scheduler (``--scheduler ADDRESS``) before it stops with a
+#: named error.
+CONNECT_TIMEOUT = 10.0
 #: Seconds between two "waiting for workers" lines.
 WAIT_REPORT_SECONDS = 5.0
 # the timeout map_ordered uses when its caller gives none (the study's stages do not pass one)
@@ -392,7 +395,7 @@ def _map_dask(fn: Callable[[Any], Any], jobs: list[Any], workers: int, scheduler
     else:
         restore_logging = _quiet_distributed()
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
             restore_logging()
             raise SchedulerError(f"cannot reach the Dask scheduler at {scheduler}: {exc}; start one (`dask "

@@ -17,7 +17,7 @@ import cloudpickle
 import numpy as np
 import pytest
 
-from handgrasp import config, faults, robot, study
+from handgrasp import config, executor, faults, robot, study
 from handgrasp import design as hand_design
 from handgrasp.errors import ParameterError, SchedulerError, SearchError
 from handgrasp.executor import map_ordered
@@ -522,7 +522,8 @@ def test_bad_cli_arguments_are_one_line(tmp_path, args, message):
 
 
 @pytest.mark.slow
-def test_an_unreachable_scheduler_is_a_named_error(tmp_path):
+def test_an_unreachable_scheduler_is_a_named_error(tmp_path, monkeypatch):
+    monkeypatch.setattr(executor, "CONNECT_TIMEOUT", 1.0)  # nothing listens there: no need to wait 10 s
     with pytest.raises(SchedulerError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
         runner.run_search(TEST, out=tmp_path / "s", scheduler="tcp://127.0.0.1:9", log=None)
 

@@ -38,6 +38,7 @@ import hashlib
 import importlib
 import importlib.util
 import inspect
+import json
 import shutil
 import sys
 import textwrap
@@ -99,16 +100,76 @@ class _StripDocstrings(ast.NodeTransformer):
     visit_Module = visit_FunctionDef = visit_AsyncFunctionDef = visit_ClassDef = _strip
 
 
+#: Where the syntax-tree results of source texts are kept between processes (beside the bytecode).
+TEXT_CACHE_DIR = PACKAGE_DIR / "__pycache__" / "handgrasp-sources"
+
+
+@lru_cache(maxsize=1)
+def _text_cache_tag() -> str:
+    # a result read back must be one this interpreter and this file's code would compute
+    return hashlib.sha256((sys.version + "\0" + Path(__file__).read_text(encoding="utf-8")).encode()).hexdigest()[:16]
+
+
+def _by_text(kind: str, text: str, compute: Callable[[str], Any], valid: Callable[[Any], bool]) -> Any:
+    """``compute(text)``, a pure function of the source text, kept in :data:`TEXT_CACHE_DIR`.
+
+    Every process that computes a stage key (each book page, worker and command) parses the same
+    modules: a result is stored once under the SHA-256 of the text, the interpreter's version and
+    this module's own code, so an edited file, another Python or a changed hashing rule is never
+    served an old result. An unreadable entry, or one whose value fails ``valid``, is computed
+    again; a folder that cannot be written only costs the time.
+    """
+    path = TEXT_CACHE_DIR / _text_cache_tag() / f"{kind}-{hashlib.sha256(text.encode()).hexdigest()}.json"
+    try:
+        stored = json.loads(path.read_text(encoding="utf-8"))
+        if isinstance(stored, dict) and stored.get("kind") == kind and valid(stored["value"]):
+            return stored["value"]
+    except (OSError, ValueError, KeyError):
+        pass
+    value = compute(text)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(path, json.dumps({"kind": kind, "value": value}).encode())
+    except OSError:
+        pass
+    return value
+
+
+def _source_hash(text: str) -> str:
+    tree = _StripDocstrings().visit(ast.parse(textwrap.dedent(text)))
+    return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
+
+
 @lru_cache(maxsize=None)
 def source_hash(text: str) -> str:
     """SHA-256 of Python source by meaning: its syntax tree without docstrings.
 
     Comments and layout never enter a syntax tree, so documentation edits do not change it.
-    Cached by the text itself (a pure function of it): every stage key of a study hashes the
-    same modules, and parsing them dominated the cost of computing a key.
+    Cached by the text itself (a pure function of it), in the process and between processes
+    (:func:`_by_text`): every stage key of a study hashes the same modules, and parsing them
+    dominated the cost of computing a key.
     """
-    tree = _StripDocstrings().visit(ast.parse(textwrap.dedent(text)))
-    return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
+    return cast(str, _by_text("source_hash", text, _source_hash, _is_sha256))
+
+
+def _is_sha256(value: Any) -> bool:
+    return isinstance(value, str) and len(value) == 64 and all(c in "0123456789abcdef" for c in value)
+
+
+def _is_import_list(value: Any) -> bool:
+    def statement(st: Any) -> bool:
+        if not isinstance(st, list):
+            return False
+        if len(st) == 2:  # import a, b
+            return st[0] == 0 and _is_str_list(st[1])
+        # from <level dots><module> import a, b
+        return (len(st) == 3 and isinstance(st[0], int) and st[0] >= 0 and isinstance(st[1], str)
+                and _is_str_list(st[2]))
+    return isinstance(value, list) and all(statement(st) for st in value)
+
+
+def _is_str_list(value: Any) -> bool:
+    return isinstance(value, list) and all(isinstance(x, str) for x in value)
 
 
 def _module_file(name: str) -> Path | None:
@@ -128,30 +189,45 @@ def _is_module(name: str) -> bool:
         return False
 
 
+def _import_statements(text: str) -> list[list[Any]]:
+    """Every import statement of a module's text.
+
+    ``[0, [names]]`` for ``import``, ``[level, module, [names]]`` for ``from``.
+    """
+    out: list[list[Any]] = []
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.Import):
+            out.append([0, [a.name for a in node.names]])
+        elif isinstance(node, ast.ImportFrom):
+            out.append([node.level, node.module or "", [a.name for a in node.names]])
+    return out
+
+
 @lru_cache(maxsize=None)
 def _imports_of(name: str) -> tuple[str, ...]:
     """``handgrasp`` modules imported anywhere in module ``name`` (static: its syntax tree)."""
     path = _module_file(name)
     if path is None:
         return ()
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    statements = _by_text("imports", path.read_text(encoding="utf-8"), _import_statements, _is_import_list)
     pkg = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            found.update(a.name for a in node.names if a.name.split(".")[0] == PACKAGE)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = pkg.split(".")
-                base = base[:len(base) - node.level + 1]
-                mod = ".".join(base + ([node.module] if node.module else []))
-            else:
-                mod = node.module or ""
-            if mod.split(".")[0] != PACKAGE:
-                continue
-            for a in node.names:
-                sub = f"{mod}.{a.name}"
-                found.add(sub if _is_module(sub) else mod)
+    for st in statements:
+        if len(st) == 2:
+            found.update(a for a in st[1] if a.split(".")[0] == PACKAGE)
+            continue
+        level, module, names = st
+        if level:
+            base = pkg.split(".")
+            base = base[:len(base) - level + 1]
+            mod = ".".join(base + ([module] if module else []))
+        else:
+            mod = module
+        if mod.split(".")[0] != PACKAGE:
+            continue
+        for a in names:
+            sub = f"{mod}.{a}"
+            found.add(sub if _is_module(sub) else mod)
     # A submodule import also runs its package's __init__, but a package __init__ here only
     # re-exports names: it is a dependency only where its own names are used (``mod`` above).
     found.discard(name)
@@ -171,15 +247,19 @@ def module_closure(name: str) -> set[str]:
     return seen
 
 
-def _names(fn: Callable) -> set[str]:
-    """Names a function's body uses (annotations are not code that runs)."""
-    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+def _names_in(source: str) -> list[str]:
+    tree = ast.parse(textwrap.dedent(source))
     node = tree.body[0]
     body = node.body if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) else [node]
     defaults: list[ast.expr | None] = ([*node.args.defaults, *node.args.kw_defaults]
                                        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) else [])
-    return {n.id for part in list(body) + [d for d in defaults if d is not None] for n in ast.walk(part)
-            if isinstance(n, ast.Name)}
+    return sorted({n.id for part in list(body) + [d for d in defaults if d is not None] for n in ast.walk(part)
+                   if isinstance(n, ast.Name)})
+
+
+def _names(fn: Callable) -> set[str]:
+    """Names a function's body uses (annotations are not code that runs)."""
+    return set(_by_text("names", inspect.getsource(fn), _names_in, _is_str_list))
 
 
 #: Modules whose source is not part of any key: the parameter registry and its rules (every value a

@@ -11,20 +11,24 @@ from handgrasp import cache
 from handgrasp.study import runner
 
 
+def _clear_process_caches():
+    for f in (cache.source_hash, cache._imports_of, cache._text_cache_tag):
+        f.cache_clear()
+
+
 def _forget(monkeypatch, folder):
     """A new process, as far as the source hashing goes: empty in-process caches, this text folder."""
     monkeypatch.setattr(cache, "TEXT_CACHE_DIR", folder)
-    for f in (cache.source_hash, cache._imports_of, cache._text_cache_tag):
-        f.cache_clear()
+    _clear_process_caches()
 
 
 @pytest.fixture
 def text_cache(tmp_path, monkeypatch):
+    """A text folder of the test's own; afterwards no in-process cache holds what the test saw."""
     folder = tmp_path / "texts"
     _forget(monkeypatch, folder)
     yield folder
-    for f in (cache.source_hash, cache._imports_of, cache._text_cache_tag):
-        f.cache_clear()
+    _clear_process_caches()
 
 
 def _every_stage_source():
@@ -68,14 +72,11 @@ def test_another_interpreter_reads_other_entries(text_cache, monkeypatch):
     assert cache._text_cache_tag() != tag
 
 
-def test_an_unwritable_cache_folder_only_costs_the_time(tmp_path, monkeypatch):
-    blocker = tmp_path / "a file"
+def test_an_unwritable_cache_folder_only_costs_the_time(text_cache, monkeypatch):
+    imports = cache._imports_of("handgrasp.mcmc")  # with a folder that can be written
+    blocker = text_cache.parent / "a file"
     blocker.write_text("")
     _forget(monkeypatch, blocker / "texts")  # a folder below a file cannot be made
-    try:
-        text = (cache.PACKAGE_DIR / "mcmc.py").read_text(encoding="utf-8")
-        assert cache.source_hash(text) == cache._source_hash(text)
-        assert cache._imports_of("handgrasp.mcmc")
-    finally:
-        for f in (cache.source_hash, cache._imports_of, cache._text_cache_tag):
-            f.cache_clear()
+    text = (cache.PACKAGE_DIR / "mcmc.py").read_text(encoding="utf-8")
+    assert cache.source_hash(text) == cache._source_hash(text)
+    assert cache._imports_of("handgrasp.mcmc") == imports and imports

@@ -55,14 +55,15 @@ def test_every_package_file_hashes_as_without_the_cache(text_cache):
 
 
 def test_a_damaged_entry_is_computed_again(text_cache, monkeypatch):
-    fresh = _every_stage_source()
+    # one stage's 27 sources hold entries of every kind: enough, and half the time of every stage
+    fresh = runner._stage_sources("crossover")
     entries = sorted(text_cache.rglob("*.json"))
     for k, p in enumerate(entries):
         kind = p.name.split("-")[0]
         # unreadable JSON, a value of the wrong form, another kind's entry
         p.write_text(["{", json.dumps({"kind": kind, "value": [[7]]}), json.dumps({"kind": "x", "value": []})][k % 3])
     _forget(monkeypatch, text_cache)
-    assert _every_stage_source() == fresh
+    assert runner._stage_sources("crossover") == fresh
 
 
 def test_another_interpreter_reads_other_entries(text_cache, monkeypatch):

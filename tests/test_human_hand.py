@@ -87,7 +87,7 @@ def test_cli_function(capsys):
     assert "grasp quality" in capsys.readouterr().out
 
 
-def test_cli_subprocess_json():
+def test_cli_subprocess_json(capsys):
     run = subprocess.run([sys.executable, "-m", "handgrasp", "human", "--json", "--cone-sides", "16"],
                          cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
@@ -97,6 +97,5 @@ def test_cli_subprocess_json():
         assert key in out
     assert out["params"]["cone_sides"] == 16
     assert out["characteristic_length"] == pytest.approx(18.8535, abs=0.001)
-    bad = subprocess.run([sys.executable, "-m", "handgrasp", "human", "--torsion-ratio", "0"],
-                         cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert bad.returncode == 2 and "torsion_ratio" in bad.stderr
+    assert cli.main(["human", "--torsion-ratio", "0"]) == 2  # the refusal needs no second process
+    assert "torsion_ratio" in capsys.readouterr().err

@@ -15,7 +15,7 @@ import papermill as pm
 import pytest
 from papermill.exceptions import PapermillExecutionError
 
-from handgrasp import config
+from handgrasp import cli, config
 from handgrasp.errors import ParameterError
 from handgrasp.paths import NOTEBOOKS_DIR, PARAMS_DIR, ROOT
 from handgrasp.yamlio import load_yaml
@@ -170,12 +170,14 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
-def test_build_refuses_a_bad_file_before_any_work(tmp_path: Path):
+def test_build_refuses_a_bad_file_before_any_work(tmp_path: Path, capsys):
     f = tmp_path / "mine.yaml"
     f.write_text("base: paper\nn_per_class: 0\n")
     proc = _cli("build", "-f", str(f), "--no-html")
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.startswith("error: ") and "'n_per_class' = 0" in proc.stderr and "mine.yaml" in proc.stderr
     assert "running" not in proc.stdout and "study" not in proc.stdout  # nothing ran
-    proc = _cli("build", "-p", "mu_typo", "0.5", "--no-html")
-    assert proc.returncode == 2 and "unknown parameter 'mu_typo'" in proc.stderr, proc.stderr
+    # the -p check in this process (the command is cli.main): a second Python start-up tests nothing more
+    assert cli.main(["build", "-p", "mu_typo", "0.5", "--no-html"]) == 2
+    out = capsys.readouterr()
+    assert "unknown parameter 'mu_typo'" in out.err and "study" not in out.out, out

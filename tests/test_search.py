@@ -17,7 +17,7 @@ import cloudpickle
 import numpy as np
 import pytest
 
-from handgrasp import config, executor, faults, robot, study
+from handgrasp import cli, config, executor, faults, robot, study
 from handgrasp import design as hand_design
 from handgrasp.errors import ParameterError, SchedulerError, SearchError
 from handgrasp.executor import map_ordered
@@ -514,11 +514,20 @@ def _cli(*args, **kw):
     (["--scheduler", "localhost"], "scheduler 'localhost' is not allowed"),
     (["-p", "search_starts", "0"], "search_starts"),
 ])
-def test_bad_cli_arguments_are_one_line(tmp_path, args, message):
-    proc = _cli("--config", "test", "--out", str(tmp_path / "s"), *args)
+def test_bad_cli_arguments_are_one_line(tmp_path, capsys, args, message):
+    # in this process (cli.main is the whole command): a Python start-up per case would cost a second
+    assert cli.main(["search", "--config", "test", "--out", str(tmp_path / "s"), *args]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], err
+    assert not (tmp_path / "s" / "search.json").exists()
+
+
+def test_a_bad_cli_argument_is_one_line_from_a_real_process(tmp_path):
+    # nothing else (a warning, a log line of an imported library) reaches the process's stderr
+    proc = _cli("--config", "test", "--out", str(tmp_path / "s"), "--workers", "two")
     assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], proc.stderr
+    assert proc.stderr == "error: --workers 'two' is not allowed: expected an integer ≥ 1\n", proc.stderr
 
 
 @pytest.mark.slow

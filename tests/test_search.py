@@ -724,27 +724,29 @@ def test_a_scheduler_without_workers_says_so_then_gives_up(lonely_scheduler):
     address, _, _ = lonely_scheduler
     lines = []
     t0 = time.monotonic()
-    with pytest.raises(SchedulerError, match=rf"no worker connected to the Dask scheduler at {address} within 3 s; "
+    # a second is as good a wait as any: the test needs the wait and its end, not its length
+    with pytest.raises(SchedulerError, match=rf"no worker connected to the Dask scheduler at {address} within 1 s; "
                                              rf"start workers with `dask worker {address}`"):
-        map_ordered(abs, [1, 2], scheduler=address, worker_timeout=3, log=lines.append)
-    assert 3 <= time.monotonic() - t0 < 30
+        map_ordered(abs, [1, 2], scheduler=address, worker_timeout=1, log=lines.append)
+    assert 1 <= time.monotonic() - t0 < 30
     assert lines and set(lines) == {f"waiting for workers at {address}: 0 connected"}, lines
 
 
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_the_cli_waits_visibly_for_workers_and_fails_in_one_line(lonely_scheduler, tmp_path):
+def test_the_cli_waits_visibly_for_workers_and_fails_in_one_line(lonely_scheduler, tmp_path, capsys):
     address, _, _ = lonely_scheduler
-    proc = _cli("--config", "test", "--out", str(tmp_path / "s"), "--scheduler", address, "--worker-timeout", "4",
+    proc = _cli("--config", "test", "--out", str(tmp_path / "s"), "--scheduler", address, "--worker-timeout", "1",
                 "--no-progress")
     assert proc.returncode == 2, proc.stderr
     assert f"waiting for workers at {address}: 0 connected" in proc.stdout
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: no worker connected to the Dask scheduler at {address} "
-                                                   "within 4 s"), proc.stderr
-    bad = _cli("--config", "test", "--out", str(tmp_path / "s"), "--scheduler", address, "--worker-timeout", "0")
-    assert bad.returncode == 2 and bad.stderr.strip() == ("error: worker timeout '0' is not allowed: expected a number "
-                                                          "of seconds > 0"), bad.stderr
+                                                   "within 1 s"), proc.stderr
+    assert cli.main(["search", "--config", "test", "--out", str(tmp_path / "s"), "--scheduler", address,
+                     "--worker-timeout", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == "error: worker timeout '0' is not allowed: expected a number of seconds > 0", err
 
 
 @pytest.mark.slow
@@ -762,10 +764,10 @@ def test_the_worker_count_is_shown_and_a_cluster_that_loses_every_worker_is_one_
     import time
 
     # job 0 ends at once; the others would outlast the test on the only worker, which dies after job 0
-    with pytest.raises(SchedulerError, match=rf"lost every worker of the Dask cluster at {address} \(none for 3 s\) "
+    with pytest.raises(SchedulerError, match=rf"lost every worker of the Dask cluster at {address} \(none for 1 s\) "
                                              r"after 1 of 3 job\(s\); the finished jobs' checkpoints are kept: start "
                                              r"workers .* and rerun the same command to resume"):
-        map_ordered(time.sleep, [0, 300, 300], scheduler=address, worker_timeout=3, log=lines.append,
+        map_ordered(time.sleep, [0, 300, 300], scheduler=address, worker_timeout=1, log=lines.append,
                     on_result=first_result_kills_the_worker, desc="sleep")
     assert lines[0] == f"sleep: 1 worker(s) connected at {address}; 3 job(s)", lines
     assert f"waiting for workers at {address}: 0 connected" in lines[1:], lines
@@ -806,11 +808,11 @@ def test_a_scheduler_lost_mid_search_is_one_error_and_a_rerun_resumes(reference,
 def test_the_study_on_a_cluster_without_workers_waits_visibly_too(lonely_scheduler, tmp_path):
     address, _, _ = lonely_scheduler
     proc = subprocess.run([sys.executable, "-m", "handgrasp", "study", "--config", "test", "--out", str(tmp_path / "st"),
-                           "--scheduler", address, "--worker-timeout", "3", "--no-progress"],
+                           "--scheduler", address, "--worker-timeout", "1", "--no-progress"],
                           capture_output=True, text=True, timeout=170)
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert lines[-1].startswith(f"error: no worker connected to the Dask scheduler at {address} within 3 s"), lines
+    assert lines[-1].startswith(f"error: no worker connected to the Dask scheduler at {address} within 1 s"), lines
     assert lines[:-1] and set(lines[:-1]) == {f"waiting for workers at {address}: 0 connected"}, lines
 
 

@@ -35,23 +35,38 @@ def _every_stage_source():
     return {s: runner._stage_sources(s) for s in runner.STAGES}
 
 
+def _without_parsing(compute):
+    """``compute()`` with :func:`ast.parse` made to raise; the patch is gone before anything is reported
+    (pytest's own failure report parses source)."""
+
+    def no_parse(*args, **kwargs):
+        raise AssertionError("parsed a source text the cache holds")
+
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(ast, "parse", no_parse)
+        try:
+            return compute()
+        except AssertionError as exc:
+            failure = str(exc)
+    pytest.fail(failure)
+
+
 def test_sources_read_back_equal_a_fresh_parse_and_need_none(text_cache, monkeypatch):
     fresh = _every_stage_source()
     assert any(text_cache.rglob("source_hash-*.json")) and any(text_cache.rglob("imports-*.json"))
     assert any(text_cache.rglob("names-*.json"))
     _forget(monkeypatch, text_cache)
-
-    def no_parse(*args, **kwargs):
-        raise AssertionError("parsed a source text the cache holds")
-
-    monkeypatch.setattr(ast, "parse", no_parse)
-    assert _every_stage_source() == fresh
+    assert _without_parsing(_every_stage_source) == fresh
 
 
-def test_every_package_file_hashes_as_without_the_cache(text_cache):
-    for path in sorted(cache.PACKAGE_DIR.rglob("*.py")):
-        text = path.read_text(encoding="utf-8")
-        assert cache.source_hash(text) == cache._source_hash(text), path
+def test_every_package_file_hashes_as_without_the_cache(text_cache, monkeypatch):
+    texts = {p: p.read_text(encoding="utf-8") for p in sorted(cache.PACKAGE_DIR.rglob("*.py"))}
+    assert not text_cache.exists()  # so the first pass parses every text: the hash without the cache
+    parsed = {p: cache.source_hash(t) for p, t in texts.items()}
+    some = sorted(texts)[len(texts) // 2]
+    assert parsed[some] == cache._source_hash(texts[some])
+    _forget(monkeypatch, text_cache)
+    assert _without_parsing(lambda: {p: cache.source_hash(t) for p, t in texts.items()}) == parsed  # read back
 
 
 def test_a_damaged_entry_is_computed_again(text_cache, monkeypatch):

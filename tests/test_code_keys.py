@@ -42,13 +42,9 @@ def _without_parsing(compute):
     def no_parse(*args, **kwargs):
         raise AssertionError("parsed a source text the cache holds")
 
-    with pytest.MonkeyPatch.context() as m:
+    with pytest.MonkeyPatch.context() as m:  # undone as an exception leaves it, before pytest reports it
         m.setattr(ast, "parse", no_parse)
-        try:
-            return compute()
-        except AssertionError as exc:
-            failure = str(exc)
-    pytest.fail(failure)
+        return compute()
 
 
 def test_sources_read_back_equal_a_fresh_parse_and_need_none(text_cache, monkeypatch):

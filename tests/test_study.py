@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -264,6 +265,87 @@ def test_the_band_runs_beside_the_root_seeds_stages(reference, tmp_path):
     assert files(tmp_path / "beside") == files(reference[0])
     # one worker: the band in its turn, as before
     assert not any("started beside" in line for line in reference[1])
+
+
+#: Three band seeds: one lockstep group (the band's groups hold up to runner.BAND_LOCKSTEP seeds).
+BANDED = TEST.replace(band_seeds=4)
+
+
+def _same_numbers(a: Path, b: Path, rtol: float = 1e-12) -> int:
+    """Two results folders hold the same data files with identical text, integer and boolean values
+    (signs, designs, accepted steps, flags) and floats equal to ``rtol``; returns the files compared."""
+    names = sorted(p.relative_to(a).as_posix() for p in a.rglob("*") if p.is_file() and p.suffix in (".csv", ".json")
+                   and not p.name.endswith(".meta.json") and p.name not in ("timings.json", "manifest.json"))
+    assert names == sorted(p.relative_to(b).as_posix() for p in b.rglob("*") if p.is_file()
+                           and p.suffix in (".csv", ".json") and not p.name.endswith(".meta.json")
+                           and p.name not in ("timings.json", "manifest.json"))
+
+    def same(x, y, where):
+        if isinstance(x, float) or isinstance(y, float):
+            assert isinstance(x, (int, float)) and isinstance(y, (int, float)), where
+            assert x == y or abs(x - y) <= rtol * max(abs(x), abs(y)), (where, x, y)
+        elif isinstance(x, dict):
+            assert isinstance(y, dict) and x.keys() == y.keys(), where
+            for k in x:
+                same(x[k], y[k], f"{where}.{k}")
+        elif isinstance(x, list):
+            assert isinstance(y, list) and len(x) == len(y), where
+            for n, (u, v) in enumerate(zip(x, y)):
+                same(u, v, f"{where}[{n}]")
+        else:
+            assert x == y, (where, x, y)
+
+    for name in names:
+        if name.endswith(".csv"):
+            x, y = read_table(a / name)[0], read_table(b / name)[0]
+            assert list(x.columns) == list(y.columns) and len(x) == len(y), name
+            for c in x.columns:
+                if pd.api.types.is_float_dtype(x[c]):
+                    np.testing.assert_allclose(y[c].to_numpy(float), x[c].to_numpy(float), rtol=rtol, atol=0,
+                                               err_msg=f"{name}:{c}")
+                else:
+                    assert x[c].tolist() == y[c].tolist(), f"{name}:{c}"
+        else:
+            same(json.loads((a / name).read_text()), json.loads((b / name).read_text()), name)
+    return len(names)
+
+
+@pytest.fixture(scope="module")
+def banded(tmp_path_factory):
+    out = tmp_path_factory.mktemp("banded")
+    run(BANDED, out, workers=2)
+    return out
+
+
+def test_the_bands_lockstep_group_gives_each_seeds_own_study(banded, tmp_path):
+    """The band's seeds advance as one lockstep group, yet each seed's study is the same seed's study run
+    alone (the independent path): identical discrete outcomes, numbers equal to 1e-12. Its chain stages
+    have keys of their own (the group fixes their last bits), its Monte Carlo and crossover do not."""
+    from handgrasp.study.runner import band_scenario
+    seeds = [BANDED["seed"] + k for k in range(1, BANDED["band_seeds"])]
+    assert sorted(p.name for p in (banded / "bands" / "seeds").iterdir()) == [f"seed{s}" for s in seeds]
+    for s in seeds:
+        mine, alone = banded / "bands" / "seeds" / f"seed{s}", tmp_path / f"alone{s}"
+        run(band_scenario(BANDED, s), alone, stages=["summary"])
+        assert _same_numbers(mine, alone) >= 12
+        key = {stage: (json.loads((mine / stage / "manifest.json").read_text())["key"],
+                       json.loads((alone / stage / "manifest.json").read_text())["key"]) for stage in study.STAGES
+               if (alone / stage).exists()}
+        assert {stage for stage, (k, k1) in key.items() if k != k1} == {"step1", "step2", "convergence", "summary"}
+
+
+def test_a_half_written_lockstep_group_is_completed_with_the_same_bits(banded, tmp_path):
+    """One seed's chain stages lost (a kill between two seeds' writes, or a deleted folder): the band
+    forms the whole group again, so that seed's chains share the batches they shared the first time."""
+    part = tmp_path / "part"
+    shutil.copytree(banded, part)
+    seed = BANDED["seed"] + 2
+    for stage in ("step2", "convergence", "summary"):
+        shutil.rmtree(part / "bands" / "seeds" / f"seed{seed}" / stage)
+    (part / "bands" / "manifest.json").unlink()  # the band's collected numbers are computed again
+    lines = run(BANDED, part, workers=1)
+    assert any(line.startswith("bands: computing") for line in lines), lines
+    assert files(part) == files(banded)
 
 
 def test_a_failing_stage_stops_the_band_beside_it(tmp_path, monkeypatch):

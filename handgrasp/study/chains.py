@@ -197,13 +197,15 @@ def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
     """Optimise a group of hand designs in lockstep, finger after finger (step 1: centres; step 2: tensions).
 
     ``job["hands"]`` is a list of ``{"design": d, "hand": record}``, each optionally with its own
-    ``"cfg"`` (chain length and proposal width; the grasp model is the job's) and ``"prefix"`` of its
-    checkpoint names (the diagnostics' variants share one group); the result's ``"hands"`` lists, in
+    ``"cfg"`` (chain length and proposal width; the grasp model is the job's), ``"prefix"`` of its
+    checkpoint names (the diagnostics' variants share one group) and root ``"seed"`` of its random
+    streams (the band's seeds share one group; default the job's); the result's ``"hands"`` lists, in
     the same order, ``{"design", "hand", "chains"}`` with the optimised record and its chains.
     """
     cfg, field = job["cfg"], job["field"]
     members = [{"design": int(m["design"]), "hand": json.loads(json.dumps(m["hand"])), "cfg": m.get("cfg", cfg),
-                "prefix": m.get("prefix", job.get("prefix", ""))} for m in job["hands"]]
+                "prefix": m.get("prefix", job.get("prefix", "")), "seed": int(m.get("seed", cfg["seed"]))}
+               for m in job["hands"]]
     ckpt = cache.Checkpoints(Path(job["stage_dir"]), job["key"])
     length = "n_iter_centres" if field == "centres" else "n_iter_tensions"
     # the stream is the stage's own, or (diagnostics) the one of the chains being extended or varied
@@ -215,7 +217,7 @@ def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
             [np.asarray(m["hand"][finger][field], float) for m in members],
             _Objective([(m["hand"], finger, field) for m in members], cfg),
             [_proposal(field, m["hand"], finger, m["cfg"]) for m in members], [m["cfg"][length] for m in members],
-            [_rng(cfg["seed"], stream, m["design"], FINGER_CODE[finger]) for m in members],
+            [_rng(m["seed"], stream, m["design"], FINGER_CODE[finger]) for m in members],
             floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"],
             bar=f"{job['stage']} {finger} ({len(members)} chains)" if job.get("progress") else None)
         for m, fr, chain in zip(members, frames, chains_):
@@ -225,8 +227,8 @@ def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
     return {"hands": [{"design": m["design"], "hand": m["hand"], "chains": fr} for m, fr in zip(members, frames)]}
 
 
-def _convergence_start(cfg: Mapping[str, Any], hand: Mapping[str, Any], n: int) -> np.ndarray:
-    """Start ``n`` of the step-1 convergence runs (0: the centre; else uniform in the hypercube).
+def _convergence_start(cfg: Mapping[str, Any], hand: Mapping[str, Any], n: int, seed: int) -> np.ndarray:
+    """Start ``n`` of the step-1 convergence runs of root seed ``seed`` (0: the centre; else uniform in the hypercube).
 
     A uniform start is redrawn while an MIV floor fails (IJRR §3.2).
     """
@@ -234,7 +236,7 @@ def _convergence_start(cfg: Mapping[str, Any], hand: Mapping[str, Any], n: int) 
     if n == 0:
         return np.zeros(size)
     objective = _Objective([(hand, "index", "centres")], cfg)
-    srng = _rng(cfg["seed"], STREAMS["convergence_starts"], n)
+    srng = _rng(seed, STREAMS["convergence_starts"], n)
     for _ in range(cfg["max_redraws"]):
         x0 = srng.uniform(-1.0, 1.0, size=size)
         ev = objective([(0, x0)])[0]
@@ -247,25 +249,26 @@ def _convergence_start(cfg: Mapping[str, Any], hand: Mapping[str, Any], n: int) 
 def convergence_job(job: Mapping[str, Any]) -> dict[str, Any]:
     """A group of convergence chains of the index finger in lockstep (step 1 from a start, step 2 with a seed).
 
-    ``job["runs"]`` is a list of ``{"hand", "field", "run"}``; the result's ``"chains"`` lists one
-    ``{"field", "run", "chain"}`` per run, in the same order.
+    ``job["runs"]`` is a list of ``{"hand", "field", "run"}``, each optionally with the root ``"seed"``
+    of its random streams and ``"prefix"`` of its checkpoint name (the band's seeds share one group);
+    the result's ``"chains"`` lists one ``{"field", "run", "chain"}`` per run, in the same order.
     """
     cfg = job["cfg"]
     ckpt = cache.Checkpoints(Path(job["stage_dir"]), job["key"])
     runs = [{**r, "hand": json.loads(json.dumps(r["hand"]))} for r in job["runs"]]
     names, x0s, proposes, n_iters, rngs = [], [], [], [], []
     for r in runs:
-        field, n, hand = r["field"], r["run"], r["hand"]
-        names.append(f"{field}_run{n:03d}")
+        field, n, hand, seed = r["field"], r["run"], r["hand"], int(r.get("seed", cfg["seed"]))
+        names.append(f"{r.get('prefix', '')}{field}_run{n:03d}")
         proposes.append(_proposal(field, hand, "index", cfg))
         if field == "centres":
-            x0s.append(_convergence_start(cfg, hand, n))
+            x0s.append(_convergence_start(cfg, hand, n, seed))
             n_iters.append(cfg["n_iter_centres"])
-            rngs.append(_rng(cfg["seed"], STREAMS["convergence_step1"], n))
+            rngs.append(_rng(seed, STREAMS["convergence_step1"], n))
         else:
             x0s.append(np.asarray(hand["index"]["tensions"], float))
             n_iters.append(cfg["n_iter_tensions"])
-            rngs.append(_rng(cfg["seed"], STREAMS["convergence_step2"], n))
+            rngs.append(_rng(seed, STREAMS["convergence_step2"], n))
     objective = _Objective([(r["hand"], "index", r["field"]) for r in runs], cfg)
     done = _checkpointed_chains(ckpt, names, x0s, objective, proposes, n_iters, rngs, floors(cfg),
                                 cfg["checkpoint_every"], cfg["min_relative_gain"],

@@ -17,6 +17,7 @@ import errno
 import fcntl
 import json
 import os
+import shutil
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -32,8 +33,9 @@ from ..executor import Started, check_scheduler, default_workers, map_ordered, s
 from ..paths import RESULTS_DIR
 from ..provenance import record
 from ..storage import atomic_write_bytes, ensure_writable_dir, read_json, read_table, write_json, write_table
+from . import chains
 from .schema import OUTPUTS, STAGES, UPSTREAM, check_outputs, stage_params
-from .stages import RUNNERS, SEED_STAGES, StageContext
+from .stages import LOCKSTEP_STAGES, RUNNERS, SEED_STAGES, Lockstep, StageContext
 
 __all__ = ["run_study", "load_stage", "stage_dir", "timings", "stage_provenance", "results_root", "scenario_of",
            "read_outputs", "band_scenario", "StudyLock"]
@@ -161,13 +163,38 @@ def _stage_sources(stage: str) -> dict[str, str]:
 _NO_STAGE_DATA = ("fig2_posture",)
 
 
-def _stage_inputs(stage: str, cfg: Mapping[str, Any], keys: Mapping[str, str], data: Mapping[str, str]) -> dict:
+def _stage_inputs(stage: str, cfg: Mapping[str, Any], keys: Mapping[str, str], data: Mapping[str, str],
+                  lockstep: Sequence[int] | None = None) -> dict:
     # what the papers print (claims, digitised figures) only feeds the summary: editing it must not
     # rerun the MCMC
     sdata = {k: h for k, h in data.items() if not k.startswith(_NO_STAGE_DATA)
              and (stage in ("summary", "bands") or not k.startswith(_SUMMARY_ONLY_DATA))}
-    return cache.inputs(stage, stage_params(cfg, stage), cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]},
-                        _stage_sources(stage), sdata)
+    params = stage_params(cfg, stage)
+    if lockstep is not None and stage in LOCKSTEP_STAGES:
+        # the chains of a band's lockstep group share their batches: the group fixes their last bits
+        params["lockstep_seeds"] = [int(t) for t in lockstep]
+    return cache.inputs(stage, params, cfg["seed"], {u: keys[u] for u in UPSTREAM[stage]}, _stage_sources(stage),
+                        sdata)
+
+
+def _lockstep_of(stage: str, inp: Mapping[str, Any], cfg: Mapping[str, Any], group: Mapping[str, Any] | None,
+                 log: Callable[[str], None]) -> Lockstep | None:
+    """The lockstep group of a band seed's chain stage: its seeds, their upstream outputs, its checkpoints.
+
+    The group's key is the stage's inputs with every seed's upstream keys (read from the seeds'
+    folders, whose upstream stages the band ran first): the same for every seed of the group.
+    """
+    if group is None or stage not in LOCKSTEP_STAGES:
+        return None
+    roots = {int(t): Path(r) for t, r in group["roots"].items()}
+
+    def upstream_keys(seed: int) -> dict[str, str]:
+        return {u: read_json(roots[seed] / u / cache.MANIFEST)[0]["key"] for u in UPSTREAM[stage]}
+
+    key = cache.stage_key({**inp, "seed": None, "upstream": {str(t): upstream_keys(t) for t in group["seeds"]}})
+    return Lockstep([int(t) for t in group["seeds"]],
+                    lambda seed: {u: read_outputs(roots[seed] / u, u, cfg) for u in UPSTREAM[stage]},
+                    cache.Checkpoints(Path(group["dir"]) / stage, key, log=log))
 
 
 def band_scenario(cfg: Mapping[str, Any], seed: int) -> dict[str, Any]:
@@ -178,12 +205,41 @@ def band_scenario(cfg: Mapping[str, Any], seed: int) -> dict[str, Any]:
     return {**cfg, "seed": int(seed), "band_seeds": 1, "human_sd_draws": 0}
 
 
-def _band_job(job: Mapping[str, Any]) -> dict[str, Any]:
-    """One seed of the band: its own cached study in ``job["out"]``, run up to its summary."""
-    root = run_study(band_scenario(job["cfg"], job["seed"]), out=job["out"], workers=1, progress=False,
-                     stages=["summary"], log=None)
-    summ = read_outputs(root / "summary", "summary")["summary"]
-    return {"seed": int(job["seed"]), "numbers": summ["numbers"]}
+#: Seeds of the band advanced as one lockstep group (their chains share each iteration's batch). Fixed,
+#: never derived from the number of workers, so that no bit of the band depends on it; 5 fills two
+#: workers with the paper's 9 band seeds (groups of 4 and 5).
+BAND_LOCKSTEP = 5
+
+
+def _band_job(job: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """One lockstep group of the band's seeds: each seed's own cached study in ``job["outs"]``, up to its summary.
+
+    Stage by stage, so that the group's chains advance together: every seed's Monte Carlo, crossover
+    and human stages alone, then each chain stage for the whole group (:class:`Lockstep`: the first
+    seed computes all the group's chains in ``job["group_dir"]``, the others read theirs back), then
+    every seed's summary. A group interrupted anywhere is completed from the same key material, so its
+    results are those of an uninterrupted run.
+    """
+    seeds = [int(s) for s in job["seeds"]]
+    roots = {s: Path(job["outs"][str(s)]) for s in seeds}
+    group = {"seeds": seeds, "roots": roots, "dir": job["group_dir"]}
+
+    def run(seed: int, stages: list[str]) -> Path:
+        return run_study(band_scenario(job["cfg"], seed), out=roots[seed], workers=1, progress=False, stages=stages,
+                         log=None, lockstep=group)
+
+    for s in seeds:
+        run(s, ["crossover", "human"])
+    for stage in LOCKSTEP_STAGES:
+        for s in seeds:
+            run(s, [stage])
+    out = []
+    for s in seeds:
+        summ = read_outputs(run(s, ["summary"]) / "summary", "summary")["summary"]
+        out.append({"seed": s, "numbers": summ["numbers"]})
+    # every seed's chain stages are written: the group's checkpoints are not needed any more
+    shutil.rmtree(job["group_dir"], ignore_errors=True)
+    return out
 
 
 #: The order stages run in: :data:`STAGES` with the bands stage, which only collects the band's seed
@@ -224,7 +280,11 @@ def _copy_of(tree: Path, key: str, inp: Mapping[str, Any], sdir: Path, stage: st
 
 
 def _band_jobs(root: Path, cfg: Mapping[str, Any], seeds: Sequence[int]) -> list[dict[str, Any]]:
-    return [{"cfg": dict(cfg), "seed": int(s), "out": str(root / "bands" / "seeds" / f"seed{s}")} for s in seeds]
+    """The band's lockstep groups of :data:`BAND_LOCKSTEP` seeds at most, as jobs of :func:`_band_job`."""
+    folder = root / "bands" / "seeds"
+    return [{"cfg": dict(cfg), "seeds": [int(s) for s in g], "outs": {str(s): str(folder / f"seed{s}") for s in g},
+             "group_dir": str(folder / f"lockstep{g[0]}+{len(g)}")}
+            for g in chains.lockstep_groups(list(seeds), size=BAND_LOCKSTEP)]
 
 
 def _band_seeds(cfg: Mapping[str, Any]) -> list[int]:
@@ -233,7 +293,7 @@ def _band_seeds(cfg: Mapping[str, Any]) -> list[int]:
 
 def _seed_runner(root: Path, cfg: Mapping[str, Any], workers: int, progress: bool, scheduler: str | None,
                  started: Started | None = None) -> Callable[[list[int]], list[dict[str, Any]]]:
-    """``run_seeds`` of the bands stage: one study per seed, the seeds in parallel (one worker each).
+    """``run_seeds`` of the bands stage: one study per seed, the lockstep groups of seeds in parallel (one worker each).
 
     ``started``: the band's jobs already running (:func:`_band_beside`), whose results are taken.
     """
@@ -241,8 +301,11 @@ def _seed_runner(root: Path, cfg: Mapping[str, Any], workers: int, progress: boo
         jobs = _band_jobs(root, cfg, seeds)
         if started is not None and started.jobs == jobs:
             with tqdm(total=len(jobs), desc="bands", disable=not progress, leave=False, file=sys.stderr) as bar:
-                return started.results(bar=bar)
-        return map_ordered(_band_job, jobs, workers=workers, progress=progress, desc="bands", scheduler=scheduler)
+                groups = started.results(bar=bar)
+        else:
+            groups = map_ordered(_band_job, jobs, workers=workers, progress=progress, desc="bands",
+                                 scheduler=scheduler)
+        return [r for g in groups for r in g]
     return run_seeds
 
 
@@ -273,7 +336,8 @@ def _band_beside(root: Path, cfg: Mapping[str, Any], wanted: set[str], forced: s
 
 def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: int | None = None,
               progress: bool | None = None, stages: Sequence[str] | None = None, force: bool | Sequence[str] = False,
-              log: Callable[[str], None] | None = print, wait: bool = False, scheduler: str | None = None) -> Path:
+              log: Callable[[str], None] | None = print, wait: bool = False, scheduler: str | None = None,
+              lockstep: Mapping[str, Any] | None = None) -> Path:
     """Run the (cached, resumable) study and return its results folder.
 
     Parameters
@@ -300,6 +364,10 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
     scheduler : str, optional
         Run the independent jobs on Dask: ``"local"`` (a local cluster of ``workers`` processes) or
         the address of a scheduler whose workers see the results folder. Results do not depend on it.
+    lockstep : mapping, optional
+        The band's lockstep group this seed study belongs to (:func:`_band_job`): ``{"seeds": [...],
+        "roots": {seed: folder}, "dir": the group's checkpoint folder}``. Its seeds enter the keys of
+        the chain stages, whose chains are computed with the whole group's.
 
     Returns
     -------
@@ -343,7 +411,7 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
         for stage in RUN_ORDER:
             if stage not in wanted:
                 continue
-            inp = _stage_inputs(stage, cfg, keys, data)
+            inp = _stage_inputs(stage, cfg, keys, data, None if lockstep is None else lockstep["seeds"])
             key = keys[stage] = cache.stage_key(inp)
             sdir = root / stage
             fresh, why = cache.status(sdir, inp)
@@ -380,7 +448,8 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
             t0 = time.perf_counter()
             outputs = RUNNERS[stage](StageContext(cfg, up, ckpt, workers, progress, say,
                                                   run_seeds=_seed_runner(root, cfg, workers, progress, scheduler, band),
-                                                  scheduler=scheduler))
+                                                  scheduler=scheduler,
+                                                  lockstep=_lockstep_of(stage, inp, cfg, lockstep, say)))
             # the band beside the other stages: its time since its seeds started (shared with those stages)
             start = band.started_at if stage == "bands" and band is not None else t0
             seconds = time.perf_counter() - start

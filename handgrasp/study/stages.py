@@ -38,7 +38,7 @@ from ..executor import map_ordered
 from ..settings import GraspModel, hand_geometry
 from . import chains
 
-__all__ = ["StageContext", "RUNNERS", "SEED_STAGES"]
+__all__ = ["StageContext", "Lockstep", "RUNNERS", "SEED_STAGES", "LOCKSTEP_STAGES"]
 
 
 @dataclass
@@ -66,6 +66,8 @@ class StageContext:
     run_seeds : callable or None
         ``run_seeds(seeds) -> [numbers, ...]``: the whole study with other root seeds (given by the
         runner to the ``bands`` stage, which must not import the runner).
+    lockstep : Lockstep or None
+        The band's seed studies whose chains advance with this study's (None: its chains alone).
     """
 
     cfg: dict[str, Any]
@@ -76,6 +78,41 @@ class StageContext:
     log: Callable[[str], None]
     run_seeds: Callable[[list[int]], list[dict[str, Any]]] | None = None
     scheduler: str | None = None
+    lockstep: Lockstep | None = None
+
+
+@dataclass
+class Lockstep:
+    """Seed studies of the band whose chain stages run as one lockstep group.
+
+    The same study with several root seeds scores the proposals of all their chains in the same
+    batch calls (fewer, larger calls: the band's chains cost about two thirds). Which chains share a
+    batch fixes the last bits of their grasp quality, so the group's seeds are part of the chain
+    stages' keys (the runner's), and the group is always computed whole.
+
+    Attributes
+    ----------
+    seeds : list of int
+        The group's root seeds, in order (this study's among them).
+    upstream : callable
+        ``upstream(seed) -> {stage: outputs}``: the stage's upstream outputs of another seed of the group.
+    ckpt : handgrasp.cache.Checkpoints
+        The group's checkpoints (one folder for all its seeds, scoped by the group's key): the first
+        seed to run the stage computes every seed's chains there, the others read them back.
+    """
+
+    seeds: list[int]
+    upstream: Callable[[int], dict[str, Any]]
+    ckpt: cache.Checkpoints
+
+
+def _group(ctx: StageContext) -> tuple[list[int], Callable[[int], dict[str, Any]], cache.Checkpoints]:
+    """The seeds whose chains run together, their upstream outputs and the checkpoints of the group."""
+    own = int(ctx.cfg["seed"])
+    if ctx.lockstep is None:
+        return [own], lambda seed: ctx.upstream, ctx.ckpt
+    lk = ctx.lockstep
+    return list(lk.seeds), lambda seed: ctx.upstream if seed == own else lk.upstream(seed), lk.ckpt
 
 
 def _montecarlo(ctx: StageContext) -> dict[str, Any]:
@@ -107,16 +144,25 @@ def _crossover(ctx: StageContext) -> dict[str, Any]:
     return {"top_index": ti, "top_thumb": tt, "crossed": crossed, "selected": chosen}
 
 
-def _optimise(ctx: StageContext, stage: str, field: str, hands: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    base = {"cfg": ctx.cfg, "field": field, "stage": stage, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key,
+def _optimise(ctx: StageContext, stage: str, field: str,
+              hands_of: Callable[[dict[str, Any]], Sequence[Mapping[str, Any]]]) -> dict[str, Any]:
+    """The greedy chains of ``field`` on the hands ``hands_of(upstream)`` (of every seed of a lockstep group)."""
+    seeds, upstream, ckpt = _group(ctx)
+    own = int(ctx.cfg["seed"])
+    base = {"cfg": ctx.cfg, "field": field, "stage": stage, "stage_dir": str(ckpt.stage_dir), "key": ckpt.key,
             "progress": ctx.progress}
-    members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}} for h in hands]
-    jobs = [{**base, "hands": g} for g in chains.lockstep_groups(members)]
-    res = [m for r in map_ordered(chains.optimise_job, jobs, workers=ctx.workers, progress=ctx.progress, desc=stage,
-                                  scheduler=ctx.scheduler) for m in r["hands"]]
+    hands = {t: list(hands_of(upstream(t))) for t in seeds}
+    # a lockstep group's seeds: their own random streams and checkpoint names
+    tag = {t: {} if ctx.lockstep is None else {"seed": t, "prefix": f"seed{t}_"} for t in seeds}
+    members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}, **tag[t]}
+               for t in seeds for h in hands[t]]
+    groups = chains.lockstep_groups(members) if ctx.lockstep is None else [members]
+    res = [m for r in map_ordered(chains.optimise_job, [{**base, "hands": g} for g in groups], workers=ctx.workers,
+                                  progress=ctx.progress, desc=stage, scheduler=ctx.scheduler) for m in r["hands"]]
+    res = [r for m, r in zip(members, res) if m.get("seed", own) == own]
     frames = pd.concat([f for r in res for f in r["chains"]], ignore_index=True)
     out = []
-    for h, r in zip(hands, res):
+    for h, r in zip(hands[own], res):
         out.append({"design": h["design"], "index": r["hand"]["index"], "thumb": r["hand"]["thumb"],
                     "start_gq": h["gq"], "gq": r["hand"]["gq"], "miv_index": r["hand"]["miv_index"],
                     "miv_thumb": r["hand"]["miv_thumb"]})
@@ -124,32 +170,43 @@ def _optimise(ctx: StageContext, stage: str, field: str, hands: Sequence[Mapping
 
 
 def _step1(ctx: StageContext) -> dict[str, Any]:
-    return _optimise(ctx, "step1", "centres", chains.hand_from_selected(ctx.upstream["crossover"]["selected"], ctx.cfg))
+    return _optimise(ctx, "step1", "centres",
+                     lambda up: chains.hand_from_selected(up["crossover"]["selected"], ctx.cfg))
 
 
 def _step2(ctx: StageContext) -> dict[str, Any]:
-    return _optimise(ctx, "step2", "tensions", list(ctx.upstream["step1"]["designs"]))
+    return _optimise(ctx, "step2", "tensions", lambda up: up["step1"]["designs"])
+
+
+def _convergence_runs(cfg: Mapping[str, Any], up: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The convergence chains of one study: step 1 from the centre and random starts, step 2 with seeds."""
+    d = cfg["convergence_design"]
+    # step 1: the crossover design as selected (both fingers centred, equal tensions)
+    start_hand = chains.hand_from_selected(up["crossover"]["selected"], cfg)[d]
+    # step 2: the same design after step 1 (optimised centres, equal tensions)
+    s1 = up["step1"]["designs"][d]
+    runs = [{"hand": {"index": start_hand["index"], "thumb": start_hand["thumb"]}, "field": "centres", "run": n}
+            for n in range(cfg["n_random_starts"] + 1)]
+    return runs + [{"hand": {"index": s1["index"], "thumb": s1["thumb"]}, "field": "tensions", "run": n}
+                   for n in range(cfg["n_tension_seeds"])]
 
 
 def _convergence(ctx: StageContext) -> dict[str, Any]:
     cfg = ctx.cfg
-    d = cfg["convergence_design"]
-    # step 1: the crossover design as selected (both fingers centred, equal tensions)
-    start_hand = chains.hand_from_selected(ctx.upstream["crossover"]["selected"], cfg)[d]
-    # step 2: the same design after step 1 (optimised centres, equal tensions)
-    s1 = ctx.upstream["step1"]["designs"][d]
-    runs = [{"hand": {"index": start_hand["index"], "thumb": start_hand["thumb"]}, "field": "centres", "run": n}
-            for n in range(cfg["n_random_starts"] + 1)]
-    runs += [{"hand": {"index": s1["index"], "thumb": s1["thumb"]}, "field": "tensions", "run": n}
-             for n in range(cfg["n_tension_seeds"])]
-    jobs = [{"cfg": cfg, "runs": g, "stage_dir": str(ctx.ckpt.stage_dir), "key": ctx.ckpt.key,
-             "progress": ctx.progress} for g in chains.lockstep_groups(runs)]
+    seeds, upstream, ckpt = _group(ctx)
+    own = int(cfg["seed"])
+    runs = [{**r, **({} if ctx.lockstep is None else {"seed": t, "prefix": f"seed{t}_"})}
+            for t in seeds for r in _convergence_runs(cfg, upstream(t))]
+    groups = chains.lockstep_groups(runs) if ctx.lockstep is None else [runs]
+    jobs = [{"cfg": cfg, "runs": g, "stage_dir": str(ckpt.stage_dir), "key": ckpt.key, "progress": ctx.progress}
+            for g in groups]
     res = [c for r in map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress,
                                   desc="convergence", scheduler=ctx.scheduler) for c in r["chains"]]
+    res = [c for r, c in zip(runs, res) if r.get("seed", own) == own]
     c1 = pd.concat([r["chain"] for r in res if r["field"] == "centres"], ignore_index=True)
     c2 = pd.concat([r["chain"] for r in res if r["field"] == "tensions"], ignore_index=True)
     stats = statistics.convergence_stats(c1, c2, gain_iteration=cfg["gain_iteration"])
-    stats["design"] = d
+    stats["design"] = cfg["convergence_design"]
     return {"step1_chains": c1, "step2_chains": c2, "stats": stats}
 
 
@@ -240,3 +297,5 @@ RUNNERS: dict[str, Callable[[StageContext], dict[str, Any]]] = {
 }
 #: The stages a seed of the band runs (its own study up to the summary, without bands or diagnostics).
 SEED_STAGES = ("montecarlo", "crossover", "step1", "step2", "convergence", "human", "summary")
+#: The chain stages, which the band's seeds run as lockstep groups (:class:`Lockstep`).
+LOCKSTEP_STAGES = ("step1", "step2", "convergence")

@@ -1,18 +1,19 @@
-"""Benchmark: the band's chains run seed by seed (as the study does) against all seeds in one lockstep group.
+"""Benchmark: the band's chains run seed by seed (as the band once did) against all seeds in one lockstep group.
 
 Run ``python benchmarks/bench_band_merge.py [--seeds 5] [--stages step1,step2,convergence] [--repeats 2]``
 after a paper build (it reads the band's cached stage inputs under ``results/paper/bands/seeds/``).
 Single process, one core.
 
-Every seed of the band is a study of its own, so its chain stages score 10 chains per batch call
+Every seed of the band is a study of its own. Alone, its chain stages score 10 chains per batch call
 (steps 1 and 2: 10 designs, finger after finger) or 11 + 10 (the convergence runs, in
-:data:`handgrasp.study.chains.LOCKSTEP` groups). This benchmark runs the chains of the first
-``--seeds`` seeds of the band from their cached inputs, once as each seed's own groups and once as
-one group of all of them (what one of two workers would hold if the band's seeds advanced
-together), alternated, and prints the CPU seconds and their ratio. The chains' random streams are
-those of the first seed with the designs renumbered (100 k + d for seed k): the same work, not the
-band's numbers, which this does not write. Merging seeds fixes which pairs share a batch, and with
-it the last bits of their grasp quality: a change of the results, not of speed alone.
+:data:`handgrasp.study.chains.LOCKSTEP` groups); the band now advances its seeds in groups of
+:data:`handgrasp.study.runner.BAND_LOCKSTEP` (:class:`handgrasp.study.stages.Lockstep`), whose
+chains share each batch. This benchmark runs the chains of the first ``--seeds`` seeds of the band
+from their cached inputs, once as each seed's own groups and once as one group of all of them,
+alternated, and prints the CPU seconds and their ratio. The chains' random streams are those of the
+first seed with the designs renumbered (100 k + d for seed k): the same work, not the band's numbers,
+which this does not write. Merging seeds fixes which pairs share a batch, and with it the last bits
+of their grasp quality: a change of the results, not of speed alone.
 """
 
 from __future__ import annotations

@@ -154,24 +154,27 @@ def _chain_from_json(obj: Mapping[str, list]) -> Chain:
     return Chain.from_frame(pd.DataFrame({k: pd.array(v, dtype=object) for k, v in obj.items()}))
 
 
-def _checkpointed_chains(ckpt: cache.Checkpoints, names: Sequence[str], x0s: Sequence[Any], objective: _Objective,
-                         proposes: Sequence[Callable], n_iters: Sequence[int], rngs: Sequence[np.random.Generator],
-                         floors_: tuple[float, float], every: int, min_gain: float, bar: str | None = None
-                         ) -> list[Chain]:
-    """Run (or resume, or reload) one lockstep group of chains; member ``i`` of ``objective`` is ``names[i]``.
+def _checkpointed_chains(ckpt: cache.Checkpoints, names: Sequence[str], x0s: Callable[[], Sequence[Any]],
+                         objective: Callable[[], _Objective], proposes: Sequence[Callable], n_iters: Sequence[int],
+                         rngs: Sequence[np.random.Generator], floors_: tuple[float, float], every: int,
+                         min_gain: float, bar: str | None = None) -> list[Chain]:
+    """Run (or resume, or reload) one lockstep group of chains; member ``i`` of ``objective()`` is ``names[i]``.
 
     The group is checkpointed and saved as one unit (``<first name>+<size>``, atomically), so an
     interrupted group resumes with every chain at the same iteration and scores the same batches as
-    an uninterrupted run: the same bits. ``bar``: the label of a progress bar on stderr (None: none).
+    an uninterrupted run: the same bits. ``x0s()`` (the starts) and ``objective()`` are only called
+    when the group is not saved yet: a band seed reading back its lockstep group's chains builds
+    neither. ``bar``: the label of a progress bar on stderr (None: none).
     """
     group = f"{names[0]}+{len(names)}"
     if ckpt.load(group) is None:
+        starts, score = x0s(), objective()
         saved = ckpt.load(group + ".partial")
-        specs = [ChainSpec(x0s[i], proposes[i], n_iters[i], rngs[i], None if saved is None else saved[names[i]])
+        specs = [ChainSpec(starts[i], proposes[i], n_iters[i], rngs[i], None if saved is None else saved[names[i]])
                  for i in range(len(names))]
         total = max(int(n) for n in n_iters)
         with tqdm(total=total, desc=bar, unit="it", leave=False, disable=bar is None, file=sys.stderr) as pbar:
-            done = run_chains(specs, objective, floors=floors_, checkpoint_every=every, min_gain=min_gain,
+            done = run_chains(specs, score, floors=floors_, checkpoint_every=every, min_gain=min_gain,
                               checkpoint=lambda states: ckpt.save(group + ".partial", dict(zip(names, states))),
                               progress=lambda it: pbar.update(it - pbar.n))
         ckpt.save(group, {n: _chain_to_json(chain) for n, chain in zip(names, done)})
@@ -214,8 +217,8 @@ def optimise_job(job: Mapping[str, Any]) -> dict[str, Any]:
     for finger in cfg["finger_order"].split(","):
         chains_ = _checkpointed_chains(
             ckpt, [f"{m['prefix']}design{m['design']:03d}_{finger}" for m in members],
-            [np.asarray(m["hand"][finger][field], float) for m in members],
-            _Objective([(m["hand"], finger, field) for m in members], cfg),
+            partial(lambda f: [np.asarray(m["hand"][f][field], float) for m in members], finger),
+            partial(lambda f: _Objective([(m["hand"], f, field) for m in members], cfg), finger),
             [_proposal(field, m["hand"], finger, m["cfg"]) for m in members], [m["cfg"][length] for m in members],
             [_rng(m["seed"], stream, m["design"], FINGER_CODE[finger]) for m in members],
             floors(cfg), cfg["checkpoint_every"], cfg["min_relative_gain"],
@@ -256,21 +259,22 @@ def convergence_job(job: Mapping[str, Any]) -> dict[str, Any]:
     cfg = job["cfg"]
     ckpt = cache.Checkpoints(Path(job["stage_dir"]), job["key"])
     runs = [{**r, "hand": json.loads(json.dumps(r["hand"]))} for r in job["runs"]]
-    names, x0s, proposes, n_iters, rngs = [], [], [], [], []
+    names, proposes, n_iters, rngs = [], [], [], []
     for r in runs:
         field, n, hand, seed = r["field"], r["run"], r["hand"], int(r.get("seed", cfg["seed"]))
         names.append(f"{r.get('prefix', '')}{field}_run{n:03d}")
         proposes.append(_proposal(field, hand, "index", cfg))
-        if field == "centres":
-            x0s.append(_convergence_start(cfg, hand, n, seed))
-            n_iters.append(cfg["n_iter_centres"])
-            rngs.append(_rng(seed, STREAMS["convergence_step1"], n))
-        else:
-            x0s.append(np.asarray(hand["index"]["tensions"], float))
-            n_iters.append(cfg["n_iter_tensions"])
-            rngs.append(_rng(seed, STREAMS["convergence_step2"], n))
-    objective = _Objective([(r["hand"], "index", r["field"]) for r in runs], cfg)
-    done = _checkpointed_chains(ckpt, names, x0s, objective, proposes, n_iters, rngs, floors(cfg),
+        n_iters.append(cfg["n_iter_centres"] if field == "centres" else cfg["n_iter_tensions"])
+        rngs.append(_rng(seed, STREAMS["convergence_step1" if field == "centres" else "convergence_step2"], n))
+
+    def x0s() -> list[np.ndarray]:
+        # the random starts are drawn (and checked against the MIV floors) only for chains still to run
+        return [_convergence_start(cfg, r["hand"], r["run"], int(r.get("seed", cfg["seed"])))
+                if r["field"] == "centres" else np.asarray(r["hand"]["index"]["tensions"], float) for r in runs]
+
+    done = _checkpointed_chains(ckpt, names, x0s,
+                                lambda: _Objective([(r["hand"], "index", r["field"]) for r in runs], cfg),
+                                proposes, n_iters, rngs, floors(cfg),
                                 cfg["checkpoint_every"], cfg["min_relative_gain"],
                                 bar=f"convergence ({len(names)} chains)" if job.get("progress") else None)
     out = []

@@ -212,12 +212,15 @@ BAND_LOCKSTEP = 5
 
 
 def _band_job(job: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """One lockstep group of the band's seeds: each seed's own cached study in ``job["outs"]``, up to its summary.
+    """One job of the band: a seed's stages before its chains, or a lockstep group of seeds up to their summaries.
 
-    Stage by stage, so that the group's chains advance together: every seed's Monte Carlo, crossover
-    and human stages alone, then each chain stage for the whole group (:class:`Lockstep`: the first
-    seed computes all the group's chains in ``job["group_dir"]``, the others read theirs back), then
-    every seed's summary. A group interrupted anywhere is completed from the same key material, so its
+    ``job["seeds"]`` with one seed and ``job["group_dir"]`` None: that seed's Monte Carlo, crossover
+    and human stages (a job of its own, so that the band's cores share this, the larger part of a
+    seed's work, seed by seed). Otherwise a lockstep group, stage by stage, so that its chains advance
+    together: every seed's stages before the chains (cached, or waited for while a seed's own job
+    computes them), then each chain stage for the whole group (:class:`Lockstep`: the first seed
+    computes all the group's chains in ``job["group_dir"]``, the others read theirs back), then every
+    seed's summary. A group interrupted anywhere is completed from the same key material, so its
     results are those of an uninterrupted run.
     """
     seeds = [int(s) for s in job["seeds"]]
@@ -225,11 +228,16 @@ def _band_job(job: Mapping[str, Any]) -> list[dict[str, Any]]:
     group = {"seeds": seeds, "roots": roots, "dir": job["group_dir"]}
 
     def run(seed: int, stages: list[str]) -> Path:
+        # wait: a seed's own job may still hold its folder
         return run_study(band_scenario(job["cfg"], seed), out=roots[seed], workers=1, progress=False, stages=stages,
-                         log=None, lockstep=group)
+                         log=None, wait=True, lockstep=None if job["group_dir"] is None else group)
+
+    if job["group_dir"] is None:
+        run(seeds[0], list(_BEFORE_CHAINS))
+        return []
 
     for s in seeds:
-        run(s, ["crossover", "human"])
+        run(s, list(_BEFORE_CHAINS))
     for stage in LOCKSTEP_STAGES:
         for s in seeds:
             run(s, [stage])
@@ -279,12 +287,23 @@ def _copy_of(tree: Path, key: str, inp: Mapping[str, Any], sdir: Path, stage: st
         return None
 
 
+#: A band seed's stages before its chains (its own job; they do not depend on the lockstep group).
+_BEFORE_CHAINS = ("crossover", "human")
+
+
 def _band_jobs(root: Path, cfg: Mapping[str, Any], seeds: Sequence[int]) -> list[dict[str, Any]]:
-    """The band's lockstep groups of :data:`BAND_LOCKSTEP` seeds at most, as jobs of :func:`_band_job`."""
+    """The band's jobs for :func:`_band_job`: each seed's stages before its chains, then the lockstep groups.
+
+    The groups hold :data:`BAND_LOCKSTEP` seeds at most; a pool takes the jobs in this order, so the
+    seeds' Monte Carlo stages are shared out one by one before the groups start.
+    """
     folder = root / "bands" / "seeds"
-    return [{"cfg": dict(cfg), "seeds": [int(s) for s in g], "outs": {str(s): str(folder / f"seed{s}") for s in g},
-             "group_dir": str(folder / f"lockstep{g[0]}+{len(g)}")}
-            for g in chains.lockstep_groups(list(seeds), size=BAND_LOCKSTEP)]
+    alone = [{"cfg": dict(cfg), "seeds": [int(s)], "outs": {str(s): str(folder / f"seed{s}")}, "group_dir": None}
+             for s in seeds]
+    return alone + [{"cfg": dict(cfg), "seeds": [int(s) for s in g],
+                     "outs": {str(s): str(folder / f"seed{s}") for s in g},
+                     "group_dir": str(folder / f"lockstep{g[0]}+{len(g)}")}
+                    for g in chains.lockstep_groups(list(seeds), size=BAND_LOCKSTEP)]
 
 
 def _band_seeds(cfg: Mapping[str, Any]) -> list[int]:

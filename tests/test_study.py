@@ -274,11 +274,13 @@ BANDED = TEST.replace(band_seeds=4)
 def _same_numbers(a: Path, b: Path, rtol: float = 1e-12) -> int:
     """Two results folders hold the same data files with identical text, integer and boolean values
     (signs, designs, accepted steps, flags) and floats equal to ``rtol``; returns the files compared."""
-    names = sorted(p.relative_to(a).as_posix() for p in a.rglob("*") if p.is_file() and p.suffix in (".csv", ".json")
-                   and not p.name.endswith(".meta.json") and p.name not in ("timings.json", "manifest.json"))
-    assert names == sorted(p.relative_to(b).as_posix() for p in b.rglob("*") if p.is_file()
-                           and p.suffix in (".csv", ".json") and not p.name.endswith(".meta.json")
-                           and p.name not in ("timings.json", "manifest.json"))
+    def data(root: Path) -> list[str]:
+        return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()
+                      and p.suffix in (".csv", ".json") and not p.name.endswith(".meta.json")
+                      and p.name not in ("timings.json", "manifest.json"))
+
+    names = data(a)
+    assert names == data(b)
 
     def same(x, y, where):
         if isinstance(x, float) or isinstance(y, float):

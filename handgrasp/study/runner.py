@@ -288,7 +288,7 @@ def _copy_of(tree: Path, key: str, inp: Mapping[str, Any], sdir: Path, stage: st
 
 
 #: A band seed's stages before its chains (its own job; they do not depend on the lockstep group).
-_BEFORE_CHAINS = ("crossover", "human")
+_BEFORE_CHAINS = tuple(s for s in SEED_STAGES if s not in LOCKSTEP_STAGES and s != "summary")
 
 
 def _band_jobs(root: Path, cfg: Mapping[str, Any], seeds: Sequence[int]) -> list[dict[str, Any]]:

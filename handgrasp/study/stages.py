@@ -106,13 +106,32 @@ class Lockstep:
     ckpt: cache.Checkpoints
 
 
-def _group(ctx: StageContext) -> tuple[list[int], Callable[[int], dict[str, Any]], cache.Checkpoints]:
-    """The seeds whose chains run together, their upstream outputs and the checkpoints of the group."""
+def _lockstep_chains(ctx: StageContext, job_fn: Callable[[Mapping[str, Any]], dict[str, Any]], job: Mapping[str, Any],
+                     members_of: Callable[[dict[str, Any]], list[dict[str, Any]]], given: str, returned: str,
+                     desc: str) -> list[Any]:
+    """The study's own results of the chain jobs ``job_fn`` on the members ``members_of(upstream)``, in order.
+
+    Alone, the study's members run in :func:`chains.lockstep_groups`. In a band's lockstep group
+    (``ctx.lockstep``), the members of every seed of the group run as one group, each with its seed's
+    random streams and checkpoint names, in the group's checkpoints; only this seed's results are kept.
+    ``given`` / ``returned``: the key of the members in a job and of their results in its return value.
+    """
     own = int(ctx.cfg["seed"])
-    if ctx.lockstep is None:
-        return [own], lambda seed: ctx.upstream, ctx.ckpt
     lk = ctx.lockstep
-    return list(lk.seeds), lambda seed: ctx.upstream if seed == own else lk.upstream(seed), lk.ckpt
+    if lk is None:
+        tagged = [(own, m) for m in members_of(ctx.upstream)]
+        ckpt = ctx.ckpt
+    else:
+        tagged = [(t, {**m, "seed": t, "prefix": f"seed{t}_"})
+                  for t in lk.seeds for m in members_of(ctx.upstream if t == own else lk.upstream(t))]
+        ckpt = lk.ckpt
+    members = [m for _, m in tagged]
+    groups = chains.lockstep_groups(members) if lk is None else [members]
+    jobs = [{**job, "stage_dir": str(ckpt.stage_dir), "key": ckpt.key, "progress": ctx.progress, given: g}
+            for g in groups]
+    res = [x for r in map_ordered(job_fn, jobs, workers=ctx.workers, progress=ctx.progress, desc=desc,
+                                  scheduler=ctx.scheduler) for x in r[returned]]
+    return [x for (t, _), x in zip(tagged, res) if t == own]
 
 
 def _montecarlo(ctx: StageContext) -> dict[str, Any]:
@@ -147,22 +166,12 @@ def _crossover(ctx: StageContext) -> dict[str, Any]:
 def _optimise(ctx: StageContext, stage: str, field: str,
               hands_of: Callable[[dict[str, Any]], Sequence[Mapping[str, Any]]]) -> dict[str, Any]:
     """The greedy chains of ``field`` on the hands ``hands_of(upstream)`` (of every seed of a lockstep group)."""
-    seeds, upstream, ckpt = _group(ctx)
-    own = int(ctx.cfg["seed"])
-    base = {"cfg": ctx.cfg, "field": field, "stage": stage, "stage_dir": str(ckpt.stage_dir), "key": ckpt.key,
-            "progress": ctx.progress}
-    hands = {t: list(hands_of(upstream(t))) for t in seeds}
-    # a lockstep group's seeds: their own random streams and checkpoint names
-    tag = {t: {} if ctx.lockstep is None else {"seed": t, "prefix": f"seed{t}_"} for t in seeds}
-    members = [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}, **tag[t]}
-               for t in seeds for h in hands[t]]
-    groups = chains.lockstep_groups(members) if ctx.lockstep is None else [members]
-    res = [m for r in map_ordered(chains.optimise_job, [{**base, "hands": g} for g in groups], workers=ctx.workers,
-                                  progress=ctx.progress, desc=stage, scheduler=ctx.scheduler) for m in r["hands"]]
-    res = [r for m, r in zip(members, res) if m.get("seed", own) == own]
+    res = _lockstep_chains(ctx, chains.optimise_job, {"cfg": ctx.cfg, "field": field, "stage": stage},
+                           lambda up: [{"design": h["design"], "hand": {k: h[k] for k in ("index", "thumb")}}
+                                       for h in hands_of(up)], "hands", "hands", stage)
     frames = pd.concat([f for r in res for f in r["chains"]], ignore_index=True)
     out = []
-    for h, r in zip(hands[own], res):
+    for h, r in zip(hands_of(ctx.upstream), res):
         out.append({"design": h["design"], "index": r["hand"]["index"], "thumb": r["hand"]["thumb"],
                     "start_gq": h["gq"], "gq": r["hand"]["gq"], "miv_index": r["hand"]["miv_index"],
                     "miv_thumb": r["hand"]["miv_thumb"]})
@@ -193,16 +202,8 @@ def _convergence_runs(cfg: Mapping[str, Any], up: Mapping[str, Any]) -> list[dic
 
 def _convergence(ctx: StageContext) -> dict[str, Any]:
     cfg = ctx.cfg
-    seeds, upstream, ckpt = _group(ctx)
-    own = int(cfg["seed"])
-    runs = [{**r, **({} if ctx.lockstep is None else {"seed": t, "prefix": f"seed{t}_"})}
-            for t in seeds for r in _convergence_runs(cfg, upstream(t))]
-    groups = chains.lockstep_groups(runs) if ctx.lockstep is None else [runs]
-    jobs = [{"cfg": cfg, "runs": g, "stage_dir": str(ckpt.stage_dir), "key": ckpt.key, "progress": ctx.progress}
-            for g in groups]
-    res = [c for r in map_ordered(chains.convergence_job, jobs, workers=ctx.workers, progress=ctx.progress,
-                                  desc="convergence", scheduler=ctx.scheduler) for c in r["chains"]]
-    res = [c for r, c in zip(runs, res) if r.get("seed", own) == own]
+    res = _lockstep_chains(ctx, chains.convergence_job, {"cfg": cfg}, partial(_convergence_runs, cfg), "runs",
+                           "chains", "convergence")
     c1 = pd.concat([r["chain"] for r in res if r["field"] == "centres"], ignore_index=True)
     c2 = pd.concat([r["chain"] for r in res if r["field"] == "tensions"], ignore_index=True)
     stats = statistics.convergence_stats(c1, c2, gain_iteration=cfg["gain_iteration"])

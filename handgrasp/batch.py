@@ -18,7 +18,7 @@ one evaluation on these tiny inputs) is paid once per batch instead of once per 
   classes of the facets (:func:`quality._axes` on padded rows), the lifted facet functionals and the
   wrench vertices. A finger that appears in several pairs (crossover grids, MCMC chains) is
   processed once per chunk;
-* **per pair**, vectorised over a chunk of pairs of similar size: the projection envelopes B_j(nu)
+* **per pair**, vectorised over chunks of pairs cut by a cost model (:func:`_chunks`): the projection envelopes B_j(nu)
   (from the S3 triangulation, no hull), the volume, the screened (c)/(d) candidates (the 4 best of
   every direction class, as in :func:`quality.fast_metrics`) and the direct re-evaluation of all
   candidates from the wrench vertices.
@@ -117,16 +117,16 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], grasp_model: GraspM
         \mathrm{GQ}_b = r_{\mathrm{ball}}(\mathrm{GWS}_b)
             + \left( \frac{6 \operatorname{vol}_6 \mathrm{GWS}_b}{\pi^3} \right)^{1/6} .
 
-    Degenerate pairs (a force set with MIV 0 or an empty interior, ``mu = 0``, ``torsion_ratio =
-    inf``, an empty contact set, or the origin outside the GWS) give the same GraspQuality as
-    :func:`grasp_quality`. Pairs are evaluated in chunks of at most 512 pairs of similar S3 size, so
-    memory stays O(chunk * n^2) for n ~ the number of S3 boundary triangles (tens); any batch size is
-    fine. Per-finger work is shared only within one call (no state is kept between calls; ForceSets
-    are immutable). Single-threaded (numpy/scipy only); the amortised cost is ~0.3-0.8 ms per
-    evaluation against ~2 ms for a grasp_quality call (``benchmarks/bench_batch.py``); batches of
-    one or two non-degenerate pairs are simply evaluated by grasp_quality's own code. On a shared
-    machine, single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``) is markedly faster for these tiny
-    matrix products.
+    Degenerate pairs (a force set with MIV 0 or an empty interior, ``mu = 0``, ``torsion_ratio = inf``,
+    an empty contact set, or the origin outside the GWS) give the same GraspQuality as
+    :func:`grasp_quality`. Pairs are evaluated in chunks of at most 512 pairs, cut by size where that
+    saves time (:func:`_chunks`), so memory stays O(chunk * n^2) for n ~ the number of S3 boundary
+    triangles (tens); any batch size is fine. Per-finger work is shared within one call, and a finger's
+    S3 is kept while its ForceSet lives (ForceSets are immutable). Single-threaded (numpy/scipy only);
+    the amortised cost is ~0.3-0.8 ms per evaluation against ~2 ms for a grasp_quality call
+    (``benchmarks/bench_batch.py``); batches of one or two non-degenerate pairs are simply evaluated by
+    grasp_quality's own code. On a shared machine, single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``) is
+    markedly faster for these tiny matrix products.
     """
     model = resolve_model(grasp_model)
     items = _check_pairs(pairs)
@@ -207,7 +207,7 @@ def grasp_quality_batch(pairs: Iterable[Sequence[ForceSet]], grasp_model: GraspM
         else:
             ok_pairs.append((k, si, st))
 
-    # ---- chunks of pairs of similar size (padding to the chunk's largest finger)
+    # ---- chunks of pairs by the cost model (padding to the chunk's largest finger)
     # cast: typing only; the hulls read (those of the fingers of ok_pairs: full rank) are not None
     for chunk in _chunks(ok_pairs, cast("list[s3batch.S3Hull]", hulls)):
         fidx = np.unique([s for _, si, st in chunk for s in (si, st)])
@@ -245,31 +245,54 @@ def _s3_memo(fs: ForceSet) -> dict[tuple[float, int, str], tuple[s3batch.S3Hull 
     return memo
 
 
-#: Largest number of pairs evaluated in one padded chunk, and the largest ratio of boundary
-#: triangle counts within a chunk (pairs are sorted by size first, so padding stays small).
+#: Largest number of pairs evaluated in one padded chunk (memory: O(chunk * n^2)).
 _CHUNK = 512
-_CHUNK_SPREAD = 1.5
+#: The cost model that cuts a batch into chunks, in ms of one core: a chunk of P pairs padded to
+#: n boundary triangles costs ``_CHUNK_FIXED + P * (_PAIR_COST + _PAIR_COST_N2 * n**2)``. Measured on
+#: the paper's Monte Carlo designs with their S3 memoised (``benchmarks/bench_chunks.py``): about
+#: 3.7 ms per chunk whatever its size (hundreds of numpy calls), 0.11 ms per pair at 14 triangles and
+#: 0.24 ms at 36. Fixed numbers, not a run-time measurement, so the chunks (hence the last bits of
+#: every result) are a function of the batch alone.
+_CHUNK_FIXED = 3.7
+_PAIR_COST = 0.09
+_PAIR_COST_N2 = 1.15e-4
 
 
 def _chunks(ok_pairs: list[tuple[int, int, int]], hulls: Sequence[s3batch.S3Hull]
             ) -> list[list[tuple[int, int, int]]]:
-    """Split ``(k, index slot, thumb slot)`` triples into chunks of similar S3 size (``hulls`` by slot)."""
+    """Split ``(k, index slot, thumb slot)`` triples into the chunks of least modelled cost (``hulls`` by slot).
+
+    The pairs are sorted by size (the larger S3 triangulation of the two fingers), and the sorted
+    list is cut where the cost model (:data:`_CHUNK_FIXED` per chunk, the padded size per pair) is
+    least: a chunk pays the fixed cost once, and pads each of its pairs to its largest. Cuts fall
+    between runs of equal size only (cutting inside a run never lowers the cost), found by dynamic
+    programming over the runs; a chunk of more than :data:`_CHUNK` pairs is then cut into equal parts.
+    """
     if not ok_pairs:
         return []
     size = np.array([max(len(hulls[si][1]), len(hulls[st][1])) for _, si, st in ok_pairs])
     order = np.argsort(size, kind="stable")
-    chunks: list[list[tuple[int, int, int]]]
-    cur: list[tuple[int, int, int]]
-    chunks, cur, first = [], [], None
-    for n in order:
-        # cast: typing only; ``first`` is set with the first pair of ``cur``
-        if cur and (len(cur) >= _CHUNK or size[n] > _CHUNK_SPREAD * cast(float, first)):
-            chunks.append(cur)
-            cur = []
-        if not cur:
-            first = size[n]
-        cur.append(ok_pairs[n])
-    chunks.append(cur)
+    sizes, counts = np.unique(size, return_counts=True)  # the runs, ascending
+    ends = np.cumsum(counts)
+    G = len(sizes)
+    # best[g]: least cost of the first g runs; cut[g]: where the last chunk of that optimum starts
+    best, cut = np.zeros(G + 1), [0] * (G + 1)
+    first = np.concatenate([[0], ends[:-1]])  # the first pair of each run
+    per_pair = _PAIR_COST + _PAIR_COST_N2 * sizes.astype(float) ** 2
+    for g in range(1, G + 1):
+        c = best[:g] + _CHUNK_FIXED + (ends[g - 1] - first[:g]) * per_pair[g - 1]
+        cut[g] = int(np.argmin(c))  # the first least (ties: the longest last chunk)
+        best[g] = c[cut[g]]
+    bounds = [G]
+    while bounds[-1]:
+        bounds.append(cut[bounds[-1]])
+    starts = [int(first[h]) if h < G else int(ends[-1]) for h in reversed(bounds)]
+    chunks: list[list[tuple[int, int, int]]] = []
+    for a, b in zip(starts[:-1], starts[1:]):
+        k = -(-(b - a) // _CHUNK)
+        for i in range(k):
+            part = order[a + (b - a) * i // k:a + (b - a) * (i + 1) // k]
+            chunks.append([ok_pairs[n] for n in part])
     return chunks
 
 

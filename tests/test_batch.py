@@ -148,6 +148,54 @@ def test_mixed_sizes_chunks_and_input_order(designs, human_pair, monkeypatch):
         assert a.value == pytest.approx(b.value, rel=1e-12)
 
 
+def _modelled_cost(chunks, size_of):
+    """The cost model of batch._chunks summed over chunks of ``(k, index slot, thumb slot)`` triples."""
+    return sum(B._CHUNK_FIXED + len(c) * (B._PAIR_COST + B._PAIR_COST_N2 * max(size_of[k] for k, _, _ in c) ** 2)
+               for c in chunks)
+
+
+def _cut_by_brute_force(size_of):
+    """Least modelled cost over every way of cutting the size-sorted pairs between runs of equal size."""
+    runs = sorted(set(size_of))
+    best = math.inf
+    for mask in range(2 ** (len(runs) - 1)):
+        groups, cur = [], [runs[0]]
+        for g in range(1, len(runs)):
+            if mask >> (g - 1) & 1:
+                groups.append(cur)
+                cur = []
+            cur.append(runs[g])
+        groups.append(cur)
+        best = min(best, _modelled_cost([[(k, 0, 0) for k, s in enumerate(size_of) if s in grp] for grp in groups],
+                                        size_of))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_chunks_are_the_least_cost_cut_of_the_sorted_pairs(seed):
+    """The chunker's cut against every cut between runs (brute force), on random S3 sizes."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 200))
+    size_of = [int(v) for v in rng.choice(rng.integers(6, 80, size=int(rng.integers(1, 11))), size=n)]
+    hulls = [(None, range(s)) for s in size_of] + [(None, range(1))]  # slot n: a tiny thumb for every pair
+    pairs = [(k, k, n) for k in range(n)]
+    got = B._chunks(pairs, hulls)
+    assert [p for c in got for p in c] == [pairs[k] for k in np.argsort(size_of, kind="stable")]
+    assert _modelled_cost(got, size_of) == pytest.approx(_cut_by_brute_force(size_of), rel=1e-12)
+
+
+def test_chunks_cut_off_outliers_and_respect_the_largest_chunk(monkeypatch):
+    """Similar sizes share one chunk; a few much larger pairs get their own; no chunk exceeds _CHUNK."""
+    size_of = [18] * 40 + [19] * 20 + [20] * 30 + [90] * 3
+    hulls = [(None, range(s)) for s in size_of]
+    pairs = [(k, k, k) for k in range(len(size_of))]
+    got = B._chunks(pairs, hulls)
+    assert [len(c) for c in got] == [90, 3]
+    monkeypatch.setattr(B, "_CHUNK", 25)
+    got = B._chunks(pairs, hulls)
+    assert [len(c) for c in got] == [22, 23, 22, 23, 3]
+
+
 def test_qhull_s3_path_agrees_too(designs, monkeypatch):
     """With S3 from Qhull for every finger (contact_hull, as grasp_quality) the batch agrees as well."""
     monkeypatch.setattr(B, "_QHULL_FREE_S3", False)

@@ -35,8 +35,9 @@ import numpy as np
 import pandas as pd
 
 from . import config, human, kinematics, montecarlo, published, robot, structure
+from .batch import grasp_quality_batch
 from .errors import ParameterError
-from .forceset import ForceSet
+from .forceset import forcesets_from_basis
 from .params import Choice, Int, check_value
 from .quality import grasp_quality
 from .settings import ContactGeometry, GraspModel, resolve_model
@@ -209,18 +210,27 @@ def rounding_study(n_draws: int = config.PAPER["rounding_draws"], seed: int = co
     rng = np.random.default_rng(seed)
     Bi, Bt = human.index_basis(data_dir) / human.INDEX_SCALE, human.thumb_basis(data_dir) / human.THUMB_SCALE
     hi, ht = human.rounding_half_units(data_dir)
-    rows = []
-    for _ in range(n_draws):
-        Pi = human.INDEX_SCALE * (Bi + rng.uniform(-1, 1, Bi.shape) * hi)
-        Pt = human.THUMB_SCALE * (Bt + rng.uniform(-1, 1, Bt.shape) * ht)
-        ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
-        q = grasp_quality(ifs, tfs, grasp_model)
-        rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv),
-                     "ball_radius_N": float(q.ball_radius),
-                     "characteristic_length_N": float(q.characteristic_length),
-                     "grasp_quality_N": float(q.value)})
-    return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N",
-                                       "characteristic_length_N", "grasp_quality_N"])
+    # the draws in the stream's order: each data set's index means, then its thumb means
+    hands = [(human.INDEX_SCALE * (Bi + rng.uniform(-1, 1, Bi.shape) * hi),
+              human.THUMB_SCALE * (Bt + rng.uniform(-1, 1, Bt.shape) * ht)) for _ in range(n_draws)]
+    return _human_numbers(hands, grasp_model)
+
+
+def _human_numbers(hands: Sequence[tuple[np.ndarray, np.ndarray]], grasp_model: GraspModel | None) -> pd.DataFrame:
+    """MIVs, r_ball, CL and GQ of human hands given by their basis matrices ``(index (4, 7), thumb (3, 10))``.
+
+    The index's fourth row is its tau_y constraint. Every hand's force sets are built in one call (bit
+    for bit :meth:`ForceSet.from_basis`, interleaved index, thumb, so a bad matrix raises as it would
+    hand by hand), then their grasp qualities in one batch (:func:`grasp_quality_batch`).
+    """
+    sets = forcesets_from_basis([m for Pi, Pt in hands for m in (Pi[:3], Pt)],
+                                [c for Pi, _ in hands for c in (Pi[3:4], None)])
+    pairs = list(zip(sets[0::2], sets[1::2]))
+    rows = [{"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv), "ball_radius_N": float(q.ball_radius),
+             "characteristic_length_N": float(q.characteristic_length), "grasp_quality_N": float(q.value)}
+            for (ifs, tfs), q in zip(pairs, grasp_quality_batch(pairs, grasp_model))]
+    return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N", "characteristic_length_N",
+                                       "grasp_quality_N"])
 
 
 def sd_study(n_draws: int, seed: int | np.random.SeedSequence, *, kind: str = "specimen",
@@ -261,17 +271,13 @@ def sd_study(n_draws: int, seed: int | np.random.SeedSequence, *, kind: str = "s
     if kind == "mean":
         sd_i = sd_i / np.sqrt(human.INDEX_SPECIMENS)
         sd_t = sd_t / np.sqrt(human.THUMB_SPECIMENS)
-    rows = []
+    # the draws in the stream's order: each hand's index components, then its thumb magnitudes
+    hands = []
     for _ in range(n_draws):
         Pi = human.INDEX_SCALE * (mean_i + rng.standard_normal(mean_i.shape) * sd_i)
         scale = np.maximum(0.0, 1.0 + rng.standard_normal(norms.shape) * sd_t / norms)
-        Pt = mean_t * scale[None, :]
-        ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
-        q = grasp_quality(ifs, tfs, grasp_model)
-        rows.append({"index_miv": float(ifs.miv), "thumb_miv": float(tfs.miv), "ball_radius_N": float(q.ball_radius),
-                     "characteristic_length_N": float(q.characteristic_length), "grasp_quality_N": float(q.value)})
-    return pd.DataFrame(rows, columns=["index_miv", "thumb_miv", "ball_radius_N", "characteristic_length_N",
-                                       "grasp_quality_N"])
+        hands.append((Pi, mean_t * scale[None, :]))
+    return _human_numbers(hands, grasp_model)
 
 
 def _fmt_posture(p: Sequence[float]) -> str:

@@ -96,3 +96,41 @@ def test_crossing_effect_recovers_a_linear_dependence():
     assert e.loc[2, "slope_N_per_tendon"] == pytest.approx(2.0)
     assert np.isnan(e.loc[1, "slope_N_per_tendon"])
     assert e.loc[2, "median_at_max_N"] == pytest.approx(13.0)
+
+
+@pytest.mark.parametrize("study", ["sd", "rounding"])
+def test_human_draws_equal_one_hand_at_a_time(study):
+    """The perturbed human hands, batched, against each hand's own force sets and grasp_quality call.
+
+    The hands are redrawn here from the same stream, in the order the docstrings give (per hand: the
+    index matrix, then the thumb), so the draws themselves are checked too.
+    """
+    from handgrasp import human
+    from handgrasp.forceset import ForceSet
+    from handgrasp.quality import grasp_quality
+
+    n = 12
+    rng = np.random.default_rng(2024)
+    hands = []
+    if study == "sd":
+        got = assumptions.sd_study(n, 2024)
+        mean_i, sd_i = human.index_basis() / human.INDEX_SCALE, human.index_basis_sd()
+        norms, sd_t = human.thumb_norms()
+        for _ in range(n):
+            Pi = human.INDEX_SCALE * (mean_i + rng.standard_normal(mean_i.shape) * sd_i)
+            hands.append((Pi, human.thumb_basis() * np.maximum(0.0, 1.0 + rng.standard_normal(norms.shape) * sd_t / norms)))
+    else:
+        got = assumptions.rounding_study(n, 2024)
+        Bi, Bt = human.index_basis() / human.INDEX_SCALE, human.thumb_basis() / human.THUMB_SCALE
+        hi, ht = human.rounding_half_units()
+        for _ in range(n):
+            Pi = human.INDEX_SCALE * (Bi + rng.uniform(-1, 1, Bi.shape) * hi)
+            hands.append((Pi, human.THUMB_SCALE * (Bt + rng.uniform(-1, 1, Bt.shape) * ht)))
+    assert len(got) == n
+    for row, (Pi, Pt) in zip(got.itertuples(), hands):
+        ifs, tfs = ForceSet.from_basis(Pi[:3], Pi[3:4]), ForceSet.from_basis(Pt)
+        q = grasp_quality(ifs, tfs)
+        assert (row.index_miv, row.thumb_miv) == (float(ifs.miv), float(tfs.miv))  # bit for bit
+        assert row.grasp_quality_N == pytest.approx(float(q.value), rel=1e-9, abs=0.0)
+        assert row.ball_radius_N == pytest.approx(float(q.ball_radius), rel=1e-9, abs=0.0)
+        assert row.characteristic_length_N == pytest.approx(float(q.characteristic_length), rel=1e-9, abs=0.0)

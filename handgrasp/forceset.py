@@ -657,15 +657,14 @@ def forcesets_from_basis(As: Sequence[npt.ArrayLike], Cs: Sequence[npt.ArrayLike
         Ceff3 = sC[:, :, None] * VtC
         Cunit3 = np.linalg.svd(Ceff3, full_matrices=False)[2][:, :kc]
         # ``svd`` of a stack factors each matrix on its own: the same bits as the single call
+        # the largest tendon force of every finger at once, as from_basis computes it (of A / amax)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            big = amax * np.max(np.linalg.norm(A3 / amax[:, None, None], axis=1), axis=1)
         for j, i in enumerate(idx):
             if not fine[j]:
                 out[i] = ForceSet.from_basis(As[i], Cs[i])
-                continue
-            A, C = A3[j], C3[j]
-            big = float(amax[j]) * float(np.max(np.linalg.norm(A / float(amax[j]), axis=0)))
-            if not FORCE_RANGE[0] <= big <= FORCE_RANGE[1]:
+            elif not FORCE_RANGE[0] <= big[j] <= FORCE_RANGE[1]:
                 out[i] = ForceSet.from_basis(As[i], Cs[i])  # raises the range error
-                continue
         todo = [(j, i) for j, i in enumerate(idx) if out[i] is None]
         if not todo:
             continue

@@ -184,6 +184,17 @@ def test_batched_force_sets_fall_back_for_flat_and_bad_input():
     with pytest.raises(ParameterError, match="same length"):
         forcesets_from_basis([A], [])
 
+    # forces outside the engine's exact range are refused by name in a batch too, where they are
+    fs = robot.finger_forceset(robot.intuitive_2n("index"))  # full-dimensional: the batched path's own case
+    ok, Cok = np.array(fs.A), np.array(fs.C)
+    for scale in (1e-44, 1e39):  # the largest tendon force of this finger is ~20 N
+        with pytest.raises(ParameterError) as single:
+            ForceSet.from_basis(ok * scale, Cok)
+        with pytest.raises(ParameterError) as many:
+            forcesets_from_basis([ok, ok * scale, ok], [Cok, Cok, Cok])
+        assert "outside the range the engine computes exactly" in str(single.value)
+        assert str(many.value) == str(single.value)
+
 
 def test_fast_replace_validates_the_changed_field():
     d = robot.intuitive_2n("index")

@@ -118,7 +118,10 @@ def _init_worker(parent_pid: int) -> None:
 
 
 def _kill_workers(ex: ProcessPoolExecutor) -> None:
-    procs = list(getattr(ex, "_processes", {}).values()) or multiprocessing.active_children()
+    live = getattr(ex, "_processes", {})
+    if live is None:  # shut down already (killed once): nothing of its own is left, and others' are not its
+        return
+    procs = list(live.values()) or multiprocessing.active_children()
     ex.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         try:

@@ -36,6 +36,21 @@ def test_a_job_that_raises_raises_when_the_results_are_taken():
         started.results()
 
 
+def test_cancel_after_a_failed_results_leaves_the_jobs_error_and_other_workers_alone():
+    """The study cancels its band when a stage fails: that must not mask the stage's error, nor kill other pools."""
+    other = executor.start_ordered(time.sleep, [300], workers=1)
+    deadline = time.monotonic() + 30
+    while len(other._ex._processes) < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    (pid,) = list(other._ex._processes)
+    started = executor.start_ordered(fail_on_three, [1, 2, 3, 4], workers=2)
+    with pytest.raises(ValueError, match="three is not allowed"):
+        started.results()
+    started.cancel()  # its pool is already shut down: nothing to kill, no error of its own
+    assert _alive(pid), "cancelling one pool killed another pool's worker"
+    other.cancel()
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]

@@ -374,6 +374,8 @@ def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_
     """
     var = posture_variants(step_deg, posture)
     ii, it = robot.intuitive_2n("index"), robot.intuitive_2n("thumb")
+    # the same designs in every posture (paired): drawn once
+    routings = montecarlo.draw_routings(n_per_class=n_per_class, seed=seed, workers=workers, progress=False)
     rows = []
     for _, v in var.iterrows():
         q, _, _ = robot.hand_quality(ii, it, index_posture=v["index_posture"], thumb_posture=v["thumb_posture"],
@@ -382,7 +384,7 @@ def posture_effect(step_deg: float = config.PAPER["posture_step_deg"], *, n_per_
         mc = montecarlo.run_monte_carlo(n_per_class=n_per_class, seed=seed, workers=workers, progress=False,
                                         index_posture=v["index_posture"], thumb_posture=v["thumb_posture"],
                                         grasp_model=grasp_model, index_contact=index_contact,
-                                        thumb_contact=thumb_contact)
+                                        thumb_contact=thumb_contact, routings=routings)
         rows.append({"intuitive_2n_gq": float(q.value), **_medians(mc)})
     out = pd.concat([var, pd.DataFrame(rows)], axis=1)
     out["index_posture"] = out["index_posture"].map(_fmt_posture)

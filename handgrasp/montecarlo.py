@@ -37,6 +37,8 @@ __all__ = [
     "draw_admissible",
     "draw_admissible_many",
     "design_streams",
+    "ROUTING_COLUMNS",
+    "draw_routings",
     "run_monte_carlo",
     "signs_from_string",
     "admissibility_trace",
@@ -48,6 +50,12 @@ signs_from_string = structure.signs_from_string
 MODEL_KEYS = ("index_contact", "thumb_contact", "null_test", "index_posture", "thumb_posture", "terminations",
                                   "tension_sum_index", "tension_sum_thumb", "miv_floor_index", "miv_floor_thumb",
                                   "max_draws")
+
+#: Columns of :func:`draw_routings`: each design's admissible sign matrices and the draws they took.
+ROUTING_COLUMNS = ("class", "design", "n_tendons_index", "n_tendons_thumb", "index_signs", "thumb_signs",
+                   "index_draws", "thumb_draws")
+#: The keyword arguments the routings depend on (the rest of :data:`MODEL_KEYS` do not change a draw).
+ROUTING_KEYS = ("null_test", "terminations", "max_draws")
 
 #: Output columns, in order.
 COLUMNS = ("class", "design", "n_tendons_index", "n_tendons_thumb", "index_signs", "thumb_signs",
@@ -200,9 +208,9 @@ def design_streams(seed: int, class_index: int, k: int) -> tuple[np.random.SeedS
     return tuple(np.random.SeedSequence(seed, spawn_key=(int(class_index), int(k))).spawn(2))
 
 
-def _draw_designs(seed: int, tasks: Sequence[tuple[int, int]], model: Mapping[str, Any]
-                  ) -> list[tuple[dict[str, Any], tuple[robot.FingerDesign, robot.FingerDesign]]]:
-    """Designs ``(ci, k)``: each one's table row so far and its two finger designs (index, thumb)."""
+def _draw_rows(seed: int, tasks: Sequence[tuple[int, int]], model: Mapping[str, Any]
+               ) -> tuple[list[dict[str, Any]], list[tuple[np.ndarray, np.ndarray]]]:
+    """The routing rows (:data:`ROUTING_COLUMNS`) of designs ``(ci, k)`` and their (index, thumb) sign matrices."""
     templates, rngs = [], []
     known: dict[tuple[str, int], np.ndarray] = {}  # one template per finger and class
     for ci, k in tasks:
@@ -213,27 +221,47 @@ def _draw_designs(seed: int, tasks: Sequence[tuple[int, int]], model: Mapping[st
             templates.append(known[finger, ci])
             rngs.append(np.random.default_rng(ss))
     draws = iter(draw_admissible_many(templates, rngs, null_test=model["null_test"], max_draws=model["max_draws"]))
-    out = []
+    rows, matrices = [], []
     for ci, k in tasks:
         row: dict[str, Any] = {"class": structure.CLASSES[ci], "design": k}
-        designs = []
+        pair = []
         for finger in ("index", "thumb"):
             signs, n = next(draws)
             if model["null_test"] == "lp":  # the FingerDesign check is this same test: skip repeating it
                 robot.note_admissible(signs)
-            designs.append(robot.FingerDesign.equal_tensions(finger, signs, total=model[f"tension_sum_{finger}"]))
             row[f"n_tendons_{finger}"] = int(signs.shape[1])
             row[f"{finger}_signs"] = structure.signs_to_string(signs)
             row[f"{finger}_draws"] = n
-        out.append((row, (designs[0], designs[1])))
+            pair.append(signs)
+        rows.append(row)
+        matrices.append((pair[0], pair[1]))
+    return rows, matrices
+
+
+def _routing_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -> list[dict[str, Any]]:
+    seed, tasks, model = args
+    return _draw_rows(seed, tasks, model)[0]
+
+
+def _designs_of(rows: Sequence[Mapping[str, Any]], matrices: Sequence[tuple[np.ndarray, np.ndarray]],
+                model: Mapping[str, Any]) -> list[tuple[dict[str, Any], tuple[robot.FingerDesign, robot.FingerDesign]]]:
+    """Each routing row's table row so far and its two finger designs (index, thumb), equal tensions."""
+    out = []
+    for r, signs in zip(rows, matrices):
+        designs = [robot.FingerDesign.equal_tensions(f, S, total=model[f"tension_sum_{f}"])
+                   for f, S in zip(("index", "thumb"), signs)]
+        out.append(({c: r[c] for c in ROUTING_COLUMNS}, (designs[0], designs[1])))
     return out
 
 
-def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -> list[dict[str, Any]]:
+def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any], Sequence[Mapping[str, Any]] | None]
+               ) -> list[dict[str, Any]]:
     # one batch evaluation per chunk (the chunks are fixed by chunk_size, not by the worker count,
     # so the batch composition, hence every bit, is the same for any number of workers)
-    seed, tasks, model = args
-    drawn = _draw_designs(seed, tasks, model)
+    seed, tasks, model, given = args
+    routing, matrices = (_draw_rows(seed, tasks, model) if given is None
+                         else (given, _admitted(given, model)))
+    drawn = _designs_of(routing, matrices, model)
     # the chunk's force sets of each finger in one call (bit for bit robot.finger_forceset)
     sets = [robot.finger_forcesets([pair[f] for _, pair in drawn], posture=model[f"{finger}_posture"],
                                    contact=model[f"{finger}_contact"])
@@ -251,6 +279,37 @@ def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any]]) -
                    degenerate=gq.degenerate is not None, degenerate_reason=gq.degenerate or "")
         rows.append(row)
     return rows
+
+
+def _admitted(rows: Sequence[Mapping[str, Any]], model: Mapping[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The (index, thumb) sign matrices of given routing rows, checked (templates, null test).
+
+    Each matrix must fill its class's template of the model's terminations and pass the model's null
+    test. A routing table read back (or passed in) is verified, not trusted: the same exact test the sampler
+    applied, stacked, so building the designs does not repeat it matrix by matrix.
+    """
+    null_test = model["null_test"]
+    both = []
+    for f in ("index", "thumb"):
+        signs = [structure.signs_from_string(r[f"{f}_signs"]) for r in rows]
+        both.append(signs)
+        for r, S in zip(rows, signs):
+            T = structure.template_from_termination(model["terminations"][f][r["class"]], robot.N_JOINTS[f])
+            if S.shape != T.shape or not np.array_equal(np.abs(S), T):
+                raise ParameterError(f"routings: the {f} sign matrix {r[f'{f}_signs']} of design {r['class']} "
+                                     f"#{r['design']} does not fill the {f} template {structure.signs_to_string(T)} "
+                                     "of its class (drawn under other terminations?)")
+        for shape in sorted({s.shape for s in signs}):
+            idx = [i for i, s in enumerate(signs) if s.shape == shape]
+            ok = structure.is_admissible_batch(np.stack([signs[i] for i in idx]), null_test=null_test)
+            if not ok.all():
+                bad = rows[idx[int(np.flatnonzero(~ok)[0])]]
+                raise ParameterError(f"routings: the {f} sign matrix {bad[f'{f}_signs']} of design "
+                                     f"{bad['class']} #{bad['design']} is not admissible (null test {null_test!r})")
+            if null_test == "lp":
+                for i in idx:
+                    robot.note_admissible(signs[i])
+    return list(zip(both[0], both[1]))
 
 
 def _model(kwargs: Mapping[str, Any], grasp_model: GraspModel | None) -> dict[str, Any]:
@@ -277,7 +336,7 @@ def _model(kwargs: Mapping[str, Any], grasp_model: GraspModel | None) -> dict[st
 def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
                     seed: int = config.PAPER["seed"], workers: int | None = None, progress: bool | None = None,
                     chunk_size: int = 50, scheduler: str | None = None, grasp_model: GraspModel | None = None,
-                    **model_kwargs: Any) -> pd.DataFrame:
+                    routings: pd.DataFrame | None = None, **model_kwargs: Any) -> pd.DataFrame:
     """Random admissible hand designs per class and their MIVs and grasp quality.
 
     Parameters
@@ -302,6 +361,13 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
         the default.
     grasp_model : GraspModel or None
         The grasp model (:func:`handgrasp.grasp_quality`); ``None``: the paper scenario's.
+    routings : DataFrame or None
+        The designs' sign matrices already drawn (:func:`draw_routings` with the same ``seed``,
+        ``n_per_class``, classes, ``terminations`` and ``null_test``): the draws do not depend on the
+        postures, contacts, tensions or grasp model, so runs that vary only those can share them. Its
+        rows for every requested class must be designs 0 .. n_per_class - 1; each matrix is checked
+        against its class's template and the null test (one stacked call) before use. ``None``: draw
+        them here. The result is identical either way.
     **model_kwargs
         ``index_contact``, ``thumb_contact`` (:class:`handgrasp.settings.ContactGeometry`),
         ``null_test`` ("lp" | "linprog" | "svd"), ``index_posture``,
@@ -327,20 +393,85 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
     """
     n = config.check("n_per_class", n_per_class)
     seed = config.check("seed", seed)
-    classes = tuple(classes) if not isinstance(classes, str) else (classes,)
-    if not classes or len(set(classes)) != len(classes) or not set(classes) <= set(structure.CLASSES):
-        raise ParameterError(f"classes must be distinct values from {structure.CLASSES}, got {classes!r}")
+    classes = _check_classes(classes)
     workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
     chunk_size = check_value("chunk_size", chunk_size, Int(1, None))
     model = _model(model_kwargs, grasp_model)
+    given = None if routings is None else _routing_rows(routings, classes, n)
     # chunks never span two classes, so a class's rows do not depend on which other classes run
-    chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model)
+    chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model,
+               None if given is None else given[c][i:i + chunk_size])
               for c in classes for i in range(0, n, chunk_size)]
     show = sys.stderr.isatty() if progress is None else bool(progress)
     rows = [row for chunk in map_ordered(_run_chunk, chunks, workers=workers, progress=show, scheduler=scheduler,
                                          desc="Monte Carlo designs") for row in chunk]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
     return df
+
+
+def draw_routings(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
+                  seed: int = config.PAPER["seed"], workers: int | None = None, progress: bool | None = None,
+                  chunk_size: int = 50, scheduler: str | None = None, **routing_kwargs: Any) -> pd.DataFrame:
+    """The Monte Carlo's admissible sign matrices alone: the part of :func:`run_monte_carlo` that needs no geometry.
+
+    Parameters
+    ----------
+    n_per_class, classes, seed, workers, progress, chunk_size, scheduler
+        As in :func:`run_monte_carlo` (the same streams: design k of class c from
+        ``SeedSequence(seed, spawn_key=(c, k))``).
+    **routing_kwargs
+        ``null_test``, ``terminations``, ``max_draws`` (:data:`ROUTING_KEYS`); defaults from the
+        paper scenario.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per design, columns :data:`ROUTING_COLUMNS`, equal to those columns of
+        :func:`run_monte_carlo`'s table; pass it back as ``run_monte_carlo(routings=...)``.
+    """
+    unknown = sorted(set(routing_kwargs) - set(ROUTING_KEYS))
+    if unknown:
+        raise ParameterError(f"unknown routing parameter(s) {unknown}; allowed: {', '.join(ROUTING_KEYS)}")
+    n = config.check("n_per_class", n_per_class)
+    seed = config.check("seed", seed)
+    classes = _check_classes(classes)
+    workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
+    chunk_size = check_value("chunk_size", chunk_size, Int(1, None))
+    model = _model(routing_kwargs, None)
+    chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model)
+              for c in classes for i in range(0, n, chunk_size)]
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    rows = [row for chunk in map_ordered(_routing_chunk, chunks, workers=workers, progress=show, scheduler=scheduler,
+                                         desc="Monte Carlo routings") for row in chunk]
+    return pd.DataFrame(rows, columns=list(ROUTING_COLUMNS))
+
+
+def _check_classes(classes: Sequence[str] | str) -> tuple[str, ...]:
+    out = tuple(classes) if not isinstance(classes, str) else (classes,)
+    if not out or len(set(out)) != len(out) or not set(out) <= set(structure.CLASSES):
+        raise ParameterError(f"classes must be distinct values from {structure.CLASSES}, got {classes!r}")
+    return out
+
+
+def _routing_rows(routings: Any, classes: Sequence[str], n: int) -> dict[str, list[dict[str, Any]]]:
+    """The rows of a routing table by class, designs 0 .. n - 1 in order, as plain Python values."""
+    if not isinstance(routings, pd.DataFrame):
+        raise ParameterError(f"routings must be a DataFrame of draw_routings, got {type(routings).__name__}")
+    missing = [c for c in ROUTING_COLUMNS if c not in routings.columns]
+    if missing:
+        raise ParameterError(f"routings: missing column(s) {missing}; expected {list(ROUTING_COLUMNS)}")
+    out = {}
+    for c in classes:
+        sub = routings[routings["class"] == c].sort_values("design", kind="stable")
+        designs = [int(k) for k in sub["design"]]
+        if designs != list(range(n)):
+            raise ParameterError(f"routings: class {c} must hold designs 0 .. {n - 1} once each "
+                                 f"(n_per_class = {n}), got {len(designs)} rows")
+        out[c] = [{"class": c, "design": int(r["design"]), "n_tendons_index": int(r["n_tendons_index"]),
+                   "n_tendons_thumb": int(r["n_tendons_thumb"]), "index_signs": str(r["index_signs"]),
+                   "thumb_signs": str(r["thumb_signs"]), "index_draws": int(r["index_draws"]),
+                   "thumb_draws": int(r["thumb_draws"])} for r in sub.to_dict("records")]
+    return out
 
 
 def admissibility_trace(template: npt.ArrayLike, rng: np.random.Generator, *, null_test: str | None = None,

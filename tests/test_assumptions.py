@@ -69,8 +69,16 @@ def test_floor_effect_and_ranges_on_a_tiny_table():
 
 def test_small_monte_carlo_is_paired_across_postures():
     p = assumptions.posture_effect(10.0, n_per_class=2, seed=5, workers=1)
-    assert len(p) == len(assumptions.posture_variants(10.0))
+    var = assumptions.posture_variants(10.0)
+    assert len(p) == len(var)
     assert np.all(np.isfinite(p["median_all"]))
+    # each posture's row is that posture's own Monte Carlo (the designs drawn once, shared)
+    from handgrasp import montecarlo
+    for n in (0, len(var) - 1):
+        mc = montecarlo.run_monte_carlo(n_per_class=2, seed=5, workers=1, progress=False,
+                                        index_posture=var["index_posture"].iloc[n],
+                                        thumb_posture=var["thumb_posture"].iloc[n])
+        assert p["median_all"].iloc[n] == float(mc["gq"].median())
     t = assumptions.template_effect(n_per_class=2, seed=5, workers=1, classes=(("thumb", "N+3"),))
     assert list(t["termination"]) == [",".join(map(str, x)) for x in assumptions.template_alternatives("thumb", "N+3")]
     assert t["default"].tolist() == [True] + [False] * (len(t) - 1)

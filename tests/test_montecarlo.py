@@ -84,3 +84,45 @@ def test_alternative_templates():
     df = MC.run_monte_carlo(n_per_class=1, classes=("N+2",), seed=1, workers=1,
                             terminations={"index": {"N+2": (1, 2, 3, 4, 4, 4)}})
     assert df["index_signs"][0].split("/")[3].count("0") == 3
+
+
+def test_routings_drawn_alone_are_the_monte_carlos_and_give_it_back(small):
+    """draw_routings equals the Monte Carlo's routing columns, and the Monte Carlo from them is the same table."""
+    r = MC.draw_routings(n_per_class=3, seed=7, workers=1)
+    assert list(r.columns) == list(MC.ROUTING_COLUMNS)
+    assert r.equals(small[list(MC.ROUTING_COLUMNS)])
+    again = MC.run_monte_carlo(n_per_class=3, seed=7, workers=2, routings=r)
+    assert again.to_csv(index=False) == small.to_csv(index=False)  # every bit
+    # other geometry, the same routings: the same designs, other scores (computed, not copied)
+    moved = MC.run_monte_carlo(n_per_class=3, seed=7, workers=1, routings=r, grasp_model=GraspModel.of(mu=0.8))
+    direct = MC.run_monte_carlo(n_per_class=3, seed=7, workers=1, grasp_model=GraspModel.of(mu=0.8))
+    assert moved.to_csv(index=False) == direct.to_csv(index=False)
+    assert not np.array_equal(moved["gq"], small["gq"])
+    # the given routings are the designs (not drawn again): another seed's, scored under this call's seed
+    r8 = MC.draw_routings(n_per_class=3, seed=8, workers=1)
+    used = MC.run_monte_carlo(n_per_class=3, seed=7, workers=1, routings=r8)
+    assert used[list(MC.ROUTING_COLUMNS)].equals(r8) and not r8.equals(r)
+
+
+def test_bad_routings_are_refused_by_name():
+    r = MC.draw_routings(n_per_class=3, classes=("N+1", "2N"), seed=2, workers=1)
+    with pytest.raises(ParameterError, match="class N[+]1 must hold designs 0 .. 3"):
+        MC.run_monte_carlo(n_per_class=4, classes=("N+1",), seed=2, workers=1, routings=r)
+    with pytest.raises(ParameterError, match="class N[+]2 must hold designs"):
+        MC.run_monte_carlo(n_per_class=3, classes=("N+2",), seed=2, workers=1, routings=r)
+    with pytest.raises(ParameterError, match="missing column"):
+        MC.run_monte_carlo(n_per_class=3, classes=("N+1",), seed=2, workers=1, routings=r.drop(columns="index_draws"))
+    with pytest.raises(ParameterError, match="DataFrame"):
+        MC.run_monte_carlo(n_per_class=3, classes=("N+1",), seed=2, workers=1, routings=r.to_dict())
+    # a matrix that does not fill its class's template (another termination) or is not admissible
+    other = r.copy()
+    other.loc[0, "index_signs"] = other.loc[other["class"] == "2N", "index_signs"].iloc[0]
+    with pytest.raises(ParameterError, match="does not fill the index template"):
+        MC.run_monte_carlo(n_per_class=3, classes=("N+1",), seed=2, workers=1, routings=other)
+    bad = r.copy()
+    signs = MC.signs_from_string(bad.loc[0, "index_signs"])
+    bad.loc[0, "index_signs"] = S.signs_to_string(np.abs(signs))  # every tendon on one side: not admissible
+    with pytest.raises(ParameterError, match="is not admissible"):
+        MC.run_monte_carlo(n_per_class=3, classes=("N+1",), seed=2, workers=1, routings=bad)
+    with pytest.raises(ParameterError, match="unknown routing parameter"):
+        MC.draw_routings(n_per_class=3, seed=2, workers=1, index_posture=(0, 40, 30, 20))

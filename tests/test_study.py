@@ -137,8 +137,8 @@ def test_changing_the_templates_changes_the_key_and_the_results(reference, tmp_p
     for cls, same in (("N+1", True), ("N+2", False), ("N+3", False), ("2N", True)):
         a, b = new[new["class"] == cls], old[old["class"] == cls]
         assert (a["thumb_signs"].tolist() == b["thumb_signs"].tolist()) == same, cls
-    k1 = cache.stage_key(study.runner._stage_inputs("montecarlo", dict(TEST), {}, {}))
-    k2 = cache.stage_key(study.runner._stage_inputs("montecarlo", dict(TEST.replace(terminations="spread")), {}, {}))
+    k1 = cache.stage_key(study.runner._stage_inputs("routings", dict(TEST), {}, {}))
+    k2 = cache.stage_key(study.runner._stage_inputs("routings", dict(TEST.replace(terminations="spread")), {}, {}))
     assert k1 != k2
 
 
@@ -230,7 +230,7 @@ def test_a_stage_is_copied_not_recomputed_from_another_folder_of_the_tree(refere
     longer = TEST.replace(n_iter_tensions=TEST["n_iter_tensions"] + 2)  # step 2 onwards differs
     lines = run(longer, tree / "b")
     copied = sorted(line.split(":")[0] for line in lines if "copied from" in line)
-    assert copied == ["crossover", "human", "montecarlo", "step1"], lines
+    assert copied == ["crossover", "human", "montecarlo", "routings", "step1"], lines
     assert "montecarlo: copied from a/montecarlo (the same key" in " ".join(lines)
     for s in copied:
         assert files(tree / "b" / s) == files(tree / "a" / s)
@@ -245,6 +245,10 @@ def test_a_stage_is_copied_not_recomputed_from_another_folder_of_the_tree(refere
     # a forced stage is computed
     lines = run(longer, tree / "d", force=["montecarlo"])
     assert "montecarlo: computing" in lines and "crossover: copied" in " ".join(lines), lines
+    # another grasp model: the draws need no geometry and are shared, the Monte Carlo's scores are not
+    lines = run(TEST.replace(mu=0.6), tree / "e", stages=["montecarlo"])
+    assert lines[0].startswith("routings: copied from") and "montecarlo: computing" in lines, lines
+    assert files(tree / "e" / "routings") == files(tree / "a" / "routings")
 
 
 def test_stages_run_after_what_they_need():
@@ -439,6 +443,19 @@ def test_interrupted_study_resumes_bit_identically(tmp_path, frozen_sources, sig
     if not band:  # (a band seed's study resumes in its own folder, without a log line here)
         assert "(resuming from checkpoints)" in by[where]
     assert files(out) == files(ref)
+
+
+def test_checkpoints_left_by_a_kill_after_the_manifest_are_removed(reference, tmp_path):
+    """A kill between a stage's manifest and the removal of its checkpoints: the cached stage is read, the rest removed."""
+    out = tmp_path / "left"
+    shutil.copytree(reference[0], out)
+    for stage in ("routings", "step1"):
+        left = out / stage / ".checkpoints" / "0123456789abcdef"
+        left.mkdir(parents=True)
+        (left / "class0.csv").write_text("class,design\n")
+    lines = run(TEST, out)
+    assert all(": cached (key" in line for line in lines), lines
+    assert files(out) == files(reference[0])
 
 
 def test_two_studies_on_one_folder(tmp_path, frozen_sources, reference):

@@ -50,10 +50,10 @@ def draw_sample(cfg: Mapping[str, Any], workers: int = 1) -> Sample:
     workers : int
         Processes of the draw (the designs do not depend on it).
     """
-    keys = ("terminations", "null_test", "tension_sum_index", "tension_sum_thumb")
-    mc = montecarlo.run_monte_carlo(n_per_class=cfg["n_per_class"], seed=cfg["seed"], workers=workers,
-                                    progress=False, **{k: cfg[k] for k in keys})
-    return Sample(tuple(mc["class"]), tuple(mc["index_signs"]), tuple(mc["thumb_signs"]))
+    # the draws alone (no force sets, no scores): they need no geometry
+    r = montecarlo.draw_routings(n_per_class=cfg["n_per_class"], seed=cfg["seed"], workers=workers, progress=False,
+                                 terminations=cfg["terminations"], null_test=cfg["null_test"])
+    return Sample(tuple(r["class"]), tuple(r["index_signs"]), tuple(r["thumb_signs"]))
 
 
 def _designs(cfg: Mapping[str, Any], finger: str, signs: Sequence[str]) -> list[robot.FingerDesign]:

@@ -443,6 +443,9 @@ def run_study(scenario: Any = "paper", out: Path | str | None = None, workers: i
                     say(f"{stage}: {why}")
                     if tree is not None and not (tree / cache.KEY_INDEX / key).exists():
                         cache.index_stage(tree, key, sdir)
+                    left = cache.Checkpoints(sdir, key)
+                    if left.root.exists():  # a kill between the stage's manifest and their removal
+                        left.clear()
                     continue
             why = "forced (--force)" if fresh else why
             if stage not in forced and stage != "bands" and tree is not None:

@@ -21,9 +21,11 @@ from ..errors import ResultsFileError
 __all__ = ["STAGES", "UPSTREAM", "OUTPUTS", "STREAMS", "FINGER_CODE", "STAGE_PARAMS", "stage_params",
            "check_outputs"]
 
-STAGES = ("montecarlo", "crossover", "step1", "step2", "convergence", "human", "bands", "summary", "diagnostics")
+STAGES = ("routings", "montecarlo", "crossover", "step1", "step2", "convergence", "human", "bands", "summary",
+          "diagnostics")
 UPSTREAM = {
-    "montecarlo": (),
+    "routings": (),
+    "montecarlo": ("routings",),
     "crossover": ("montecarlo",),
     "step1": ("crossover",),
     "step2": ("step1",),
@@ -40,6 +42,7 @@ FINGER_CODE = {"index": 0, "thumb": 1}
 
 #: Files of each stage: name -> file.
 OUTPUTS = {
+    "routings": {"routings": "routings.csv"},
     "montecarlo": {"designs": "designs.csv"},
     "crossover": {"top_index": "top_index.csv", "top_thumb": "top_thumb.csv", "crossed": "crossed.csv",
                   "selected": "selected.csv"},
@@ -58,6 +61,9 @@ _SUMS = ("tension_sum_index", "tension_sum_thumb")
 _POSTURE = config.POSTURE_KEYS["index"] + config.POSTURE_KEYS["thumb"] + config.CONTACT_KEYS
 #: Parameters each stage's results depend on (its cache key uses only these).
 STAGE_PARAMS = {
+    # the draws need no geometry: studies that differ in posture, contacts, tensions or the grasp model
+    # (contact variants, the calibrated reading, a -p mu rerun) share them
+    "routings": ("n_per_class", "null_test", "terminations"),
     "montecarlo": ("n_per_class", "null_test", "terminations") + _GRASP + _FLOORS + _SUMS + _POSTURE,
     "crossover": ("n_top", "n_designs", "unique_structures", "require_floors") + _GRASP + _FLOORS + _SUMS + _POSTURE,
     "step1": ("n_iter_centres", "sigma_centres", "finger_order", "min_relative_gain") + _GRASP + _FLOORS + _POSTURE,
@@ -129,7 +135,11 @@ def check_outputs(stage: str, outputs: Mapping[str, Any], cfg: Mapping[str, Any]
     if missing:
         raise ResultsFileError(f"{stage}: missing output(s) {missing}")
     n_classes = len(config.CLASSES)
-    if stage == "montecarlo":
+    if stage == "routings":
+        df = outputs["routings"]
+        _rows(stage, "routings", df, n_classes * cfg["n_per_class"])
+        _columns(stage, "routings", df, ("class", "design", "index_signs", "thumb_signs", "index_draws", "thumb_draws"))
+    elif stage == "montecarlo":
         df = outputs["designs"]
         _rows(stage, "designs", df, n_classes * cfg["n_per_class"])
         _columns(stage, "designs", df, ("class", "design", "index_signs", "thumb_signs", "index_miv", "thumb_miv",

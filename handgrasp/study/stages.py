@@ -1,8 +1,12 @@
-"""The six stages of the study (IJRR §2.3), each a function of one :class:`StageContext`.
+"""The stages of the study (IJRR §2.3), each a function of one :class:`StageContext`.
 
+``routings``
+    The admissible sign matrices of 1000 random (index, thumb) designs per tendon class
+    (:func:`handgrasp.montecarlo.draw_routings`); they need no geometry, so studies that differ only
+    in postures, contacts, tensions or the grasp model share them. Checkpointed per class.
 ``montecarlo``
-    1000 random admissible (index, thumb) designs per tendon class, centred joints, equal
-    tensions (:func:`handgrasp.montecarlo.run_monte_carlo`); checkpointed per class.
+    Those designs with centred joints and equal tensions, their MIVs and grasp quality
+    (:func:`handgrasp.montecarlo.run_monte_carlo`); checkpointed per class.
 ``crossover``
     The 10 index and 10 thumb structure matrices of highest MIV (all classes pooled) crossed
     into 100 hands; the 10 of highest grasp quality go on (:mod:`handgrasp.crossover`).
@@ -134,23 +138,38 @@ def _lockstep_chains(ctx: StageContext, job_fn: Callable[[Mapping[str, Any]], di
     return [x for (t, _), x in zip(tagged, res) if t == own]
 
 
+def _by_class(ctx: StageContext, run: Callable[[str], pd.DataFrame]) -> pd.DataFrame:
+    """``run(cls)`` for every class, checkpointed class by class, concatenated in class order.
+
+    Design k of class c is streamed from ``SeedSequence(seed, spawn_key=(c, k))``, so one class at a
+    time (the checkpoint unit) equals the same class of a full run.
+    """
+    frames = []
+    for ci, cls in enumerate(config.CLASSES):
+        name = f"class{ci}"
+        if ctx.ckpt.load_table(name) is None:
+            ctx.ckpt.save_table(name, run(cls))
+        frames.append(ctx.ckpt.require_table(name))
+    return pd.concat(frames, ignore_index=True)
+
+
+def _routings(ctx: StageContext) -> dict[str, Any]:
+    cfg = ctx.cfg
+    return {"routings": _by_class(ctx, lambda cls: montecarlo.draw_routings(
+        n_per_class=cfg["n_per_class"], classes=(cls,), seed=cfg["seed"], workers=ctx.workers,
+        progress=ctx.progress, null_test=cfg["null_test"], terminations=cfg["terminations"]))}
+
+
 def _montecarlo(ctx: StageContext) -> dict[str, Any]:
     cfg = ctx.cfg
     model = {"grasp_model": GraspModel.of(cfg), **hand_geometry(cfg), "null_test": cfg["null_test"],
              "terminations": cfg["terminations"], "tension_sum_index": cfg["tension_sum_index"],
              "tension_sum_thumb": cfg["tension_sum_thumb"], "miv_floor_index": cfg["miv_floor_index"],
              "miv_floor_thumb": cfg["miv_floor_thumb"]}
-    frames = []
-    for ci, cls in enumerate(config.CLASSES):
-        name = f"class{ci}"
-        if ctx.ckpt.load_table(name) is None:
-            # design k of class c is streamed from SeedSequence(seed, spawn_key=(c, k)), so one class
-            # at a time (the checkpoint unit) equals the same class of a full run
-            df = montecarlo.run_monte_carlo(n_per_class=cfg["n_per_class"], classes=(cls,), seed=cfg["seed"],
-                                            workers=ctx.workers, progress=ctx.progress, **model)
-            ctx.ckpt.save_table(name, df)
-        frames.append(ctx.ckpt.require_table(name))
-    return {"designs": pd.concat(frames, ignore_index=True)}
+    routings = ctx.upstream["routings"]["routings"]
+    return {"designs": _by_class(ctx, lambda cls: montecarlo.run_monte_carlo(
+        n_per_class=cfg["n_per_class"], classes=(cls,), seed=cfg["seed"], workers=ctx.workers,
+        progress=ctx.progress, routings=routings[routings["class"] == cls], **model))}
 
 
 def _crossover(ctx: StageContext) -> dict[str, Any]:
@@ -292,11 +311,11 @@ def _diagnostics(ctx: StageContext) -> dict[str, Any]:
 
 #: Stage name -> its function.
 RUNNERS: dict[str, Callable[[StageContext], dict[str, Any]]] = {
-    "montecarlo": _montecarlo, "crossover": _crossover, "step1": _step1, "step2": _step2,
+    "routings": _routings, "montecarlo": _montecarlo, "crossover": _crossover, "step1": _step1, "step2": _step2,
     "convergence": _convergence, "human": _human, "bands": _bands, "summary": _summary,
     "diagnostics": _diagnostics,
 }
 #: The stages a seed of the band runs (its own study up to the summary, without bands or diagnostics).
-SEED_STAGES = ("montecarlo", "crossover", "step1", "step2", "convergence", "human", "summary")
+SEED_STAGES = ("routings", "montecarlo", "crossover", "step1", "step2", "convergence", "human", "summary")
 #: The chain stages, which the band's seeds run as lockstep groups (:class:`Lockstep`).
 LOCKSTEP_STAGES = ("step1", "step2", "convergence")

@@ -391,22 +391,12 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
     PostureError
         A posture outside the joint limits or singular.
     """
-    n = config.check("n_per_class", n_per_class)
-    seed = config.check("seed", seed)
-    classes = _check_classes(classes)
-    workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
-    chunk_size = check_value("chunk_size", chunk_size, Int(1, None))
+    n, seed, classes, workers, plan = _plan(n_per_class, classes, seed, workers, chunk_size)
     model = _model(model_kwargs, grasp_model)
     given = None if routings is None else _routing_rows(routings, classes, n)
-    # chunks never span two classes, so a class's rows do not depend on which other classes run
-    chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model,
-               None if given is None else given[c][i:i + chunk_size])
-              for c in classes for i in range(0, n, chunk_size)]
-    show = sys.stderr.isatty() if progress is None else bool(progress)
-    rows = [row for chunk in map_ordered(_run_chunk, chunks, workers=workers, progress=show, scheduler=scheduler,
-                                         desc="Monte Carlo designs") for row in chunk]
-    df = pd.DataFrame(rows, columns=list(COLUMNS))
-    return df
+    chunks = [(seed, tasks, model, None if given is None else given[c][i:i + len(tasks)]) for c, i, tasks in plan]
+    rows = _map(_run_chunk, chunks, workers, progress, scheduler, "Monte Carlo designs")
+    return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
 def draw_routings(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
@@ -432,25 +422,38 @@ def draw_routings(*, n_per_class: int = config.PAPER["n_per_class"], classes: Se
     unknown = sorted(set(routing_kwargs) - set(ROUTING_KEYS))
     if unknown:
         raise ParameterError(f"unknown routing parameter(s) {unknown}; allowed: {', '.join(ROUTING_KEYS)}")
-    n = config.check("n_per_class", n_per_class)
-    seed = config.check("seed", seed)
-    classes = _check_classes(classes)
-    workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
-    chunk_size = check_value("chunk_size", chunk_size, Int(1, None))
+    _, seed, _, workers, plan = _plan(n_per_class, classes, seed, workers, chunk_size)
     model = _model(routing_kwargs, None)
-    chunks = [(seed, [(structure.CLASSES.index(c), k) for k in range(i, min(i + chunk_size, n))], model)
-              for c in classes for i in range(0, n, chunk_size)]
-    show = sys.stderr.isatty() if progress is None else bool(progress)
-    rows = [row for chunk in map_ordered(_routing_chunk, chunks, workers=workers, progress=show, scheduler=scheduler,
-                                         desc="Monte Carlo routings") for row in chunk]
+    rows = _map(_routing_chunk, [(seed, tasks, model) for _, _, tasks in plan], workers, progress, scheduler,
+                "Monte Carlo routings")
     return pd.DataFrame(rows, columns=list(ROUTING_COLUMNS))
 
 
-def _check_classes(classes: Sequence[str] | str) -> tuple[str, ...]:
-    out = tuple(classes) if not isinstance(classes, str) else (classes,)
-    if not out or len(set(out)) != len(out) or not set(out) <= set(structure.CLASSES):
+def _plan(n_per_class: int, classes: Sequence[str] | str, seed: int, workers: int | None, chunk_size: int
+          ) -> tuple[int, int, tuple[str, ...], int, list[tuple[str, int, list[tuple[int, int]]]]]:
+    """The checked sampling arguments and the chunks: ``(n, seed, classes, workers, [(class, first k, designs)])``.
+
+    Chunks never span two classes, so a class's rows do not depend on which other classes run; their
+    size is fixed by ``chunk_size``, never by the worker count.
+    """
+    n = config.check("n_per_class", n_per_class)
+    seed = config.check("seed", seed)
+    picked = tuple(classes) if not isinstance(classes, str) else (classes,)
+    if not picked or len(set(picked)) != len(picked) or not set(picked) <= set(structure.CLASSES):
         raise ParameterError(f"classes must be distinct values from {structure.CLASSES}, got {classes!r}")
-    return out
+    workers = default_workers() if workers is None else check_value("workers", workers, Int(1, 1024))
+    size = check_value("chunk_size", chunk_size, Int(1, None))
+    plan = [(c, i, [(structure.CLASSES.index(c), k) for k in range(i, min(i + size, n))])
+            for c in picked for i in range(0, n, size)]
+    return n, seed, picked, workers, plan
+
+
+def _map(fn: Any, chunks: Sequence[Any], workers: int, progress: bool | None, scheduler: str | None,
+         desc: str) -> list[dict[str, Any]]:
+    """The rows of every chunk, in chunk order (:func:`handgrasp.executor.map_ordered`)."""
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    return [row for chunk in map_ordered(fn, chunks, workers=workers, progress=show, scheduler=scheduler, desc=desc)
+            for row in chunk]
 
 
 def _routing_rows(routings: Any, classes: Sequence[str], n: int) -> dict[str, list[dict[str, Any]]]:

@@ -254,13 +254,13 @@ def _designs_of(rows: Sequence[Mapping[str, Any]], matrices: Sequence[tuple[np.n
     return out
 
 
-def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any], Sequence[Mapping[str, Any]] | None]
-               ) -> list[dict[str, Any]]:
+def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any], Sequence[Mapping[str, Any]] | None,
+                           bool]) -> list[dict[str, Any]]:
     # one batch evaluation per chunk (the chunks are fixed by chunk_size, not by the worker count,
     # so the batch composition, hence every bit, is the same for any number of workers)
-    seed, tasks, model, given = args
+    seed, tasks, model, given, checked = args
     routing, matrices = (_draw_rows(seed, tasks, model) if given is None
-                         else (given, _admitted(given, model)))
+                         else (given, _admitted(given, model, checked)))
     drawn = _designs_of(routing, matrices, model)
     # the chunk's force sets of each finger in one call (bit for bit robot.finger_forceset)
     sets = [robot.finger_forcesets([pair[f] for _, pair in drawn], posture=model[f"{finger}_posture"],
@@ -281,32 +281,38 @@ def _run_chunk(args: tuple[int, Sequence[tuple[int, int]], Mapping[str, Any], Se
     return rows
 
 
-def _admitted(rows: Sequence[Mapping[str, Any]], model: Mapping[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
+def _admitted(rows: Sequence[Mapping[str, Any]], model: Mapping[str, Any], checked: bool
+              ) -> list[tuple[np.ndarray, np.ndarray]]:
     """The (index, thumb) sign matrices of given routing rows, checked (templates, null test).
 
-    Each matrix must fill its class's template of the model's terminations and pass the model's null
-    test. A routing table read back (or passed in) is verified, not trusted: the same exact test the sampler
-    applied, stacked, so building the designs does not repeat it matrix by matrix.
+    Each matrix must fill its class's template of the model's terminations and, unless ``checked``
+    (the sampler's own table read back intact), pass the model's null test: the same exact test the
+    sampler applied, stacked, so that building the designs does not repeat it matrix by matrix.
     """
     null_test = model["null_test"]
+    templates: dict[tuple[str, str], np.ndarray] = {}
     both = []
     for f in ("index", "thumb"):
         signs = [structure.signs_from_string(r[f"{f}_signs"]) for r in rows]
         both.append(signs)
         for r, S in zip(rows, signs):
-            T = structure.template_from_termination(model["terminations"][f][r["class"]], robot.N_JOINTS[f])
+            T = templates.get((f, r["class"]))
+            if T is None:
+                T = templates[f, r["class"]] = structure.template_from_termination(
+                    model["terminations"][f][r["class"]], robot.N_JOINTS[f])
             if S.shape != T.shape or not np.array_equal(np.abs(S), T):
                 raise ParameterError(f"routings: the {f} sign matrix {r[f'{f}_signs']} of design {r['class']} "
                                      f"#{r['design']} does not fill the {f} template {structure.signs_to_string(T)} "
                                      "of its class (drawn under other terminations?)")
         for shape in sorted({s.shape for s in signs}):
             idx = [i for i, s in enumerate(signs) if s.shape == shape]
-            ok = structure.is_admissible_batch(np.stack([signs[i] for i in idx]), null_test=null_test)
-            if not ok.all():
-                bad = rows[idx[int(np.flatnonzero(~ok)[0])]]
-                raise ParameterError(f"routings: the {f} sign matrix {bad[f'{f}_signs']} of design "
-                                     f"{bad['class']} #{bad['design']} is not admissible (null test {null_test!r})")
-            if null_test == "lp":
+            if not checked:
+                ok = structure.is_admissible_batch(np.stack([signs[i] for i in idx]), null_test=null_test)
+                if not ok.all():
+                    bad = rows[idx[int(np.flatnonzero(~ok)[0])]]
+                    raise ParameterError(f"routings: the {f} sign matrix {bad[f'{f}_signs']} of design "
+                                         f"{bad['class']} #{bad['design']} is not admissible (null test {null_test!r})")
+            if null_test == "lp":  # the FingerDesign check is this same test: skip repeating it
                 for i in idx:
                     robot.note_admissible(signs[i])
     return list(zip(both[0], both[1]))
@@ -336,7 +342,8 @@ def _model(kwargs: Mapping[str, Any], grasp_model: GraspModel | None) -> dict[st
 def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: Sequence[str] | str = structure.CLASSES,
                     seed: int = config.PAPER["seed"], workers: int | None = None, progress: bool | None = None,
                     chunk_size: int = 50, scheduler: str | None = None, grasp_model: GraspModel | None = None,
-                    routings: pd.DataFrame | None = None, **model_kwargs: Any) -> pd.DataFrame:
+                    routings: pd.DataFrame | None = None, routings_checked: bool = False,
+                    **model_kwargs: Any) -> pd.DataFrame:
     """Random admissible hand designs per class and their MIVs and grasp quality.
 
     Parameters
@@ -368,6 +375,10 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
         rows for every requested class must be designs 0 .. n_per_class - 1; each matrix is checked
         against its class's template and the null test (one stacked call) before use. ``None``: draw
         them here. The result is identical either way.
+    routings_checked : bool
+        ``True`` when ``routings`` is :func:`draw_routings`' own table under the same null test, read
+        back intact (the study's checksummed ``routings`` stage): its matrices are then not tested for
+        admissibility again (their templates still are).
     **model_kwargs
         ``index_contact``, ``thumb_contact`` (:class:`handgrasp.settings.ContactGeometry`),
         ``null_test`` ("lp" | "linprog" | "svd"), ``index_posture``,
@@ -394,7 +405,8 @@ def run_monte_carlo(*, n_per_class: int = config.PAPER["n_per_class"], classes: 
     n, seed, classes, workers, plan = _plan(n_per_class, classes, seed, workers, chunk_size)
     model = _model(model_kwargs, grasp_model)
     given = None if routings is None else _routing_rows(routings, classes, n)
-    chunks = [(seed, tasks, model, None if given is None else given[c][i:i + len(tasks)]) for c, i, tasks in plan]
+    chunks = [(seed, tasks, model, None if given is None else given[c][i:i + len(tasks)], bool(routings_checked))
+              for c, i, tasks in plan]
     rows = _map(_run_chunk, chunks, workers, progress, scheduler, "Monte Carlo designs")
     return pd.DataFrame(rows, columns=list(COLUMNS))
 

@@ -91,8 +91,9 @@ def test_routings_drawn_alone_are_the_monte_carlos_and_give_it_back(small):
     r = MC.draw_routings(n_per_class=3, seed=7, workers=1)
     assert list(r.columns) == list(MC.ROUTING_COLUMNS)
     assert r.equals(small[list(MC.ROUTING_COLUMNS)])
-    again = MC.run_monte_carlo(n_per_class=3, seed=7, workers=2, routings=r)
-    assert again.to_csv(index=False) == small.to_csv(index=False)  # every bit
+    for checked in (False, True):
+        again = MC.run_monte_carlo(n_per_class=3, seed=7, workers=2, routings=r, routings_checked=checked)
+        assert again.to_csv(index=False) == small.to_csv(index=False)  # every bit
     # other geometry, the same routings: the same designs, other scores (computed, not copied)
     moved = MC.run_monte_carlo(n_per_class=3, seed=7, workers=1, routings=r, grasp_model=GraspModel.of(mu=0.8))
     direct = MC.run_monte_carlo(n_per_class=3, seed=7, workers=1, grasp_model=GraspModel.of(mu=0.8))
@@ -117,8 +118,10 @@ def test_bad_routings_are_refused_by_name():
     # a matrix that does not fill its class's template (another termination) or is not admissible
     other = r.copy()
     other.loc[0, "index_signs"] = other.loc[other["class"] == "2N", "index_signs"].iloc[0]
-    with pytest.raises(ParameterError, match="does not fill the index template"):
-        MC.run_monte_carlo(n_per_class=3, classes=("N+1",), seed=2, workers=1, routings=other)
+    for checked in (False, True):  # the sampler's own table read back is still held to its templates
+        with pytest.raises(ParameterError, match="does not fill the index template"):
+            MC.run_monte_carlo(n_per_class=3, classes=("N+1",), seed=2, workers=1, routings=other,
+                               routings_checked=checked)
     bad = r.copy()
     signs = MC.signs_from_string(bad.loc[0, "index_signs"])
     bad.loc[0, "index_signs"] = S.signs_to_string(np.abs(signs))  # every tendon on one side: not admissible

@@ -166,10 +166,10 @@ def _montecarlo(ctx: StageContext) -> dict[str, Any]:
              "terminations": cfg["terminations"], "tension_sum_index": cfg["tension_sum_index"],
              "tension_sum_thumb": cfg["tension_sum_thumb"], "miv_floor_index": cfg["miv_floor_index"],
              "miv_floor_thumb": cfg["miv_floor_thumb"]}
-    routings = ctx.upstream["routings"]["routings"]
+    routings = ctx.upstream["routings"]["routings"]  # draw_routings' table, read back against its checksums
     return {"designs": _by_class(ctx, lambda cls: montecarlo.run_monte_carlo(
         n_per_class=cfg["n_per_class"], classes=(cls,), seed=cfg["seed"], workers=ctx.workers,
-        progress=ctx.progress, routings=routings[routings["class"] == cls], **model))}
+        progress=ctx.progress, routings=routings[routings["class"] == cls], routings_checked=True, **model))}
 
 
 def _crossover(ctx: StageContext) -> dict[str, Any]:

@@ -5,10 +5,17 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sys
 from pathlib import Path
 
 import pytest
 from hypothesis import settings
+
+# pytest rewrites every test module's asserts when it imports it, and keeps the result as bytecode
+# only where bytecode may be written. A machine that sets PYTHONDONTWRITEBYTECODE (as the README's setup
+# anticipates for the package itself) would make every run, and every xdist worker, rewrite them all
+# again (about a second per worker): write them (tests/__pycache__/, ignored by git).
+sys.dont_write_bytecode = False
 
 # Property tests: reproducible in CI (the same examples on every run, so a green CI cannot turn red
 # by luck and a red one can be rerun); exploratory (random) on a developer's machine.

@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python benchmarks/compare_results.py DIR_A DIR_B [--rtol 1e-9] [--bytes]
+    .venv/bin/python benchmarks/compare_results.py DIR_A DIR_B [--rtol 1e-9] [--bytes] [--added STAGE ...]
 
 For every results data file (CSV tables, JSON objects and YAML design files; provenance sidecars, manifests and
 ``timings.json`` are left out because they name commits, keys and wall times) it reports whether
@@ -10,7 +10,8 @@ the two copies are byte-identical, and otherwise compares them cell by cell: tex
 boolean cells (sign matrices, classes, accepted steps, flags, rankings) must be identical, floats
 equal to ``--rtol`` relative (absolute for values below 1e-300). Exit status 0 when everything
 agrees (``--bytes``: only when every file is byte-identical), 1 otherwise; the last line is a
-one-line verdict.
+one-line verdict. ``--added STAGE`` allows the files of a stage that only B's code has (for example
+``--added routings`` against results from before that stage existed): they are counted, not compared.
 """
 
 from __future__ import annotations
@@ -95,14 +96,16 @@ def compare_csv(da: bytes, db: bytes, rtol: float, path: str, problems: list[str
                 problems.append(f"{path}: row {i}, column {col}: {x!r} != {y!r} (a discrete value)")
 
 
-def compare(dir_a: Path, dir_b: Path, rtol: float = 1e-9) -> dict[str, Any]:
+def compare(dir_a: Path, dir_b: Path, rtol: float = 1e-9, added: tuple[str, ...] = ()) -> dict[str, Any]:
     """Compare two results folders; returns a report dict (see the module docstring)."""
     fa, fb = data_files(dir_a), data_files(dir_b)
+    new = [f for f in fb if f not in fa and set(f.split("/")[:-1]) & set(added)]
+    fb = [f for f in fb if f not in new]
     problems: list[str] = []
     if fa != fb:
         problems.append(f"file lists differ: only in A {sorted(set(fa) - set(fb))}, "
                         f"only in B {sorted(set(fb) - set(fa))}")
-    stats = {"files": 0, "identical_files": 0, "numbers": 0, "discrete": 0, "max_rel": 0.0}
+    stats = {"files": 0, "identical_files": 0, "numbers": 0, "discrete": 0, "max_rel": 0.0, "added": len(new)}
     for rel in sorted(set(fa) & set(fb)):
         da, db = (dir_a / rel).read_bytes(), (dir_b / rel).read_bytes()
         stats["files"] += 1
@@ -126,8 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("b", type=Path)
     p.add_argument("--rtol", type=float, default=1e-9)
     p.add_argument("--bytes", action="store_true", help="require byte-identical files")
+    p.add_argument("--added", nargs="*", default=[], help="stages only B's code has: their files are not compared")
     args = p.parse_args(argv)
-    rep = compare(args.a, args.b, args.rtol)
+    rep = compare(args.a, args.b, args.rtol, tuple(args.added))
     for line in rep["problems"][:50]:
         print("  " + line)
     if len(rep["problems"]) > 50:
@@ -135,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     ok = not rep["problems"] and (not args.bytes or rep["identical_files"] == rep["files"])
     print(f"{'AGREE' if ok else 'DIFFER'}: {rep['identical_files']}/{rep['files']} files byte-identical; "
           f"{rep['discrete']} discrete cells compared, {rep['numbers']} numbers compared, max relative difference "
-          f"{rep['max_rel']:.3g} (rtol {args.rtol:g}); {len(rep['problems'])} problem(s)")
+          f"{rep['max_rel']:.3g} (rtol {args.rtol:g}); {len(rep['problems'])} problem(s)"
+          + (f"; {rep['added']} file(s) of added stages {args.added} not compared" if args.added else ""))
     return 0 if ok else 1
 
 

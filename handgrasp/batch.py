@@ -250,8 +250,8 @@ _CHUNK = 512
 #: The cost model that cuts a batch into chunks, in ms of one core: a chunk of P pairs padded to
 #: n boundary triangles costs ``_CHUNK_FIXED + P * (_PAIR_COST + _PAIR_COST_N2 * n**2)``. Measured on
 #: the paper's Monte Carlo designs with their S3 memoised (``benchmarks/bench_chunks.py``): about
-#: 3.7 ms per chunk whatever its size (hundreds of numpy calls), 0.11 ms per pair at 14 triangles and
-#: 0.24 ms at 36. Fixed numbers, not a run-time measurement, so the chunks (hence the last bits of
+#: 3.7 ms per chunk whatever its size (hundreds of numpy calls), 0.10 ms per pair at 14 triangles and
+#: 0.22 ms at 22-36. Fixed numbers, not a run-time measurement, so the chunks (hence the last bits of
 #: every result) are a function of the batch alone.
 _CHUNK_FIXED = 3.7
 _PAIR_COST = 0.09

@@ -169,7 +169,7 @@ def _montecarlo(ctx: StageContext) -> dict[str, Any]:
     routings = ctx.upstream["routings"]["routings"]  # draw_routings' table, read back against its checksums
     return {"designs": _by_class(ctx, lambda cls: montecarlo.run_monte_carlo(
         n_per_class=cfg["n_per_class"], classes=(cls,), seed=cfg["seed"], workers=ctx.workers,
-        progress=ctx.progress, routings=routings[routings["class"] == cls], routings_checked=True, **model))}
+        progress=ctx.progress, routings=routings, routings_checked=True, **model))}
 
 
 def _crossover(ctx: StageContext) -> dict[str, Any]:
